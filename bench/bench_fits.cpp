@@ -1,0 +1,2 @@
+// Placeholder: the FITS benchmark lands with core/io.
+int main() { return 0; }

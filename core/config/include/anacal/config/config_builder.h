@@ -1,0 +1,44 @@
+#pragma once
+// Settings from layered sources: built-in defaults, then YAML files, then `key=value` overrides,
+// in the order added. A `preset` key (wherever given; the last one wins) first resets the fpfs
+// block to that preset, then every other key is applied in order. Keys may be dotted
+// ("fpfs.snr_min", "observation.psf.fwhm") or bare when unambiguous ("snr_min", "fwhm").
+// Unknown keys, wrong types and out-of-range values are kInvalidArgument errors that name the key
+// and its source (file:line or --set).
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "anacal/config/settings.h"
+
+namespace anacal::config {
+
+class ConfigBuilder {
+ public:
+  void add_yaml_file(const std::string& path);  // kNotFound if missing
+  void add_yaml_text(std::string_view text, std::string_view origin);
+  void add_override(std::string_view assignment);  // "key=value"; value parsed as YAML scalar
+  Settings build() const;  // validated
+
+ private:
+  struct Entry {
+    std::string key;  // canonical dotted key
+    std::string value;
+    std::string origin;
+  };
+  std::vector<Entry> entries_;
+};
+
+// Throws kInvalidArgument naming the first offending key.
+void validate(const Settings& settings);
+
+// Every key with its value, as canonical YAML. With comments, each key carries a one-line
+// description (the `config dump` output, like `sex -d`). The SHA-256 is over the dump without
+// comments, so it identifies the effective values only.
+std::string dump_yaml(const Settings& settings, bool with_comments = true);
+std::string settings_sha256(const Settings& settings);
+
+// All canonical dotted keys, in dump order (for help texts and completion).
+std::vector<std::string> known_keys();
+
+}  // namespace anacal::config

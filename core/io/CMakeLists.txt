@@ -1,0 +1,1 @@
+anacal_core_library(io DEPS anacal::common PkgConfig::CFITSIO)

@@ -1,0 +1,26 @@
+include(GoogleTest)
+anacal_gtest(test_common core/common DEPS anacal::common)
+anacal_gtest(test_io core/io DEPS anacal::io)
+anacal_gtest(test_config core/config DEPS anacal::config)
+anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io)
+anacal_gtest(test_server_status server DEPS anacal_server_status)
+
+# Python tests run with Debian's interpreter (numpy, astropy); the pyenv python3 lacks them.
+set(ANACAL_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with numpy and astropy for the Python tests")
+find_program(FITSVERIFY fitsverify)
+file(GLOB python_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py")
+foreach(test ${python_tests})
+  get_filename_component(stem "${test}" NAME_WE)
+  add_test(NAME python.${stem} COMMAND ${ANACAL_PYTHON} "${test}")
+  set_tests_properties(python.${stem} PROPERTIES LABELS python ENVIRONMENT
+    "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY}")
+endforeach()
+
+# CLI tests: shell scripts driving the real binary.
+file(GLOB cli_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh")
+foreach(test ${cli_tests})
+  get_filename_component(stem "${test}" NAME_WE)
+  add_test(NAME cli.${stem} COMMAND bash "${test}")
+  set_tests_properties(cli.${stem} PROPERTIES LABELS cli ENVIRONMENT
+    "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY}")
+endforeach()

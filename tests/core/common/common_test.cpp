@@ -1,0 +1,100 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include "anacal/core/error.h"
+#include "anacal/core/fft.h"
+#include "anacal/core/sha256.h"
+#include "anacal/core/threads.h"
+#include "anacal/core/version.h"
+
+namespace anacal::core {
+namespace {
+
+TEST(Sha256, MatchesFips180Vectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  Sha256 million;
+  const std::string chunk(1000, 'a');
+  for (int i = 0; i < 1000; ++i) million.update(chunk);
+  EXPECT_EQ(million.hex_digest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, MissingFileIsNotFound) {
+  try {
+    sha256_file_hex("/nonexistent/anacal/file.fits");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/anacal/file.fits"), std::string::npos);
+  }
+}
+
+TEST(Threads, FollowTheAffinityMask) {
+  const int cpus = available_cpus();
+  EXPECT_GE(cpus, 1);
+  EXPECT_LE(static_cast<unsigned>(cpus), std::max(1u, std::thread::hardware_concurrency()));
+  EXPECT_EQ(resolve_threads(0), cpus);
+  EXPECT_EQ(resolve_threads(3), 3);
+}
+
+TEST(Fft2D, RoundTripAndKnownMode) {
+  const int ny = 12, nx = 16;
+  const Fft2D& fft = Fft2D::get(ny, nx);
+  EXPECT_EQ(&fft, &Fft2D::get(ny, nx)) << "plans must be cached";
+  auto real = fft.make_real();
+  auto half = fft.make_half();
+  // A single cosine mode along x with frequency 3 and along y with frequency 2.
+  for (int y = 0; y < ny; ++y)
+    for (int x = 0; x < nx; ++x)
+      real[y * nx + x] = std::cos(2 * std::numbers::pi * (3.0 * x / nx + 2.0 * y / ny));
+  fft.forward(real.data(), half.data());
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < fft.nkx(); ++i) {
+      const double expected = (i == 3 && j == 2) ? nx * ny / 2.0 : 0.0;
+      EXPECT_NEAR(std::abs(half[j * fft.nkx() + i]), expected, 1e-9) << j << "," << i;
+    }
+  }
+  auto back = fft.make_real();
+  fft.inverse(half.data(), back.data());
+  for (int p = 0; p < nx * ny; ++p) EXPECT_NEAR(back[p] / (nx * ny), real[p], 1e-12);
+}
+
+TEST(Fft2D, ConcurrentExecutionGivesIdenticalResults) {
+  const Fft2D& fft = Fft2D::get(64, 64);
+  auto input = fft.make_real();
+  for (std::size_t p = 0; p < input.size(); ++p) input[p] = std::sin(0.37 * p) + 0.01 * p;
+  auto reference = fft.make_half();
+  fft.forward(input.data(), reference.data());
+  std::vector<std::thread> threads;
+  std::vector<int> mismatches(4, 0);
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      auto out = fft.make_half();
+      for (int rep = 0; rep < 50; ++rep) {
+        fft.forward(input.data(), out.data());
+        for (std::size_t p = 0; p < out.size(); ++p) mismatches[t] += out[p] != reference[p];
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int m : mismatches) EXPECT_EQ(m, 0);
+}
+
+TEST(Fft2D, RejectsDegenerateSizes) { EXPECT_THROW(Fft2D::get(1, 64), Error); }
+
+TEST(Version, IdentifiesProductAndLibraries) {
+  EXPECT_EQ(product_version(), "0.1.0");
+  EXPECT_FALSE(git_revision().empty());
+  EXPECT_NE(fftw_library_version().find("fftw-3"), std::string::npos);
+  EXPECT_EQ(to_string(ErrorCode::kDataLoss), "DATA_LOSS");
+}
+
+}  // namespace
+}  // namespace anacal::core
