@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -24,8 +25,18 @@ class Header {
   void set(std::string_view key, const char* value, std::string_view comment = {}) {
     set(key, HeaderValue(std::string(value)), comment);
   }
-  void set(std::string_view key, int value, std::string_view comment = {}) {
-    set(key, HeaderValue(static_cast<std::int64_t>(value)), comment);
+  // Arithmetic values keep their kind: bool -> logical, integers -> int64, floating -> double
+  // (without this, overload resolution would turn a double into an int).
+  template <typename T>
+    requires std::is_arithmetic_v<T>
+  void set(std::string_view key, T value, std::string_view comment = {}) {
+    if constexpr (std::is_same_v<T, bool>) {
+      set(key, HeaderValue(value), comment);
+    } else if constexpr (std::is_integral_v<T>) {
+      set(key, HeaderValue(static_cast<std::int64_t>(value)), comment);
+    } else {
+      set(key, HeaderValue(static_cast<double>(value)), comment);
+    }
   }
   void add_history(std::string_view text) { history_.emplace_back(text); }
   void add_comment(std::string_view text) { comments_.emplace_back(text); }
