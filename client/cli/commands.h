@@ -1,0 +1,20 @@
+#pragma once
+// Each subcommand registers itself on the app and runs through a callback; errors propagate as
+// core::Error and become exit codes in main().
+#include <CLI/CLI.hpp>
+
+namespace anacal::cli {
+
+struct GlobalOptions {
+  bool quiet = false;    // -q: only errors
+  bool verbose = false;  // -v: also the effective configuration
+};
+
+void register_info(CLI::App& app, const GlobalOptions& global);
+void register_config(CLI::App& app, const GlobalOptions& global);
+void register_psf(CLI::App& app, const GlobalOptions& global);
+
+// One line on stderr unless -q.
+void note(const GlobalOptions& global, const std::string& message);
+
+}  // namespace anacal::cli
