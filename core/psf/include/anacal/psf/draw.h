@@ -29,8 +29,10 @@ struct DrawOptions {
 
 // Sizes and the FFT grid GalSim would use (exposed for tests and logs).
 struct FftLayout {
-  int good_image_size = 0;  // GalSim's automatic stamp size for the (pixel-convolved) profile
-  int fft_size = 0;         // N of the N x N real-space FFT grid
+  int good_image_size = 0;  // GalSim's automatic stamp size for the (pixel-convolved, unshifted)
+                            // profile; 42 for Moffat(2.5, 0.8") at 0.2"
+  int fft_size = 0;         // N of the N x N real-space FFT grid (0: drawn in real space). The
+                            // centring shift enlarges the radius GalSim sizes it from.
   int k_size = 0;           // k grid before folding (== fft_size unless maxk > Nyquist)
 };
 

@@ -18,8 +18,10 @@ struct PreparedPsf {
   double cropped_flux_fraction = 0;  // |flux| outside the N x N window / total |flux|
 };
 
-// The input centre is pixel (nx/2, ny/2) (AnaCal's convention; 24 for xlens' 49 x 49 stamps).
-// Errors (kInvalidArgument): empty image, non-finite pixels, sum <= 0, size < 8.
+// The input centre is pixel (nx/2, ny/2) (AnaCal's convention; 24 for xlens' 49 x 49 stamps); it
+// moves to (N/2, N/2) by an integer shift, and the N x N result is divided by its own sum.
+// Errors (kInvalidArgument): empty image, non-finite pixels, sum <= 0 (of the input or of the
+// window), input or output size < 8.
 PreparedPsf prepare_psf_image(const core::ImageD& raw, int size = 64);
 
 }  // namespace anacal::psf
