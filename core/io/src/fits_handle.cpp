@@ -370,29 +370,12 @@ void check_data_present(fitsfile* f, const std::string& path, std::int64_t file_
   LONGLONG headstart = 0, datastart = 0, dataend = 0;
   check_fits(fits_get_hduaddrll(f, &headstart, &datastart, &dataend, &status), ErrorCode::kDataLoss, path,
              "cannot locate data of " + what);
-  // Raw cards, not CFITSIO's view of a compressed image.
-  auto raw_key = [&](const char* key, long long dflt) {
-    long long v = dflt;
-    int st = 0;
-    if (fits_read_key(f, TLONGLONG, key, &v, nullptr, &st) != 0) {
-      fits_clear_errmsg();
-      return dflt;
-    }
-    return v;
-  };
-  const long long bitpix = raw_key("BITPIX", 8);
-  const long long naxis = raw_key("NAXIS", 0);
-  long double elements = naxis > 0 ? 1.0L : 0.0L;
-  for (long long a = 1; a <= naxis && a <= 999; ++a)
-    elements *= static_cast<long double>(raw_key(("NAXIS" + std::to_string(a)).c_str(), 0));
-  const long double bytes = std::abs(bitpix) / 8.0L * static_cast<long double>(raw_key("GCOUNT", 1)) *
-                            (static_cast<long double>(raw_key("PCOUNT", 0)) + elements);
-  const long double needed = static_cast<long double>(datastart) + bytes;
-  if (needed > static_cast<long double>(file_size))
-    core::fail(ErrorCode::kDataLoss,
-               path + ": truncated FITS file: the data of " + what + " need " +
-                   std::to_string(static_cast<long long>(needed)) + " bytes but the file has " +
-                   std::to_string(file_size));
+  // dataend includes the padding to a whole 2880-byte block, which the standard requires and
+  // CFITSIO reads: a file ending before it is truncated.
+  if (dataend > file_size)
+    core::fail(ErrorCode::kDataLoss, path + ": truncated FITS file: the data of " + what + " end at byte " +
+                                         std::to_string(static_cast<long long>(dataend)) + " but the file has " +
+                                         std::to_string(file_size) + " bytes");
 }
 
 bool move_to_hdu(fitsfile* f, const std::string& path, std::int64_t file_size, int index) {
