@@ -5,6 +5,10 @@ anacal_gtest(test_config core/config DEPS anacal::config nlohmann_json::nlohmann
 anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io)
 anacal_gtest(test_server_status server DEPS anacal_server_status)
 
+# Test tools: small programs the script tests drive.
+add_executable(write_sample_catalogue tools/write_sample_catalogue.cpp)
+target_link_libraries(write_sample_catalogue PRIVATE anacal::io)
+
 # Python tests run with Debian's interpreter (numpy, astropy); the pyenv python3 lacks them.
 set(ANACAL_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with numpy and astropy for the Python tests")
 find_program(FITSVERIFY fitsverify)
@@ -13,7 +17,7 @@ foreach(test ${python_tests})
   get_filename_component(stem "${test}" NAME_WE)
   add_test(NAME python.${stem} COMMAND ${ANACAL_PYTHON} "${test}")
   set_tests_properties(python.${stem} PROPERTIES LABELS python ENVIRONMENT
-    "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY}")
+    "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY};ANACAL_SAMPLE_CATALOGUE_TOOL=$<TARGET_FILE:write_sample_catalogue>")
 endforeach()
 
 # CLI tests: shell scripts driving the real binary.
