@@ -27,10 +27,6 @@ Gaussian::Gaussian(double sigma, double flux, const GSParams& gsparams)
     : Profile(gsparams), sigma_(sigma), flux_(flux) {
   check_finite_positive(sigma, "sigma");
   if (!std::isfinite(flux)) core::fail(core::ErrorCode::kInvalidArgument, "Gaussian: flux must be finite");
-  // As GalSim: F is clipped to 0 where it is below kvalue_accuracy, and the quartic Taylor series
-  // is used where the next term is below kvalue_accuracy.
-  ksq_max_ = -2.0 * std::log(gsparams.kvalue_accuracy);
-  ksq_min_ = std::cbrt(gsparams.kvalue_accuracy * 48.0);
   maxk_ = std::sqrt(-2.0 * std::log(gsparams.maxk_threshold)) / sigma;
   // exp(-R^2/2) = folding_threshold encloses 1 - folding_threshold of the flux.
   const double r = std::max(std::sqrt(-2.0 * std::log(gsparams.folding_threshold)),
@@ -46,10 +42,7 @@ Gaussian Gaussian::from_fwhm(double fwhm, double flux, const GSParams& gsparams)
 double Gaussian::fwhm() const { return sigma_ * kFwhmOverSigma; }
 
 std::complex<double> Gaussian::kvalue(double kx, double ky) const {
-  const double ksq = (kx * kx + ky * ky) * sigma_ * sigma_;
-  if (ksq > ksq_max_) return 0.0;
-  if (ksq < ksq_min_) return flux_ * (1.0 - 0.5 * ksq * (1.0 - 0.25 * ksq));
-  return flux_ * std::exp(-0.5 * ksq);
+  return flux_ * std::exp(-0.5 * (kx * kx + ky * ky) * sigma_ * sigma_);
 }
 
 double Gaussian::xvalue(double x, double y) const {

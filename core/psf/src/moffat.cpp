@@ -29,16 +29,22 @@ void check_finite_positive(double value, const char* what) {
 double Moffat::ft_bessel_form(double beta, double t) {
   const double nu = beta - 1.0;
   if (t <= 0) return 1.0;
-  // K_nu(t) ~ Gamma(nu)/2 (2/t)^nu at small t: below this t the product is 1 to double precision
-  // but K_nu alone would overflow.
-  if (nu * std::log(2.0 / t) > 650.0) return 1.0;
+  // Near t = 0, F = 1 - O(t^min(2, 2 nu) |ln t|); once that is below 1e-17, F is 1 in double
+  // precision, while K_nu(t) alone would head for overflow.
+  const double log_t = std::log(t);
+  if (std::min(2.0, 2.0 * nu) * log_t + std::log(2.0 * (1.0 + std::abs(log_t))) < std::log(1e-17)) return 1.0;
   const double k_nu = std::cyl_bessel_k(nu, t);
   if (k_nu == 0.0) return 0.0;  // underflow far in the tail
-  // 2^{1-nu}/Gamma(nu) t^nu K_nu(t), combined in logs to avoid overflow of t^nu / Gamma(nu).
-  // (tgamma, not lgamma: lgamma writes the global signgam, a data race under threads.)
-  const double log_gamma = nu < 170.0 ? std::log(std::tgamma(nu)) : std::lgamma(nu);
-  const double log_pref = (1.0 - nu) * std::numbers::ln2 - log_gamma + nu * std::log(t);
-  return std::exp(log_pref) * k_nu;
+  // K_nu overflows only for large nu (> 30) at tiny t, where the two-term series is exact enough.
+  if (!std::isfinite(k_nu)) return 1.0 - 0.25 * t * t / (nu - 1.0);
+  // 2^{1-nu}/Gamma(nu) t^nu K_nu(t). Directly while every factor is finite (the most accurate);
+  // in logs for large nu, where t^nu, K_nu or Gamma(nu) alone could overflow.
+  if (nu < 100.0 && nu * std::abs(log_t) < 600.0) {
+    return std::pow(2.0, 1.0 - nu) / std::tgamma(nu) * std::pow(t, nu) * k_nu;
+  }
+  // (lgamma writes the global signgam, a benign race; this branch needs nu >= 100 or extreme t.)
+  const double log_pref = (1.0 - nu) * std::numbers::ln2 - std::lgamma(nu) + nu * log_t;
+  return std::exp(log_pref + std::log(k_nu));
 }
 
 double Moffat::ft_closed_form(double beta, double t) {

@@ -1,6 +1,7 @@
 #pragma once
-// Circular Gaussian, I(r) = flux/(2 pi sigma^2) exp(-r^2 / 2 sigma^2); F(k) = flux exp(-k^2 sigma^2/2),
-// evaluated as GalSim does (0 where below kvalue_accuracy, a quartic series near k = 0).
+// Circular Gaussian, I(r) = flux/(2 pi sigma^2) exp(-r^2 / 2 sigma^2); F(k) = flux exp(-k^2 sigma^2/2)
+// exactly, as GalSim fills k images when drawing (its single-point kValue also clips F below
+// kvalue_accuracy and uses a quartic series near k = 0; drawn images never see that).
 #include "anacal/psf/profile.h"
 
 namespace anacal::psf {
@@ -23,7 +24,6 @@ class Gaussian final : public Profile {
 
  private:
   double sigma_, flux_;
-  double ksq_max_ = 0, ksq_min_ = 0;  // in units of 1/sigma^2
   double maxk_ = 0, stepk_ = 0;
 };
 
