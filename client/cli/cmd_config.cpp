@@ -1,5 +1,5 @@
 // `anacal-cli config dump`: the effective configuration as commented YAML (like `sex -d`), loadable
-// again with --config, headed by its SHA-256.
+// again with --config, with its SHA-256 in a comment.
 #include <iostream>
 
 #include "anacal/config/config_builder.h"
@@ -16,8 +16,9 @@ struct DumpOptions {
 
 void run_dump(const DumpOptions& options) {
   const config::Settings settings = options.settings.build();
-  std::cout << "# config_sha256: " << config::settings_sha256(settings) << '\n'
-            << config::dump_yaml(settings, !options.no_comments);
+  // The commented dump states its SHA-256 in its header; the bare one gets it as a first line.
+  if (options.no_comments) std::cout << "# sha256: " << config::settings_sha256(settings) << '\n';
+  std::cout << config::dump_yaml(settings, !options.no_comments);
 }
 
 }  // namespace

@@ -35,8 +35,8 @@ void run_render(const RenderOptions& o, const GlobalOptions& global) {
   const config::Settings settings = o.settings.build();
   config::PsfSettings psf = settings.observation.psf;
   if (!o.model.empty()) psf.model = o.model;
-  if (o.fwhm > 0) psf.fwhm = o.fwhm;
-  if (o.beta > 0) psf.beta = o.beta;
+  if (o.fwhm != 0) psf.fwhm = o.fwhm;
+  if (o.beta != 0) psf.beta = o.beta;
   if (psf.model == "image") core::fail(core::ErrorCode::kInvalidArgument, "psf render needs an analytic model (moffat or gaussian), not 'image'");
   const double scale = o.pixel_scale > 0 ? o.pixel_scale : settings.observation.pixel_scale.value_or(0.2);
   const auto profile = psf::make_profile(psf);
@@ -91,10 +91,9 @@ void register_psf(CLI::App& app, const GlobalOptions& global) {
   o->settings.add_to(*render);
   render->add_option("--model", o->model, "moffat or gaussian (default: the configuration's)")
       ->check(CLI::IsMember({"moffat", "gaussian"}));
-  render->add_option("--fwhm", o->fwhm, "FWHM in arcsec (default: the configuration's, 0.8)")
-      ->check(CLI::PositiveNumber);
-  render->add_option("--beta", o->beta, "Moffat beta (default: the configuration's, 2.5)")
-      ->check(CLI::Range(1.0 + 1e-9, 1e6));
+  render->add_option("--fwhm", o->fwhm, "FWHM in arcsec (default: the configuration's, 0.8)");
+  // Ranges of --fwhm/--beta are checked by the core (one rule, with a message naming the key).
+  render->add_option("--beta", o->beta, "Moffat beta (default: the configuration's, 2.5)");
   render->add_option("--size", o->size, "Stamp size N (N x N pixels)")->check(CLI::Range(2, 8192));
   render->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec (default 0.2)")
       ->check(CLI::PositiveNumber);

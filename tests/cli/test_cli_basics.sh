@@ -31,14 +31,17 @@ expect_grep info-json-sha '"config_sha256": "[0-9a-f]{64}"' "$work/out"
 
 check dump 0 "$cli" config dump
 cp "$work/out" "$work/dump.yaml"
-expect_grep dump-sha '^# config_sha256: [0-9a-f]{64}$' "$work/dump.yaml"
+expect_grep dump-sha '^# sha256: [0-9a-f]{64}$' "$work/dump.yaml"
 expect_grep dump-preset '^preset: anacal071' "$work/dump.yaml"
 # The dump loads back and gives the same SHA-256.
 check dump-reload 0 "$cli" config dump --config "$work/dump.yaml"
-if [[ $(head -1 "$work/out") == $(head -1 "$work/dump.yaml") ]]; then passed=$((passed + 1)); else
-  failed=$((failed + 1)); echo "FAIL dump-reload-sha: $(head -1 "$work/out") vs $(head -1 "$work/dump.yaml")"; fi
+sha_of() { grep -E '^# sha256: ' "$1"; }
+if [[ -n $(sha_of "$work/out") && $(sha_of "$work/out") == $(sha_of "$work/dump.yaml") ]]; then passed=$((passed + 1)); else
+  failed=$((failed + 1)); echo "FAIL dump-reload-sha: $(sha_of "$work/out") vs $(sha_of "$work/dump.yaml")"; fi
 check dump-set 0 "$cli" config dump --set snr_min=10 --no-comments
 expect_grep dump-set-value 'snr_min: 10' "$work/out"
+expect_grep dump-set-sha '^# sha256: [0-9a-f]{64}$' "$work/out"
+if [[ $(sha_of "$work/out") == $(sha_of "$work/dump.yaml") ]]; then failed=$((failed + 1)); echo "FAIL: --set did not change the SHA-256"; else passed=$((passed + 1)); fi
 check dump-paper 0 "$cli" config dump --set preset=paper_table1
 expect_grep dump-paper-units 'threshold_units: sigma' "$work/out"
 check dump-unknown-key 3 "$cli" config dump --set snr_mni=10
@@ -56,7 +59,10 @@ check render 0 "$cli" psf render --fwhm 0.8 --beta 2.5 --size 64 --pixel-scale 0
 check render-exists 2 "$cli" psf render -o "$work/psf.fits"
 expect_grep render-exists-msg 'psf.fits' "$work/err"
 check render-overwrite 0 "$cli" psf render --offset 0.3,-0.2 --no-pixel --normalize -o "$work/psf.fits" --overwrite
-check render-bad-beta 2 "$cli" psf render --beta 0.5 -o "$work/b.fits"
+check render-bad-beta 3 "$cli" psf render --beta 0.5 -o "$work/b.fits"
+expect_grep render-bad-beta-msg 'beta' "$work/err"
+check render-bad-fwhm 3 "$cli" psf render --fwhm -1 -o "$work/b.fits"
+check render-bad-size 2 "$cli" psf render --size 1 -o "$work/b.fits"
 check render-no-dir 3 "$cli" psf render -o "$work/missing/dir/psf.fits"
 if ls -a "$work" | grep -q '\.tmp'; then failed=$((failed + 1)); echo "FAIL: temporary files left: $(ls -a "$work")"; else passed=$((passed + 1)); fi
 if [[ -n ${FITSVERIFY:-} && -x ${FITSVERIFY:-} ]]; then

@@ -19,7 +19,7 @@ with tempfile.TemporaryDirectory() as work:
         out = os.path.join(work, "psf.fits")
         offset = f"{entry['x0'] - 31.5:.12g},{entry['y0'] - 31.5:.12g}"
         args = [cli, "-q", "psf", "render", "--fwhm", str(entry["fwhm"]), "--beta", str(entry["beta"]),
-                "--size", str(entry["nx"]), "--pixel-scale", str(entry["scale"]), "--centre", "geometric",
+                "--size", str(entry["nx"]), "--pixel-scale", str(manifest["conventions"]["pixel_scale_arcsec"]), "--centre", "geometric",
                 f"--offset={offset}", "-o", out, "--overwrite"]
         if entry["method"] == "no_pixel":
             args.append("--no-pixel")
