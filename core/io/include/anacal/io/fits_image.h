@@ -3,6 +3,10 @@
 // kNotFound (missing), kDataLoss (not FITS, truncated, corrupt), kFailedPrecondition (no image
 // HDU, wrong dimensionality), kInvalidArgument (NaN/Inf pixels, with their count; bad HDU
 // selector), kResourceExhausted (more pixels than the configured limit).
+//
+// File names are literal: CFITSIO's extended syntax ("!out.fits", "in.fits[1]", "x[compress]") is
+// not interpreted, so every plain path works; choose HDUs with HduSelector. Writers never replace
+// an existing file unless `overwrite` is set (a CLI may map CFITSIO's "!" prefix onto it).
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -68,7 +72,8 @@ struct ImageWriteOptions {
 };
 
 // Writes a single primary-HDU image (via AtomicOutput), with the standard cards, the caller's
-// header cards and CHECKSUM/DATASUM.
+// header cards and CHECKSUM/DATASUM. Standard keys (ORIGIN, DATE, ...) in `header` are replaced by
+// current values; structural keys (BITPIX, NAXIS*, EXTNAME, ...) are kInvalidArgument.
 void write_image(const std::string& path, const core::ImageD& image, const Header& header,
                  const ImageWriteOptions& options = {});
 
