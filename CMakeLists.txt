@@ -14,6 +14,9 @@ option(ANACAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(ANACAL_WERROR "Treat warnings as errors" OFF)
 
 add_compile_options(-Wall -Wextra)
+# Bit-level agreement with the reference implementations needs IEEE evaluation as written:
+# no fused multiply-add contraction (it changes k-space cut tests on lattice points).
+add_compile_options(-ffp-contract=off)
 if(ANACAL_WERROR)
   add_compile_options(-Werror)
 endif()
