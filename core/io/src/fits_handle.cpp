@@ -420,6 +420,26 @@ std::optional<HduInfo> find_hdu(const FitsFile& file, const std::function<bool(c
   }
 }
 
+std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector& sel, std::vector<HduInfo>* seen) {
+  const std::string& path = file.path();
+  if (const int* i = sel.as_index()) {
+    if (*i < 0) core::fail(core::ErrorCode::kInvalidArgument, path + ": negative HDU index " + std::to_string(*i));
+    auto found = find_hdu(file, [&](const HduInfo& h) { return h.index == *i; }, seen);
+    if (!found)
+      core::fail(core::ErrorCode::kNotFound, path + ": no HDU " + std::to_string(*i) + " (the file has " +
+                                                 std::to_string(seen->size()) + " HDUs, numbered from 0)");
+    return found;
+  }
+  if (const std::string* name = sel.as_name()) {
+    auto found = find_hdu(file, [&](const HduInfo& h) { return extname_matches(h, *name); }, seen);
+    if (!found)
+      core::fail(core::ErrorCode::kNotFound,
+                 path + ": no HDU with EXTNAME '" + *name + "' (found: " + describe_all(*seen) + ")");
+    return found;
+  }
+  return std::nullopt;
+}
+
 bool extname_matches(const HduInfo& info, const std::string& name) {
   auto upper = [](std::string s) {
     s = trim(std::move(s));

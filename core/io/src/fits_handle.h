@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/io/fits_image.h"
 #include "anacal/io/header.h"
 
 namespace anacal::io::detail {
@@ -96,5 +97,10 @@ std::optional<HduInfo> find_hdu(const FitsFile& file, const std::function<bool(c
 bool extname_matches(const HduInfo& info, const std::string& name);
 // "HDU 0: no data (NAXIS=0); HDU 1 'CATALOG': binary table".
 std::string describe_all(const std::vector<HduInfo>& hdus);
+
+// For a selector by index or EXTNAME: moves to that HDU and returns it, or fails with kNotFound
+// (kInvalidArgument for a negative index) naming the file and the HDUs it has. For
+// HduSelector::first_image() it returns nullopt: each reader has its own default.
+std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector& sel, std::vector<HduInfo>* seen);
 
 }  // namespace anacal::io::detail

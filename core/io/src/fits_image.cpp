@@ -26,19 +26,8 @@ bool is_2d_image(const HduInfo& h) {
 HduInfo select_hdu(const FitsFile& file, const HduSelector& sel, bool need_image) {
   const std::string& path = file.path();
   std::vector<HduInfo> seen;
-  std::optional<HduInfo> found;
-  if (const int* i = sel.as_index()) {
-    if (*i < 0) core::fail(ErrorCode::kInvalidArgument, path + ": negative HDU index " + std::to_string(*i));
-    found = detail::find_hdu(file, [&](const HduInfo& h) { return h.index == *i; }, &seen);
-    if (!found)
-      core::fail(ErrorCode::kNotFound, path + ": no HDU " + std::to_string(*i) + " (the file has " +
-                                           std::to_string(seen.size()) + " HDUs, numbered from 0)");
-  } else if (const std::string* name = sel.as_name()) {
-    found = detail::find_hdu(file, [&](const HduInfo& h) { return detail::extname_matches(h, *name); }, &seen);
-    if (!found)
-      core::fail(ErrorCode::kNotFound,
-                 path + ": no HDU with EXTNAME '" + *name + "' (found: " + detail::describe_all(seen) + ")");
-  } else {
+  std::optional<HduInfo> found = detail::find_selected_hdu(file, sel, &seen);
+  if (sel.is_first_image()) {
     found = detail::find_hdu(file, [&](const HduInfo& h) { return !need_image || is_2d_image(h); }, &seen);
     if (!found)
       core::fail(ErrorCode::kFailedPrecondition,

@@ -136,19 +136,8 @@ void write_fits_table(const std::string& path, const Table& table, const TableWr
 Table read_fits_table(const std::string& path, const HduSelector& hdu) {
   FitsFile file = FitsFile::open_read(path);
   std::vector<HduInfo> seen;
-  std::optional<HduInfo> found;
-  if (const int* i = hdu.as_index()) {
-    if (*i < 0) core::fail(ErrorCode::kInvalidArgument, path + ": negative HDU index " + std::to_string(*i));
-    found = detail::find_hdu(file, [&](const HduInfo& h) { return h.index == *i; }, &seen);
-    if (!found)
-      core::fail(ErrorCode::kNotFound, path + ": no HDU " + std::to_string(*i) + " (the file has " +
-                                           std::to_string(seen.size()) + " HDUs, numbered from 0)");
-  } else if (const std::string* name = hdu.as_name()) {
-    found = detail::find_hdu(file, [&](const HduInfo& h) { return detail::extname_matches(h, *name); }, &seen);
-    if (!found)
-      core::fail(ErrorCode::kNotFound,
-                 path + ": no HDU with EXTNAME '" + *name + "' (found: " + detail::describe_all(seen) + ")");
-  } else {
+  std::optional<HduInfo> found = detail::find_selected_hdu(file, hdu, &seen);
+  if (hdu.is_first_image()) {
     // Default: the HDU named CATALOG, else the first table.
     found = detail::find_hdu(file, [&](const HduInfo& h) { return is_table(h) && detail::extname_matches(h, "CATALOG"); },
                              &seen);
