@@ -1,0 +1,1 @@
+anacal_core_library(sim DEPS anacal::common anacal::io)
