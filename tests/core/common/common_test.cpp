@@ -98,3 +98,62 @@ TEST(Version, IdentifiesProductAndLibraries) {
 
 }  // namespace
 }  // namespace anacal::core
+
+#include "anacal/core/random.h"
+
+namespace anacal::core {
+namespace {
+
+TEST(Random, Mix64KnownValuesAndStreamsAreDistinct) {
+  // splitmix64's first outputs for state 0 (the generator's published sequence starts here).
+  EXPECT_EQ(mix64(0), 0xe220a8397b1dcdafULL);
+  EXPECT_NE(stream_key(1, 0), stream_key(1, 1));
+  EXPECT_NE(stream_key(1, 0), stream_key(2, 0));
+  EXPECT_NE(stream_key(1, 0, 0), stream_key(1, 0, 1));
+}
+
+TEST(Random, CounterRngIsAPureFunctionWithNormalMoments) {
+  const CounterRng a(42, 7), b(42, 7), c(42, 8);
+  EXPECT_EQ(a.bits(12345), b.bits(12345));
+  EXPECT_NE(a.bits(12345), c.bits(12345));
+  double s = 0, s2 = 0, s4 = 0, su = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    double x, y;
+    a.normal_pair(i, x, y);
+    s += x + y;
+    s2 += x * x + y * y;
+    s4 += x * x * x * x + y * y * y * y;
+    su += a.uniform(i);
+  }
+  EXPECT_NEAR(s / (2 * n), 0.0, 0.01);
+  EXPECT_NEAR(s2 / (2 * n), 1.0, 0.01);
+  EXPECT_NEAR(s4 / (2 * n), 3.0, 0.05);
+  EXPECT_NEAR(su / n, 0.5, 0.005);
+}
+
+TEST(Random, RngIsReproducibleAndUniform) {
+  Rng a(2026), b(2026), c(2027);
+  int same = 0;
+  double s = 0, s2 = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const double u = a.uniform();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    same += u == b.uniform();
+    c.uniform();
+    const double z = a.normal();
+    b.normal();
+    s += z;
+    s2 += z * z;
+  }
+  EXPECT_EQ(same, 100000);
+  EXPECT_NEAR(s / 1e5, 0.0, 0.015);
+  EXPECT_NEAR(s2 / 1e5, 1.0, 0.02);
+  Rng d(2026);
+  Rng e(2026, 1);
+  EXPECT_NE(d.next(), e.next());
+}
+
+}  // namespace
+}  // namespace anacal::core
