@@ -1,0 +1,172 @@
+#pragma once
+// The FPFS shear estimator, catalogue-identical to AnaCal 0.7.1's fpfs.process_image (fpfs.md,
+// fpfs-anacal-notes.md). Build an Estimator once per (settings, PSF, pixel scale, noise variance,
+// zero point): that fixes k_lim, the kernels, the PSF deconvolution, the mode noise sigma0/sigma_v
+// and every threshold. Then process() any number of images, concurrently if wished (process() is
+// const and thread-safe).
+//
+//   fpfs::EstimatorOptions opt;
+//   opt.fpfs = settings.fpfs;                       // anacal071 or paper_table1 preset
+//   opt.psf = psf::prepare_psf_image(raw_psf).image;  // npix x npix, centre (npix/2, npix/2)
+//   opt.pixel_scale = 0.2; opt.noise_variance = 0.3549; opt.mag_zero = 30;
+//   fpfs::Estimator est(opt);                        // throws core::Error on bad input
+//   fpfs::Result r = est.process(image, fpfs::Renoising::image(noise), nullptr, {.threads = 2});
+//   io::Table t = fpfs::make_table(r.rows, r.extra);  // AnaCal's columns, then fpfs_flux, fpfs_snr
+//
+// Results are bit-identical for any thread count; rows come in AnaCal's order (patch row, patch
+// column, then row and column inside the patch interior), or in the order of the forced positions.
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "anacal/config/settings.h"
+#include "anacal/core/image.h"
+#include "anacal/fpfs/catalogue.h"
+#include "anacal/fpfs/detect.h"
+#include "anacal/fpfs/kernels.h"
+#include "anacal/fpfs/measure.h"
+#include "anacal/fpfs/noise.h"
+#include "anacal/fpfs/types.h"
+
+namespace anacal::fpfs {
+
+struct EstimatorOptions {
+  config::FpfsSettings fpfs;  // threshold_units: absolute (x zero_point_ratio) or sigma (x sigma0/sigma_v)
+  // Exactly npix x npix, centre on index (npix/2, npix/2), including the pixel response, normally
+  // of unit sum (it is used as given, like AnaCal; psf::prepare_psf_image crops/pads and normalises).
+  core::ImageD psf;
+  double pixel_scale = 0;     // arcsec/pixel
+  double noise_variance = 0;  // per-pixel variance V of the image noise (> 0 even for noiseless images)
+  double mag_zero = 30.0;     // only rescales the absolute thresholds
+  // Optional noise power spectrum on the npix x (npix/2 + 1) half plane (see noise.h): only its
+  // shape is used, its k = 0 value is set to 2 V npix^2. Default: white noise.
+  std::optional<HalfPlane> noise_power;
+};
+
+struct KernelSummary {
+  double sigma_arcsec = 0;
+  Kmax kmax;               // steps, raw crossing, kmax (rad/pixel), klim (rad/arcsec)
+  int num_k_points = 0;    // k points where the kernels survive both cuts
+};
+
+struct EstimatorSummary {
+  int npix = 0;
+  double pixel_scale = 0;
+  double noise_variance = 0;        // V
+  double covariance_variance = 0;   // 2V: AnaCal's process_image doubles it, renoised or not
+  double mag_zero = 30;
+  double zero_point_ratio = 1;      // 10^((mag_zero - 30)/2.5), applied with absolute units
+  bool white_noise = true;
+  double psf_sum = 0;
+  KernelSummary kernel;                      // sigma_shapelets
+  std::vector<KernelSummary> extra_kernels;  // sigma_shapelets1, sigma_shapelets2 when > 0
+  NoiseSigmas sigmas;                        // sigma0 (M00) and sigma_v, with 2V
+  SelectionCuts cuts;                        // effective values used for the weights
+  DetectionCuts detection;                   // effective values on the smoothed patches
+  double setup_seconds = 0;
+};
+
+// The renoising (noise-bias correction) mode.
+class Renoising {
+ public:
+  enum class Kind { kNone, kImage, kSeed };
+  static Renoising none() { return Renoising(); }
+  // A pure-noise image of the image's shape and noise level; not copied, must outlive process().
+  static Renoising image(const core::ImageD& noise) {
+    Renoising r;
+    r.kind_ = Kind::kImage;
+    r.image_ = &noise;
+    return r;
+  }
+  // A noise image generated from `seed` with variance V (noise_image.h).
+  static Renoising seed(std::uint64_t seed) {
+    Renoising r;
+    r.kind_ = Kind::kSeed;
+    r.seed_ = seed;
+    return r;
+  }
+  Kind kind() const { return kind_; }
+  const core::ImageD* noise_image() const { return image_; }
+  std::uint64_t seed_value() const { return seed_; }
+
+ private:
+  Kind kind_ = Kind::kNone;
+  const core::ImageD* image_ = nullptr;
+  std::uint64_t seed_ = 0;
+};
+
+std::string to_string(Renoising::Kind kind);  // "none", "image", "seed"
+
+struct ProcessOptions {
+  int threads = 0;            // 0 = core::available_cpus()
+  std::stop_token stop{};     // checked between patches and between source batches
+  bool keep_modes = false;    // also return the raw modes (x, and y when renoising)
+};
+
+struct ProcessSummary {
+  std::size_t detections = 0;  // rows
+  std::size_t w_positive = 0;
+  bool forced = false;
+  int patches = 0;             // 0 with forced positions
+  int threads = 0;
+  Renoising::Kind renoising = Renoising::Kind::kNone;
+  std::uint64_t seed = 0;      // with Kind::kSeed
+  double noise_seconds = 0;    // generating the seeded noise image
+  double detection_seconds = 0;
+  double measurement_seconds = 0;
+  double total_seconds = 0;
+};
+
+struct Result {
+  std::vector<FpfsRow> rows;
+  std::vector<ExtraShapes> extra;      // one per extra kernel, aligned with rows
+  std::vector<Modes> modes;            // keep_modes: x = g (+ y)
+  std::vector<Modes> noise_modes;      // keep_modes and renoising: y
+  ProcessSummary summary;
+};
+
+class Estimator {
+ public:
+  // kInvalidArgument for bad settings, PSF (not npix x npix, not square or even, non-finite, sum <= 0,
+  // P(0) not real), pixel scale, variance or noise spectrum.
+  explicit Estimator(EstimatorOptions options);
+
+  const EstimatorSummary& summary() const { return summary_; }
+  const EstimatorOptions& options() const { return options_; }
+  const ModeCovariance& covariance() const { return covariance_; }  // 24 x 24, with 2V
+
+  // Detects (unless `forced` is given) and measures. kInvalidArgument for an image smaller than
+  // max(npix, 2 bound + 1) on a side, non-finite pixels (counted), a noise image of another shape
+  // or with non-finite pixels, forced positions that are not finite or fall outside the image;
+  // kCancelled when options.stop is requested.
+  Result process(const core::ImageD& image, const Renoising& renoising = Renoising::none(),
+                 const std::vector<Position>* forced = nullptr, const ProcessOptions& options = {}) const;
+
+  // The two stages on their own (inputs validated the same way); `noise` may be null.
+  std::vector<Position> detect(const core::ImageD& image, const core::ImageD* noise, const ProcessOptions& options = {}) const;
+  Result measure(const core::ImageD& image, const core::ImageD* noise, const std::vector<Position>& positions,
+                 const ProcessOptions& options = {}) const;
+
+ private:
+  struct Kernel {
+    KernelSummary summary;
+    SparseKernels image, noise;  // K/P and K/rot90(P)
+  };
+  void check_image(const core::ImageD& image, const core::ImageD* noise) const;
+  std::vector<Position> detect_checked(const core::ImageD& image, const core::ImageD* noise, int threads,
+                                       const std::stop_token& stop, int& patches) const;
+  Result measure_checked(const core::ImageD& image, const core::ImageD* noise, const std::vector<Position>& positions,
+                         int threads, const ProcessOptions& options) const;
+
+  EstimatorOptions options_;
+  EstimatorSummary summary_;
+  ModeCovariance covariance_;
+  Kernel base_;
+  std::vector<Kernel> extra_;
+  std::optional<PatchDetector> detector_;
+};
+
+}  // namespace anacal::fpfs

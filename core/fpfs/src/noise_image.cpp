@@ -1,0 +1,82 @@
+#include "anacal/fpfs/noise_image.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stop_token>
+
+#include "anacal/core/error.h"
+#include "anacal/core/threads.h"
+#include "parallel.h"
+
+namespace anacal::fpfs {
+namespace {
+
+constexpr std::uint64_t kGamma = 0x9E3779B97F4A7C15ull;
+
+std::uint64_t splitmix64(std::uint64_t seed, std::uint64_t n) {
+  std::uint64_t z = seed + n * kGamma;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// The Box-Muller pair p of stream `seed`.
+void normal_pair(std::uint64_t seed, std::uint64_t p, double& z0, double& z1) {
+  constexpr double kTwoM53 = 1.0 / 9007199254740992.0;
+  const double u1 = static_cast<double>((splitmix64(seed, 2 * p + 1) >> 11) + 1) * kTwoM53;
+  const double u2 = static_cast<double>(splitmix64(seed, 2 * p + 2) >> 11) * kTwoM53;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  const double a = 2.0 * std::numbers::pi * u2;
+  z0 = r * std::cos(a);
+  z1 = r * std::sin(a);
+}
+
+}  // namespace
+
+double standard_normal(std::uint64_t seed, std::uint64_t index) {
+  double z0, z1;
+  normal_pair(seed, index / 2, z0, z1);
+  return index % 2 == 0 ? z0 : z1;
+}
+
+core::ImageD generate_noise_image(std::int64_t ny, std::int64_t nx, double variance, std::uint64_t seed, int threads) {
+  if (ny <= 0 || nx <= 0) {
+    core::fail(core::ErrorCode::kInvalidArgument,
+               "noise image size must be positive, got " + std::to_string(nx) + "x" + std::to_string(ny));
+  }
+  if (!(variance > 0) || !std::isfinite(variance)) {
+    std::ostringstream msg;
+    msg << "noise variance must be positive and finite, got " << variance;
+    core::fail(core::ErrorCode::kInvalidArgument, msg.str());
+  }
+  core::ImageD out(nx, ny);
+  const double sigma = std::sqrt(variance);
+  double* data = out.data();
+  const auto total = static_cast<std::uint64_t>(nx * ny);
+  constexpr std::uint64_t kRowsPerItem = 64;
+  const auto items = (static_cast<std::uint64_t>(ny) + kRowsPerItem - 1) / kRowsPerItem;
+  detail::parallel_for(items, core::resolve_threads(threads), std::stop_token{}, "noise generation",
+                       [&](std::size_t item, int) {
+                         const std::uint64_t begin = item * kRowsPerItem * nx;
+                         const std::uint64_t end = std::min(total, (item + 1) * kRowsPerItem * nx);
+                         std::uint64_t c = begin;
+                         double z0, z1;
+                         if (c % 2 == 1 && c < end) {  // a pair split between items
+                           normal_pair(seed, c / 2, z0, z1);
+                           data[c++] = sigma * z1;
+                         }
+                         for (; c + 1 < end; c += 2) {
+                           normal_pair(seed, c / 2, z0, z1);
+                           data[c] = sigma * z0;
+                           data[c + 1] = sigma * z1;
+                         }
+                         if (c < end) {
+                           normal_pair(seed, c / 2, z0, z1);
+                           data[c] = sigma * z0;
+                         }
+                       });
+  return out;
+}
+
+}  // namespace anacal::fpfs
