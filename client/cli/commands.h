@@ -13,6 +13,8 @@ struct GlobalOptions {
 void register_info(CLI::App& app, const GlobalOptions& global);
 void register_config(CLI::App& app, const GlobalOptions& global);
 void register_psf(CLI::App& app, const GlobalOptions& global);
+void register_measure(CLI::App& app, const GlobalOptions& global);
+void register_shear(CLI::App& app, const GlobalOptions& global);
 
 // One line on stderr unless -q.
 void note(const GlobalOptions& global, const std::string& message);

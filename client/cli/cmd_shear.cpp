@@ -1,0 +1,60 @@
+// `anacal-cli shear CAT.fits [CAT2.fits ...]`: the FPFS shear estimate per component,
+// Σ w e / Σ (dw/dg e + w de/dg), with a jackknife error over spatial groups of rows.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "anacal/io/table.h"
+#include "anacal/pipeline/shear.h"
+#include "commands.h"
+
+namespace anacal::cli {
+namespace {
+
+struct ShearOptions {
+  std::vector<std::string> catalogues;
+  int groups = 64;
+  std::string format = "text";
+};
+
+void run_shear(const ShearOptions& o) {
+  std::vector<pipeline::ShearColumns> columns;
+  for (const auto& path : o.catalogues)
+    columns.push_back(pipeline::ShearColumns::from_table(io::read_fits_table(path), path));
+  const pipeline::ShearSummary s = pipeline::estimate_shear(columns, o.groups);
+  if (o.format == "json") {
+    nlohmann::ordered_json j;
+    j["catalogues"] = o.catalogues.size();
+    j["rows"] = s.rows;
+    j["w_positive"] = s.w_positive;
+    j["jackknife_groups"] = s.groups;
+    j["sum_w"] = s.sum_w;
+    j["g1"] = s.g1.g;
+    j["g1_err"] = s.g1.g_err;
+    j["sum_we1"] = s.g1.sum_we;
+    j["sum_r11"] = s.g1.sum_r;
+    j["g2"] = s.g2.g;
+    j["g2_err"] = s.g2.g_err;
+    j["sum_we2"] = s.g2.sum_we;
+    j["sum_r22"] = s.g2.sum_r;
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  std::printf("rows %zu (w > 0: %zu) in %zu catalogue(s), %zu jackknife groups\n", s.rows, s.w_positive,
+              o.catalogues.size(), s.groups);
+  std::printf("g1 = %.6e +- %.2e   (sum w e1 = %.9g, sum R11 = %.9g)\n", s.g1.g, s.g1.g_err, s.g1.sum_we, s.g1.sum_r);
+  std::printf("g2 = %.6e +- %.2e   (sum w e2 = %.9g, sum R22 = %.9g)\n", s.g2.g, s.g2.g_err, s.g2.sum_we, s.g2.sum_r);
+}
+
+}  // namespace
+
+void register_shear(CLI::App& app, const GlobalOptions&) {
+  auto o = std::make_shared<ShearOptions>();
+  CLI::App* cmd = app.add_subcommand("shear", "Shear estimate of FPFS catalogues with a jackknife error");
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--jackknife-groups", o->groups, "Spatial jackknife groups per catalogue")->check(CLI::Range(2, 100000));
+  cmd->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
+  cmd->callback([o] { run_shear(*o); });
+}
+
+}  // namespace anacal::cli

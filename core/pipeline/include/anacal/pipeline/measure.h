@@ -1,0 +1,51 @@
+#pragma once
+// One measurement end to end, shared by `anacal-cli measure --local` and the anacald server:
+// read the image (and noise image), resolve pixel scale and noise variance, prepare the PSF,
+// run the FPFS estimator, and build the catalogue table with its provenance header.
+#include <cstdint>
+#include <functional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "anacal/config/settings.h"
+#include "anacal/fpfs/estimator.h"
+#include "anacal/io/fits_image.h"
+#include "anacal/io/table.h"
+#include "anacal/pipeline/observation.h"
+
+namespace anacal::pipeline {
+
+enum class RenoiseMode { kNoiseImage, kSeed, kNone };
+
+struct MeasureRequest {
+  std::string image_path;
+  io::HduSelector hdu = io::HduSelector::first_image();
+  config::Settings settings;  // estimator settings and observation (PSF model or file, overrides)
+  RenoiseMode renoise = RenoiseMode::kSeed;
+  std::string noise_image_path;  // kNoiseImage
+  std::uint64_t noise_seed = 0;  // kSeed
+  int threads = 0;               // 0 = the CPUs this process may use
+  std::int64_t max_pixels = io::kDefaultMaxPixels;
+  std::stop_token stop{};
+};
+
+struct MeasureOutcome {
+  io::Table catalogue;  // AnaCal columns, then anacald's, with the provenance header
+  fpfs::ShearEstimate shear;
+  fpfs::EstimatorSummary estimator;
+  fpfs::ProcessSummary process;
+  ResolvedObservation observation;
+  std::string psf_description;
+  std::int64_t nx = 0, ny = 0;
+  int hdu_index = 0;
+  std::vector<std::string> warnings;
+  double read_seconds = 0, setup_seconds = 0, total_seconds = 0;
+};
+
+MeasureOutcome measure_image(const MeasureRequest& request);
+
+// The default output name: IMAGE.fits -> IMAGE_anacal.fits (or .ecsv) beside the input.
+std::string default_catalogue_path(const std::string& image_path, const std::string& extension = ".fits");
+
+}  // namespace anacal::pipeline

@@ -1,0 +1,162 @@
+#include "anacal/pipeline/measure.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "anacal/config/config_builder.h"
+#include "anacal/core/error.h"
+#include "anacal/core/sha256.h"
+#include "anacal/psf/psf_factory.h"
+
+namespace anacal::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string basename(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+
+void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutcome& out, const std::string& image_sha,
+                    const std::string& noise_sha, const std::string& psf_sha) {
+  const config::FpfsSettings& f = req.settings.fpfs;
+  const fpfs::EstimatorSummary& e = out.estimator;
+  h.set("CONFSHA", config::settings_sha256(req.settings), "SHA-256 of the effective configuration");
+  h.set("PRESET", f.preset, "estimator preset");
+  h.set("THRUNITS", f.threshold_units == config::ThresholdUnits::kSigma ? "sigma" : "absolute",
+        "units of c0, omega_r2, v_min, omega_v");
+  h.set("NPIX", f.npix, "stamp size [pix]");
+  h.set("SIGMA_SH", f.sigma_shapelets, "[arcsec] shapelet kernel scale sigma_h");
+  h.set("KMAXTHR", f.kmax_thres, "kmax threshold");
+  h.set("BOUND", f.bound, "[pix] minimum distance of detections from the edges");
+  h.set("PTHRES", f.pthres, "detection weight threshold");
+  h.set("FTHRES", f.fthres, "detection threshold in sigma0 s^2");
+  h.set("SNR_MIN", f.snr_min, "lower M00 cut in sigma0");
+  h.set("R2_MIN", f.r2_min, "size cut r_min (setting)");
+  h.set("OMEGA_R2", f.omega_r2, "size cut width (setting)");
+  h.set("V_MIN", f.v_min, "neighbour cut centre (setting)");
+  h.set("OMEGA_V", f.omega_v, "neighbour cut width (setting)");
+  h.set("C0", f.c0, "ellipticity constant C (setting)");
+  if (f.m00_max) {
+    h.set("M00_MAX", *f.m00_max, "upper M00 cut (not rescaled by MAGZERO)");
+  } else {
+    h.set("M00_MAX", "none", "upper M00 cut disabled");
+  }
+  h.set("SIGMA_S1", f.sigma_shapelets1, "[arcsec] extra kernel 1 (<= 0: off)");
+  h.set("SIGMA_S2", f.sigma_shapelets2, "[arcsec] extra kernel 2 (<= 0: off)");
+  h.set("MAGZERO", e.mag_zero, "magnitude zero point");
+  h.set("ZPRATIO", e.zero_point_ratio, "10^((MAGZERO-30)/2.5) applied to absolute cuts");
+  h.set("PIXSCALE", out.observation.pixel_scale, "[arcsec/pixel] pixel scale");
+  h.set("PIXSRC", out.observation.pixel_scale_source, "where the pixel scale came from");
+  h.set("NOISEVAR", out.observation.noise_variance, "per-pixel noise variance V");
+  h.set("NOISESRC", out.observation.noise_variance_source, "where the noise variance came from");
+  h.set("COVVAR", e.covariance_variance, "variance used for the mode noise (2V, as AnaCal)");
+  h.set("SIGMA0", e.sigmas.sigma0, "noise sigma of M00 [arcsec-2]");
+  h.set("SIGMAV", e.sigmas.sigma_v, "noise sigma of v_i [arcsec-2]");
+  h.set("KMAXSTEP", e.kernel.kmax.steps, "k_lim in grid steps of 2 pi/NPIX");
+  h.set("KLIM", e.kernel.kmax.klim, "[rad/arcsec] Fourier cut-off");
+  h.set("C0EFF", e.cuts.c0, "effective C");
+  h.set("M00MIN", e.cuts.m00_min, "effective lower M00 cut centre");
+  h.set("OMEGAM00", e.cuts.omega_m00, "effective M00 cut width (1.6 sigma0)");
+  h.set("R2MINEFF", e.cuts.r2_min, "effective r_min");
+  h.set("OMR2EFF", e.cuts.omega_r2, "effective size cut width");
+  h.set("VMINEFF", e.cuts.v_min, "effective neighbour cut centre");
+  h.set("OMVEFF", e.cuts.omega_v, "effective neighbour cut width");
+  h.set("RENOISE", fpfs::to_string(out.process.renoising), "renoising: image, seed or none");
+  if (req.renoise == RenoiseMode::kNoiseImage) {
+    h.set("NOISEIMG", basename(req.noise_image_path), "renoising noise image");
+    h.set("NOISESHA", noise_sha, "SHA-256 of the noise image file");
+  } else if (req.renoise == RenoiseMode::kSeed) {
+    h.set("RENOSEED", static_cast<std::int64_t>(req.noise_seed), "seed of the generated renoising noise");
+  }
+  h.set("IMAGE", basename(req.image_path), "measured image");
+  h.set("IMAGESHA", image_sha, "SHA-256 of the image file");
+  h.set("IMAGEHDU", out.hdu_index, "HDU of the image (0 = primary)");
+  h.set("IMAGENX", out.nx, "[pix] image width");
+  h.set("IMAGENY", out.ny, "[pix] image height");
+  h.set("PSF", out.psf_description, "PSF used");
+  h.set("PSFSHA", psf_sha, "SHA-256 of the prepared PSF pixels");
+  h.set("NDETECT", static_cast<std::int64_t>(out.process.detections), "rows");
+  h.set("NWPOS", static_cast<std::int64_t>(out.process.w_positive), "rows with fpfs_w > 0");
+  h.set("FORCED", out.process.forced, "positions forced, not detected");
+  h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
+}
+
+}  // namespace
+
+std::string default_catalogue_path(const std::string& image_path, const std::string& extension) {
+  std::filesystem::path p(image_path);
+  std::string stem = p.filename().string();
+  for (const char* ext : {".fits.fz", ".fits", ".fit", ".fts"}) {
+    const std::string e(ext);
+    if (stem.size() > e.size() && stem.compare(stem.size() - e.size(), e.size(), e) == 0) {
+      stem.resize(stem.size() - e.size());
+      break;
+    }
+  }
+  return (p.parent_path() / (stem + "_anacal" + extension)).string();
+}
+
+MeasureOutcome measure_image(const MeasureRequest& req) {
+  const auto t0 = Clock::now();
+  MeasureOutcome out;
+  io::ImageReadOptions read;
+  read.hdu = req.hdu;
+  read.max_pixels = req.max_pixels;
+  io::FitsImage image = io::read_image(req.image_path, read);
+  out.nx = image.pixels.nx();
+  out.ny = image.pixels.ny();
+  out.hdu_index = image.hdu_index;
+  const std::string image_sha = core::sha256_file_hex(req.image_path);
+
+  io::FitsImage noise;
+  std::string noise_sha;
+  if (req.renoise == RenoiseMode::kNoiseImage) {
+    if (req.noise_image_path.empty()) core::fail(core::ErrorCode::kInvalidArgument, "renoising from an image needs a noise image path");
+    io::ImageReadOptions nread;
+    nread.max_pixels = req.max_pixels;
+    noise = io::read_image(req.noise_image_path, nread);
+    if (noise.pixels.nx() != out.nx || noise.pixels.ny() != out.ny)
+      core::fail(core::ErrorCode::kInvalidArgument,
+                 req.noise_image_path + ": the noise image is " + std::to_string(noise.pixels.nx()) + "x" +
+                     std::to_string(noise.pixels.ny()) + " but the image is " + std::to_string(out.nx) + "x" +
+                     std::to_string(out.ny));
+    noise_sha = core::sha256_file_hex(req.noise_image_path);
+  }
+  out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
+  out.warnings = out.observation.warnings;
+  out.read_seconds = since(t0);
+
+  const auto t1 = Clock::now();
+  const psf::PsfProduct psf = psf::make_psf_image(req.settings.observation.psf, req.settings.fpfs.npix,
+                                                  out.observation.pixel_scale);
+  out.psf_description = psf.description;
+  if (psf.psf.cropped_flux_fraction > 1e-3)
+    out.warnings.push_back("the PSF image loses " + std::to_string(100 * psf.psf.cropped_flux_fraction) +
+                           "% of its flux when cropped to the stamp size");
+  fpfs::EstimatorOptions eo;
+  eo.fpfs = req.settings.fpfs;
+  eo.psf = psf.psf.image;
+  eo.pixel_scale = out.observation.pixel_scale;
+  eo.noise_variance = out.observation.noise_variance;
+  eo.mag_zero = req.settings.observation.mag_zero;
+  const fpfs::Estimator estimator(std::move(eo));
+  out.estimator = estimator.summary();
+  out.setup_seconds = since(t1);
+
+  fpfs::Renoising renoising = fpfs::Renoising::none();
+  if (req.renoise == RenoiseMode::kNoiseImage) renoising = fpfs::Renoising::image(noise.pixels);
+  if (req.renoise == RenoiseMode::kSeed) renoising = fpfs::Renoising::seed(req.noise_seed);
+  fpfs::ProcessOptions po;
+  po.threads = req.threads;
+  po.stop = req.stop;
+  const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
+  out.process = result.summary;
+  out.shear = fpfs::estimate_shear(result.rows);
+  out.catalogue = fpfs::make_table(result.rows, result.extra);
+  add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
+  out.total_seconds = since(t0);
+  return out;
+}
+
+}  // namespace anacal::pipeline
