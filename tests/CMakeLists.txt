@@ -4,6 +4,8 @@ anacal_gtest(test_io core/io DEPS anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_config core/config DEPS anacal::config nlohmann_json::nlohmann_json)
 anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_fpfs core/fpfs DEPS anacal::fpfs anacal::io anacal::psf nlohmann_json::nlohmann_json)
+anacal_gtest(test_cosmology core/cosmology DEPS anacal::cosmology nlohmann_json::nlohmann_json)
+anacal_gtest(test_lensing core/lensing DEPS anacal::lensing quadmath)
 anacal_gtest(test_pipeline core/pipeline DEPS anacal::pipeline)
 anacal_gtest(test_server_status server DEPS anacal_server_status)
 

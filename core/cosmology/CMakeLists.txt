@@ -1,0 +1,1 @@
+anacal_core_library(cosmology DEPS anacal::common)

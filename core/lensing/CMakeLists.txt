@@ -1,0 +1,1 @@
+anacal_core_library(lensing DEPS anacal::common anacal::cosmology)
