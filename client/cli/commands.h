@@ -13,6 +13,7 @@ struct GlobalOptions {
 void register_info(CLI::App& app, const GlobalOptions& global);
 void register_config(CLI::App& app, const GlobalOptions& global);
 void register_psf(CLI::App& app, const GlobalOptions& global);
+void register_model(CLI::App& app, const GlobalOptions& global);
 void register_measure(CLI::App& app, const GlobalOptions& global);
 void register_shear(CLI::App& app, const GlobalOptions& global);
 

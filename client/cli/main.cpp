@@ -31,6 +31,7 @@ int run(int argc, char** argv) {
   register_info(app, global);
   register_config(app, global);
   register_psf(app, global);
+  register_model(app, global);
   register_measure(app, global);
   register_shear(app, global);
   try {

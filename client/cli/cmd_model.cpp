@@ -1,0 +1,208 @@
+// `anacal-cli model ...`: the lensing theory on its own. `model nfw` prints an NFW halo's radial
+// profile, `model distances` the lens-source distances and Σ_crit (astropy Planck18).
+//
+// Each subcommand is an add_* function below with its own options struct; register_model() lists
+// them. Values are validated here with messages naming the option (kInvalidArgument -> exit 3).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "anacal/core/error.h"
+#include "anacal/cosmology/constants.h"
+#include "anacal/cosmology/cosmology.h"
+#include "anacal/lensing/nfw.h"
+#include "commands.h"
+
+namespace anacal::cli {
+namespace {
+
+// ---- shared option helpers -------------------------------------------------------------------
+
+[[noreturn]] void bad_option(const std::string& option, double value, const std::string& rule) {
+  std::ostringstream msg;
+  msg.precision(17);
+  msg << option << " " << rule << " (got " << value << ")";
+  core::fail(core::ErrorCode::kInvalidArgument, msg.str());
+}
+
+void require_positive(const std::string& option, double value) {
+  if (!std::isfinite(value) || value <= 0) bad_option(option, value, "must be finite and > 0");
+}
+
+// 0 < z_lens < z_source, both finite (D_l = 0 at z = 0 leaves Σ_crit undefined).
+void require_redshifts(double z_lens, double z_source) {
+  if (!std::isfinite(z_lens) || z_lens <= 0) bad_option("--z-lens", z_lens, "must be finite and > 0");
+  if (!std::isfinite(z_source) || z_source <= z_lens) bad_option("--z-source", z_source, "must be finite and > --z-lens");
+}
+
+void add_redshift_options(CLI::App& cmd, double& z_lens, double& z_source) {
+  cmd.add_option("--z-lens", z_lens, "Lens redshift")->required();
+  cmd.add_option("--z-source", z_source, "Source redshift (> z-lens)")->required();
+}
+
+void add_constants_option(CLI::App& cmd, std::string& constants, const std::string& help) {
+  cmd.add_option("--constants", constants, help)
+      ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
+      ->capture_default_str();
+}
+
+// Full precision: %.17g round-trips every double.
+std::string full(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// ---- model nfw -------------------------------------------------------------------------------
+
+struct NfwOptions {
+  double mass = 0;
+  double concentration = 0;
+  double z_lens = 0, z_source = 0;
+  std::vector<double> theta;
+  double phi_deg = 0;
+  std::string constants = "lenstronomy";
+  std::string format = "csv";
+};
+
+void run_nfw(const NfwOptions& o, const GlobalOptions& global) {
+  require_positive("--mass", o.mass);
+  require_positive("--concentration", o.concentration);
+  require_redshifts(o.z_lens, o.z_source);
+  if (o.theta.empty()) core::fail(core::ErrorCode::kInvalidArgument, "--theta needs at least one radius");
+  for (double t : o.theta)
+    if (!std::isfinite(t) || t < 0) bad_option("--theta", t, "radii must be finite and >= 0 arcsec");
+  if (!std::isfinite(o.phi_deg)) bad_option("--phi", o.phi_deg, "must be finite");
+  const auto constants = cosmology::parse_constant_set(o.constants, "--constants");
+
+  const lensing::NfwHalo halo(o.mass, o.concentration, o.z_lens, o.z_source, cosmology::Cosmology::planck18(), constants);
+  const lensing::NfwHaloParams& p = halo.params();
+  if (global.verbose) {
+    note(global, "NFW M200c " + full(p.m200c_msun) + " Msun, c " + full(p.concentration) + ", z " + full(p.z_lens) +
+                     " -> " + full(p.z_source) + " (planck18, " + std::string(cosmology::to_string(constants)) +
+                     " constants): theta_s " + full(p.theta_s_arcsec) + "\", kappa_s " + full(p.kappa_s) +
+                     ", alpha_Rs " + full(p.alpha_rs_arcsec) + "\"");
+  }
+
+  // Evaluate at (θ cos φ, θ sin φ) through the Cartesian components and rotate back, so the
+  // output exercises the same sign convention the simulator uses.
+  const double phi = o.phi_deg * std::numbers::pi / 180.0;
+  const double c2 = std::cos(2 * phi), s2 = std::sin(2 * phi);
+  struct Row {
+    double theta, kappa, gamma_t, g_t, mu, alpha;
+  };
+  std::vector<Row> rows;
+  for (double t : o.theta) {
+    const lensing::LensingValues v = halo.lens().at(t * std::cos(phi), t * std::sin(phi));
+    // At θ = 0 the shear vanishes by symmetry (and κ is lenstronomy's value at its 1e-6″ floor).
+    const double gamma_t = t > 0 ? -(v.gamma1 * c2 + v.gamma2 * s2) : 0.0;
+    const double g_t = t > 0 ? gamma_t / (1.0 - v.kappa) : 0.0;
+    rows.push_back({t, v.kappa, gamma_t, g_t, v.mu, std::hypot(v.alpha_x, v.alpha_y)});
+  }
+
+  if (o.format == "json") {
+    nlohmann::ordered_json j;
+    j["m200c_msun"] = p.m200c_msun;
+    j["concentration"] = p.concentration;
+    j["z_lens"] = p.z_lens;
+    j["z_source"] = p.z_source;
+    j["phi_deg"] = o.phi_deg;
+    j["cosmology"] = "planck18";
+    j["constants"] = cosmology::to_string(constants);
+    j["r200_mpc"] = p.r200_mpc;
+    j["rs_mpc"] = p.rs_mpc;
+    j["rho_s_msun_mpc3"] = p.rho_s_msun_mpc3;
+    j["sigma_crit_msun_mpc2"] = p.sigma_crit_msun_mpc2;
+    j["theta_s_arcsec"] = p.theta_s_arcsec;
+    j["theta200_arcsec"] = p.theta200_arcsec;
+    j["kappa_s"] = p.kappa_s;
+    j["alpha_rs_arcsec"] = p.alpha_rs_arcsec;
+    nlohmann::ordered_json profile = nlohmann::ordered_json::array();
+    for (const Row& r : rows) {
+      profile.push_back({{"theta", r.theta}, {"kappa", r.kappa}, {"gamma_t", r.gamma_t},
+                         {"g_t", r.g_t}, {"mu", r.mu}, {"alpha", r.alpha}});
+    }
+    j["profile"] = profile;
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  std::cout << "theta,kappa,gamma_t,g_t,mu,alpha\n";
+  for (const Row& r : rows) {
+    std::cout << full(r.theta) << ',' << full(r.kappa) << ',' << full(r.gamma_t) << ',' << full(r.g_t) << ','
+              << full(r.mu) << ',' << full(r.alpha) << '\n';
+  }
+}
+
+void add_nfw(CLI::App& model, const GlobalOptions& global) {
+  auto o = std::make_shared<NfwOptions>();
+  CLI::App* cmd = model.add_subcommand(
+      "nfw", "NFW halo profile (lenstronomy's NFW): theta, kappa, gamma_t, g_t, mu, alpha (|deflection|, arcsec)");
+  cmd->add_option("--mass", o->mass, "M200c in physical Msun (w.r.t. rho_crit(z_lens))")->required();
+  cmd->add_option("--concentration", o->concentration, "c200c = r200/r_s")->required();
+  add_redshift_options(*cmd, o->z_lens, o->z_source);
+  cmd->add_option("--theta", o->theta, "Radii in arcsec, comma-separated")->required()->delimiter(',')->type_name("T1,T2,...");
+  cmd->add_option("--phi", o->phi_deg, "Position angle in degrees, counter-clockwise from +x (pixel frame)")
+      ->capture_default_str();
+  add_constants_option(*cmd, o->constants,
+                       "Physical constants for Sigma_crit and rho_crit: lenstronomy (the simulation truth) or "
+                       "codata (astropy: CODATA 2018, IAU 2015)");
+  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"csv", "json"}))->capture_default_str();
+  cmd->callback([o, &global] { run_nfw(*o, global); });
+}
+
+// ---- model distances -------------------------------------------------------------------------
+
+struct DistancesOptions {
+  double z_lens = 0, z_source = 0;
+  std::string constants = "codata";
+  std::string format = "text";
+};
+
+void run_distances(const DistancesOptions& o) {
+  require_redshifts(o.z_lens, o.z_source);
+  const auto constants = cosmology::parse_constant_set(o.constants, "--constants");
+  const cosmology::LensingDistances d =
+      cosmology::lensing_distances(cosmology::Cosmology::planck18(), o.z_lens, o.z_source, constants);
+  const std::pair<const char*, double> rows[] = {
+      {"d_l_mpc", d.d_l_mpc},
+      {"d_s_mpc", d.d_s_mpc},
+      {"d_ls_mpc", d.d_ls_mpc},
+      {"sigma_crit_msun_mpc2", d.sigma_crit_msun_mpc2},
+  };
+  if (o.format == "json") {
+    nlohmann::ordered_json j;
+    for (const auto& [key, value] : rows) j[key] = value;
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  for (const auto& [key, value] : rows) std::cout << key << std::string(22 - std::string(key).size(), ' ') << full(value) << '\n';
+}
+
+void add_distances(CLI::App& model, const GlobalOptions&) {
+  auto o = std::make_shared<DistancesOptions>();
+  CLI::App* cmd = model.add_subcommand(
+      "distances", "Angular-diameter distances D_l, D_s, D_ls (physical Mpc) and Sigma_crit (Msun/Mpc^2), Planck18");
+  add_redshift_options(*cmd, o->z_lens, o->z_source);
+  add_constants_option(*cmd, o->constants,
+                       "Physical constants for Sigma_crit: codata (astropy) or lenstronomy; distances are astropy's "
+                       "either way");
+  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->callback([o] { run_distances(*o); });
+}
+
+}  // namespace
+
+void register_model(CLI::App& app, const GlobalOptions& global) {
+  CLI::App* model = app.add_subcommand("model", "Lensing theory: NFW profiles, distances");
+  model->require_subcommand(1);
+  add_nfw(*model, global);
+  add_distances(*model, global);
+}
+
+}  // namespace anacal::cli
