@@ -70,6 +70,15 @@ PatchDetector::PatchDetector(const core::ImageD& psf, double pixel_scale, double
   const HalfPlane p = psf_transform_at_origin(psf, kN, kN);
   image_filter_ = make_filter(p, pixel_scale, sigma_arcsec, klim);
   if (rotated_noise_filter) noise_filter_ = make_filter(rotate90(p), pixel_scale, sigma_arcsec, klim);
+  // Per row, one past the last column where a filter is nonzero (the band is a disc about k = 0).
+  constexpr int nkx = kN / 2 + 1;
+  band_.assign(kN, 0);
+  for (int j = 0; j < kN; ++j)
+    for (int i = 0; i < nkx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j) * nkx + i;
+      const bool nonzero = image_filter_[k] != Complex(0.0, 0.0) || (!noise_filter_.empty() && noise_filter_[k] != Complex(0.0, 0.0));
+      if (nonzero) band_[j] = i + 1;
+    }
 }
 
 PatchDetector::Workspace PatchDetector::make_workspace() const {
@@ -83,18 +92,36 @@ void PatchDetector::smooth(const core::ImageD& image, const core::ImageD* noise,
   const std::int64_t yc = grid.centre_y(j), xc = grid.centre_x(i);
   extract_patch(image, yc, xc, ws.real.data());
   fft.forward(ws.real.data(), ws.image_ft.data());
-  Complex* f = ws.image_ft.data();
-  const std::size_t nh = image_filter_.size();
+  // Outside each row's band (k > k_lim) the filters vanish; inside, plain complex arithmetic
+  // (the same values as std::complex's operator* for finite numbers, without its NaN branch).
+  double* f = reinterpret_cast<double*>(ws.image_ft.data());
+  const double* h = reinterpret_cast<const double*>(image_filter_.data());
+  constexpr int nkx = kN / 2 + 1;
   if (noise) {
     if (noise_filter_.empty()) core::fail(core::ErrorCode::kInternal, "PatchDetector built without the noise filter");
     extract_patch(*noise, yc, xc, ws.real.data());
     fft.forward(ws.real.data(), ws.noise_ft.data());
-    const Complex* fn = ws.noise_ft.data();
-    for (std::size_t k = 0; k < nh; ++k) f[k] = f[k] * image_filter_[k] + fn[k] * noise_filter_[k];
-  } else {
-    for (std::size_t k = 0; k < nh; ++k) f[k] *= image_filter_[k];
   }
-  fft.inverse(f, ws.real.data());
+  const double* fn = noise ? reinterpret_cast<const double*>(ws.noise_ft.data()) : nullptr;
+  const double* hn = reinterpret_cast<const double*>(noise_filter_.data());
+  for (int j = 0; j < kN; ++j) {
+    const std::size_t row = static_cast<std::size_t>(j) * nkx * 2;
+    const int end = band_[j];
+    for (int i = 0; i < end; ++i) {
+      const std::size_t k = row + 2 * i;
+      const double a = f[k], b = f[k + 1], c = h[k], d = h[k + 1];
+      double re = a * c - b * d, im = a * d + b * c;
+      if (fn) {
+        const double an = fn[k], bn = fn[k + 1], cn = hn[k], dn = hn[k + 1];
+        re = re + (an * cn - bn * dn);
+        im = im + (an * dn + bn * cn);
+      }
+      f[k] = re;
+      f[k + 1] = im;
+    }
+    std::fill(f + row + 2 * end, f + row + 2 * nkx, 0.0);
+  }
+  fft.inverse(ws.image_ft.data(), ws.real.data());
 }
 
 void PatchDetector::find_candidates(const PatchGrid& grid, int j, int i, const DetectionCuts& cuts,

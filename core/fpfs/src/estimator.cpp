@@ -115,9 +115,11 @@ Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
     k.summary.sigma_arcsec = sigma;
     k.summary.kmax = find_kmax(p_power, scale, sigma, s.kmax_thres);
     const KernelBank bank = make_kernels(n, scale, sigma, k.summary.kmax, detection_modes);
-    k.image = SparseKernels(bank, deconvolution_factors(p, scale, k.summary.kmax.klim));
-    k.noise = SparseKernels(bank, deconvolution_factors(p_rot, scale, k.summary.kmax.klim));
-    k.summary.num_k_points = k.image.num_points();
+    const HalfPlane deconv = deconvolution_factors(p, scale, k.summary.kmax.klim);
+    k.points = SparseKernels(bank, deconv);
+    k.image_factors = k.points.point_factors(deconv);
+    k.noise_factors = k.points.point_factors(deconvolution_factors(p_rot, scale, k.summary.kmax.klim));
+    k.summary.num_k_points = k.points.num_points();
     return std::make_pair(std::move(k), bank);
   };
   auto [base, base_bank] = build_kernel(s.sigma_shapelets, true);
@@ -277,13 +279,13 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
       std::vector<Modes> extra_x(extra_.size(), Modes{}), extra_y(extra_.size(), Modes{});
       extract_stamp(image, yi, xi, n, ws.real.data());
       fft.forward(ws.real.data(), ws.half.data());
-      base_.image.measure(ws.half.data(), dy, dx, x.data(), ws.sparse);
-      for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].image.measure(ws.half.data(), dy, dx, extra_x[e].data(), ws.sparse);
+      base_.points.measure(ws.half.data(), dy, dx, base_.image_factors, x.data(), ws.sparse);
+      for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, extra_[e].image_factors, extra_x[e].data(), ws.sparse);
       if (noise) {
         extract_stamp(*noise, yi, xi, n, ws.real.data());
         fft.forward(ws.real.data(), ws.half.data());
-        base_.noise.measure(ws.half.data(), dy, dx, y.data(), ws.sparse);
-        for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].noise.measure(ws.half.data(), dy, dx, extra_y[e].data(), ws.sparse);
+        base_.points.measure(ws.half.data(), dy, dx, base_.noise_factors, y.data(), ws.sparse);
+        for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, extra_[e].noise_factors, extra_y[e].data(), ws.sparse);
         // Renoised values x = g + y (the noise is doubled).
         for (int z = 0; z < kNumModes; ++z) x[z] += y[z];
         for (std::size_t e = 0; e < extra_.size(); ++e)

@@ -10,17 +10,32 @@
 namespace anacal::fpfs {
 namespace {
 
-// The dot products: a fixed mode count lets the compiler keep the accumulators in registers and
-// vectorise across modes; each mode still sums its points in one fixed order.
-template <int M>
-void dot_products(const double* coeff, const double* gathered, int npoints, double scale, double* modes) {
-  double acc[M] = {};
-  for (int p = 0; p < npoints; ++p) {
-    const double fr = gathered[2 * p], fi = gathered[2 * p + 1];
-    const double* c = coeff + static_cast<std::size_t>(p) * 2 * M;
-    for (int z = 0; z < M; ++z) acc[z] += c[z] * fr + c[M + z] * fi;
+constexpr int kBlock = 4;  // modes per pass: their accumulators stay in registers
+
+// modes[z] = scale * sum_p K_z(p) Re h(p), for real kernels.
+void real_dot(const double* coeff, const double* h, int npoints, int nmodes, double scale, double* modes) {
+  for (int block = 0; block < nmodes / kBlock; ++block) {
+    double acc[kBlock] = {};
+    const double* c = coeff + static_cast<std::size_t>(block) * npoints * kBlock;
+    for (int p = 0; p < npoints; ++p, c += kBlock) {
+      const double hr = h[2 * p];
+      for (int q = 0; q < kBlock; ++q) acc[q] += c[q] * hr;
+    }
+    for (int q = 0; q < kBlock; ++q) modes[block * kBlock + q] = acc[q] * scale;
   }
-  for (int z = 0; z < M; ++z) modes[z] = acc[z] * scale;
+}
+
+// modes[z] = scale * sum_p Re(K_z(p) h(p)), for complex kernels.
+void complex_dot(const double* coeff, const double* h, int npoints, int nmodes, double scale, double* modes) {
+  for (int block = 0; block < nmodes / kBlock; ++block) {
+    double acc[kBlock] = {};
+    const double* c = coeff + static_cast<std::size_t>(block) * npoints * 2 * kBlock;
+    for (int p = 0; p < npoints; ++p, c += 2 * kBlock) {
+      const double hr = h[2 * p], hi = h[2 * p + 1];
+      for (int q = 0; q < kBlock; ++q) acc[q] += c[q] * hr + c[kBlock + q] * hi;
+    }
+    for (int q = 0; q < kBlock; ++q) modes[block * kBlock + q] = acc[q] * scale;
+  }
 }
 
 }  // namespace
@@ -35,52 +50,69 @@ SparseKernels::SparseKernels(const KernelBank& kernels, const HalfPlane& deconvo
   const int nkx = npix_ / 2 + 1;
   for (int j = 0; j < npix_; ++j)
     for (int i = 0; i < nkx; ++i) {
-      const Complex factor = deconvolution(j, i);
-      if (factor == Complex(0.0, 0.0)) continue;
+      if (deconvolution(j, i) == Complex(0.0, 0.0)) continue;
       bool any = false;
       for (const HalfPlane& k : kernels.kernels) any = any || k(j, i) != Complex(0.0, 0.0);
       if (!any) continue;
-      const double w = (i == 0 || i == npix_ / 2) ? 1.0 : 2.0;
       index_.push_back(j * nkx + i);
       row_.push_back(j);
       col_.push_back(i);
-      const std::size_t base = coeff_.size();
-      coeff_.resize(base + 2 * num_modes_);
-      for (int z = 0; z < num_modes_; ++z) {
-        const Complex a = w * (kernels.kernels[z](j, i) * factor);
-        coeff_[base + z] = a.real();
-        coeff_[base + num_modes_ + z] = -a.imag();
-      }
     }
+  const int np = num_points();
+  shapelet_coeff_.assign(static_cast<std::size_t>(np) * kNumShapeletModes, 0.0);
+  for (int p = 0; p < np; ++p)
+    for (int z = 0; z < kNumShapeletModes; ++z)  // the shapelet kernels are real functions of k
+      shapelet_coeff_[(static_cast<std::size_t>(z / kBlock) * np + p) * kBlock + z % kBlock] =
+          kernels.kernels[z].values[index_[p]].real();
+  if (num_modes_ == kNumModes) {
+    constexpr int nd = kNumModes - kNumShapeletModes;
+    detection_coeff_.assign(static_cast<std::size_t>(np) * 2 * nd, 0.0);
+    for (int p = 0; p < np; ++p)
+      for (int z = 0; z < nd; ++z) {
+        const Complex k = kernels.kernels[kNumShapeletModes + z].values[index_[p]];
+        double* c = detection_coeff_.data() + (static_cast<std::size_t>(z / kBlock) * np + p) * 2 * kBlock;
+        c[z % kBlock] = k.real();
+        c[kBlock + z % kBlock] = -k.imag();
+      }
+  }
 }
 
-void SparseKernels::measure(const Complex* stamp_ft, double dy, double dx, double* modes, Workspace& ws) const {
+std::vector<Complex> SparseKernels::point_factors(const HalfPlane& deconvolution) const {
+  if (deconvolution.ny != npix_ || deconvolution.nx != npix_)
+    core::fail(core::ErrorCode::kInternal, "SparseKernels: deconvolution grid differs from the kernels'");
+  std::vector<Complex> out(index_.size());
+  for (std::size_t p = 0; p < index_.size(); ++p) {
+    const double w = (col_[p] == 0 || col_[p] == npix_ / 2) ? 1.0 : 2.0;
+    out[p] = w * deconvolution.values[index_[p]];
+  }
+  return out;
+}
+
+void SparseKernels::measure(const Complex* stamp_ft, double dy, double dx, const std::vector<Complex>& factors,
+                            double* modes, Workspace& ws) const {
   const int np = num_points();
-  ws.gathered.resize(2 * static_cast<std::size_t>(np));
-  double* g = ws.gathered.data();
-  if (dy == 0 && dx == 0) {
-    for (int p = 0; p < np; ++p) {
-      const Complex f = stamp_ft[index_[p]];
-      g[2 * p] = f.real();
-      g[2 * p + 1] = f.imag();
-    }
-  } else {
+  if (static_cast<int>(factors.size()) != np) core::fail(core::ErrorCode::kInternal, "SparseKernels: factor count");
+  ws.h.resize(2 * static_cast<std::size_t>(np));
+  double* h = ws.h.data();
+  const bool shifted = dy != 0 || dx != 0;
+  if (shifted) {
     // e^{i(ky dy + kx dx)} = row factor * column factor, with ky = +pi on row N/2.
     const double dk = 2.0 * std::numbers::pi / npix_;
     ws.row_phase.resize(npix_);
     ws.col_phase.resize(npix_ / 2 + 1);
     for (int j = 0; j < npix_; ++j) ws.row_phase[j] = std::polar(1.0, dk * (j <= npix_ / 2 ? j : j - npix_) * dy);
     for (int i = 0; i <= npix_ / 2; ++i) ws.col_phase[i] = std::polar(1.0, dk * i * dx);
-    for (int p = 0; p < np; ++p) {
-      const Complex f = stamp_ft[index_[p]] * (ws.row_phase[row_[p]] * ws.col_phase[col_[p]]);
-      g[2 * p] = f.real();
-      g[2 * p + 1] = f.imag();
-    }
   }
+  for (int p = 0; p < np; ++p) {
+    Complex f = stamp_ft[index_[p]];
+    if (shifted) f *= ws.row_phase[row_[p]] * ws.col_phase[col_[p]];
+    const Complex v = f * factors[p];
+    h[2 * p] = v.real();
+    h[2 * p + 1] = v.imag();
+  }
+  real_dot(shapelet_coeff_.data(), h, np, kNumShapeletModes, inv_scale2_, modes);
   if (num_modes_ == kNumModes)
-    dot_products<kNumModes>(coeff_.data(), g, np, inv_scale2_, modes);
-  else
-    dot_products<kNumShapeletModes>(coeff_.data(), g, np, inv_scale2_, modes);
+    complex_dot(detection_coeff_.data(), h, np, kNumModes - kNumShapeletModes, inv_scale2_, modes + kNumShapeletModes);
 }
 
 void extract_stamp(const core::ImageD& image, std::int64_t yc, std::int64_t xc, int n, double* out) {

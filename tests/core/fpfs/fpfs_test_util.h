@@ -84,3 +84,32 @@ inline core::ImageD gaussian_psf(int n, double sigma) {
 }
 
 }  // namespace anacal::fpfs::testing
+
+namespace anacal::fpfs::testing {
+
+// Covariance (pixels^2) of an elliptical Gaussian galaxy [sxx, syy, sxy] after the shear (g1, g2):
+// Sigma' = A Sigma A^T with A = [[1 + g1, g2], [g2, 1 - g1]] / sqrt(1 - g^2) acting on (x, y),
+// so g1 > 0 stretches along x (columns).
+struct Cov2 {
+  double xx, yy, xy;
+};
+inline Cov2 shear_covariance(const Cov2& s, double g1, double g2) {
+  const double n = 1.0 / std::sqrt(1.0 - g1 * g1 - g2 * g2);
+  const double a = (1 + g1) * n, b = g2 * n, d = (1 - g1) * n;  // A = [[a, b], [b, d]]
+  // A S A^T
+  const double m00 = a * s.xx + b * s.xy, m01 = a * s.xy + b * s.yy;
+  const double m10 = b * s.xx + d * s.xy, m11 = b * s.xy + d * s.yy;
+  return {m00 * a + m01 * b, m10 * b + m11 * d, m00 * b + m01 * d};
+}
+
+// A noiseless image of one Gaussian galaxy (covariance `gal`, pixels^2, sheared by g) convolved with
+// a round Gaussian PSF of width psf_sigma (pixels), sampled at pixel centres.
+inline core::ImageD sheared_galaxy_image(int ny, int nx, double yc, double xc, const Cov2& gal, double g1, double g2,
+                                         double psf_sigma, double flux) {
+  const Cov2 s = shear_covariance(gal, g1, g2);
+  core::ImageD image(nx, ny);
+  add_gaussian(image, yc, xc, s.xx + psf_sigma * psf_sigma, s.yy + psf_sigma * psf_sigma, s.xy, flux);
+  return image;
+}
+
+}  // namespace anacal::fpfs::testing

@@ -64,6 +64,7 @@ class PatchDetector {
 
  private:
   std::vector<Complex> image_filter_, noise_filter_;  // deconvolution x Gaussian / kPatch^2
+  std::vector<int> band_;  // per row: filters are 0 from this column on
 };
 
 }  // namespace anacal::fpfs

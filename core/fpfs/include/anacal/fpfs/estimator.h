@@ -153,7 +153,8 @@ class Estimator {
  private:
   struct Kernel {
     KernelSummary summary;
-    SparseKernels image, noise;  // K/P and K/rot90(P)
+    SparseKernels points;                              // kernels at the k points inside both cuts
+    std::vector<Complex> image_factors, noise_factors;  // w/P and w/rot90(P) at those points
   };
   void check_image(const core::ImageD& image, const core::ImageD* noise) const;
   std::vector<Position> detect_checked(const core::ImageD& image, const core::ImageD* noise, int threads,
