@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/lensing/nfw_functions.h"
 
 namespace anacal::lensing {
 namespace {
@@ -65,15 +66,19 @@ std::optional<ImagePosition> primary_image(const NfwLens& lens, double beta_x, d
 }
 
 double einstein_radius(const NfwLens& lens) {
-  // κ̄ decreases monotonically from +∞; bisect in ln θ between a tiny radius and α_max (beyond
-  // which α(θ) < θ).
+  // κ̄ = 4 κ_s g(x)/x² decreases monotonically from +∞ (evaluated here without the 1e-6″ floor
+  // of NfwLens); bisect in ln θ between a tiny radius and α_max, beyond which α(θ) < θ.
+  auto mean_kappa = [&](double theta) {
+    const double x = theta / lens.theta_s();
+    return 4.0 * lens.kappa_s() * nfw_g(x) / (x * x);
+  };
   double lo = 1e-12 * lens.theta_s(), hi = lens.alpha_max();
-  if (lens.mean_kappa(hi) >= 1) return hi;
-  while (lens.mean_kappa(lo) < 1 && lo > 1e-300) lo *= 1e-6;
-  for (int i = 0; i < 200 && hi - lo > 4.0 * std::numeric_limits<double>::epsilon() * hi; ++i) {
+  if (mean_kappa(hi) >= 1) return hi;
+  while (mean_kappa(lo) < 1 && lo > 1e-280) lo *= 1e-6;
+  for (int i = 0; i < 400 && hi - lo > 4.0 * std::numeric_limits<double>::epsilon() * hi; ++i) {
     const double mid = std::sqrt(lo * hi);
     const double m = (mid > lo && mid < hi) ? mid : 0.5 * (lo + hi);
-    if (lens.mean_kappa(m) >= 1) lo = m; else hi = m;
+    if (mean_kappa(m) >= 1) lo = m; else hi = m;
   }
   return 0.5 * (lo + hi);
 }

@@ -57,7 +57,7 @@ double nfw_g(double x) {
 }
 
 double nfw_max_g_over_x() {
-  // Golden-section search in ln x; g(x)/x is unimodal (0 at both ends), peak near x = 2.2.
+  // Golden-section search in ln x; g(x)/x is unimodal (0 at both ends), peak near x = 1.32.
   static const double peak = [] {
     const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
     double a = std::log(0.05), b = std::log(200.0);
