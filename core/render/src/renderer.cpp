@@ -1,0 +1,435 @@
+// GalSim 2.8.4 drawImage for galaxy (x) PSF, in pixel units after GalSim's conversion to image
+// coordinates (k in rad/pixel). The recipe is the one of psf::draw (core/psf/src/draw.cpp),
+// restructured for speed: the PSF (x pixel) k table is cached per FFT size and the galaxy is
+// evaluated a row at a time; tests pin the two implementations to each other.
+#include "anacal/render/renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <thread>
+#include <utility>
+
+#include "anacal/core/error.h"
+#include "anacal/core/fft.h"
+#include "anacal/core/threads.h"
+#include "anacal/psf/psf_image.h"
+
+namespace anacal::render {
+namespace {
+
+using core::ErrorCode;
+using cplx = std::complex<double>;
+constexpr double kPi = std::numbers::pi;
+
+// sin(pi u)/(pi u), with GalSim's series below 1e-4 (as psf::draw).
+double sinc(double u) {
+  if (std::abs(u) < 1e-4) return 1.0 - (kPi * kPi / 6.0) * u * u;
+  return std::sin(kPi * u) / (kPi * u);
+}
+
+int positive_mod(long long a, int n) {
+  const long long r = a % n;
+  return static_cast<int>(r < 0 ? r + n : r);
+}
+
+// PSF (x pixel) on the k grid px = 0..nk/2, py = -nk/2..nk/2 (row py + nk/2).
+struct KTable {
+  int n = 0, nk = 0;
+  bool real = true;
+  std::vector<double> re, im;
+};
+
+// Per-thread FFT buffers, one set per FFT size.
+struct Scratch {
+  core::FftwArray<cplx> half;
+  core::FftwArray<double> real;
+  std::vector<double> row;
+  std::vector<cplx> crow, fx, fy;
+};
+
+Scratch& scratch_for(const core::Fft2D& fft, int nk) {
+  thread_local std::map<int, Scratch> buffers;
+  Scratch& s = buffers[fft.nx()];
+  if (s.half.size() != fft.half_size()) {
+    s.half = fft.make_half();
+    s.real = fft.make_real();
+  }
+  const auto cols = static_cast<std::size_t>(nk / 2 + 1);
+  s.row.resize(cols);
+  s.crow.resize(cols);
+  s.fx.resize(cols);
+  s.fy.resize(static_cast<std::size_t>(nk + 1));
+  return s;
+}
+
+}  // namespace
+
+struct Renderer::PsfSource {
+  std::shared_ptr<const psf::Profile> analytic;  // null for an image PSF
+  core::ImageD image;                            // sum 1, centre (N/2, N/2)
+  double stepk = 0, maxk = 0;                    // rad/arcsec
+  std::string description;
+};
+
+struct Renderer::Cache {
+  std::mutex mutex;
+  std::map<std::pair<int, int>, std::shared_ptr<const KTable>> tables;
+};
+
+Renderer::Renderer(std::shared_ptr<const psf::Profile> psf, RenderSettings settings)
+    : settings_(settings), cache_(std::make_shared<Cache>()) {
+  if (!psf) core::fail(ErrorCode::kInvalidArgument, "Renderer: null PSF");
+  if (!std::isfinite(settings.pixel_scale) || !(settings.pixel_scale > 0)) {
+    core::fail(ErrorCode::kInvalidArgument, "Renderer: pixel scale must be finite and > 0, got " + std::to_string(settings.pixel_scale));
+  }
+  gsparams_ = psf->gsparams();
+  auto src = std::make_shared<PsfSource>();
+  src->stepk = psf->stepk();
+  src->maxk = psf->maxk();
+  src->description = psf->describe();
+  src->analytic = std::move(psf);
+  psf_ = std::move(src);
+}
+
+Renderer::Renderer(std::shared_ptr<const PsfSource> psf, RenderSettings settings, const GSParams& gsparams)
+    : psf_(std::move(psf)), settings_(settings), gsparams_(gsparams), cache_(std::make_shared<Cache>()) {}
+
+Renderer Renderer::with_psf_image(const core::ImageD& psf_image, RenderSettings settings, const GSParams& gsparams) {
+  if (settings.method != psf::DrawMethod::kAuto) {
+    core::fail(ErrorCode::kInvalidArgument,
+               "a PSF image already contains the pixel response: draw with method auto, not no_pixel");
+  }
+  if (!std::isfinite(settings.pixel_scale) || !(settings.pixel_scale > 0)) {
+    core::fail(ErrorCode::kInvalidArgument, "Renderer: pixel scale must be finite and > 0");
+  }
+  int size = static_cast<int>(std::max(psf_image.nx(), psf_image.ny()));
+  size += size % 2;
+  auto src = std::make_shared<PsfSource>();
+  src->image = psf::prepare_psf_image(psf_image, size).image;
+  // Radius enclosing 1 - folding_threshold of |flux| about the centre pixel, plus half a pixel.
+  const int c = size / 2;
+  std::vector<std::pair<double, double>> by_radius;
+  double total = 0;
+  for (int j = 0; j < size; ++j)
+    for (int i = 0; i < size; ++i) {
+      const double v = std::abs(src->image(j, i));
+      by_radius.emplace_back(std::hypot(i - c, j - c), v);
+      total += v;
+    }
+  std::sort(by_radius.begin(), by_radius.end());
+  double enclosed = 0, radius = 0;
+  for (const auto& [r, v] : by_radius) {
+    enclosed += v;
+    radius = r;
+    if (enclosed >= (1.0 - gsparams.folding_threshold) * total) break;
+  }
+  src->stepk = kPi / ((radius + 0.5) * settings.pixel_scale);
+  src->maxk = kPi / settings.pixel_scale;
+  std::ostringstream d;
+  d << "image " << size << "x" << size << " (unit sum, centre " << c << "," << c << ")";
+  src->description = d.str();
+  return Renderer(std::move(src), settings, gsparams);
+}
+
+std::string Renderer::psf_description() const { return psf_->description; }
+double Renderer::psf_stepk() const { return psf_->stepk; }
+double Renderer::psf_maxk() const { return psf_->maxk; }
+
+StampLayout Renderer::layout(const KProfile& galaxy, int nx, int ny, int ix, int iy, double sx, double sy) const {
+  const GSParams& g = gsparams_;
+  const double s = settings_.pixel_scale;
+  const bool image_psf = !psf_->analytic;
+  const bool with_pixel = settings_.method == psf::DrawMethod::kAuto && !image_psf;
+  if (!std::isfinite(sx) || !std::isfinite(sy)) core::fail(ErrorCode::kInvalidArgument, "Renderer: non-finite galaxy position");
+  // Convolve(galaxy, PSF) in arcsec, then Transform by 1/scale (stepk/major, maxk/minor, both
+  // 1/scale), the shift, and the unit pixel (stepk pi, maxk 2/maxk_threshold).
+  double stepk = convolved_stepk(galaxy.stepk(), psf_->stepk) / (1.0 / s);
+  double maxk = std::min(galaxy.maxk(), psf_->maxk) / (1.0 / s);
+  if (!(stepk > 0) || !(maxk > 0)) core::fail(ErrorCode::kInternal, "Renderer: " + galaxy.describe() + " has no positive stepk/maxk");
+  if (sx != 0.0 || sy != 0.0) stepk = kPi / (kPi / stepk + std::hypot(sx, sy));
+  if (with_pixel) {
+    stepk = convolved_stepk(stepk, kPi);
+    maxk = std::min(maxk, 2.0 / g.maxk_threshold);
+  }
+  StampLayout l;
+  l.good_size = psf::good_image_size(stepk, 1.0);
+  if (nx <= 0) nx = ny = l.good_size;  // automatic stamp
+  if (ix < 0) {
+    ix = nx / 2;
+    iy = ny / 2;
+  }
+  l.nx = nx;
+  l.ny = ny;
+  l.ix = ix;
+  l.iy = iy;
+  l.sx = sx;
+  l.sy = sy;
+  // Big enough for the stamp recentred on its integer centre.
+  const long long image_n = std::max<long long>(
+      {2LL * std::max({ix, nx - 1 - ix, iy, ny - 1 - iy}), static_cast<long long>(nx), static_cast<long long>(ny)});
+  const long long n0 = std::max<long long>(l.good_size, image_n);
+  const auto too_large = [&](long long size) {
+    std::ostringstream msg;
+    msg << "render: FFT size " << size << " exceeds gsparams.maximum_fft_size = " << g.maximum_fft_size << " for "
+        << galaxy.describe() << " on a " << nx << "x" << ny << " stamp";
+    core::fail(ErrorCode::kResourceExhausted, msg.str());
+  };
+  if (n0 > g.maximum_fft_size) too_large(n0);
+  const int n = std::max(psf::good_fft_size(static_cast<int>(n0)), g.minimum_fft_size);
+  const double dk = 2.0 * kPi / n;
+  long long nk = n;
+  if (!image_psf && !(static_cast<double>(n) * dk / 2.0 > maxk)) nk = 2 * static_cast<long long>(std::ceil(maxk / dk));
+  if (nk > g.maximum_fft_size) too_large(nk);
+  l.fft_size = n;
+  l.k_size = static_cast<int>(nk);
+  return l;
+}
+
+StampLayout Renderer::auto_layout(const KProfile& galaxy, double x, double y) const {
+  if (!std::isfinite(x) || !std::isfinite(y)) core::fail(ErrorCode::kInvalidArgument, "Renderer: non-finite galaxy position");
+  const double cx = std::ceil(x), cy = std::ceil(y);
+  StampLayout l = layout(galaxy, 0, 0, -1, -1, x - cx, y - cy);
+  l.x0 = static_cast<std::int64_t>(cx) - l.nx / 2;
+  l.y0 = static_cast<std::int64_t>(cy) - l.ny / 2;
+  return l;
+}
+
+StampLayout Renderer::full_layout(const KProfile& galaxy, double x, double y, int nx, int ny) const {
+  if (nx < 1 || ny < 1) core::fail(ErrorCode::kInvalidArgument, "Renderer: image must be at least 1x1");
+  StampLayout l = layout(galaxy, nx, ny, nx / 2, ny / 2, x - nx / 2, y - ny / 2);
+  l.x0 = l.y0 = 0;
+  return l;
+}
+
+Stamp Renderer::draw_stamp(const KProfile& galaxy, double x, double y) const {
+  const StampLayout l = auto_layout(galaxy, x, y);
+  Stamp stamp;
+  stamp.x0 = l.x0;
+  stamp.y0 = l.y0;
+  stamp.fft_size = l.fft_size;
+  stamp.image = core::ImageD(l.nx, l.ny);
+  draw(galaxy, l, stamp.image.data(), l.nx, false);
+  return stamp;
+}
+
+void Renderer::draw_full(const KProfile& galaxy, double x, double y, core::ImageD& image, bool add) const {
+  if (image.nx() > 1'000'000 || image.ny() > 1'000'000) core::fail(ErrorCode::kResourceExhausted, "Renderer: image too large");
+  const StampLayout l = full_layout(galaxy, x, y, static_cast<int>(image.nx()), static_cast<int>(image.ny()));
+  draw(galaxy, l, image.data(), image.nx(), add);
+}
+
+void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, std::int64_t stride, bool add) const {
+  const int n = l.fft_size, nk = l.k_size, half_nk = nk / 2;
+  const double s = settings_.pixel_scale;
+  const double dk = 2.0 * kPi / n;
+
+  // The PSF (x pixel) table for this grid, made once.
+  std::shared_ptr<const KTable> table;
+  {
+    std::lock_guard lock(cache_->mutex);
+    auto& slot = cache_->tables[{n, nk}];
+    if (!slot) {
+      auto t = std::make_shared<KTable>();
+      t->n = n;
+      t->nk = nk;
+      const auto cols = static_cast<std::size_t>(half_nk + 1), rows = static_cast<std::size_t>(nk + 1);
+      t->re.assign(rows * cols, 0.0);
+      t->im.assign(rows * cols, 0.0);
+      if (psf_->analytic) {
+        const bool with_pixel = settings_.method == psf::DrawMethod::kAuto;
+        std::vector<double> px_sinc(cols), py_sinc(rows);
+        for (int p = 0; p <= half_nk; ++p) px_sinc[p] = with_pixel ? sinc(p * dk / (2 * kPi)) : 1.0;
+        for (int p = -half_nk; p <= half_nk; ++p) py_sinc[p + half_nk] = with_pixel ? sinc(p * dk / (2 * kPi)) : 1.0;
+        const KProfilePtr k = as_kprofile(psf_->analytic);
+        t->real = k->real_k();
+        for (int py = -half_nk; py <= half_nk; ++py) {
+          const std::size_t r = static_cast<std::size_t>(py + half_nk);
+          for (int px = 0; px <= half_nk; ++px) {
+            const cplx v = k->kvalue(px * dk / s, py * dk / s) * (px_sinc[px] * py_sinc[r]);
+            t->re[r * cols + px] = v.real();
+            t->im[r * cols + px] = v.imag();
+          }
+        }
+      } else {
+        // DFT of the PSF image wrapped onto the n x n grid with its centre at index 0.
+        const core::Fft2D& fft = core::Fft2D::get(n, n);
+        auto real = fft.make_real();
+        auto halfp = fft.make_half();
+        const core::ImageD& img = psf_->image;
+        const int c = static_cast<int>(img.nx() / 2);
+        for (int j = 0; j < img.ny(); ++j)
+          for (int i = 0; i < img.nx(); ++i)
+            real[static_cast<std::size_t>(positive_mod(j - c, n)) * n + positive_mod(i - c, n)] += img(j, i);
+        fft.forward(real.data(), halfp.data());
+        t->real = false;
+        for (int py = -half_nk; py <= half_nk; ++py) {
+          const std::size_t r = static_cast<std::size_t>(py + half_nk);
+          for (int px = 0; px <= half_nk; ++px) {
+            const cplx v = halfp[static_cast<std::size_t>(positive_mod(py, n)) * fft.nkx() + px];
+            t->re[r * cols + px] = v.real();
+            t->im[r * cols + px] = v.imag();
+          }
+        }
+      }
+      slot = std::move(t);
+    }
+    table = slot;
+  }
+
+  const core::Fft2D& fft = core::Fft2D::get(n, n);
+  const int nkx = fft.nkx();
+  Scratch& sc = scratch_for(fft, nk);
+  std::fill_n(sc.half.data(), sc.half.size(), cplx{});
+  cplx* half = sc.half.data();
+  const auto cols = static_cast<std::size_t>(half_nk + 1);
+
+  // The centring phase e^{-i k.shift}, separable.
+  for (int p = 0; p <= half_nk; ++p) sc.fx[p] = std::polar(1.0, -(p * dk) * l.sx);
+  for (int p = -half_nk; p <= half_nk; ++p) sc.fy[p + half_nk] = std::polar(1.0, -(p * dk) * l.sy);
+
+  const bool real_gal = galaxy.real_k();
+  const bool direct = nk == n;  // no folding: row py -> py mod n, only column n/2 has a partner
+  for (int py = -half_nk; py <= half_nk; ++py) {
+    const std::size_t r = static_cast<std::size_t>(py + half_nk);
+    const KLine line{0.0, py * dk / s, dk / s, 0.0, half_nk + 1};
+    const double* pre = table->re.data() + r * cols;
+    const double* pim = table->im.data() + r * cols;
+    const cplx fy = sc.fy[r];
+    // v(px) = galaxy(k) PSF(k) pixel(k) phase(k)
+    if (real_gal) {
+      std::fill(sc.row.begin(), sc.row.end(), 0.0);
+      galaxy.add_k_real(line, 1.0, sc.row.data());
+      if (table->real) {
+        for (std::size_t px = 0; px < cols; ++px) sc.crow[px] = (sc.row[px] * pre[px]) * (sc.fx[px] * fy);
+      } else {
+        for (std::size_t px = 0; px < cols; ++px) sc.crow[px] = sc.row[px] * cplx(pre[px], pim[px]) * (sc.fx[px] * fy);
+      }
+    } else {
+      std::fill(sc.crow.begin(), sc.crow.end(), cplx{});
+      galaxy.add_k(line, 1.0, sc.crow.data());
+      for (std::size_t px = 0; px < cols; ++px) sc.crow[px] *= cplx(pre[px], pim[px]) * (sc.fx[px] * fy);
+    }
+    // Fold onto the stored half plane kx = 0..n/2 (both Nyquist rows and columns included, as
+    // GalSim's wrap does); negative kx come from F(-k) = conj F(k).
+    if (direct) {
+      cplx* dst = half + static_cast<std::size_t>(positive_mod(py, n)) * nkx;
+      for (std::size_t px = 0; px < cols; ++px) dst[px] += sc.crow[px];
+      half[static_cast<std::size_t>(positive_mod(-py, n)) * nkx + n / 2] += std::conj(sc.crow[cols - 1]);
+    } else {
+      for (int px = 0; px <= half_nk; ++px) {
+        const cplx v = sc.crow[px];
+        int mx = positive_mod(px, n);
+        if (mx <= n / 2) half[static_cast<std::size_t>(positive_mod(py, n)) * nkx + mx] += v;
+        if (px > 0) {
+          mx = positive_mod(-px, n);
+          if (mx <= n / 2) half[static_cast<std::size_t>(positive_mod(-py, n)) * nkx + mx] += std::conj(v);
+        }
+      }
+    }
+  }
+
+  fft.inverse(half, sc.real.data());
+
+  // Real-space index (x mod n, y mod n) holds the pixel x, y away from the integer centre.
+  const double norm = 1.0 / (static_cast<double>(n) * n);
+  for (int j = 0; j < l.ny; ++j) {
+    const double* src = sc.real.data() + static_cast<std::size_t>(positive_mod(j - l.iy, n)) * n;
+    double* dst = out + static_cast<std::int64_t>(j) * stride;
+    int col = positive_mod(-l.ix, n);
+    for (int i = 0; i < l.nx; ++i) {
+      const double v = src[col] * norm;
+      dst[i] = add ? dst[i] + v : v;
+      if (++col == n) col = 0;
+    }
+  }
+}
+
+void add_stamp(core::ImageD& field, const Stamp& stamp) {
+  const std::int64_t i0 = std::max<std::int64_t>(0, -stamp.x0), j0 = std::max<std::int64_t>(0, -stamp.y0);
+  const std::int64_t i1 = std::min<std::int64_t>(stamp.image.nx(), field.nx() - stamp.x0);
+  const std::int64_t j1 = std::min<std::int64_t>(stamp.image.ny(), field.ny() - stamp.y0);
+  for (std::int64_t j = j0; j < j1; ++j) {
+    const double* src = stamp.image.data() + j * stamp.image.nx();
+    double* dst = field.data() + (stamp.y0 + j) * field.nx() + stamp.x0;
+    for (std::int64_t i = i0; i < i1; ++i) dst[i] += src[i];
+  }
+}
+
+CatalogRenderStats render_catalog(const std::vector<GalaxySpec>& galaxies, const Renderer& renderer, StampMode mode,
+                                  core::ImageD& field, int threads) {
+  CatalogRenderStats stats;
+  const int workers = std::max(1, core::resolve_threads(threads));
+  const GSParams& gsparams = renderer.gsparams();
+  // Full mode keeps one field-sized image per galaxy in flight, so its blocks are small.
+  const std::size_t block = mode == StampMode::kFull ? static_cast<std::size_t>(workers) : 512;
+  const bool full = mode == StampMode::kFull;
+  enum class Outcome { kDrawn, kOutside, kNoFlux };
+  std::vector<Outcome> outcome(block);
+  std::vector<Stamp> stamps(block);
+  for (std::size_t start = 0; start < galaxies.size(); start += block) {
+    const std::size_t count = std::min(block, galaxies.size() - start);
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr error;
+    std::mutex error_mutex;
+    const auto work = [&] {
+      try {
+        for (std::size_t i; (i = next.fetch_add(1)) < count;) {
+          const GalaxySpec& spec = galaxies[start + i];
+          const KProfilePtr gal = make_galaxy(spec, gsparams);
+          if (!gal) {
+            outcome[i] = Outcome::kNoFlux;
+            continue;
+          }
+          if (full) {
+            stamps[i].x0 = stamps[i].y0 = 0;
+            stamps[i].image = core::ImageD(field.nx(), field.ny());
+            renderer.draw_full(*gal, spec.x, spec.y, stamps[i].image);
+            outcome[i] = Outcome::kDrawn;
+            continue;
+          }
+          const StampLayout l = renderer.auto_layout(*gal, spec.x, spec.y);
+          if (l.x0 + l.nx <= 0 || l.y0 + l.ny <= 0 || l.x0 >= field.nx() || l.y0 >= field.ny()) {
+            outcome[i] = Outcome::kOutside;
+            continue;
+          }
+          stamps[i] = renderer.draw_stamp(*gal, spec.x, spec.y);
+          outcome[i] = Outcome::kDrawn;
+        }
+      } catch (...) {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = count;  // stop the others early
+      }
+    };
+    const int n_threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(workers), count));
+    if (n_threads <= 1) {
+      work();
+    } else {
+      std::vector<std::thread> pool;
+      for (int t = 0; t < n_threads; ++t) pool.emplace_back(work);
+      for (auto& t : pool) t.join();
+    }
+    if (error) std::rethrow_exception(error);
+    for (std::size_t i = 0; i < count; ++i) {
+      switch (outcome[i]) {
+        case Outcome::kDrawn:
+          add_stamp(field, stamps[i]);
+          stamps[i].image = core::ImageD();
+          ++stats.drawn;
+          break;
+        case Outcome::kOutside: ++stats.outside; break;
+        case Outcome::kNoFlux: ++stats.no_flux; break;
+      }
+    }
+  }
+  return stats;
+}
+
+}  // namespace anacal::render
