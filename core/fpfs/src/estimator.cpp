@@ -1,6 +1,8 @@
 #include "anacal/fpfs/estimator.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <sstream>
 
 #include "anacal/core/error.h"
@@ -34,9 +36,16 @@ void require_finite(double v, const std::string& what) {
   if (!std::isfinite(v)) invalid(what + " must be finite, got " + num(v));
 }
 
+// NaN and Inf are the doubles whose exponent bits are all set; the bit test vectorises.
 std::size_t count_nonfinite(const core::ImageD& image) {
+  constexpr std::uint64_t kExponent = 0x7FF0000000000000ull;
+  const double* v = image.data();
   std::size_t n = 0;
-  for (double v : image.values()) n += !std::isfinite(v);
+  for (std::size_t k = 0; k < image.size(); ++k) {
+    std::uint64_t bits;
+    std::memcpy(&bits, v + k, sizeof bits);
+    n += (bits & kExponent) == kExponent;
+  }
   return n;
 }
 
@@ -83,6 +92,47 @@ std::string to_string(Renoising::Kind kind) {
     case Renoising::Kind::kSeed: return "seed";
   }
   return "unknown";
+}
+
+void add_header_cards(io::Header& h, const EstimatorSummary& e, const ProcessSummary* run) {
+  h.set("FPNPIX", e.npix, "FPFS stamp size (pixels)");
+  h.set("FPSIGH", e.kernel.sigma_arcsec, "FPFS kernel sigma_h (arcsec)");
+  h.set("FPKSTEPS", e.kernel.kmax.steps, "FPFS k cut in steps of 2 pi / npix");
+  h.set("FPKLIM", e.kernel.kmax.klim, "FPFS k cut (rad/arcsec)");
+  for (std::size_t k = 0; k < e.extra_kernels.size() && k < 9; ++k) {
+    const std::string n = std::to_string(k + 1);
+    h.set("FPSIGH" + n, e.extra_kernels[k].sigma_arcsec, "extra FPFS kernel sigma_h (arcsec)");
+    h.set("FPKSTEP" + n, e.extra_kernels[k].kmax.steps, "its k cut in steps");
+  }
+  h.set("FPPIXSC", e.pixel_scale, "pixel scale (arcsec/pixel)");
+  h.set("FPNOISEV", e.noise_variance, "image noise variance per pixel");
+  h.set("FPCOVVAR", e.covariance_variance, "variance used for the mode noise (2V)");
+  h.set("FPWHITE", e.white_noise, "mode noise from white noise");
+  h.set("FPSIGMA0", e.sigmas.sigma0, "noise sigma of M00 (arcsec-2)");
+  h.set("FPSIGMAV", e.sigmas.sigma_v, "noise sigma of v_i (arcsec-2)");
+  h.set("FPMAGZP", e.mag_zero, "magnitude zero point");
+  h.set("FPZPRAT", e.zero_point_ratio, "10^((mag_zero - 30)/2.5)");
+  h.set("FPPSFSUM", e.psf_sum, "sum of the PSF image");
+  h.set("FPC0", e.cuts.c0, "C in e = M22/(M00 + C) (arcsec-2)");
+  h.set("FPM00MIN", e.cuts.m00_min, "lower M00 cut centre (arcsec-2)");
+  h.set("FPOMM00", e.cuts.omega_m00, "M00 cut half width (arcsec-2)");
+  if (e.cuts.m00_max) h.set("FPM00MAX", *e.cuts.m00_max, "upper M00 cut centre (arcsec-2)");
+  else h.set("FPM00MAX", "none", "no upper M00 cut");
+  h.set("FPR2MIN", e.cuts.r2_min, "size cut r2_min");
+  h.set("FPOMR2", e.cuts.omega_r2, "size cut omega_r2 (arcsec-2)");
+  h.set("FPVMIN", e.cuts.v_min, "peak cut v_min (arcsec-2)");
+  h.set("FPOMV", e.cuts.omega_v, "peak cut omega_v (arcsec-2)");
+  h.set("FPPTHRES", e.cuts.pthres, "detection weight threshold");
+  h.set("FPDETMIN", e.detection.min_value, "detection: smoothed pixel > this");
+  h.set("FPDETW", e.detection.min_wdet, "detection: neighbour product > this");
+  h.set("FPBOUND", e.detection.bound, "detection: distance from the edges (pixels)");
+  if (!run) return;
+  h.set("FPRENOIS", to_string(run->renoising), "renoising: none, image or seed");
+  if (run->renoising == Renoising::Kind::kSeed)
+    h.set("FPSEED", std::to_string(run->seed), "renoising noise seed (noise_image.h generator)");
+  h.set("FPFORCED", run->forced, "forced positions (no detection)");
+  h.set("FPNDET", static_cast<std::int64_t>(run->detections), "rows");
+  h.set("FPNWPOS", static_cast<std::int64_t>(run->w_positive), "rows with fpfs_w > 0");
 }
 
 Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
@@ -303,6 +353,7 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
   for (const FpfsRow& r : result.rows) result.summary.w_positive += r.w > 0;
   result.summary.detections = result.rows.size();
   result.summary.threads = threads;
+  result.summary.estimator = summary_;
   return result;
 }
 
@@ -339,6 +390,7 @@ Result Estimator::process(const core::ImageD& image, const Renoising& renoising,
   summary.detections = result.summary.detections;
   summary.w_positive = result.summary.w_positive;
   summary.threads = threads;
+  summary.estimator = summary_;
   summary.total_seconds = seconds_since(t0);
   result.summary = summary;
   return result;

@@ -1,7 +1,6 @@
 #include "anacal/fpfs/noise_image.h"
 
 #include <cmath>
-#include <numbers>
 #include <sstream>
 #include <stop_token>
 
@@ -21,15 +20,26 @@ std::uint64_t splitmix64(std::uint64_t seed, std::uint64_t n) {
   return z ^ (z >> 31);
 }
 
-// The Box-Muller pair p of stream `seed`.
+// Uniform in [-1, 1) from the top 53 bits (through int64: the unsigned conversion is slower).
+double symmetric_uniform(std::uint64_t bits) {
+  constexpr double kTwoM52 = 1.0 / 4503599627370496.0;
+  return static_cast<double>(static_cast<std::int64_t>(bits >> 11)) * kTwoM52 - 1.0;
+}
+
+// The polar-method pair p of stream `seed`.
 void normal_pair(std::uint64_t seed, std::uint64_t p, double& z0, double& z1) {
-  constexpr double kTwoM53 = 1.0 / 9007199254740992.0;
-  const double u1 = static_cast<double>((splitmix64(seed, 2 * p + 1) >> 11) + 1) * kTwoM53;
-  const double u2 = static_cast<double>(splitmix64(seed, 2 * p + 2) >> 11) * kTwoM53;
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  const double a = 2.0 * std::numbers::pi * u2;
-  z0 = r * std::cos(a);
-  z1 = r * std::sin(a);
+  const std::uint64_t key = splitmix64(seed, p + 1);
+  for (std::uint64_t a = 0;; ++a) {
+    const double u = symmetric_uniform(splitmix64(key, 2 * a + 1));
+    const double v = symmetric_uniform(splitmix64(key, 2 * a + 2));
+    const double q = u * u + v * v;
+    if (q > 0 && q < 1) {
+      const double f = std::sqrt(-2.0 * std::log(q) / q);
+      z0 = u * f;
+      z1 = v * f;
+      return;
+    }
+  }
 }
 
 }  // namespace

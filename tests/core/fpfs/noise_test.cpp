@@ -77,18 +77,21 @@ TEST(ModeNoise, FlatNoisePowerEqualsWhiteAndShapeMatters) {
 }
 
 // An independent transcription of the generator documented in noise_image.h.
+std::uint64_t out_of(std::uint64_t state, std::uint64_t n) {
+  std::uint64_t z = state + n * 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 double documented_normal(std::uint64_t seed, std::uint64_t c) {
-  auto out = [&](std::uint64_t n) {
-    std::uint64_t z = seed + n * 0x9E3779B97F4A7C15ull;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  };
-  const std::uint64_t p = c / 2;
-  const double u1 = static_cast<double>((out(2 * p + 1) >> 11) + 1) / 9007199254740992.0;
-  const double u2 = static_cast<double>(out(2 * p + 2) >> 11) / 9007199254740992.0;
-  const double r = std::sqrt(-2 * std::log(u1));
-  return c % 2 == 0 ? r * std::cos(2 * std::numbers::pi * u2) : r * std::sin(2 * std::numbers::pi * u2);
+  const std::uint64_t p = c / 2, key = out_of(seed, p + 1);
+  for (std::uint64_t a = 0;; ++a) {
+    const double u = 2.0 * static_cast<double>(out_of(key, 2 * a + 1) >> 11) / 9007199254740992.0 - 1.0;
+    const double v = 2.0 * static_cast<double>(out_of(key, 2 * a + 2) >> 11) / 9007199254740992.0 - 1.0;
+    const double q = u * u + v * v;
+    if (q > 0 && q < 1) return (c % 2 == 0 ? u : v) * std::sqrt(-2.0 * std::log(q) / q);
+  }
 }
 
 TEST(NoiseImage, FollowsTheDocumentedGeneratorForAnyThreadCount) {

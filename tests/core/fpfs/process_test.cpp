@@ -265,3 +265,47 @@ TEST_F(ReferenceImage, TableHasAnaCalColumnsThenAdditions) {
 
 }  // namespace
 }  // namespace anacal::fpfs
+
+namespace anacal::fpfs {
+namespace {
+
+TEST(Detection, FindsGalaxiesOnAnOddNonSquareImage) {
+  // Bright round galaxies on a 301 x 517 noise image: each gives a detection within a pixel of its
+  // centre (detections are integer pixels), and nothing is detected within `bound` of the edges.
+  EstimatorOptions opt;
+  opt.psf = testing::gaussian_psf(64, 1.5);
+  opt.pixel_scale = 0.2;
+  opt.noise_variance = 0.04;
+  const Estimator est(opt);
+  core::ImageD image = generate_noise_image(301, 517, opt.noise_variance, 11);
+  const std::vector<Position> truth = {{60.2, 70.4}, {150.0, 260.0}, {240.7, 450.3}, {100.4, 480.1}};
+  for (const Position& p : truth) testing::add_gaussian(image, p.y, p.x, 5.0, 5.0, 0.0, 400);
+  const Result r = est.process(image, Renoising::seed(3));
+  for (const Position& p : truth) {
+    bool found = false;
+    for (const FpfsRow& row : r.rows) found = found || (std::abs(row.y - p.y) <= 1 && std::abs(row.x - p.x) <= 1);
+    EXPECT_TRUE(found) << "no detection near (" << p.y << ", " << p.x << ")";
+  }
+  for (const FpfsRow& row : r.rows) {
+    EXPECT_GT(row.y, 35);
+    EXPECT_LT(row.y, 301 - 35);
+    EXPECT_GT(row.x, 35);
+    EXPECT_LT(row.x, 517 - 35);
+  }
+  EXPECT_LE(r.rows.size(), truth.size() * 3);
+  EXPECT_EQ(r.summary.patches, 2 * 3);
+  EXPECT_EQ(r.summary.estimator.sigmas.sigma0, est.summary().sigmas.sigma0);
+
+  // The run's effective values as header cards.
+  io::Header h;
+  add_header_cards(h, est.summary(), &r.summary);
+  EXPECT_EQ(h.get_double("FPSIGMA0"), est.summary().sigmas.sigma0);
+  EXPECT_EQ(h.get_int("FPKSTEPS"), est.summary().kernel.kmax.steps);
+  EXPECT_EQ(h.get_double("FPM00MAX"), 500.0);
+  EXPECT_EQ(h.get_string("FPRENOIS"), "seed");
+  EXPECT_EQ(h.get_string("FPSEED"), "3");
+  EXPECT_EQ(h.get_int("FPNDET"), static_cast<std::int64_t>(r.rows.size()));
+}
+
+}  // namespace
+}  // namespace anacal::fpfs

@@ -30,6 +30,7 @@
 #include "anacal/fpfs/measure.h"
 #include "anacal/fpfs/noise.h"
 #include "anacal/fpfs/types.h"
+#include "anacal/io/header.h"
 
 namespace anacal::fpfs {
 
@@ -107,6 +108,7 @@ struct ProcessOptions {
 };
 
 struct ProcessSummary {
+  EstimatorSummary estimator;  // sigma0, sigma_v, kmax/klim, effective thresholds (a copy)
   std::size_t detections = 0;  // rows
   std::size_t w_positive = 0;
   bool forced = false;
@@ -128,6 +130,12 @@ struct Result {
   ProcessSummary summary;
 };
 
+// FITS header cards (keys FP*, <= 8 characters) with every effective value of the estimator and,
+// if given, of the run: npix, sigma_h, kmax steps and klim (also of the extra kernels), V and the 2V
+// used for sigma, sigma0, sigma_v, zero point and ratio, all cuts (c0, m00_min, omega_m00, m00_max,
+// r2_min, omega_r2, v_min, omega_v, pthres, the detection cuts), the renoising mode and seed, counts.
+void add_header_cards(io::Header& header, const EstimatorSummary& estimator, const ProcessSummary* run = nullptr);
+
 class Estimator {
  public:
   // kInvalidArgument for bad settings, PSF (not npix x npix, not square or even, non-finite, sum <= 0,
@@ -145,7 +153,8 @@ class Estimator {
   Result process(const core::ImageD& image, const Renoising& renoising = Renoising::none(),
                  const std::vector<Position>* forced = nullptr, const ProcessOptions& options = {}) const;
 
-  // The two stages on their own (inputs validated the same way); `noise` may be null.
+  // The two stages on their own (inputs validated the same way); `noise` may be null. measure()'s
+  // summary has the counts and thread count but no timings.
   std::vector<Position> detect(const core::ImageD& image, const core::ImageD* noise, const ProcessOptions& options = {}) const;
   Result measure(const core::ImageD& image, const core::ImageD* noise, const std::vector<Position>& positions,
                  const ProcessOptions& options = {}) const;

@@ -2,14 +2,16 @@
 // Reproducible Gaussian noise for renoising from a 64-bit seed (no std:: distribution, whose
 // algorithms differ between standard libraries).
 //
-// Deviate number c (0-based) of stream `seed` depends only on (seed, c): with SplitMix64
-// (state_n = seed + n * 0x9E3779B97F4A7C15 mod 2^64, output = its finaliser), pair p = c / 2 uses
-// outputs a = out(2p + 1) and b = out(2p + 2);
-//   u1 = (floor(a / 2^11) + 1) 2^-53 in (0, 1],  u2 = floor(b / 2^11) 2^-53 in [0, 1),
-//   r = sqrt(-2 ln u1),  z_2p = r cos(2 pi u2),  z_2p+1 = r sin(2 pi u2)   (Box-Muller).
-// Pixel (y, x) of an ny x nx noise image is sqrt(variance) * z_{y nx + x}. The integer part is exact
-// everywhere; log/cos/sin come from the C library (glibc's are correctly rounded in practice, so
-// other platforms agree to about an ulp).
+// Deviate number c (0-based) of stream `seed` depends only on (seed, c), so any part of an image
+// can be generated in any order. SplitMix64 with state s: out_n(s) = mix(s + n 0x9E3779B97F4A7C15),
+// n = 1, 2, ..., mod 2^64, mix = its usual finaliser. Pair p = c / 2 has its own stream, of state
+// k_p = out_{p+1}(seed); attempt a = 0, 1, ... draws
+//   u = 2 floor(out_{2a+1}(k_p) / 2^11) 2^-53 - 1,  v = likewise from out_{2a+2}(k_p)  (in [-1, 1)),
+// and the first attempt with 0 < q = u^2 + v^2 < 1 gives (Marsaglia's polar method)
+//   z_2p = u f,  z_2p+1 = v f,  f = sqrt(-2 ln q / q).
+// Pixel (y, x) of an ny x nx noise image is sqrt(variance) * z_{y nx + x}. Everything is exact
+// integer or IEEE arithmetic except ln, which comes from the C library (glibc's is correctly
+// rounded in practice, so other platforms agree to about an ulp).
 #include <cstdint>
 
 #include "anacal/core/image.h"
