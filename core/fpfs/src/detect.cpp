@@ -33,6 +33,18 @@ void extract_patch(const core::ImageD& image, std::int64_t yc, std::int64_t xc, 
   }
 }
 
+// Adds the kN x kN patch centred on (yc, xc) of `image` to `out` (outside pixels are 0).
+void add_patch(const core::ImageD& image, std::int64_t yc, std::int64_t xc, double* out) {
+  const std::int64_t y0 = yc - kN / 2, x0 = xc - kN / 2;
+  const std::int64_t xa = std::max<std::int64_t>(x0, 0), xb = std::min<std::int64_t>(x0 + kN, image.nx());
+  const std::int64_t ya = std::max<std::int64_t>(y0, 0), yb = std::min<std::int64_t>(y0 + kN, image.ny());
+  for (std::int64_t y = ya; y < yb; ++y) {
+    double* row = out + static_cast<std::size_t>(y - y0) * kN + (xa - x0);
+    const double* in = &image(y, xa);
+    for (std::int64_t k = 0; k < xb - xa; ++k) row[k] += in[k];
+  }
+}
+
 std::vector<Complex> make_filter(const HalfPlane& psf_ft, double pixel_scale, double sigma_arcsec, double klim) {
   const HalfPlane deconv = deconvolution_factors(psf_ft, pixel_scale, klim);
   // The smoothing Gaussian exp(-k^2 / (2 (1/sigma_h)^2)), k in rad/arcsec, on the same grid.
@@ -70,6 +82,16 @@ PatchDetector::PatchDetector(const core::ImageD& psf, double pixel_scale, double
   const HalfPlane p = psf_transform_at_origin(psf, kN, kN);
   image_filter_ = make_filter(p, pixel_scale, sigma_arcsec, klim);
   if (rotated_noise_filter) noise_filter_ = make_filter(rotate90(p), pixel_scale, sigma_arcsec, klim);
+  // A 90-degree-symmetric PSF (the usual case) gives the same filter for the noise image up to
+  // rounding; then image + noise can share one transform (S is linear in the patch).
+  if (!noise_filter_.empty()) {
+    double peak = 0, diff = 0;
+    for (std::size_t k = 0; k < image_filter_.size(); ++k) {
+      peak = std::max(peak, std::abs(image_filter_[k]));
+      diff = std::max(diff, std::abs(image_filter_[k] - noise_filter_[k]));
+    }
+    shared_filter_ = diff <= kSharedFilterTolerance * peak;
+  }
   // Per row, one past the last column where a filter is nonzero (the band is a disc about k = 0).
   constexpr int nkx = kN / 2 + 1;
   band_.assign(kN, 0);
@@ -91,18 +113,20 @@ void PatchDetector::smooth(const core::ImageD& image, const core::ImageD* noise,
   const core::Fft2D& fft = core::Fft2D::get(kN, kN);
   const std::int64_t yc = grid.centre_y(j), xc = grid.centre_x(i);
   extract_patch(image, yc, xc, ws.real.data());
+  if (noise && shared_filter_) add_patch(*noise, yc, xc, ws.real.data());
   fft.forward(ws.real.data(), ws.image_ft.data());
   // Outside each row's band (k > k_lim) the filters vanish; inside, plain complex arithmetic
   // (the same values as std::complex's operator* for finite numbers, without its NaN branch).
   double* f = reinterpret_cast<double*>(ws.image_ft.data());
   const double* h = reinterpret_cast<const double*>(image_filter_.data());
   constexpr int nkx = kN / 2 + 1;
-  if (noise) {
+  const bool separate = noise && !shared_filter_;
+  if (separate) {
     if (noise_filter_.empty()) core::fail(core::ErrorCode::kInternal, "PatchDetector built without the noise filter");
     extract_patch(*noise, yc, xc, ws.real.data());
     fft.forward(ws.real.data(), ws.noise_ft.data());
   }
-  const double* fn = noise ? reinterpret_cast<const double*>(ws.noise_ft.data()) : nullptr;
+  const double* fn = separate ? reinterpret_cast<const double*>(ws.noise_ft.data()) : nullptr;
   const double* hn = reinterpret_cast<const double*>(noise_filter_.data());
   for (int j = 0; j < kN; ++j) {
     const std::size_t row = static_cast<std::size_t>(j) * nkx * 2;

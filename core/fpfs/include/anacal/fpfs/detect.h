@@ -4,7 +4,7 @@
 // PSF (centred at index 0), smoothed by exp(-k^2 sigma_h^2 / 2) within k_lim, and searched in its
 // interior (32 px margin). The interiors tile the image exactly once. With a renoising image, its
 // patch is smoothed with the 90-degree-rotated PSF and added in k space: two r2c and one c2r per
-// patch.
+// patch, or one r2c of the summed patches when the PSF is 90-degree symmetric.
 #include <cstdint>
 #include <vector>
 
@@ -41,6 +41,11 @@ struct DetectionCuts {
   int bound = 0;         // bound < y < ny - bound, and the same for x
 };
 
+// Relative agreement of the image and noise filters (PSF and 90-degree-rotated PSF) below which a
+// renoised patch is smoothed as one sum image (one transform fewer); the smoothed values then differ
+// from the two-filter sum by about this fraction at most.
+inline constexpr double kSharedFilterTolerance = 1e-12;
+
 class PatchDetector {
  public:
   // `psf`: the N x N stamp PSF (centre at N/2); `klim` in rad/arcsec. With `rotated_noise_filter`,
@@ -52,6 +57,7 @@ class PatchDetector {
     core::FftwArray<Complex> image_ft, noise_ft;
   };
   Workspace make_workspace() const;
+  bool shared_filter() const { return shared_filter_; }
 
   // The smoothed patch (row j, column i) of `image` (+ `noise`, may be null) into workspace.real,
   // kPatch x kPatch in patch coordinates.
@@ -65,6 +71,7 @@ class PatchDetector {
  private:
   std::vector<Complex> image_filter_, noise_filter_;  // deconvolution x Gaussian / kPatch^2
   std::vector<int> band_;  // per row: filters are 0 from this column on
+  bool shared_filter_ = false;  // the two filters agree to kSharedFilterTolerance
 };
 
 }  // namespace anacal::fpfs
