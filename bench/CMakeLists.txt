@@ -1,3 +1,7 @@
 # Google Benchmark programs; results are recorded in docs/benchmarks.md with the command used.
 add_executable(bench_fits bench_fits.cpp)
 target_link_libraries(bench_fits PRIVATE anacal::io benchmark::benchmark)
+
+add_executable(bench_fpfs bench_fpfs.cpp)
+target_link_libraries(bench_fpfs PRIVATE anacal::fpfs anacal::psf anacal::io benchmark::benchmark)
+target_compile_definitions(bench_fpfs PRIVATE ANACAL_SHARED_DIR="${ANACAL_SHARED_DIR}")
