@@ -1,5 +1,6 @@
 #include "anacal/fpfs/estimator.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>

@@ -15,7 +15,6 @@
 //
 // Results are bit-identical for any thread count; rows come in AnaCal's order (patch row, patch
 // column, then row and column inside the patch interior), or in the order of the forced positions.
-#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <stop_token>
@@ -82,7 +81,8 @@ class Renoising {
     r.image_ = &noise;
     return r;
   }
-  // A noise image generated from `seed` with variance V (noise_image.h).
+  // A noise image generated from `seed` with variance V (noise_image.h), held for the call (one
+  // more image of memory); deterministic across machines and thread counts.
   static Renoising seed(std::uint64_t seed) {
     Renoising r;
     r.kind_ = Kind::kSeed;
