@@ -40,20 +40,26 @@ double low_k_series(double kappa) {
 
 constexpr double kKappaMin = 1e-3;
 constexpr double kKappaMax = 1e4;
-constexpr double kStep = 0.02;  // in ln kappa: spline error ~ h^4 f''''/384 ~ 1e-8 relative
+// Step in ln kappa. F itself is tabulated (not F kappa^2): at small kappa, 1 - F ~ kappa^2 is then
+// represented with an absolute error ~ kappa^2 h^4, which keeps the broad low-k error that moments
+// over large boxes amplify far below 1e-10; elsewhere the error is ~1e-9 relative.
+constexpr double kStep = 0.02;
+// The natural spline's wrong end condition (M = 0) decays by 2 - sqrt(3) per node: 20 extra nodes
+// at each end keep it below 1e-11 inside [kKappaMin, kKappaMax].
+constexpr int kPad = 20;
 
-// F kappa^2 against ln kappa, with the natural spline's second derivatives.
+// F against ln kappa, with the natural spline's second derivatives.
 struct Table {
   double x0 = 0, h = kStep;
   std::vector<double> y, m;
 
   Table() {
-    x0 = std::log(kKappaMin);
-    const int n = static_cast<int>(std::ceil((std::log(kKappaMax) - x0) / h)) + 1;
+    x0 = std::log(kKappaMin) - kPad * h;
+    const int n = static_cast<int>(std::ceil((std::log(kKappaMax) - x0) / h)) + 1 + kPad;
     y.resize(n);
     for (int j = 0; j < n; ++j) {
       const double kappa = std::exp(x0 + j * h);
-      y[j] = ft_direct(kappa) * kappa * kappa;
+      y[j] = ft_direct(kappa);
     }
     // Natural cubic spline: M_{j-1} + 4 M_j + M_{j+1} = 6 (y_{j+1} - 2 y_j + y_{j-1})/h^2, M = 0 at
     // both ends (Thomas algorithm).
@@ -144,10 +150,9 @@ double ft(double kappa) {
   if (kappa < kKappaMin) return low_k_series(kappa);
   const Table& t = table();
   if (kappa > kKappaMax) {
-    const double last = t.eval(std::log(kKappaMax)) / (kKappaMax * kKappaMax);
-    return last * std::pow(kKappaMax / kappa, 2.25);
+    return t.eval(std::log(kKappaMax)) * std::pow(kKappaMax / kappa, 2.25);
   }
-  return t.eval(std::log(kappa)) / (kappa * kappa);
+  return t.eval(std::log(kappa));
 }
 
 TableInfo table_info() {

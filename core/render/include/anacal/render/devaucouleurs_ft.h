@@ -8,12 +8,12 @@
 // K0(kappa s^4), which decays instead of oscillating:
 //   F(kappa) = 2 b^8/(pi Gamma(8)) ∫_0^∞ s^7 e^{-a s} sin(c s) K0(kappa s^4) ds,
 //   a = b cos(pi/8), c = b sin(pi/8).
-// That integral is smooth and short (s < 9), so adaptive Gauss-Legendre quadrature reaches
-// ~1e-13 at every kappa. It is tabulated once per process (thread-safe lazy start-up, ~0.1 s) as
-// F kappa^2 on a log-kappa grid (step 0.01) with a natural cubic spline, kappa in [1e-3, 1e4]:
-// spline error < 1e-9 relative. Below the grid a series is exact to 1e-12; above it the leading
-// power law kappa^(-9/4) of the r^(1/4) cusp continues the table (|F| < 1e-7 there, far beyond
-// any PSF's maxk).
+// That integral is smooth and short (s < 9): a fixed 264-node Gauss-Legendre rule reaches ~1e-11
+// at every kappa. It is tabulated once per process (thread-safe lazy start-up, ~0.15 s) as
+// F on a log-kappa grid (step 0.02, padded by 20 nodes at each end) with a natural cubic
+// spline for kappa in [1e-3, 1e4]: error < 1e-8 relative, ~kappa^2 1e-9 absolute at small kappa. Below the grid a series is exact to
+// 1e-12; above it the leading power law kappa^(-9/4) of the r^(1/4) cusp continues the table
+// (F < 1e-6 there, far beyond any PSF's maxk).
 namespace anacal::render::devaucouleurs {
 
 // b with P(8, b) = 1/2 (the regularised lower incomplete gamma): the half-light radius is
@@ -30,7 +30,7 @@ double missing_flux_radius(double missing);
 // F(kappa) from the table (the spline; series below, power law above).
 double ft(double kappa);
 
-// F(kappa) by the contour integral, to ~1e-13 (slow: ~0.1 ms). Used to build the table.
+// F(kappa) by the contour integral, to ~1e-11 (slow: ~0.15 ms). Used to build the table.
 double ft_direct(double kappa);
 
 // The table's range and step in ln kappa (for tests).
