@@ -45,23 +45,12 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("SIGMA_S1", f.sigma_shapelets1, "[arcsec] extra kernel 1 (<= 0: off)");
   h.set("SIGMA_S2", f.sigma_shapelets2, "[arcsec] extra kernel 2 (<= 0: off)");
   h.set("MAGZERO", e.mag_zero, "magnitude zero point");
-  h.set("ZPRATIO", e.zero_point_ratio, "10^((MAGZERO-30)/2.5) applied to absolute cuts");
   h.set("PIXSCALE", out.observation.pixel_scale, "[arcsec/pixel] pixel scale");
   h.set("PIXSRC", out.observation.pixel_scale_source, "where the pixel scale came from");
   h.set("NOISEVAR", out.observation.noise_variance, "per-pixel noise variance V");
   h.set("NOISESRC", out.observation.noise_variance_source, "where the noise variance came from");
-  h.set("COVVAR", e.covariance_variance, "variance used for the mode noise (2V, as AnaCal)");
-  h.set("SIGMA0", e.sigmas.sigma0, "noise sigma of M00 [arcsec-2]");
-  h.set("SIGMAV", e.sigmas.sigma_v, "noise sigma of v_i [arcsec-2]");
-  h.set("KMAXSTEP", e.kernel.kmax.steps, "k_lim in grid steps of 2 pi/NPIX");
-  h.set("KLIM", e.kernel.kmax.klim, "[rad/arcsec] Fourier cut-off");
-  h.set("C0EFF", e.cuts.c0, "effective C");
-  h.set("M00MIN", e.cuts.m00_min, "effective lower M00 cut centre");
-  h.set("OMEGAM00", e.cuts.omega_m00, "effective M00 cut width (1.6 sigma0)");
-  h.set("R2MINEFF", e.cuts.r2_min, "effective r_min");
-  h.set("OMR2EFF", e.cuts.omega_r2, "effective size cut width");
-  h.set("VMINEFF", e.cuts.v_min, "effective neighbour cut centre");
-  h.set("OMVEFF", e.cuts.omega_v, "effective neighbour cut width");
+  // The effective values the estimator used (FP* cards: sigma0, k cut, cuts, counts).
+  fpfs::add_header_cards(h, e, &out.process);
   h.set("RENOISE", fpfs::to_string(out.process.renoising), "renoising: image, seed or none");
   if (req.renoise == RenoiseMode::kNoiseImage) {
     h.set("NOISEIMG", basename(req.noise_image_path), "renoising noise image");
@@ -76,9 +65,6 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("IMAGENY", out.ny, "[pix] image height");
   h.set("PSF", out.psf_description, "PSF used");
   h.set("PSFSHA", psf_sha, "SHA-256 of the prepared PSF pixels");
-  h.set("NDETECT", static_cast<std::int64_t>(out.process.detections), "rows");
-  h.set("NWPOS", static_cast<std::int64_t>(out.process.w_positive), "rows with fpfs_w > 0");
-  h.set("FORCED", out.process.forced, "positions forced, not detected");
   h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
 }
 
