@@ -1,13 +1,23 @@
-// FPFS estimator throughput on a 4096 x 4096 field made by tiling the 1024^2 reference image
-// (isolated_exp, 225 galaxies per tile) and its noise image 4 x 4, with renoising, as AnaCal
-// process_image is timed in fpfs.md §11. Reports detections/s and Mpix/s per thread count.
+// FPFS estimator throughput on 4096 x 4096 fields, with and without renoising, as AnaCal's
+// process_image is timed (fpfs.md §11; issue 3: AnaCal needs 4.94 s for a blended 4096^2 field
+// with 8509 detections, single-threaded). Two fields:
+//  - tiled: the 1024^2 reference image isolated_exp (225 isolated galaxies) and its noise image
+//    tiled 4 x 4 (3712 detections);
+//  - blended: a 4096^2 CatSim-like field from core/sim (238 sources/arcmin^2, LSST i-band noise,
+//    constant shear g1 = 0.02, seed 1) with its independent renoising noise image.
+// Reports detections/s and Mpix/s per thread count.
 #include <benchmark/benchmark.h>
 
 #include <string>
 
 #include "anacal/fpfs/estimator.h"
 #include "anacal/io/fits_image.h"
+#include "anacal/psf/draw.h"
+#include "anacal/psf/moffat.h"
 #include "anacal/psf/psf_image.h"
+#include "anacal/render/renderer.h"
+#include "anacal/sim/field.h"
+#include "anacal/sim/noise.h"
 
 namespace {
 
@@ -22,28 +32,45 @@ core::ImageD tile(const core::ImageD& in, int times) {
   return out;
 }
 
+fpfs::EstimatorOptions reference_options() {
+  fpfs::EstimatorOptions o;
+  o.psf = psf::prepare_psf_image(io::read_image(kRef + "psf.fits").pixels).image;
+  o.pixel_scale = 0.2;
+  o.noise_variance = 0.3549;
+  return o;
+}
+
 struct Field {
   core::ImageD image, noise;
   fpfs::Estimator estimator;
-  Field()
-      : image(tile(io::read_image(kRef + "image.fits").pixels, 4)),
-        noise(tile(io::read_image(kRef + "noise.fits").pixels, 4)),
-        estimator([] {
-          fpfs::EstimatorOptions o;
-          o.psf = psf::prepare_psf_image(io::read_image(kRef + "psf.fits").pixels).image;
-          o.pixel_scale = 0.2;
-          o.noise_variance = 0.3549;
-          return o;
-        }()) {}
 };
 
-const Field& field() {
-  static const Field f;
+const Field& tiled_field() {
+  static const Field f{tile(io::read_image(kRef + "image.fits").pixels, 4), tile(io::read_image(kRef + "noise.fits").pixels, 4),
+                       fpfs::Estimator(reference_options())};
   return f;
 }
 
-void BM_ProcessImage4096(benchmark::State& state) {
-  const Field& f = field();
+const Field& blended_field() {
+  static const Field f = [] {
+    const auto moffat = std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8));
+    const render::Renderer renderer(moffat);
+    sim::FieldOptions o;
+    o.nx = o.ny = 4096;
+    o.seed = 1;
+    o.noise_sigma = sim::kLsstIBandNoiseSigma;
+    o.renoise_image = true;
+    sim::ConstantShearOptions cs;
+    sim::FieldResult r = sim::simulate_field(o, sim::SourceLensingModel::constant_shear(cs), renderer);
+    fpfs::EstimatorOptions eo = reference_options();
+    eo.psf = psf::prepare_psf_image(psf::draw(*moffat, {})).image;
+    eo.noise_variance = o.noise_sigma * o.noise_sigma;
+    return Field{std::move(r.image), std::move(*r.noise_image), fpfs::Estimator(eo)};
+  }();
+  return f;
+}
+
+void process(benchmark::State& state, const Field& f) {
   const bool renoise = state.range(1) != 0;
   fpfs::ProcessOptions opt;
   opt.threads = static_cast<int>(state.range(0));
@@ -60,7 +87,19 @@ void BM_ProcessImage4096(benchmark::State& state) {
   state.counters["Mpix/s"] =
       benchmark::Counter(static_cast<double>(f.image.size()) * 1e-6 * state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ProcessImage4096)
+void BM_Tiled4096(benchmark::State& state) { process(state, tiled_field()); }
+void BM_Blended4096(benchmark::State& state) { process(state, blended_field()); }
+
+BENCHMARK(BM_Tiled4096)
+    ->ArgNames({"threads", "renoise"})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+BENCHMARK(BM_Blended4096)
     ->ArgNames({"threads", "renoise"})
     ->Args({1, 1})
     ->Args({2, 1})
@@ -71,10 +110,7 @@ BENCHMARK(BM_ProcessImage4096)
     ->MinTime(2.0);
 
 void BM_EstimatorSetup(benchmark::State& state) {
-  fpfs::EstimatorOptions o;
-  o.psf = psf::prepare_psf_image(io::read_image(kRef + "psf.fits").pixels).image;
-  o.pixel_scale = 0.2;
-  o.noise_variance = 0.3549;
+  const fpfs::EstimatorOptions o = reference_options();
   for (auto _ : state) {
     fpfs::Estimator e(o);
     benchmark::DoNotOptimize(e.summary().sigmas.sigma0);
