@@ -1,6 +1,8 @@
 #include "anacal/render/devaucouleurs_ft.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -39,7 +41,7 @@ double low_k_series(double kappa) {
 }
 
 constexpr double kKappaMin = 1e-3;
-constexpr double kKappaMax = 1e4;
+constexpr double kKappaMax = 1.2e4;  // beyond the fast table's last knot, 2^13.5 = 11585
 // Step in ln kappa. F itself is tabulated (not F kappa^2): at small kappa, 1 - F ~ kappa^2 is then
 // represented with an absolute error ~ kappa^2 h^4, which keeps the broad low-k error that moments
 // over large boxes amplify far below 1e-10; elsewhere the error is ~1e-9 relative.
@@ -81,10 +83,75 @@ struct Table {
     const double t = u - j, s = 1.0 - t;
     return s * y[j] + t * y[j + 1] + (h * h / 6.0) * ((s * s * s - s) * m[j] + (t * t * t - t) * m[j + 1]);
   }
+  double slope(double x) const {  // dF/dx
+    const double u = (x - x0) / h;
+    int j = static_cast<int>(u);
+    j = std::clamp(j, 0, static_cast<int>(y.size()) - 2);
+    const double t = u - j, s = 1.0 - t;
+    return (y[j + 1] - y[j]) / h + (h / 6.0) * ((1.0 - 3.0 * s * s) * m[j] + (3.0 * t * t - 1.0) * m[j + 1]);
+  }
 };
 
 const Table& table() {
   static const Table t;  // built once, thread-safe (C++11 magic statics)
+  return t;
+}
+
+// The fast evaluator in q = kappa^2: cubic Hermite pieces between knots 1/128 of an octave of q
+// apart, found from q's exponent and top mantissa bits (no logarithm per point). Values and
+// slopes at the knots come from the log-kappa spline (the series below it); the Hermite error
+// (steps < 1/256 in ln kappa) is < 1e-9 relative everywhere (193 KB of coefficients).
+constexpr int kOctaveMin = -20, kOctaveMax = 27;  // q in [2^-20, 2^27)
+constexpr int kPieceBits = 7, kPerOctave = 1 << kPieceBits, kFractionBits = 52 - kPieceBits;
+constexpr double kFractionScale = 1.0 / static_cast<double>(std::uint64_t{1} << kFractionBits);
+constexpr double kQMin = 0x1p-20, kQMax = 0x1p27;
+
+// F and dF/dq at q = kappa^2 from the accurate representation.
+void value_and_slope(double q, double& f, double& df) {
+  const double kappa = std::sqrt(q);
+  if (kappa < kKappaMin) {
+    const double b8 = std::pow(b(), 8);
+    const double c2 = -std::tgamma(16.0) / (4.0 * kGamma8) / b8;
+    const double c4 = std::tgamma(24.0) / (64.0 * kGamma8) / (b8 * b8);
+    const double c6 = -std::tgamma(32.0) / (2304.0 * kGamma8) / (b8 * b8 * b8);
+    f = 1.0 + q * (c2 + q * (c4 + q * c6));
+    df = c2 + q * (2.0 * c4 + q * 3.0 * c6);
+  } else if (kappa > kKappaMax) {
+    const double fmax = table().eval(std::log(kKappaMax));
+    f = fmax * std::pow(kKappaMax * kKappaMax / q, 1.125);
+    df = -1.125 * f / q;
+  } else {
+    const double x = std::log(kappa);
+    f = table().eval(x);
+    df = table().slope(x) / (2.0 * q);  // dx/dq = 1/(2 q)
+  }
+}
+
+struct FastTable {
+  std::vector<double> coef;  // 4 per piece: F = c0 + t (c1 + t (c2 + t c3)), t in [0, 1)
+
+  FastTable() {
+    const int pieces = (kOctaveMax - kOctaveMin) * kPerOctave;
+    coef.resize(static_cast<std::size_t>(pieces) * 4);
+    for (int p = 0; p < pieces; ++p) {
+      const int octave = kOctaveMin + p / kPerOctave, j = p % kPerOctave;
+      const double q0 = std::ldexp(1.0 + static_cast<double>(j) / kPerOctave, octave);
+      const double q1 = std::ldexp(1.0 + static_cast<double>(j + 1) / kPerOctave, octave);
+      const double dq = q1 - q0;
+      double f0, d0, f1, d1;
+      value_and_slope(q0, f0, d0);
+      value_and_slope(q1, f1, d1);
+      double* c = coef.data() + 4 * static_cast<std::size_t>(p);
+      c[0] = f0;
+      c[1] = dq * d0;
+      c[2] = 3.0 * (f1 - f0) - dq * (2.0 * d0 + d1);
+      c[3] = 2.0 * (f0 - f1) + dq * (d0 + d1);
+    }
+  }
+};
+
+const FastTable& fast_table() {
+  static const FastTable t;
   return t;
 }
 
@@ -153,6 +220,39 @@ double ft(double kappa) {
     return t.eval(std::log(kKappaMax)) * std::pow(kKappaMax / kappa, 2.25);
   }
   return t.eval(std::log(kappa));
+}
+
+double ft_ksq(double q) {
+  if (!(q >= kQMin)) return q > 0 ? low_k_series(std::sqrt(q)) : 1.0;
+  if (q >= kQMax) {
+    double f, df;
+    value_and_slope(q, f, df);
+    return f;
+  }
+  static const double* const coef = fast_table().coef.data();
+  const auto bits = std::bit_cast<std::uint64_t>(q);
+  const int octave = static_cast<int>(bits >> 52) - 1023;
+  const auto j = static_cast<int>((bits >> kFractionBits) & (kPerOctave - 1));
+  const double t = static_cast<double>(bits & ((std::uint64_t{1} << kFractionBits) - 1)) * kFractionScale;
+  const double* c = coef + 4 * ((octave - kOctaveMin) * kPerOctave + j);
+  return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+}
+
+void add_ft_ksq(const double* q, int n, double scale, double* out) {
+  const double* const coef = fast_table().coef.data();
+  for (int i = 0; i < n; ++i) {
+    const double v = q[i];
+    if (!(v >= kQMin && v < kQMax)) {
+      out[i] += scale * ft_ksq(v);
+      continue;
+    }
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    const int octave = static_cast<int>(bits >> 52) - 1023;
+    const auto j = static_cast<int>((bits >> kFractionBits) & (kPerOctave - 1));
+    const double t = static_cast<double>(bits & ((std::uint64_t{1} << kFractionBits) - 1)) * kFractionScale;
+    const double* c = coef + 4 * ((octave - kOctaveMin) * kPerOctave + j);
+    out[i] += scale * (c[0] + t * (c[1] + t * (c[2] + t * c[3])));
+  }
 }
 
 TableInfo table_info() {

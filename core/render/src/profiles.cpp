@@ -141,11 +141,13 @@ std::complex<double> Exponential::kvalue(double kx, double ky) const {
 void Exponential::add_k_real(const KLine& line, double scale, double* out) const {
   const double kx0 = line.kx0 * r0_, ky0 = line.ky0 * r0_, dkx = line.dkx * r0_, dky = line.dky * r0_;
   const double f = scale * flux_;
-  for (int i = 0; i < line.n; ++i) {
+  const double ksq_max = ksq_max_;
+  for (int i = 0; i < line.n; ++i) {  // branch-free, so it vectorises (with -fno-math-errno)
     const double x = kx0 + i * dkx, y = ky0 + i * dky;
     const double ksq = x * x + y * y;
     const double t = 1.0 + ksq;
-    out[i] += ksq > ksq_max_ ? 0.0 : f / (t * std::sqrt(t));
+    const double v = f / (t * std::sqrt(t));
+    out[i] += ksq > ksq_max ? 0.0 : v;
   }
 }
 
@@ -167,6 +169,7 @@ DeVaucouleurs::DeVaucouleurs(double half_light_radius, double flux, const GSPara
     : KProfile(gsparams), hlr_(half_light_radius), flux_(flux) {
   check_size(half_light_radius, flux, "DeVaucouleurs");
   r0_ = hlr_ / std::pow(devaucouleurs::b(), 4);
+  b8_ = std::pow(devaucouleurs::b(), 8);
   const DevNumbers n = dev_numbers(gsparams);
   const double gamma8 = std::tgamma(8.0);
   kderiv2_ = -std::tgamma(16.0) / (4.0 * gamma8);
@@ -179,7 +182,7 @@ DeVaucouleurs::DeVaucouleurs(double half_light_radius, double flux, const GSPara
 
 double DeVaucouleurs::unit_kvalue_r0sq(double ksq) const {
   if (ksq < ksq_min_) return 1.0 + ksq * (kderiv2_ + ksq * kderiv4_);
-  return devaucouleurs::ft(std::sqrt(ksq) * (hlr_ / r0_));
+  return devaucouleurs::ft_ksq(ksq * b8_);
 }
 
 std::complex<double> DeVaucouleurs::kvalue(double kx, double ky) const {
@@ -190,9 +193,21 @@ std::complex<double> DeVaucouleurs::kvalue(double kx, double ky) const {
 void DeVaucouleurs::add_k_real(const KLine& line, double scale, double* out) const {
   const double kx0 = line.kx0 * r0_, ky0 = line.ky0 * r0_, dkx = line.dkx * r0_, dky = line.dky * r0_;
   const double f = scale * flux_;
+  thread_local std::vector<double> q;
+  q.resize(static_cast<std::size_t>(line.n));
+  bool low_k = false;
   for (int i = 0; i < line.n; ++i) {
     const double x = kx0 + i * dkx, y = ky0 + i * dky;
-    out[i] += f * unit_kvalue_r0sq(x * x + y * y);
+    const double ksq = x * x + y * y;
+    low_k = low_k || ksq < ksq_min_;
+    q[i] = ksq * b8_;
+  }
+  devaucouleurs::add_ft_ksq(q.data(), line.n, f, out);
+  if (!low_k) return;
+  // GalSim's quartic series where it applies (the few points next to k = 0).
+  for (int i = 0; i < line.n; ++i) {
+    const double ksq = q[i] / b8_;
+    if (ksq < ksq_min_) out[i] += f * (unit_kvalue_r0sq(ksq) - devaucouleurs::ft_ksq(q[i]));
   }
 }
 

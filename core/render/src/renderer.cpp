@@ -1,7 +1,8 @@
 // GalSim 2.8.4 drawImage for galaxy (x) PSF, in pixel units after GalSim's conversion to image
 // coordinates (k in rad/pixel). The recipe is the one of psf::draw (core/psf/src/draw.cpp),
-// restructured for speed: the PSF (x pixel) k table is cached per FFT size and the galaxy is
-// evaluated a row at a time; tests pin the two implementations to each other.
+// restructured for speed: the PSF (x pixel) k table is cached per FFT size, the galaxy is
+// evaluated a row at a time, and the inverse FFT computes only the stamp's rows (band_fft.h);
+// tests pin the two implementations to each other.
 #include "anacal/render/renderer.h"
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "anacal/core/fft.h"
 #include "anacal/core/threads.h"
 #include "anacal/psf/psf_image.h"
+#include "band_fft.h"
 
 namespace anacal::render {
 namespace {
@@ -48,24 +50,29 @@ struct KTable {
 
 // Per-thread FFT buffers, one set per FFT size.
 struct Scratch {
-  core::FftwArray<cplx> half;
-  core::FftwArray<double> real;
-  std::vector<double> row;
-  std::vector<cplx> crow, fx, fy;
+  core::FftwArray<cplx> half, row_in;
+  core::FftwArray<double> row_out;
+  std::vector<double> row, vre, vim, fxr, fxi, partner_re, partner_im;
+  std::vector<cplx> crow, fy;
+  std::vector<char> written;
 };
 
-Scratch& scratch_for(const core::Fft2D& fft, int nk) {
+Scratch& scratch_for(const detail::BandInverse& fft, int nk) {
   thread_local std::map<int, Scratch> buffers;
-  Scratch& s = buffers[fft.nx()];
-  if (s.half.size() != fft.half_size()) {
-    s.half = fft.make_half();
-    s.real = fft.make_real();
+  Scratch& s = buffers[fft.n()];
+  const auto n = static_cast<std::size_t>(fft.n()), nkx = static_cast<std::size_t>(fft.nkx());
+  if (s.half.size() != n * nkx) {
+    s.half = core::FftwArray<cplx>(n * nkx);
+    s.row_in = core::FftwArray<cplx>(nkx);
+    s.row_out = core::FftwArray<double>(n);
   }
   const auto cols = static_cast<std::size_t>(nk / 2 + 1);
-  s.row.resize(cols);
+  for (auto* v : {&s.row, &s.vre, &s.vim, &s.fxr, &s.fxi}) v->resize(cols);
   s.crow.resize(cols);
-  s.fx.resize(cols);
   s.fy.resize(static_cast<std::size_t>(nk + 1));
+  s.partner_re.resize(n);
+  s.partner_im.resize(n);
+  s.written.resize(n);
   return s;
 }
 
@@ -259,7 +266,9 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
         }
       } else {
         // DFT of the PSF image wrapped onto the n x n grid with its centre at index 0.
+        std::unique_lock plan_lock(detail::planner_mutex());  // one FFTW planner at a time
         const core::Fft2D& fft = core::Fft2D::get(n, n);
+        plan_lock.unlock();
         auto real = fft.make_real();
         auto halfp = fft.make_half();
         const core::ImageD& img = psf_->image;
@@ -283,64 +292,129 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
     table = slot;
   }
 
-  const core::Fft2D& fft = core::Fft2D::get(n, n);
+  const detail::BandInverse& fft = detail::BandInverse::get(n);
   const int nkx = fft.nkx();
   Scratch& sc = scratch_for(fft, nk);
-  std::fill_n(sc.half.data(), sc.half.size(), cplx{});
-  cplx* half = sc.half.data();
+  double* half = reinterpret_cast<double*>(sc.half.data());  // interleaved re, im
   const auto cols = static_cast<std::size_t>(half_nk + 1);
 
   // The centring phase e^{-i k.shift}, separable.
-  for (int p = 0; p <= half_nk; ++p) sc.fx[p] = std::polar(1.0, -(p * dk) * l.sx);
+  for (int p = 0; p <= half_nk; ++p) {
+    const cplx e = std::polar(1.0, -(p * dk) * l.sx);
+    sc.fxr[p] = e.real();
+    sc.fxi[p] = e.imag();
+  }
   for (int p = -half_nk; p <= half_nk; ++p) sc.fy[p + half_nk] = std::polar(1.0, -(p * dk) * l.sy);
 
   const bool real_gal = galaxy.real_k();
-  const bool direct = nk == n;  // no folding: row py -> py mod n, only column n/2 has a partner
+  // Without folding, row py goes to row py mod n (every row is written once, except n/2, which
+  // both Nyquist rows reach) and only column n/2 has a Hermitian partner, at row -py: so the half
+  // plane needs no clearing, and the partners are added after the rows.
+  const bool direct = nk == n;
+  if (direct) {
+    std::fill(sc.written.begin(), sc.written.end(), 0);
+    std::fill(sc.partner_re.begin(), sc.partner_re.end(), 0.0);
+    std::fill(sc.partner_im.begin(), sc.partner_im.end(), 0.0);
+  } else {
+    std::fill_n(sc.half.data(), sc.half.size(), cplx{});
+  }
+  double* vre = sc.vre.data();
+  double* vim = sc.vim.data();
+  const double* fxr = sc.fxr.data();
+  const double* fxi = sc.fxi.data();
   for (int py = -half_nk; py <= half_nk; ++py) {
     const std::size_t r = static_cast<std::size_t>(py + half_nk);
     const KLine line{0.0, py * dk / s, dk / s, 0.0, half_nk + 1};
     const double* pre = table->re.data() + r * cols;
     const double* pim = table->im.data() + r * cols;
-    const cplx fy = sc.fy[r];
-    // v(px) = galaxy(k) PSF(k) pixel(k) phase(k)
+    const double cy = sc.fy[r].real(), sy = sc.fy[r].imag();
+    // v(px) = galaxy(k) PSF(k) pixel(k) phase(k), in real arithmetic (std::complex products
+    // carry NaN checks that block vectorisation).
     if (real_gal) {
       std::fill(sc.row.begin(), sc.row.end(), 0.0);
       galaxy.add_k_real(line, 1.0, sc.row.data());
+      const double* g = sc.row.data();
       if (table->real) {
-        for (std::size_t px = 0; px < cols; ++px) sc.crow[px] = (sc.row[px] * pre[px]) * (sc.fx[px] * fy);
+        for (std::size_t px = 0; px < cols; ++px) {
+          const double a = g[px] * pre[px];
+          vre[px] = a * (fxr[px] * cy - fxi[px] * sy);
+          vim[px] = a * (fxr[px] * sy + fxi[px] * cy);
+        }
       } else {
-        for (std::size_t px = 0; px < cols; ++px) sc.crow[px] = sc.row[px] * cplx(pre[px], pim[px]) * (sc.fx[px] * fy);
+        for (std::size_t px = 0; px < cols; ++px) {
+          const double ar = g[px] * pre[px], ai = g[px] * pim[px];
+          const double pr = fxr[px] * cy - fxi[px] * sy, pi = fxr[px] * sy + fxi[px] * cy;
+          vre[px] = ar * pr - ai * pi;
+          vim[px] = ar * pi + ai * pr;
+        }
       }
     } else {
       std::fill(sc.crow.begin(), sc.crow.end(), cplx{});
       galaxy.add_k(line, 1.0, sc.crow.data());
-      for (std::size_t px = 0; px < cols; ++px) sc.crow[px] *= cplx(pre[px], pim[px]) * (sc.fx[px] * fy);
+      for (std::size_t px = 0; px < cols; ++px) {
+        const double gr = sc.crow[px].real(), gi = sc.crow[px].imag();
+        const double ar = gr * pre[px] - gi * pim[px], ai = gr * pim[px] + gi * pre[px];
+        const double pr = fxr[px] * cy - fxi[px] * sy, pi = fxr[px] * sy + fxi[px] * cy;
+        vre[px] = ar * pr - ai * pi;
+        vim[px] = ar * pi + ai * pr;
+      }
     }
     // Fold onto the stored half plane kx = 0..n/2 (both Nyquist rows and columns included, as
     // GalSim's wrap does); negative kx come from F(-k) = conj F(k).
     if (direct) {
-      cplx* dst = half + static_cast<std::size_t>(positive_mod(py, n)) * nkx;
-      for (std::size_t px = 0; px < cols; ++px) dst[px] += sc.crow[px];
-      half[static_cast<std::size_t>(positive_mod(-py, n)) * nkx + n / 2] += std::conj(sc.crow[cols - 1]);
+      const int m = positive_mod(py, n);
+      double* dst = half + 2 * static_cast<std::size_t>(m) * nkx;
+      if (!sc.written[m]) {
+        for (std::size_t px = 0; px < cols; ++px) {
+          dst[2 * px] = vre[px];
+          dst[2 * px + 1] = vim[px];
+        }
+        sc.written[m] = 1;
+      } else {
+        for (std::size_t px = 0; px < cols; ++px) {
+          dst[2 * px] += vre[px];
+          dst[2 * px + 1] += vim[px];
+        }
+      }
+      const int partner = positive_mod(-py, n);
+      sc.partner_re[partner] += vre[cols - 1];
+      sc.partner_im[partner] -= vim[cols - 1];
     } else {
       for (int px = 0; px <= half_nk; ++px) {
-        const cplx v = sc.crow[px];
         int mx = positive_mod(px, n);
-        if (mx <= n / 2) half[static_cast<std::size_t>(positive_mod(py, n)) * nkx + mx] += v;
+        if (mx <= n / 2) {
+          double* d = half + 2 * (static_cast<std::size_t>(positive_mod(py, n)) * nkx + mx);
+          d[0] += vre[px];
+          d[1] += vim[px];
+        }
         if (px > 0) {
           mx = positive_mod(-px, n);
-          if (mx <= n / 2) half[static_cast<std::size_t>(positive_mod(-py, n)) * nkx + mx] += std::conj(v);
+          if (mx <= n / 2) {
+            double* d = half + 2 * (static_cast<std::size_t>(positive_mod(-py, n)) * nkx + mx);
+            d[0] += vre[px];
+            d[1] -= vim[px];
+          }
         }
       }
     }
   }
+  if (direct) {
+    for (int m = 0; m < n; ++m) {
+      double* d = half + 2 * (static_cast<std::size_t>(m) * nkx + n / 2);
+      d[0] += sc.partner_re[m];
+      d[1] += sc.partner_im[m];
+    }
+  }
 
-  fft.inverse(half, sc.real.data());
-
-  // Real-space index (x mod n, y mod n) holds the pixel x, y away from the integer centre.
+  // Inverse FFT: down the columns, then along x only for the rows of the stamp.
+  fft.columns(sc.half.data());
   const double norm = 1.0 / (static_cast<double>(n) * n);
   for (int j = 0; j < l.ny; ++j) {
-    const double* src = sc.real.data() + static_cast<std::size_t>(positive_mod(j - l.iy, n)) * n;
+    // Real-space index (x mod n, y mod n) holds the pixel x, y away from the integer centre.
+    const cplx* src_row = sc.half.data() + static_cast<std::size_t>(positive_mod(j - l.iy, n)) * nkx;
+    std::copy(src_row, src_row + nkx, sc.row_in.data());
+    fft.row(sc.row_in.data(), sc.row_out.data());
+    const double* src = sc.row_out.data();
     double* dst = out + static_cast<std::int64_t>(j) * stride;
     int col = positive_mod(-l.ix, n);
     for (int i = 0; i < l.nx; ++i) {

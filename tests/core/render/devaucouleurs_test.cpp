@@ -117,6 +117,26 @@ TEST(DeVaucouleursFt, TableIsSmoothAcrossItsEndsAndNormalised) {
   }
 }
 
+// The fast table drawing uses (Hermite pieces in kappa^2, indexed by bits) against the spline.
+TEST(DeVaucouleursFt, FastTableAgreesWithTheSpline) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> log_kappa(std::log(1e-4), std::log(5e4));
+  std::vector<double> q(2000), bulk(2000, 0.5);
+  double worst = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const double kappa = std::exp(log_kappa(rng));
+    q[i] = kappa * kappa;
+    const double fast = dev::ft_ksq(q[i]), ref = dev::ft(kappa);
+    const double rel = std::abs(fast - ref) / ref;
+    EXPECT_LE(rel, 1e-9) << "kappa = " << kappa;
+    if (ref > 1e-4) worst = std::max(worst, rel);
+  }
+  dev::add_ft_ksq(q.data(), static_cast<int>(q.size()), 2.0, bulk.data());
+  for (std::size_t i = 0; i < q.size(); ++i) EXPECT_EQ(bulk[i], 0.5 + 2.0 * dev::ft_ksq(q[i]));
+  std::printf("de Vaucouleurs fast table vs spline where F > 1e-4: worst relative difference %.2e\n", worst);
+  EXPECT_EQ(dev::ft_ksq(0.0), 1.0);
+}
+
 TEST(DeVaucouleursProfile, GalSimRulesForMaxkStepkAndLowK) {
   const double hlr = 0.4;
   const DeVaucouleurs d(hlr, 10.0);

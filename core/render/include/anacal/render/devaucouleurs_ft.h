@@ -11,7 +11,7 @@
 // That integral is smooth and short (s < 9): a fixed 264-node Gauss-Legendre rule reaches ~1e-11
 // at every kappa. It is tabulated once per process (thread-safe lazy start-up, ~0.15 s) as
 // F on a log-kappa grid (step 0.02, padded by 20 nodes at each end) with a natural cubic
-// spline for kappa in [1e-3, 1e4]: error < 1e-8 relative, ~kappa^2 1e-9 absolute at small kappa. Below the grid a series is exact to
+// spline for kappa in [1e-3, 1.2e4]: error < 1e-8 relative, ~kappa^2 1e-9 absolute at small kappa. Below the grid a series is exact to
 // 1e-12; above it the leading power law kappa^(-9/4) of the r^(1/4) cusp continues the table
 // (F < 1e-6 there, far beyond any PSF's maxk).
 namespace anacal::render::devaucouleurs {
@@ -29,6 +29,12 @@ double missing_flux_radius(double missing);
 
 // F(kappa) from the table (the spline; series below, power law above).
 double ft(double kappa);
+
+// The same at q = kappa^2 by the fast table (cubic Hermite pieces, 128 per octave of q, indexed by
+// q's bits, no logarithm; within 1e-9 of ft()). What drawing uses.
+double ft_ksq(double kappa_sq);
+// Bulk: out[i] += scale * F at kappa^2 = q[i].
+void add_ft_ksq(const double* q, int n, double scale, double* out);
 
 // F(kappa) by the contour integral, to ~1e-11 (slow: ~0.15 ms). Used to build the table.
 double ft_direct(double kappa);

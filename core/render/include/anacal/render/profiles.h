@@ -101,7 +101,7 @@ class DeVaucouleurs final : public KProfile {
 
  private:
   double hlr_, flux_, r0_;
-  double ksq_min_ = 0, kderiv2_ = 0, kderiv4_ = 0;
+  double ksq_min_ = 0, kderiv2_ = 0, kderiv4_ = 0, b8_ = 0;  // b8_ = (hlr/r0)^2
   double maxk_ = 0, stepk_ = 0;
 };
 

@@ -1,0 +1,39 @@
+#pragma once
+// The inverse 2-D FFT of a half plane when only a band of output rows is needed (a stamp of N
+// rows out of an n x n grid): n-point complex transforms down every kx column, then a 1-D c2r
+// transform for each wanted row only. Same result as core::Fft2D::inverse up to round-off, in
+// ~60% of its time for the usual 48-row stamps on a 128 grid.
+//
+// Plans come from FFTW_ESTIMATE (deterministic) and are cached per size. FFTW's planner is not
+// thread-safe: planning here is serialised by planner_mutex(), which the renderer also holds
+// around its core::Fft2D::get calls; core::Fft2D plans under its own, separate mutex, so two
+// modules must not plan a new size at the same moment (see docs/architecture.md).
+#include <complex>
+#include <mutex>
+
+namespace anacal::render::detail {
+
+std::mutex& planner_mutex();
+
+class BandInverse {
+ public:
+  // Cached plans for an n x n grid (n even). Thread-safe.
+  static const BandInverse& get(int n);
+
+  int n() const { return n_; }
+  int nkx() const { return n_ / 2 + 1; }
+  // In place on `half` (n rows of nkx values, row-major, FFTW-aligned): the complex transform
+  // along ky of every column. Unnormalised, e^{+i k y}.
+  void columns(std::complex<double>* half) const;
+  // One output row from a column-transformed row: `row_in` (nkx values, FFTW-aligned, destroyed)
+  // -> `row_out` (n reals, FFTW-aligned). Unnormalised, e^{+i k x}.
+  void row(std::complex<double>* row_in, double* row_out) const;
+
+ private:
+  explicit BandInverse(int n);
+  int n_;
+  void* columns_plan_;
+  void* row_plan_;
+};
+
+}  // namespace anacal::render::detail
