@@ -34,6 +34,7 @@ int run(int argc, char** argv) {
   register_model(app, global);
   register_measure(app, global);
   register_shear(app, global);
+  register_simulate(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
