@@ -5,43 +5,15 @@
 #include <stop_token>
 
 #include "anacal/core/error.h"
+#include "anacal/core/random.h"
 #include "anacal/core/threads.h"
 #include "parallel.h"
 
 namespace anacal::fpfs {
 namespace {
 
-constexpr std::uint64_t kGamma = 0x9E3779B97F4A7C15ull;
-
-std::uint64_t splitmix64(std::uint64_t seed, std::uint64_t n) {
-  std::uint64_t z = seed + n * kGamma;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// Uniform in [-1, 1) from the top 53 bits (through int64: the unsigned conversion is slower).
-double symmetric_uniform(std::uint64_t bits) {
-  constexpr double kTwoM52 = 1.0 / 4503599627370496.0;
-  return static_cast<double>(static_cast<std::int64_t>(bits >> 11)) * kTwoM52 - 1.0;
-}
-
-// The polar-method pair p of stream `seed`.
-void normal_pair(std::uint64_t seed, std::uint64_t p, double& z0, double& z1) {
-  const std::uint64_t key = splitmix64(seed, p + 1);
-  for (std::uint64_t a = 0;; ++a) {
-    const double u = symmetric_uniform(splitmix64(key, 2 * a + 1));
-    const double v = symmetric_uniform(splitmix64(key, 2 * a + 2));
-    const double q = u * u + v * v;
-    if (q > 0 && q < 1) {
-      const double f = std::sqrt(-2.0 * std::log(q) / q);
-      z0 = u * f;
-      z1 = v * f;
-      return;
-    }
-  }
-}
-
+// The documented generator of noise_image.h is core::polar_normal_pair keyed by the seed itself.
+void normal_pair(std::uint64_t seed, std::uint64_t p, double& z0, double& z1) { core::polar_normal_pair(seed, p, z0, z1); }
 }  // namespace
 
 double standard_normal(std::uint64_t seed, std::uint64_t index) {

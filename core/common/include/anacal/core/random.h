@@ -5,7 +5,8 @@
 //  - CounterRng: value i of a stream is a pure function of (seed, stream, i): fills images in
 //    parallel, e.g. noise pixel i, reproducibly.
 //  - Rng: a sequential xoshiro256** generator seeded through splitmix64, for samplers.
-// Normals use the Box-Muller transform on two uniforms in (0, 1].
+// Normals of counter streams use Marsaglia's polar method (only ln and sqrt from libm, about twice
+// as fast as Box-Muller); the sequential Rng uses Box-Muller.
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -37,15 +38,44 @@ inline void box_muller(double u1_open_closed, double u2, double& a, double& b) {
   b = r * std::sin(phi);
 }
 
+// SplitMix64 output n (n = 1, 2, ...) of state s: mix of s + n * golden gamma, mod 2^64.
+constexpr std::uint64_t splitmix64(std::uint64_t state, std::uint64_t n) {
+  return mix64(state + (n - 1) * 0x9e3779b97f4a7c15ULL);
+}
+
+// Uniform in [-1, 1) from the top 53 bits.
+constexpr double to_symmetric_unit(std::uint64_t bits) {
+  return static_cast<double>(static_cast<std::int64_t>(bits >> 11)) * 0x1.0p-52 - 1.0;
+}
+
+// Standard normal pair p of the counter stream `key` (polar method): pair p has its own
+// SplitMix64 stream of state k_p = splitmix64(key, p + 1); attempt a = 0, 1, ... draws
+// u = to_symmetric_unit(splitmix64(k_p, 2a + 1)), v = likewise from 2a + 2, and the first attempt
+// with 0 < q = u^2 + v^2 < 1 gives (u f, v f), f = sqrt(-2 ln q / q). Deviate c of a stream is
+// member c % 2 of pair c / 2, so any part of an image can be filled in any order.
+inline void polar_normal_pair(std::uint64_t key, std::uint64_t p, double& z0, double& z1) {
+  const std::uint64_t kp = splitmix64(key, p + 1);
+  for (std::uint64_t a = 0;; ++a) {
+    const double u = to_symmetric_unit(splitmix64(kp, 2 * a + 1));
+    const double v = to_symmetric_unit(splitmix64(kp, 2 * a + 2));
+    const double q = u * u + v * v;
+    if (q > 0 && q < 1) {
+      const double f = std::sqrt(-2.0 * std::log(q) / q);
+      z0 = u * f;
+      z1 = v * f;
+      return;
+    }
+  }
+}
+
 class CounterRng {
  public:
   constexpr CounterRng(std::uint64_t seed, std::uint64_t stream = 0) : key_(stream_key(seed, stream)) {}
   constexpr std::uint64_t bits(std::uint64_t counter) const { return mix64(key_ ^ mix64(counter)); }
   constexpr double uniform(std::uint64_t counter) const { return to_unit_closed_open(bits(counter)); }
-  // Two independent standard normals from counters 2i and 2i + 1.
-  void normal_pair(std::uint64_t i, double& a, double& b) const {
-    box_muller(to_unit_open_closed(bits(2 * i)), to_unit_closed_open(bits(2 * i + 1)), a, b);
-  }
+  constexpr std::uint64_t key() const { return key_; }
+  // Standard normals 2i and 2i + 1 of the stream (polar_normal_pair on this stream's key).
+  void normal_pair(std::uint64_t i, double& a, double& b) const { polar_normal_pair(key_, i, a, b); }
 
  private:
   std::uint64_t key_;
