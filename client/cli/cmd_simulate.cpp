@@ -54,6 +54,10 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   if (!o.overwrite && std::filesystem::exists(o.output)) {
     core::fail(ErrorCode::kAlreadyExists, o.output + ": exists (use --overwrite to replace it)");
   }
+  if (static_cast<std::int64_t>(o.nx) * o.ny > io::kDefaultMaxPixels) {
+    core::fail(ErrorCode::kResourceExhausted, "--nx x --ny = " + std::to_string(static_cast<std::int64_t>(o.nx) * o.ny) +
+                                                  " pixels exceeds the limit of " + std::to_string(io::kDefaultMaxPixels));
+  }
   const auto start = std::chrono::steady_clock::now();
   const render::GalaxyCatalog cat = render::read_galaxy_catalog(o.catalog);
   if (!cat.ignored_columns.empty()) note(global, o.catalog + ": ignoring columns " + join(cat.ignored_columns));
@@ -100,7 +104,8 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   h.set("CATALOG", o.catalog, "input catalogue");
   h.set("CATSHA", core::sha256_file_hex(o.catalog), "SHA-256 of the catalogue file");
   h.set("CATFMT", cat.format, "catalogue format");
-  h.set("NGAL", static_cast<std::int64_t>(cat.galaxies.size()), "catalogue rows");
+  h.set("NGAL", static_cast<std::int64_t>(cat.galaxies.size()), "catalogue rows rendered");
+  h.set("NUNDRAWN", static_cast<std::int64_t>(cat.skipped_undrawn), "rows skipped for drawn = 0 (truth catalogues)");
   h.set("NDRAWN", static_cast<std::int64_t>(stats.drawn), "galaxies drawn (light reaches the image)");
   h.set("NOUTSIDE", static_cast<std::int64_t>(stats.outside), "auto stamps entirely outside the image");
   h.set("NNOFLUX", static_cast<std::int64_t>(stats.no_flux), "rows with every flux 0");
@@ -161,7 +166,7 @@ void register_catalog(CLI::App& simulate, const GlobalOptions& global) {
   cmd->add_option("--pixel-scale", o->pixel_scale, "arcsec/pixel (default 0.2)")->check(CLI::PositiveNumber);
   cmd->add_option("--method", o->method, "auto (with the pixel response) or no_pixel")
       ->check(CLI::IsMember({"auto", "no_pixel"}));
-  cmd->add_option("--stamp", o->stamp, "auto (GalSim's stamp size per galaxy) or full (each over the whole image)")
+  cmd->add_option("--stamp", o->stamp, "auto (GalSim's stamp size per galaxy) or full (each galaxy over the whole image: one image-sized FFT per galaxy)")
       ->check(CLI::IsMember({"auto", "full"}));
   auto* sigma = cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band, 0.59574)")
                     ->check(CLI::NonNegativeNumber);

@@ -96,6 +96,7 @@ check missing-file 3 sim --catalog "$work/none.csv" --nx 8 --ny 8 -o "$work/x.fi
 [[ ! -e $work/x.fits ]] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: output written on error"; }
 check bad-psf 3 sim --catalog "$work/g9.csv" --nx 8 --ny 8 --psf-beta 1.0 -o "$work/x.fits"
 check bad-method 2 sim --catalog "$work/g9.csv" --nx 8 --ny 8 --method phot -o "$work/x.fits"
+check too-many-pixels 5 sim --catalog "$work/g9.csv" --nx 100000 --ny 100000 -o "$work/x.fits"
 
 echo "simulate catalog CLI: $passed passed, $failed failed"
 [[ $failed == 0 ]]

@@ -57,6 +57,13 @@ std::vector<std::string_view> split(std::string_view line) {
 }
 
 // Column index per field (-1 if absent) from the file's names; fills ignored/defaulted.
+// The index of the truth catalogues' `drawn` column, -1 if absent.
+int drawn_column(const std::vector<std::string>& names) {
+  for (std::size_t c = 0; c < names.size(); ++c)
+    if (lower(names[c]) == "drawn") return static_cast<int>(c);
+  return -1;
+}
+
 std::vector<int> map_columns(const std::vector<std::string>& names, const std::string& file, GalaxyCatalog& cat) {
   const auto& known = galaxy_catalog_columns();
   std::vector<int> index(kNumFields, -1);
@@ -67,6 +74,7 @@ std::vector<int> map_columns(const std::vector<std::string>& names, const std::s
     if (std::find(seen.begin(), seen.end(), name) != seen.end()) bad(file, "duplicate column '" + names[c] + "'");
     seen.push_back(name);
     const auto it = std::find(known.begin(), known.end(), name);
+    if (name == "drawn") continue;  // a control column, see read loops
     if (it == known.end()) {
       cat.ignored_columns.push_back(names[c]);
       continue;
@@ -104,13 +112,23 @@ GalaxyCatalog read_fits(const std::string& path) {
   for (const auto& c : table.columns()) names.push_back(c.name);
   const std::vector<int> index = map_columns(names, path, cat);
   const std::size_t rows = table.num_rows();
-  cat.galaxies.assign(rows, GalaxySpec{});
+  std::vector<GalaxySpec> all(rows);
   for (int f = 0; f < kNumFields; ++f) {
     if (index[f] < 0) continue;
     const std::vector<double> values = table.as_double(names[static_cast<std::size_t>(index[f])]);
-    for (std::size_t r = 0; r < rows; ++r) *field_ptr(cat.galaxies[r], f) = values[r];
+    for (std::size_t r = 0; r < rows; ++r) *field_ptr(all[r], f) = values[r];
   }
-  for (std::size_t r = 0; r < rows; ++r) validate(cat.galaxies[r], path + " row " + std::to_string(r + 1));
+  const int drawn = drawn_column(names);
+  const std::vector<double> drawn_values =
+      drawn >= 0 ? table.as_double(names[static_cast<std::size_t>(drawn)]) : std::vector<double>(rows, 1.0);
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (drawn_values[r] == 0) {
+      ++cat.skipped_undrawn;
+      continue;
+    }
+    validate(all[r], path + " row " + std::to_string(r + 1));
+    cat.galaxies.push_back(all[r]);
+  }
   return cat;
 }
 
@@ -127,6 +145,7 @@ GalaxyCatalog parse_galaxy_csv(std::string_view text, const std::string& name) {
   GalaxyCatalog cat;
   cat.format = "csv";
   std::vector<int> index;
+  int drawn = -1;
   std::size_t columns = 0;
   std::size_t line_no = 0, pos = 0;
   bool header = false;
@@ -142,6 +161,7 @@ GalaxyCatalog parse_galaxy_csv(std::string_view text, const std::string& name) {
     if (!header) {
       std::vector<std::string> names(fields.begin(), fields.end());
       index = map_columns(names, name, cat);
+      drawn = drawn_column(names);
       columns = fields.size();
       header = true;
       continue;
@@ -149,6 +169,10 @@ GalaxyCatalog parse_galaxy_csv(std::string_view text, const std::string& name) {
     const std::string where = name + " line " + std::to_string(line_no);
     if (fields.size() != columns) {
       bad(where, "has " + std::to_string(fields.size()) + " fields, the header has " + std::to_string(columns));
+    }
+    if (drawn >= 0 && parse_number(fields[static_cast<std::size_t>(drawn)], where, "drawn") == 0) {
+      ++cat.skipped_undrawn;
+      continue;
     }
     GalaxySpec g;
     const auto& known = galaxy_catalog_columns();

@@ -88,6 +88,7 @@ TEST(GalaxyCatalog, ReadsFitsTablesAndFilesByContent) {
   t.add("hlr_bulge", std::vector<double>{0.2, 0});
   t.add("mu", std::vector<double>{1.2, 1.0});
   t.add("id", std::vector<std::int64_t>{1, 2});
+  t.add("drawn", std::vector<bool>{true, true});
   const std::string fits = (dir / "truth.fits").string();
   io::write_fits_table(fits, t, {true, "CATALOG"});
   const GalaxyCatalog cat = read_galaxy_catalog(fits);
@@ -98,6 +99,22 @@ TEST(GalaxyCatalog, ReadsFitsTablesAndFilesByContent) {
   EXPECT_EQ(cat.galaxies[0].flux_bulge, 10);
   EXPECT_EQ(cat.galaxies[0].mu, 1.2);
   EXPECT_EQ(cat.ignored_columns, (std::vector<std::string>{"id"}));
+  // Truth catalogues: rows with drawn = 0 are skipped, even with values that would be invalid.
+  io::Table truth;
+  truth.add("x", std::vector<double>{1, 2, 3});
+  truth.add("y", std::vector<double>{1, 2, 3});
+  truth.add("mu", std::vector<double>{1.1, -3.0, 1.2});
+  truth.add("drawn", std::vector<bool>{true, false, true});
+  const std::string truth_fits = (dir / "truth2.fits").string();
+  io::write_fits_table(truth_fits, truth, {true, "CATALOG"});
+  const GalaxyCatalog t2 = read_galaxy_catalog(truth_fits);
+  ASSERT_EQ(t2.galaxies.size(), 2u);
+  EXPECT_EQ(t2.skipped_undrawn, 1u);
+  EXPECT_EQ(t2.galaxies[1].mu, 1.2);
+  EXPECT_TRUE(t2.ignored_columns.empty());
+  const GalaxyCatalog t3 = parse_galaxy_csv("x,y,mu,drawn\n1,1,1,1\n2,2,-1,0\n", "t.csv");
+  EXPECT_EQ(t3.galaxies.size(), 1u);
+  EXPECT_EQ(t3.skipped_undrawn, 1u);
   // A FITS file with another name is recognised by its first card.
   std::filesystem::copy_file(fits, dir / "truth.dat");
   EXPECT_EQ(read_galaxy_catalog((dir / "truth.dat").string()).format, "fits");

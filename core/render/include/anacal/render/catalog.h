@@ -4,7 +4,9 @@
 // Columns (names case-insensitive): x, y (required: 0-based pixel of the lensed centroid),
 // flux_disk, hlr_disk, e1_disk, e2_disk, flux_bulge, hlr_bulge, e1_bulge, e2_bulge, flux_point,
 // g1, g2, mu. Missing optional columns default to 0 (mu to 1). Other columns are ignored and
-// listed in `ignored_columns` (so a truth catalogue with many more columns reads as it is).
+// listed in `ignored_columns` (so a truth catalogue with many more columns reads as it is). A
+// column named `drawn` (the simulations' truth catalogues) is a row filter: rows with drawn = 0
+// (sources dropped by the lensing or outside the field) are skipped without validation.
 //
 // CSV: comma-separated, the first non-comment line is the header, lines starting with '#' and
 // blank lines are skipped, every row has as many fields as the header, every field is a number
@@ -28,6 +30,7 @@ struct GalaxyCatalog {
   std::vector<std::string> ignored_columns;  // in the file, not used (as spelled there)
   std::vector<std::string> defaulted_columns;  // optional columns absent from the file
   std::string format;                          // "csv" or "fits"
+  std::size_t skipped_undrawn = 0;             // rows with drawn = 0
 };
 
 // The column names, in catalogue order.
