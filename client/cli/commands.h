@@ -18,6 +18,8 @@ void register_measure(CLI::App& app, const GlobalOptions& global);
 void register_shear(CLI::App& app, const GlobalOptions& global);
 // Creates `simulate` with its `catalog` subcommand (cmd_simulate.cpp).
 void register_simulate(CLI::App& app, const GlobalOptions& global);
+// Adds `cluster` and `constant-shear` to the `simulate` command.
+void register_simulate_fields(CLI::App& simulate, const GlobalOptions& global);
 
 // One line on stderr unless -q.
 void note(const GlobalOptions& global, const std::string& message);
