@@ -131,7 +131,7 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   h.set("NOISE", noise, "white Gaussian noise added");
   h.set("NOISESIG", noise ? o.noise_sigma : 0.0, "noise sigma per pixel");
   h.set("SEED", static_cast<std::int64_t>(o.seed), "noise seed");
-  h.set("NOISERNG", "CounterRng(stream_key(seed,0),0), Box-Muller pairs", "core/random.h + sim/noise.h");
+  h.set("NOISERNG", "sim::add_white_noise, rotation 0, field 0", "CounterRng(stream_key(seed,0),0).normal_pair");
   h.set("DTYPE", o.dtype, "stored pixel type (rendered in double)");
   io::ImageWriteOptions w;
   w.pixel_type = o.dtype == "float64" ? io::PixelType::kFloat64 : io::PixelType::kFloat32;
