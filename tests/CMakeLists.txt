@@ -7,6 +7,7 @@ anacal_gtest(test_render core/render DEPS anacal::render anacal::psf anacal::io 
 anacal_gtest(test_fpfs core/fpfs DEPS anacal::fpfs anacal::io anacal::psf nlohmann_json::nlohmann_json)
 anacal_gtest(test_cosmology core/cosmology DEPS anacal::cosmology nlohmann_json::nlohmann_json)
 anacal_gtest(test_lensing core/lensing DEPS anacal::lensing quadmath)
+anacal_gtest(test_halo core/halo DEPS anacal::halo nlohmann_json::nlohmann_json)
 anacal_gtest(test_pipeline core/pipeline DEPS anacal::pipeline)
 anacal_gtest(test_sim core/sim DEPS anacal::sim anacal::lensing anacal::render anacal::psf)
 anacal_gtest(test_server_status server DEPS anacal_server_status)

@@ -1,0 +1,1 @@
+anacal_core_library(halo DEPS anacal::common anacal::cosmology)
