@@ -9,6 +9,7 @@ anacal_gtest(test_cosmology core/cosmology DEPS anacal::cosmology nlohmann_json:
 anacal_gtest(test_lensing core/lensing DEPS anacal::lensing quadmath)
 anacal_gtest(test_halo core/halo DEPS anacal::halo nlohmann_json::nlohmann_json)
 anacal_gtest(test_pipeline core/pipeline DEPS anacal::pipeline)
+anacal_gtest(test_analysis core/analysis DEPS anacal::analysis anacal::io anacal::lensing anacal::cosmology)
 anacal_gtest(test_sim core/sim DEPS anacal::sim anacal::lensing anacal::render anacal::psf)
 anacal_gtest(test_server_status server DEPS anacal_server_status)
 

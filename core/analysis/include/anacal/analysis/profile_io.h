@@ -1,0 +1,59 @@
+#pragma once
+// Files of the profile analysis, all plain CSV with `# key: value` comment lines:
+//  * the profile: one row per bin, columns
+//      theta_lo,theta_hi,theta_mean,g_t,g_t_err,g_x,g_x_err,r_t,n_sources,
+//      g_t_global,g_x_global,r_x,sum_r_t,sum_w
+//    (arcsec; theta_mean is R_T-weighted; g_*_global use the global mean response);
+//  * the model (`PROFILE.csv.model`): columns bin,theta,weight, the forward-model nodes of each
+//    bin with weights summing to 1 per bin (ProfileModel); also usable as pseudo-galaxies
+//    (θ, response) for any Σ R g / Σ R model;
+//  * a covariance: N rows of N comma-separated values (row = bin), `#` comment lines allowed,
+//    no column header.
+// Writers are atomic (io::AtomicOutput) and refuse to overwrite unless asked.
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "anacal/analysis/model.h"
+#include "anacal/analysis/profile.h"
+
+namespace anacal::analysis {
+
+// Ordered `# key: value` lines.
+using Metadata = std::vector<std::pair<std::string, std::string>>;
+
+void write_profile_csv(const std::string& path, const Profile& profile, const Metadata& meta, bool overwrite = false);
+
+// A CSV read back: metadata, column names and rows of numbers (nan and inf allowed).
+struct CsvTable {
+  std::string path;
+  std::map<std::string, std::string> meta;
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  // kInvalidArgument naming the file and the column if absent.
+  std::vector<double> column(const std::string& name) const;
+  bool has(const std::string& name) const;
+};
+// kNotFound for a missing file; kInvalidArgument naming the line for a malformed one (no header,
+// ragged rows, non-numbers, no rows).
+CsvTable read_csv_table(const std::string& path);
+
+void write_model_csv(const std::string& path, const ProfileModel& model, const Metadata& meta, bool overwrite = false);
+// The bins come from the nodes' `bin` column with edges from `# theta_lo:` / `# theta_hi:`
+// metadata lists written by write_model_csv.
+ProfileModel read_model_csv(const std::string& path);
+
+// Row-major N×N.
+struct Covariance {
+  std::size_t n = 0;
+  std::vector<double> values;
+  double operator()(std::size_t i, std::size_t j) const { return values[i * n + j]; }
+};
+void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite = false);
+// kInvalidArgument for a non-square matrix, a non-number or a non-finite value (naming the line);
+// expected_n > 0 also checks the size. Symmetry and positive definiteness are the user's concern
+// (the fit factorises it).
+Covariance read_covariance_csv(const std::string& path, std::size_t expected_n = 0);
+
+}  // namespace anacal::analysis

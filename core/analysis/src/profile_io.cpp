@@ -1,0 +1,248 @@
+#include "anacal/analysis/profile_io.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "anacal/core/error.h"
+#include "anacal/io/atomic_file.h"
+
+namespace anacal::analysis {
+namespace {
+
+using core::ErrorCode;
+
+std::string num(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return std::string(s);
+}
+
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= line.size(); ++i)
+    if (i == line.size() || line[i] == ',') {
+      out.push_back(trim(std::string_view(line).substr(start, i - start)));
+      start = i + 1;
+    }
+  return out;
+}
+
+bool parse_double(const std::string& s, double& v) {
+  if (s == "nan" || s == "NaN") return v = std::nan(""), true;
+  if (s == "inf") return v = INFINITY, true;
+  if (s == "-inf") return v = -INFINITY, true;
+  const char* b = s.data();
+  if (!s.empty() && s[0] == '+') ++b;
+  const auto [p, ec] = std::from_chars(b, s.data() + s.size(), v);
+  return !s.empty() && ec == std::errc() && p == s.data() + s.size();
+}
+
+[[noreturn]] void bad_line(const std::string& path, std::size_t line, const std::string& why) {
+  core::fail(ErrorCode::kInvalidArgument, path + ":" + std::to_string(line) + ": " + why);
+}
+
+// Writes through AtomicOutput; `body` fills the stream.
+template <typename F>
+void write_atomic(const std::string& path, bool overwrite, F&& body) {
+  io::AtomicOutput out(path, overwrite);
+  {
+    std::ofstream f(out.temp_path());
+    if (!f) core::fail(ErrorCode::kPermissionDenied, path + ": cannot write");
+    body(f);
+    f.flush();
+    if (!f) core::fail(ErrorCode::kInternal, path + ": write failed");
+  }
+  out.commit();
+}
+
+void write_meta(std::ostream& f, const Metadata& meta) {
+  for (const auto& [k, v] : meta) f << "# " << k << ": " << v << '\n';
+}
+
+std::string join(const std::vector<double>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + num(v[i]);
+  return s;
+}
+
+std::vector<double> parse_list(const std::string& path, const std::string& key, const std::string& text) {
+  std::vector<double> out;
+  for (const std::string& part : split_commas(text)) {
+    double v;
+    if (!parse_double(part, v)) core::fail(ErrorCode::kInvalidArgument, path + ": '# " + key + ":' has '" + part + "', not a number");
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::ifstream open_input(const std::string& path) {
+  if (!std::filesystem::exists(path)) core::fail(ErrorCode::kNotFound, path + ": no such file");
+  std::ifstream f(path);
+  if (!f) core::fail(ErrorCode::kPermissionDenied, path + ": cannot read");
+  return f;
+}
+
+}  // namespace
+
+void write_profile_csv(const std::string& path, const Profile& p, const Metadata& meta, bool overwrite) {
+  write_atomic(path, overwrite, [&](std::ostream& f) {
+    f << "# anacal tangential shear profile v1\n";
+    write_meta(f, meta);
+    f << "# error_method: " << to_string(p.error_method) << '\n';
+    if (p.error_method == ErrorMethod::kBootstrap)
+      f << "# bootstrap_samples: " << p.bootstrap_samples << "\n# bootstrap_seed: " << p.seed << '\n';
+    f << "# num_catalogues: " << p.num_catalogues << '\n';
+    f << "# global_r_t: " << num(p.global_r_t) << '\n';
+    f << "# g_t = sum(e_T)/sum(R_T) per bin; g_t_global uses global_r_t; theta_mean is R_T-weighted [arcsec]\n";
+    f << "theta_lo,theta_hi,theta_mean,g_t,g_t_err,g_x,g_x_err,r_t,n_sources,g_t_global,g_x_global,r_x,sum_r_t,sum_w\n";
+    for (const ProfileBin& b : p.bins)
+      f << num(b.theta_lo) << ',' << num(b.theta_hi) << ',' << num(b.theta_mean) << ',' << num(b.g_t) << ','
+        << num(b.g_t_err) << ',' << num(b.g_x) << ',' << num(b.g_x_err) << ',' << num(b.r_t) << ',' << b.n_sources
+        << ',' << num(b.g_t_global) << ',' << num(b.g_x_global) << ',' << num(b.r_x) << ',' << num(b.sum_r_t) << ','
+        << num(b.sum_w) << '\n';
+  });
+}
+
+std::vector<double> CsvTable::column(const std::string& name) const {
+  for (std::size_t c = 0; c < columns.size(); ++c)
+    if (columns[c] == name) {
+      std::vector<double> out;
+      for (const auto& r : rows) out.push_back(r[c]);
+      return out;
+    }
+  core::fail(ErrorCode::kInvalidArgument, path + ": no column '" + name + "'");
+}
+
+bool CsvTable::has(const std::string& name) const {
+  for (const auto& c : columns)
+    if (c == name) return true;
+  return false;
+}
+
+CsvTable read_csv_table(const std::string& path) {
+  std::ifstream f = open_input(path);
+  CsvTable t;
+  t.path = path;
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(f, line)) {
+    ++n;
+    const std::string s = trim(line);
+    if (s.empty()) continue;
+    if (s[0] == '#') {
+      const std::size_t colon = s.find(':');
+      if (colon != std::string::npos) t.meta[trim(std::string_view(s).substr(1, colon - 1))] = trim(std::string_view(s).substr(colon + 1));
+      continue;
+    }
+    const auto fields = split_commas(s);
+    if (t.columns.empty()) {
+      t.columns = fields;
+      continue;
+    }
+    if (fields.size() != t.columns.size())
+      bad_line(path, n, std::to_string(fields.size()) + " fields for " + std::to_string(t.columns.size()) + " columns");
+    std::vector<double> row;
+    for (const auto& x : fields) {
+      double v;
+      if (!parse_double(x, v)) bad_line(path, n, "'" + x + "' is not a number");
+      row.push_back(v);
+    }
+    t.rows.push_back(std::move(row));
+  }
+  if (t.columns.empty()) core::fail(ErrorCode::kInvalidArgument, path + ": no column header line");
+  if (t.rows.empty()) core::fail(ErrorCode::kInvalidArgument, path + ": no data rows");
+  return t;
+}
+
+void write_model_csv(const std::string& path, const ProfileModel& m, const Metadata& meta, bool overwrite) {
+  write_atomic(path, overwrite, [&](std::ostream& f) {
+    f << "# anacal profile forward model v1\n";
+    f << "# model bin b = sum_k weight_k g_t(theta_k) over its rows (weights sum to 1 per bin)\n";
+    write_meta(f, meta);
+    f << "# model_kind: " << m.kind() << '\n';
+    std::vector<double> lo, hi;
+    for (std::size_t b = 0; b < m.num_bins(); ++b) lo.push_back(m.theta_lo(b)), hi.push_back(m.theta_hi(b));
+    f << "# theta_lo: " << join(lo) << '\n';
+    f << "# theta_hi: " << join(hi) << '\n';
+    f << "bin,theta,weight\n";
+    for (std::size_t b = 0; b < m.num_bins(); ++b)
+      for (const ModelNode& n : m.nodes(b)) f << b << ',' << num(n.theta) << ',' << num(n.weight) << '\n';
+  });
+}
+
+ProfileModel read_model_csv(const std::string& path) {
+  const CsvTable t = read_csv_table(path);
+  if (!t.meta.count("theta_lo") || !t.meta.count("theta_hi"))
+    core::fail(ErrorCode::kInvalidArgument, path + ": a model file needs '# theta_lo:' and '# theta_hi:' lines");
+  const auto lo = parse_list(path, "theta_lo", t.meta.at("theta_lo"));
+  const auto hi = parse_list(path, "theta_hi", t.meta.at("theta_hi"));
+  if (lo.size() != hi.size()) core::fail(ErrorCode::kInvalidArgument, path + ": theta_lo and theta_hi differ in length");
+  const auto bin = t.column("bin"), theta = t.column("theta"), weight = t.column("weight");
+  std::vector<std::vector<ModelNode>> nodes(lo.size());
+  for (std::size_t i = 0; i < bin.size(); ++i) {
+    if (!(bin[i] >= 0) || bin[i] != std::floor(bin[i]) || bin[i] >= static_cast<double>(lo.size()))
+      core::fail(ErrorCode::kInvalidArgument, path + ": row " + std::to_string(i) + " has bin " + num(bin[i]) +
+                                                  " outside 0.." + std::to_string(lo.size() - 1));
+    nodes[static_cast<std::size_t>(bin[i])].push_back({theta[i], weight[i]});
+  }
+  const auto kind = t.meta.count("model_kind") ? t.meta.at("model_kind") : std::string("nodes");
+  return ProfileModel::from_nodes(lo, hi, nodes, kind);
+}
+
+void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite) {
+  if (cov.values.size() != cov.n * cov.n || cov.n == 0)
+    core::fail(ErrorCode::kInvalidArgument, path + ": covariance needs N*N values");
+  write_atomic(path, overwrite, [&](std::ostream& f) {
+    f << "# covariance of g_t, " << cov.n << " x " << cov.n << ", row = bin\n";
+    write_meta(f, meta);
+    for (std::size_t i = 0; i < cov.n; ++i) {
+      for (std::size_t j = 0; j < cov.n; ++j) f << (j ? "," : "") << num(cov(i, j));
+      f << '\n';
+    }
+  });
+}
+
+Covariance read_covariance_csv(const std::string& path, std::size_t expected_n) {
+  std::ifstream f = open_input(path);
+  Covariance c;
+  std::string line;
+  std::size_t n = 0, rows = 0;
+  while (std::getline(f, line)) {
+    ++n;
+    const std::string s = trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    const auto fields = split_commas(s);
+    if (rows == 0) c.n = fields.size();
+    if (fields.size() != c.n)
+      bad_line(path, n, std::to_string(fields.size()) + " values in a row of a " + std::to_string(c.n) + "-column covariance");
+    for (const auto& x : fields) {
+      double v;
+      if (!parse_double(x, v) || !std::isfinite(v)) bad_line(path, n, "'" + x + "' is not a finite number");
+      c.values.push_back(v);
+    }
+    ++rows;
+  }
+  if (rows == 0) core::fail(ErrorCode::kInvalidArgument, path + ": no covariance rows");
+  if (rows != c.n)
+    core::fail(ErrorCode::kInvalidArgument, path + ": covariance is " + std::to_string(rows) + " x " + std::to_string(c.n) +
+                                                ", not square");
+  if (expected_n && c.n != expected_n)
+    core::fail(ErrorCode::kInvalidArgument, path + ": covariance is " + std::to_string(c.n) + " x " + std::to_string(c.n) +
+                                                " but the profile has " + std::to_string(expected_n) + " bins");
+  return c;
+}
+
+}  // namespace anacal::analysis
