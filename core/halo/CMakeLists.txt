@@ -1,1 +1,2 @@
-anacal_core_library(halo DEPS anacal::common anacal::cosmology)
+# anacal::lensing for the paper's Table (header only), the kTable concentration relation.
+anacal_core_library(halo DEPS anacal::common anacal::cosmology anacal::lensing)
