@@ -34,6 +34,7 @@ int run(int argc, char** argv) {
   register_model(app, global);
   register_measure(app, global);
   register_shear(app, global);
+  register_profile(app, global);
   register_simulate(app, global);
   register_simulate_fields(*app.get_subcommand("simulate"), global);
   try {
