@@ -5,4 +5,5 @@ target_link_libraries(anacal-cli PRIVATE anacal::io anacal::psf anacal::config a
 target_link_libraries(anacal-cli PRIVATE anacal::cosmology anacal::lensing)
 target_link_libraries(anacal-cli PRIVATE anacal::analysis)
 target_link_libraries(anacal-cli PRIVATE anacal::sim anacal::render)
+target_link_libraries(anacal-cli PRIVATE anacal::halo)
 install(TARGETS anacal-cli RUNTIME DESTINATION bin)

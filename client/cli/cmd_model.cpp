@@ -1,5 +1,6 @@
 // `anacal-cli model ...`: the lensing theory on its own. `model nfw` prints an NFW halo's radial
-// profile, `model distances` the lens-source distances and Σ_crit (astropy Planck18).
+// profile, `model distances` the lens-source distances and Σ_crit (astropy Planck18),
+// `model concentration` c(M, z) (colossus ishiyama21 or the paper's Table).
 //
 // Each subcommand is an add_* function below with its own options struct; register_model() lists
 // them. Values are validated here with messages naming the option (kInvalidArgument -> exit 3).
@@ -16,6 +17,8 @@
 #include "anacal/core/error.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/cosmology/cosmology.h"
+#include "anacal/halo/concentration.h"
+#include "anacal/halo/concentration_relation.h"
 #include "anacal/lensing/nfw.h"
 #include "commands.h"
 
@@ -196,13 +199,86 @@ void add_distances(CLI::App& model, const GlobalOptions&) {
   cmd->callback([o] { run_distances(*o); });
 }
 
+// ---- model concentration ---------------------------------------------------------------------
+
+struct ConcentrationOptions {
+  double mass = 0;
+  double z = 0;
+  std::string mass_unit = "msun";
+  std::string relation = "ishiyama21";
+  std::string mdef = "200c";
+  std::string format = "text";
+};
+
+// ishiyama21 works in Msun/h: a physical Msun mass is multiplied by h (colossus planck18). The
+// paper's Table values are ishiyama21 with its Msun numbers read as Msun/h (lensing.md §4.2), i.e.
+// `--mass-unit msun/h`; `--relation table` returns the Table itself (z = 0.25, M200c in Msun).
+void run_concentration(const ConcentrationOptions& o, const GlobalOptions& global) {
+  require_positive("--mass", o.mass);
+  if (!std::isfinite(o.z) || o.z < 0) bad_option("--z", o.z, "must be finite and >= 0");
+  const halo::MassUnit unit = halo::parse_mass_unit(o.mass_unit);
+  const halo::MassDefinition mdef = halo::parse_mass_definition(o.mdef);
+  static const halo::HaloCosmology cosmology(halo::HaloCosmologyParams::colossus_planck18());
+  const double h = cosmology.h();
+  double c = 0;
+  std::string detail;
+  if (o.relation == "table") {
+    if (mdef != halo::MassDefinition::k200c) core::fail(core::ErrorCode::kInvalidArgument, "--relation table is c200c only (--mdef 200c)");
+    const double m_msun = unit == halo::MassUnit::kMsun ? o.mass : o.mass / h;
+    c = halo::concentration_relation(m_msun, o.z, halo::ConcentrationRelation::kTable);
+    detail = "paper Table, ln M interpolation, M200c " + full(m_msun) + " Msun";
+  } else {
+    const double m_h = unit == halo::MassUnit::kMsun ? o.mass * h : o.mass;
+    const halo::Ishiyama21Result r = halo::ishiyama21(cosmology, m_h, o.z, mdef);
+    c = r.concentration;
+    detail = "ishiyama21 (colossus 1.3.6, planck18, all, fit) M" + o.mdef + " " + full(m_h) + " Msun/h: nu " +
+             full(r.nu) + ", n_eff " + full(r.n_eff) + ", alpha_eff " + full(r.alpha_eff) + ", sigma " + full(r.sigma);
+  }
+  if (global.verbose) note(global, detail);
+  const std::string key = "c" + o.mdef;
+  if (o.format == "json") {
+    nlohmann::ordered_json j;
+    j["mass"] = o.mass;
+    j["mass_unit"] = o.mass_unit;
+    j["z"] = o.z;
+    j["relation"] = o.relation;
+    j["mdef"] = o.mdef;
+    j["cosmology"] = "colossus_planck18";
+    j[key] = c;
+    std::cout << j.dump(2) << '\n';
+    return;
+  }
+  std::cout << key << ' ' << full(c) << '\n';  // the last token is the number
+}
+
+void add_concentration(CLI::App& model, const GlobalOptions& global) {
+  auto o = std::make_shared<ConcentrationOptions>();
+  CLI::App* cmd = model.add_subcommand(
+      "concentration", "Halo concentration c(M, z): Ishiyama+21 as colossus 1.3.6 computes it, or the paper's Table");
+  cmd->add_option("--mass", o->mass, "Halo mass (in --mdef, unit --mass-unit)")->required();
+  cmd->add_option("--z", o->z, "Redshift")->required();
+  cmd->add_option("--mass-unit", o->mass_unit,
+                  "msun (physical; times h for ishiyama21) or msun/h (colossus' unit; the Table's reading)")
+      ->check(CLI::IsMember({"msun", "msun/h"}))
+      ->capture_default_str();
+  cmd->add_option("--relation", o->relation, "ishiyama21 or table (the paper's pairs, z = 0.25, interpolated in ln M)")
+      ->check(CLI::IsMember({"ishiyama21", "table"}))
+      ->capture_default_str();
+  cmd->add_option("--mdef", o->mdef, "Mass definition of M and c (ishiyama21: 200c, 500c, vir)")
+      ->check(CLI::IsMember({"200c", "500c", "vir"}))
+      ->capture_default_str();
+  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->callback([o, &global] { run_concentration(*o, global); });
+}
+
 }  // namespace
 
 void register_model(CLI::App& app, const GlobalOptions& global) {
-  CLI::App* model = app.add_subcommand("model", "Lensing theory: NFW profiles, distances");
+  CLI::App* model = app.add_subcommand("model", "Lensing theory: NFW profiles, distances, concentrations");
   model->require_subcommand(1);
   add_nfw(*model, global);
   add_distances(*model, global);
+  add_concentration(*model, global);
 }
 
 }  // namespace anacal::cli

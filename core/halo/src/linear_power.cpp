@@ -135,11 +135,29 @@ HaloCosmologyParams HaloCosmologyParams::covariance_lss() {
   return p;
 }
 
+// colossus' P(k) lookup table: log10 P on log10 k nodes, 10/30/60/20/10 uniform bins in the
+// regions 1e-20, 1e-4, 5e-2, 1, 1e6, 1e20 h/Mpc, not-a-knot cubic spline (its σ nodes integrate
+// this interpolant, not the exact EH98).
+struct PkTable {
+  std::vector<double> x, y, m;
+  double eval(double k) const {
+    const double lk = std::log10(k);
+    std::size_t lo = 0, hi = x.size() - 1;
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      (x[mid] > lk ? hi : lo) = mid;
+    }
+    const double h = x[hi] - x[lo], a = (x[hi] - lk) / h, b = (lk - x[lo]) / h;
+    return std::pow(10.0, a * y[lo] + b * y[hi] + ((a * a * a - a) * m[lo] + (b * b * b - b) * m[hi]) * h * h / 6.0);
+  }
+};
+
 struct HaloCosmology::Transfer {
   Eh98 eh;
   bool zero_baryon;
   double h, om0, ob0, tcmb;
   double sound_horizon_mpc_h;
+  PkTable pk_table;
   double operator()(double k_h) const { return zero_baryon ? eh98_zero_baryon(k_h, h, om0, ob0, tcmb) : eh(k_h); }
 };
 
@@ -229,10 +247,23 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
 
   transfer_ = std::make_shared<Transfer>(Transfer{Eh98(p.h, p.omega_m0, p.omega_b0, p.t_cmb0),
                                                   p.transfer == TransferModel::kEisenstein98ZeroBaryon, p.h,
-                                                  p.omega_m0, p.omega_b0, p.t_cmb0, 0.0});
+                                                  p.omega_m0, p.omega_b0, p.t_cmb0, 0.0, {}});
   {
     auto* t = const_cast<Transfer*>(transfer_.get());
     t->sound_horizon_mpc_h = t->eh.s * p.h;
+    if (p.sigma_interpolation == SigmaInterpolation::kColossusSpline) {
+      const double edges[] = {-20.0, -4.0, std::log10(5e-2), 0.0, 6.0, 20.0};
+      const int bins[] = {10, 30, 60, 20, 10};
+      for (int i = 0; i < 5; ++i) {
+        const double w = (edges[i + 1] - edges[i]) / bins[i];
+        for (int j = 0; j < bins[i] + (i == 4 ? 1 : 0); ++j) t->pk_table.x.push_back(edges[i] + j * w);
+      }
+      for (double lk : t->pk_table.x) {
+        const double k = std::pow(10.0, lk), tk = (*t)(k);
+        t->pk_table.y.push_back(std::log10(tk * tk * std::pow(k, p.n_s)));
+      }
+      t->pk_table.m = not_a_knot_second_derivatives(t->pk_table.x, t->pk_table.y);
+    }
   }
   // Unnormalised D(0), then σ8: norm = (σ8 / σ_unnorm(8 Mpc/h))².
   growth0_ = 1.0;
@@ -243,7 +274,7 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
   auto table = std::make_shared<SigmaTable>();
   if (p.sigma_interpolation == SigmaInterpolation::kColossusSpline) {
     table->log_r = colossus_sigma_nodes();
-    for (double lr : table->log_r) table->log_sigma.push_back(0.5 * std::log10(norm_ * sigma2_integrals(std::pow(10.0, lr), nullptr)));
+    for (double lr : table->log_r) table->log_sigma.push_back(0.5 * std::log10(norm_ * sigma2_integrals(std::pow(10.0, lr), nullptr, true)));
     table->second = not_a_knot_second_derivatives(table->log_r, table->log_sigma);
     table_ = table;
     return;
@@ -341,16 +372,23 @@ double HaloCosmology::power_linear(double k_h, double z) const {
 // Below k1 = min(1/R, 1/s) the integrand is smooth: panels of width 1/2 in ln k. Above, linear-k
 // panels half an oscillation wide: of the window (π/R) and, up to kBaoMax, of the baryon wiggles
 // (π/s, s the EH98 sound horizon); the window's x^-4 decay ends the integral at x = kXMax.
-double HaloCosmology::sigma2_integrals(double r, double* dsigma2_dlnr) const {
+double HaloCosmology::sigma2_integrals(double r, double* dsigma2_dlnr, bool colossus_pk) const {
   const double n_s = params_.n_s;
   const Transfer& tf = *transfer_;
+  const PkTable* pk_table = colossus_pk ? &tf.pk_table : nullptr;
   const auto& rule = cosmology::gauss_legendre(10);
   double s2 = 0.0, ds2 = 0.0;
   auto add = [&](double k, double weight_dlnk) {
-    const double t = tf(k);
+    double pk;
+    if (pk_table) {
+      pk = pk_table->eval(k);
+    } else {
+      const double t = tf(k);
+      pk = t * t * std::pow(k, n_s);
+    }
     double w, x_dw;
     tophat(k * r, w, x_dw);
-    const double pk3 = t * t * std::pow(k, n_s) * k * k * k * weight_dlnk;
+    const double pk3 = pk * k * k * k * weight_dlnk;
     s2 += pk3 * w * w;
     ds2 += pk3 * 2.0 * w * x_dw;
   };

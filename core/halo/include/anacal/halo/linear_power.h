@@ -108,7 +108,8 @@ class HaloCosmology {
  private:
   struct SigmaTable;
   struct Transfer;
-  double sigma2_integrals(double r, double* dsigma2_dlnr) const;  // unnormalised at z = 0
+  // Unnormalised at z = 0; with colossus_pk, T² k^n_s comes from colossus' P(k) spline table.
+  double sigma2_integrals(double r, double* dsigma2_dlnr, bool colossus_pk = false) const;
 
   HaloCosmologyParams params_;
   double omega_r0_ = 0, omega_de0_ = 0;
