@@ -12,12 +12,10 @@
 #include "anacal/core/error.h"
 
 namespace anacal::core {
-namespace {
-std::mutex& planner_mutex() {
+std::mutex& fftw_planner_mutex() {
   static std::mutex m;
   return m;
 }
-}  // namespace
 
 template <typename T>
 FftwArray<T>::FftwArray(std::size_t n) : data_(static_cast<T*>(fftw_malloc(sizeof(T) * std::max<std::size_t>(n, 1)))), size_(n) {
@@ -59,14 +57,14 @@ Fft2D::Fft2D(int ny, int nx) : ny_(ny), nx_(nx) {
 }
 
 Fft2D::~Fft2D() {
-  std::lock_guard lock(planner_mutex());
+  std::lock_guard lock(fftw_planner_mutex());
   fftw_destroy_plan(static_cast<fftw_plan>(forward_plan_));
   fftw_destroy_plan(static_cast<fftw_plan>(inverse_plan_));
 }
 
 const Fft2D& Fft2D::get(int ny, int nx) {
   static std::map<std::pair<int, int>, std::unique_ptr<Fft2D>> cache;
-  std::lock_guard lock(planner_mutex());
+  std::lock_guard lock(fftw_planner_mutex());
   auto& slot = cache[{ny, nx}];
   if (!slot) slot.reset(new Fft2D(ny, nx));
   return *slot;

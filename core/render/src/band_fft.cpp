@@ -11,11 +11,6 @@
 
 namespace anacal::render::detail {
 
-std::mutex& planner_mutex() {
-  static std::mutex m;
-  return m;
-}
-
 BandInverse::BandInverse(int n) : n_(n) {
   if (n < 2 || n % 2 != 0) core::fail(core::ErrorCode::kInvalidArgument, "BandInverse: n must be even, got " + std::to_string(n));
   core::FftwArray<std::complex<double>> half(static_cast<std::size_t>(n) * nkx());
@@ -30,7 +25,7 @@ BandInverse::BandInverse(int n) : n_(n) {
 
 const BandInverse& BandInverse::get(int n) {
   static std::map<int, std::unique_ptr<BandInverse>> cache;  // plans live for the process
-  std::lock_guard lock(planner_mutex());
+  std::lock_guard lock(core::fftw_planner_mutex());
   auto& slot = cache[n];
   if (!slot) slot.reset(new BandInverse(n));
   return *slot;

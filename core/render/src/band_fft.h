@@ -5,15 +5,12 @@
 // ~60% of its time for the usual 48-row stamps on a 128 grid.
 //
 // Plans come from FFTW_ESTIMATE (deterministic) and are cached per size. FFTW's planner is not
-// thread-safe: planning here is serialised by planner_mutex(), which the renderer also holds
-// around its core::Fft2D::get calls; core::Fft2D plans under its own, separate mutex, so two
-// modules must not plan a new size at the same moment (see docs/architecture.md).
+// thread-safe: planning here holds core::fftw_planner_mutex(), the process-wide lock that
+// core::Fft2D plans under too.
 #include <complex>
 #include <mutex>
 
 namespace anacal::render::detail {
-
-std::mutex& planner_mutex();
 
 class BandInverse {
  public:

@@ -266,9 +266,7 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
         }
       } else {
         // DFT of the PSF image wrapped onto the n x n grid with its centre at index 0.
-        std::unique_lock plan_lock(detail::planner_mutex());  // one FFTW planner at a time
-        const core::Fft2D& fft = core::Fft2D::get(n, n);
-        plan_lock.unlock();
+        const core::Fft2D& fft = core::Fft2D::get(n, n);  // plans under core::fftw_planner_mutex()
         auto real = fft.make_real();
         auto halfp = fft.make_half();
         const core::ImageD& img = psf_->image;

@@ -5,8 +5,13 @@
 #include <complex>
 #include <cstddef>
 #include <memory>
+#include <mutex>
 
 namespace anacal::core {
+
+// The one lock around FFTW's planner (plan creation and destruction) for the whole process:
+// every module that makes its own FFTW plans must hold it while planning.
+std::mutex& fftw_planner_mutex();
 
 // An FFTW-aligned array, as the new-array execute functions require.
 template <typename T>
