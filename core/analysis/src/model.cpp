@@ -1,5 +1,6 @@
 #include "anacal/analysis/model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -10,6 +11,8 @@ namespace anacal::analysis {
 namespace {
 
 using core::ErrorCode;
+
+constexpr double kMinTheta = 1e-6;  // arcsec; lenstronomy's floor, for the κ test at θ_lo = 0
 
 std::string bin_text(std::size_t b, double lo, double hi) {
   std::ostringstream s;
@@ -35,6 +38,7 @@ void ProfileModel::add_bin(double lo, double hi, const std::vector<ModelNode>& n
                                                 std::to_string(sum) + " (must be > 0)");
   lo_.push_back(lo);
   hi_.push_back(hi);
+  ln_lo_.push_back(std::log(std::max(lo, kMinTheta)));
   for (const ModelNode& n : nodes) {
     if (n.weight == 0) continue;
     theta_.push_back(n.theta);
@@ -59,6 +63,7 @@ ProfileModel ProfileModel::from_sums(const ProfileSums& sums) {
     // Normalise by Σ R_T itself (Σ_k W_k equals it up to rounding of ℓ_k).
     m.lo_.push_back(grid.bins().lo(b));
     m.hi_.push_back(grid.bins().hi(b));
+    m.ln_lo_.push_back(std::log(std::max(grid.bins().lo(b), kMinTheta)));
     for (const ModelNode& n : nodes) {
       if (n.weight == 0) continue;
       m.theta_.push_back(n.theta);
@@ -117,6 +122,7 @@ ProfileModel ProfileModel::subset(const std::vector<std::size_t>& bins) const {
                                                   std::to_string(lo_.size()) + " bins)");
     m.lo_.push_back(lo_[b]);
     m.hi_.push_back(hi_[b]);
+    m.ln_lo_.push_back(ln_lo_[b]);
     for (std::size_t k = start_[b]; k < start_[b + 1]; ++k) {
       m.theta_.push_back(theta_[k]);
       m.ln_theta_.push_back(ln_theta_[k]);
@@ -141,6 +147,16 @@ void ProfileModel::predict(double theta_s, double kappa_s, std::span<double> out
   const double* lt = ln_theta_.data();
   const double* w = weight_.data();
   for (std::size_t b = 0; b < lo_.size(); ++b) {
+    // κ falls with θ, so κ(θ_lo) >= 1 means the κ = 1 pole of g_T lies inside (or inside of) the bin.
+    {
+      const double x = std::max(lo_[b], kMinTheta) * inv_ts;
+      double f, a;
+      table.eval(ln_lo_[b] - ln_ts, x, f, a);
+      if (!(two_ks * f < (1.0 + x) * (1.0 + x))) {
+        out[b] = std::nan("");
+        continue;
+      }
+    }
     double sum = 0;
     for (std::size_t k = start_[b]; k < start_[b + 1]; ++k) {
       const double x = th[k] * inv_ts;
@@ -166,6 +182,10 @@ std::vector<double> ProfileModel::predict(const lensing::NfwLens& lens) const {
 void ProfileModel::predict_exact(const lensing::NfwLens& lens, std::span<double> out) const {
   check_out(out);
   for (std::size_t b = 0; b < lo_.size(); ++b) {
+    if (!(lens.kappa(lo_[b]) < 1.0)) {
+      out[b] = std::nan("");
+      continue;
+    }
     double sum = 0;
     for (std::size_t k = start_[b]; k < start_[b + 1]; ++k) sum += weight_[k] * lens.radial(theta_[k]).g_t;
     out[b] = sum;

@@ -81,6 +81,7 @@ TEST(ProfileModel, GalaxySumsMatchPerGalaxySumForNfw) {
 
 TEST(ProfileModel, SplineTableMatchesExactNfw) {
   double worst = 0;
+  int compared = 0;
   for (double ts : {5.0, 30.0, 121.348597, 400.0, 2000.0})
     for (double ks : {0.01, 0.143715, 0.3}) {
       const lensing::NfwLens lens(ts, ks);
@@ -89,11 +90,15 @@ TEST(ProfileModel, SplineTableMatchesExactNfw) {
       model.predict(lens, fast);
       model.predict_exact(lens, exact);
       for (std::size_t b = 0; b < 40; ++b) {
-        ASSERT_NEAR(fast[b], exact[b], 1e-8 * std::abs(exact[b])) << ts << " " << ks << " bin " << b;
+        ASSERT_EQ(std::isnan(fast[b]), std::isnan(exact[b])) << ts << " " << ks << " bin " << b;
+        if (std::isnan(exact[b])) continue;  // inside the κ = 1 curve
+        ASSERT_NEAR(fast[b], exact[b], 1e-9 * std::abs(exact[b])) << ts << " " << ks << " bin " << b;
         worst = std::max(worst, std::abs(fast[b] / exact[b] - 1));
+        ++compared;
       }
     }
-  std::printf("worst relative spline-table error: %.3g\n", worst);
+  EXPECT_GT(compared, 400);
+  std::printf("worst relative spline-table error: %.3g over %d bins\n", worst, compared);
 }
 
 TEST(ProfileModel, AreaAverageMatchesDirectIntegration) {
@@ -163,6 +168,30 @@ TEST(ProfileModel, ModelFileRoundTrip) {
   const auto a = model.predict(lens), b = back.predict(lens);
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-14 * std::abs(a[i]));
   std::filesystem::remove_all(dir);
+}
+
+TEST(ProfileModel, BinsInsideTheCriticalCurveAreNaN) {
+  // 1e16 Msun, c = 4: κ(15″) = 1.6, so g_T has its pole inside the first bin.
+  const lensing::NfwHalo halo(1e16, 4.0, 0.25, 1.0);
+  ASSERT_GT(halo.lens().kappa(15.0), 1.0);
+  const RadialBins bins = RadialBins::paper_default();
+  const ProfileModel model = ProfileModel::area_average(bins);
+  std::vector<double> fast(15), exact(15);
+  model.predict(halo.lens(), fast);
+  model.predict_exact(halo.lens(), exact);
+  for (std::size_t b = 0; b < 15; ++b) {
+    const bool singular = !(halo.lens().kappa(bins.lo(b)) < 1.0);
+    EXPECT_EQ(std::isnan(fast[b]), singular) << b;
+    EXPECT_EQ(std::isnan(exact[b]), singular) << b;
+    if (!singular) {
+      EXPECT_NEAR(fast[b], exact[b], 1e-8 * std::abs(exact[b])) << b;
+    }
+  }
+  EXPECT_TRUE(std::isnan(fast[0]));
+  EXPECT_FALSE(std::isnan(fast[14]));
+  // A bin from the centre always holds the pole.
+  const ProfileModel centre = ProfileModel::area_average(RadialBins({0, 100}));
+  EXPECT_TRUE(std::isnan(centre.predict(lensing::NfwHalo(1e15, 4.0, 0.25, 1.0).lens())[0]));
 }
 
 TEST(ProfileModel, EmptyBinIsAnError) {

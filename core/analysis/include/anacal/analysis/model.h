@@ -48,6 +48,8 @@ class ProfileModel {
 
   // NFW g_T, fast path (spline table, ~1e-9 relative of the exact functions). out.size() ==
   // num_bins() (kInvalidArgument otherwise). Thread-safe (const, no shared mutable state).
+  // A bin with κ(θ_lo) >= 1 gets NaN: g_T = γ_T/(1 − κ) has its pole in or inside the bin, where
+  // no bin average (nor the weak-lensing estimator) means anything; a sampler should reject it.
   void predict(const lensing::NfwLens& lens, std::span<double> out) const;
   // The same without NfwLens validation: θ_s > 0 and κ_s > 0 are the caller's promise.
   void predict(double theta_s, double kappa_s, std::span<double> out) const;
@@ -61,7 +63,7 @@ class ProfileModel {
   void check_out(std::span<double> out) const;
   void add_bin(double lo, double hi, const std::vector<ModelNode>& nodes);
   std::string kind_;
-  std::vector<double> lo_, hi_;
+  std::vector<double> lo_, hi_, ln_lo_;
   std::vector<std::size_t> start_{0};  // bin b owns nodes [start_[b], start_[b + 1])
   std::vector<double> theta_, ln_theta_, weight_;
 };
