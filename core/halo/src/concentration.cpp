@@ -28,11 +28,10 @@ double dlng_dlnc(double c, double p) { return 1.0 - p * c * c / ((1.0 + c) * (1.
 double ln_g(double c, double p) { return std::log(c) - p * std::log(mu(c)); }
 
 // colossus tabulates G on log10 c ∈ [−1, 3] and keeps the rising part; we solve the same
-// equation directly there (bisection on the monotonic branch, then Newton polish).
-double solve_c_tilde(double ln_rhs, double n_eff) {
-  const double p = (5.0 + n_eff) / 6.0;
+// equation directly there: Newton in ln c from c = 5 (converges in a few steps on the rising
+// branch), with a bisection fallback that first locates the branch's start (G's minimum).
+double solve_c_tilde_bisection(double ln_rhs, double p) {
   double lo = std::log(0.1), hi = std::log(1000.0);
-  // The branch starts at the minimum of G (if it lies inside the range).
   if (dlng_dlnc(0.1, p) < 0) {
     double a = lo, b = hi;
     for (int i = 0; i < 200 && b - a > 1e-15; ++i) {
@@ -48,6 +47,21 @@ double solve_c_tilde(double ln_rhs, double n_eff) {
     (ln_g(std::exp(m), p) < ln_rhs ? lo : hi) = m;
   }
   return std::exp(0.5 * (lo + hi));
+}
+
+double solve_c_tilde(double ln_rhs, double n_eff) {
+  const double p = (5.0 + n_eff) / 6.0;
+  const double u_min = std::log(0.1), u_max = std::log(1000.0);
+  double u = std::log(5.0);
+  for (int i = 0; i < 30; ++i) {
+    const double c = std::exp(u), slope = dlng_dlnc(c, p);
+    if (!(slope > 0.02)) break;  // near or past the minimum: let the bisection decide
+    const double step = (ln_g(c, p) - ln_rhs) / slope;
+    u -= step;
+    if (!(u > u_min && u < u_max)) break;
+    if (std::abs(step) < 1e-13) return dlng_dlnc(std::exp(u), p) > 0 ? std::exp(u) : std::nan("");
+  }
+  return solve_c_tilde_bisection(ln_rhs, p);
 }
 
 }  // namespace

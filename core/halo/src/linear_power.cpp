@@ -1,6 +1,7 @@
 #include "anacal/halo/linear_power.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -265,9 +266,12 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
       t->pk_table.m = not_a_knot_second_derivatives(t->pk_table.x, t->pk_table.y);
     }
   }
-  // Unnormalised D(0), then σ8: norm = (σ8 / σ_unnorm(8 Mpc/h))².
+  // Unnormalised D(0), then σ8: norm = (σ8 / σ_unnorm(8 Mpc/h))². The memo is off (id 0) until
+  // D(0) is known.
   growth0_ = 1.0;
   growth0_ = growth_factor(0.0);
+  static std::atomic<std::uint64_t> next_id{1};
+  id_ = next_id++;
   norm_ = 1.0;
   norm_ = p.sigma8 * p.sigma8 / sigma2_integrals(8.0, nullptr);
 
@@ -330,6 +334,10 @@ double HaloCosmology::shell_volume_mpc3_h3(double z1, double z2, double solid_an
 // a = u² the integrand 2u⁴/(Ω_m0 + L u⁶)^{3/2} is smooth at 0.
 double HaloCosmology::growth_factor(double z) const {
   check_redshift(z, "z");
+  // Fits evaluate many halos at one redshift: remember the last D(z) per thread.
+  thread_local std::uint64_t memo_id = 0;
+  thread_local double memo_z = -1, memo_d = 0;
+  if (memo_id == id_ && memo_z == z && id_ != 0) return memo_d;
   const double om = params_.omega_m0, l = omega_de0_ + omega_r0_;
   const double a = 1.0 / (1.0 + z);
   const double integral = cosmology::integrate(
@@ -339,7 +347,9 @@ double HaloCosmology::growth_factor(double z) const {
       },
       0.0, std::sqrt(a), 1e-14);
   const double e_d = std::sqrt(om / (a * a * a) + l);
-  return 2.5 * om * e_d * integral / growth0_;
+  const double d = 2.5 * om * e_d * integral / growth0_;
+  if (id_ != 0) memo_id = id_, memo_z = z, memo_d = d;
+  return d;
 }
 
 double HaloCosmology::growth_factor_derivative(double z) const {

@@ -8,6 +8,7 @@
 // (Mpc/h)³; names carry `_h` where h is involved. This cosmology is *not* astropy's Planck18
 // (core/cosmology): colossus' 'planck18' has Ω_m = 0.3111 including the massive neutrinos, Ω_b =
 // 0.0490, σ8 = 0.8102, n_s = 0.9665, and treats all neutrinos as massless radiation.
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -115,6 +116,7 @@ class HaloCosmology {
   double omega_r0_ = 0, omega_de0_ = 0;
   double norm_ = 1;
   double growth0_ = 1;  // unnormalised D(0)
+  std::uint64_t id_ = 0;  // identifies this parameter set for the per-thread D(z) memo
   std::shared_ptr<const Transfer> transfer_;
   std::shared_ptr<const SigmaTable> table_;
 };
