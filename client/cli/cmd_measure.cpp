@@ -103,6 +103,14 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
       << out.estimator.sigmas.sigma0 << ", renoise " << fpfs::to_string(out.process.renoising) << ", "
       << out.process.threads << " threads, " << out.total_seconds << " s -> " << output;
   note(global, msg.str());
+  if (global.verbose) {
+    std::ostringstream t;
+    t.precision(3);
+    t << "timings: read + checksums " << out.read_seconds << " s, PSF + estimator set-up " << out.setup_seconds
+      << " s, noise " << out.process.noise_seconds << " s, detection " << out.process.detection_seconds
+      << " s, measurement " << out.process.measurement_seconds << " s, total " << out.total_seconds << " s";
+    note(global, t.str());
+  }
 }
 
 }  // namespace

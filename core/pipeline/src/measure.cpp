@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
@@ -86,6 +87,12 @@ std::string default_catalogue_path(const std::string& image_path, const std::str
 MeasureOutcome measure_image(const MeasureRequest& req) {
   const auto t0 = Clock::now();
   MeasureOutcome out;
+  // File checksums for the provenance header run beside the FITS reads (they cost as much).
+  const bool with_noise_image = req.renoise == RenoiseMode::kNoiseImage;
+  auto image_sha_task = std::async(std::launch::async, [&] { return core::sha256_file_hex(req.image_path); });
+  auto noise_sha_task = std::async(with_noise_image ? std::launch::async : std::launch::deferred, [&] {
+    return with_noise_image ? core::sha256_file_hex(req.noise_image_path) : std::string();
+  });
   io::ImageReadOptions read;
   read.hdu = req.hdu;
   read.max_pixels = req.max_pixels;
@@ -93,7 +100,6 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   out.nx = image.pixels.nx();
   out.ny = image.pixels.ny();
   out.hdu_index = image.hdu_index;
-  const std::string image_sha = core::sha256_file_hex(req.image_path);
 
   io::FitsImage noise;
   std::string noise_sha;
@@ -107,8 +113,9 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
                  req.noise_image_path + ": the noise image is " + std::to_string(noise.pixels.nx()) + "x" +
                      std::to_string(noise.pixels.ny()) + " but the image is " + std::to_string(out.nx) + "x" +
                      std::to_string(out.ny));
-    noise_sha = core::sha256_file_hex(req.noise_image_path);
   }
+  const std::string image_sha = image_sha_task.get();
+  noise_sha = noise_sha_task.get();
   out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
   out.warnings = out.observation.warnings;
   out.read_seconds = since(t0);
