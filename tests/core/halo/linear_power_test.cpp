@@ -131,6 +131,35 @@ TEST(LinearPower, GrowthFactorMatchesOde) {
   EXPECT_NEAR(c.growth_alpha_eff(0.0), dp / d, 1e-6);
 }
 
+TEST(LinearPower, PeakHeightIsDeltaCOverSigma) {
+  const HaloCosmology& c = planck18();
+  for (double m : {1e12, 1e14, 1e15})
+    for (double z : {0.0, 0.25, 1.0}) {
+      EXPECT_DOUBLE_EQ(c.peak_height(m, z), kDeltaCollapse / c.sigma(c.lagrangian_radius_mpc_h(m), z));
+      EXPECT_NEAR(c.sigma_of_mass(m, z), c.sigma_of_mass(m, 0.0) * c.growth_factor(z), 1e-15);
+    }
+  // ν grows with mass and with redshift.
+  EXPECT_LT(c.peak_height(1e14, 0.25), c.peak_height(1e15, 0.25));
+  EXPECT_LT(c.peak_height(1e14, 0.25), c.peak_height(1e14, 0.5));
+}
+
+TEST(LinearPower, DensityThresholdsAndBackground) {
+  const HaloCosmology& c = planck18();
+  EXPECT_NEAR(c.efunc(0.0), 1.0, 1e-15);
+  EXPECT_NEAR(c.omega_m(0.0), 0.3111, 1e-15);
+  EXPECT_NEAR(c.density_threshold_h2(0.5, "200c"), 200.0 * c.rho_crit_h2(0.5), 1e-3);
+  EXPECT_NEAR(c.density_threshold_h2(0.5, "200m"), 200.0 * c.rho_m0_h2() * 1.5 * 1.5 * 1.5, 1e-3);
+  // Bryan & Norman: Δ_vir ≈ 18π² in EdS, ~100 ρ_c today for Ω_m ≈ 0.31.
+  EXPECT_NEAR(c.density_threshold_h2(0.0, "vir") / c.rho_crit_h2(0.0), 102.0, 1.0);
+  EXPECT_GT(c.comoving_distance_mpc_h(1.0), c.comoving_distance_mpc_h(0.5));
+  EXPECT_NEAR(c.shell_volume_mpc3_h3(0.0, 0.5, 4.0 * M_PI),
+              4.0 * M_PI / 3.0 * std::pow(c.comoving_distance_mpc_h(0.5), 3), 1e-12 * 1e10);
+  // Without relativistic species Ω_de = 1 − Ω_m.
+  const HaloCosmology lss(HaloCosmologyParams::covariance_lss());
+  EXPECT_NEAR(lss.omega_de0(), 1.0 - 0.3111, 1e-15);
+  EXPECT_NEAR(lss.sigma_exact(8.0), 0.8102, 1e-12);
+}
+
 TEST(LinearPower, BadInputs) {
   const HaloCosmology& c = planck18();
   EXPECT_THROW(c.lagrangian_radius_mpc_h(0.0), core::Error);

@@ -114,6 +114,24 @@ TEST(ClusterCounts, MeanLambdaOfTableMasses) {
   EXPECT_EQ(richness_bin_index(ClusterCountsSetup::paper().lambda_edges, 5.0), -1);
 }
 
+TEST(ClusterCounts, BinsAreAdditiveAndProbabilitiesNormalised) {
+  const MassRichnessRelation r;
+  for (double m : {1e13, 3e14, 2e15}) {
+    EXPECT_NEAR(r.bin_probability(m, 1e-30, 1e30), 1.0, 1e-12);
+    EXPECT_NEAR(r.bin_probability(m, 10, 20) + r.bin_probability(m, 20, 45), r.bin_probability(m, 10, 45), 1e-15);
+  }
+  ClusterCountsSetup fine = ClusterCountsSetup::paper(), coarse = fine;
+  fine.lambda_edges = {120, 150, 200};
+  coarse.lambda_edges = {120, 200};
+  const auto f = cluster_counts(planck18(), fine), c = cluster_counts(planck18(), coarse);
+  EXPECT_NEAR(f[0].n_clusters + f[1].n_clusters, c[0].n_clusters, 1e-10 * c[0].n_clusters);
+  EXPECT_NEAR((f[0].n_clusters * f[0].mean_bias + f[1].n_clusters * f[1].mean_bias) / c[0].n_clusters, c[0].mean_bias,
+              1e-10 * c[0].mean_bias);
+  // The worked covariance case (lensing.md §7.4): N = 360.43, b = 9.249 for [120, 200].
+  EXPECT_NEAR(c[0].n_clusters, 360.43, 0.36);
+  EXPECT_NEAR(c[0].mean_bias, 9.249, 0.0093);
+}
+
 TEST(ClusterCounts, BadSetups) {
   ClusterCountsSetup s = ClusterCountsSetup::paper();
   s.lambda_edges = {10, 5};
