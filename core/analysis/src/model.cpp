@@ -112,6 +112,15 @@ std::vector<std::size_t> ProfileModel::bins_within(double min_arcsec, double max
   return out;
 }
 
+std::vector<std::size_t> ProfileModel::bins_within_mpc(double min_mpc, double max_mpc, double z_lens,
+                                                       const cosmology::Cosmology& cosmology,
+                                                       cosmology::ConstantSet constants) const {
+  if (!std::isfinite(z_lens) || !(z_lens > 0))
+    core::fail(ErrorCode::kInvalidArgument, "scale cuts in Mpc need z_lens > 0 (got " + std::to_string(z_lens) + ")");
+  const double per_mpc = cosmology.mpc_to_arcsec(1.0, z_lens, constants);
+  return bins_within(min_mpc * per_mpc, std::isinf(max_mpc) ? max_mpc : max_mpc * per_mpc);
+}
+
 ProfileModel ProfileModel::subset(const std::vector<std::size_t>& bins) const {
   if (bins.empty()) core::fail(ErrorCode::kInvalidArgument, "profile model: the scale cuts leave no bins");
   ProfileModel m;

@@ -107,16 +107,20 @@ TEST(ProfileModel, AreaAverageMatchesDirectIntegration) {
   const lensing::NfwHalo halo(1e15, 3.95, 0.25, 1.0);
   std::vector<double> got(bins.size());
   model.predict(halo.lens(), got);
-  // Direct 2-D integration over the annulus on a polar midpoint grid (the integrand is radial,
-  // so the azimuthal sum is exact; the radial midpoint rule with 20000 steps is ~1e-9).
+  // Direct 2-D integration of the tangential projection of the Cartesian shear field
+  // (NfwLens::at) over each annulus, on a polar midpoint grid: 4000 radii x 8 azimuths.
   for (std::size_t b = 0; b < bins.size(); ++b) {
-    const int n = 20000;
-    const double lo = bins.lo(b), hi = bins.hi(b), h = (hi - lo) / n;
+    const int nr = 4000, nphi = 8;
+    const double lo = bins.lo(b), hi = bins.hi(b), h = (hi - lo) / nr;
     long double num = 0, den = 0;
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < nr; ++i) {
       const double r = lo + (i + 0.5) * h;
-      num += r * halo.lens().radial(r).g_t;
-      den += r;
+      for (int j = 0; j < nphi; ++j) {
+        const double phi = 2 * std::numbers::pi * (j + 0.37) / nphi;
+        const auto v = halo.lens().at(r * std::cos(phi), r * std::sin(phi));
+        num += r * -(v.g1 * std::cos(2 * phi) + v.g2 * std::sin(2 * phi));
+        den += r;
+      }
     }
     const double ref = static_cast<double>(num / den);
     EXPECT_NEAR(got[b], ref, 1e-8 * ref) << "bin " << b;
@@ -146,6 +150,9 @@ TEST(ProfileModel, ScaleCutsAndSubsets) {
   const lensing::NfwLens lens(121.3, 0.14);
   const auto full = model.predict(lens), part = cut.predict(lens);
   for (std::size_t i = 0; i < keep.size(); ++i) EXPECT_DOUBLE_EQ(part[i], full[keep[i]]);
+  EXPECT_EQ(model.bins_within_mpc(0.2, INFINITY, 0.25), keep);
+  EXPECT_EQ(model.bins_within_mpc(0.0, 1.0, 0.25).size(), 7u);  // 1 Mpc = 247.7″: up to [207, 239)
+  EXPECT_THROW(model.bins_within_mpc(0.2, 1.0, 0.0), core::Error);
   EXPECT_THROW(model.subset({}), core::Error);
   EXPECT_THROW(model.subset({15}), core::Error);
   std::vector<double> wrong(3);

@@ -41,8 +41,14 @@ class ProfileModel {
   const std::string& kind() const { return kind_; }  // "galaxies", "area-average" or "nodes"
   std::vector<ModelNode> nodes(std::size_t b) const;
 
-  // Scale cuts: the bins with theta_lo >= min and theta_hi <= max (arcsec), in order.
+  // Scale cuts: the bins lying entirely within [min, max] (theta_lo >= min, theta_hi <= max;
+  // arcsec, 1e-12 relative slack), in order. E.g. 0.2 Mpc at z = 0.25 (49.5″) keeps the paper's
+  // bins from [79, 111) on.
   std::vector<std::size_t> bins_within(double min_arcsec, double max_arcsec) const;
+  // The same with physical Mpc at z_lens (D_A of the cosmology; kInvalidArgument for z_lens <= 0).
+  std::vector<std::size_t> bins_within_mpc(double min_mpc, double max_mpc, double z_lens,
+                                           const cosmology::Cosmology& cosmology = cosmology::Cosmology::planck18(),
+                                           cosmology::ConstantSet constants = cosmology::ConstantSet::kLenstronomy) const;
   // A model of the listed bins only (kInvalidArgument for an index out of range or none).
   ProfileModel subset(const std::vector<std::size_t>& bins) const;
 
