@@ -33,6 +33,8 @@ struct FieldCommon {
   std::string layout = "random";
   std::string population = "catsim";
   std::string catalog;
+  std::string fixed_morphology = "exp";
+  double fixed_hlr = 0.5, fixed_mag = 17.0;
   double density = 0;  // 0 = the layout default (238.3 per arcmin^2)
   double spacing = 12.0;
   bool pixel_centres = false;
@@ -56,6 +58,10 @@ struct FieldCommon {
     cmd.add_option("--population", population, "catsim (synthetic CatSim stand-in), fixed, or catalog")
         ->check(CLI::IsMember({"catsim", "fixed", "catalog"}));
     cmd.add_option("--catalog", catalog, "CatSim-format FITS table for --population catalog")->check(CLI::ExistingFile);
+    cmd.add_option("--fixed-morphology", fixed_morphology, "fixed population: exp, dev or bd (50/50 bulge + disk)")
+        ->check(CLI::IsMember({"exp", "dev", "bd"}));
+    cmd.add_option("--fixed-hlr", fixed_hlr, "fixed population: half-light radius in arcsec")->check(CLI::PositiveNumber);
+    cmd.add_option("--fixed-mag", fixed_mag, "fixed population: magnitude (zero point 30)");
     cmd.add_option("--density", density, "Sources per arcmin^2 for random layouts (default 238.3)")
         ->check(CLI::Range(0.0, 1e5));
     cmd.add_option("--spacing", spacing, "Grid/hex spacing in arcsec")->check(CLI::PositiveNumber);
@@ -106,6 +112,11 @@ struct FieldCommon {
     f.layout.force_pixel_center = pixel_centres;
     if (population == "fixed") {
       f.population.kind = sim::PopulationKind::kFixed;
+      f.population.fixed.morphology = fixed_morphology == "dev" ? sim::FixedMorphology::kDeVaucouleurs
+                                      : fixed_morphology == "bd" ? sim::FixedMorphology::kBulgeDisk
+                                                                 : sim::FixedMorphology::kExponential;
+      f.population.fixed.hlr = fixed_hlr;
+      f.population.fixed.mag = fixed_mag;
     } else if (population == "catalog") {
       if (catalog.empty()) core::fail(ErrorCode::kInvalidArgument, "--population catalog needs --catalog FILE");
       f.population.kind = sim::PopulationKind::kCatalog;
