@@ -1,18 +1,7 @@
 #!/usr/bin/env bash
 # Drives the real anacal-cli binary: version, info, config dump, psf render, exit codes.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_grep() {  # expect_grep NAME PATTERN FILE
-  if grep -qE -- "$2" "$3"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: /$2/ not in $3"; sed 's/^/  /' "$3" | head -20; fi
-}
+source "$(dirname "$0")/cli_test_lib.sh"
 
 check version 0 "$cli" --version
 expect_grep version-text '^anacal-cli [0-9]+\.[0-9]+\.[0-9]+ \(git [0-9a-f]+' "$work/out"
@@ -64,11 +53,10 @@ expect_grep render-bad-beta-msg 'beta' "$work/err"
 check render-bad-fwhm 3 "$cli" psf render --fwhm -1 -o "$work/b.fits"
 check render-bad-size 2 "$cli" psf render --size 1 -o "$work/b.fits"
 check render-no-dir 3 "$cli" psf render -o "$work/missing/dir/psf.fits"
-if ls -a "$work" | grep -q '\.tmp'; then failed=$((failed + 1)); echo "FAIL: temporary files left: $(ls -a "$work")"; else passed=$((passed + 1)); fi
+expect_no_temp_files
 if [[ -n ${FITSVERIFY:-} && -x ${FITSVERIFY:-} ]]; then
   check fitsverify 0 "$FITSVERIFY" -q "$work/psf.fits"
   expect_grep fitsverify-ok 'verification OK' "$work/out"
 fi
 
-echo "$passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish

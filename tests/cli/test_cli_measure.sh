@@ -1,19 +1,8 @@
 #!/usr/bin/env bash
 # anacal-cli measure / shear on the reference data: defaults, outputs, errors and exit codes.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
+source "$(dirname "$0")/cli_test_lib.sh"
 ref=${ANACAL_SHARED_DIR:?}/reference/fpfs
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_grep() {  # expect_grep NAME PATTERN FILE
-  if grep -qE -- "$2" "$3"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: /$2/ not in $3"; sed 's/^/  /' "$3" | head -20; fi
-}
 
 cp "$ref/isolated_exp/image.fits" "$work/field.fits"
 # Pixel scale (PIXSCALE) and noise variance (NOISEVAR) come from the header; the PSF from --psf.
@@ -40,10 +29,9 @@ check conflicting 2 "$cli" measure "$work/field.fits" --local --no-renoise --noi
 check bad-variance 3 "$cli" measure "$work/field.fits" --local --noise-variance -1 -o "$work/x.fits"
 check tiny-image 3 "$cli" measure "$ref/isolated_exp/psf.fits" --local --pixel-scale 0.2 --noise-variance 0.1 --no-renoise -o "$work/x.fits"
 check not-a-catalogue 3 "$cli" shear "$ref/isolated_exp/psf.fits"
-if ls -a "$work" | grep -q '\.tmp'; then failed=$((failed + 1)); echo "FAIL: temporary files left"; else passed=$((passed + 1)); fi
+expect_no_temp_files
 if [[ -n ${FITSVERIFY:-} && -x ${FITSVERIFY:-} ]]; then
   check fitsverify 0 "$FITSVERIFY" -q "$work/field_anacal.fits"
 fi
 
-echo "$passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish

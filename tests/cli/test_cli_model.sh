@@ -1,22 +1,7 @@
 #!/usr/bin/env bash
 # Drives `anacal-cli model nfw|distances`: output columns and keys, spot values, exit codes.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_grep() {  # expect_grep NAME PATTERN FILE
-  if grep -qE -- "$2" "$3"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: /$2/ not in $3"; sed 's/^/  /' "$3" | head -20; fi
-}
-expect_lines() {  # expect_lines NAME N FILE
-  local n; n=$(wc -l <"$3")
-  if [[ $n == "$2" ]]; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: $n lines, expected $2"; fi
-}
+source "$(dirname "$0")/cli_test_lib.sh"
 
 halo=(--mass 1e15 --concentration 3.95 --z-lens 0.25 --z-source 1.0)
 check nfw-csv 0 "$cli" model nfw "${halo[@]}" --theta 5,15,120 --constants lenstronomy --format csv
@@ -58,5 +43,4 @@ check bad-constants 2 "$cli" model nfw "${halo[@]}" --theta 5 --constants iau
 check missing-theta 2 "$cli" model nfw "${halo[@]}"
 check no-subcommand 2 "$cli" model
 
-echo "model CLI: $passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish

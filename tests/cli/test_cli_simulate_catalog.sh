@@ -2,23 +2,8 @@
 # Drives `anacal-cli simulate catalog`: a GalSim reference stamp through the CLI, the header,
 # noise determinism, the image PSF, catalogue errors and exit codes.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
+source "$(dirname "$0")/cli_test_lib.sh"
 shared=${ANACAL_SHARED_DIR:?ANACAL_SHARED_DIR must point at the shared directory}
-py=/usr/bin/python3
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_grep() {  # expect_grep NAME PATTERN FILE
-  if grep -qE -- "$2" "$3"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: /$2/ not in $3"; sed 's/^/  /' "$3" | head -20; fi
-}
-pycheck() {  # pycheck NAME PYTHON-CODE (exit 0 = pass)
-  if "$py" -c "$2" >"$work/py" 2>&1; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1"; sed 's/^/  /' "$work/py"; fi
-}
 sim() { "$cli" simulate catalog --local "$@"; }
 
 # gal_009: e = (0.3, -0.1), g = (0.15, 0.10), mu = 1.3, centroid (31.87, 31.29), hlr 0.2".
@@ -98,5 +83,4 @@ check bad-psf 3 sim --catalog "$work/g9.csv" --nx 8 --ny 8 --psf-beta 1.0 -o "$w
 check bad-method 2 sim --catalog "$work/g9.csv" --nx 8 --ny 8 --method phot -o "$work/x.fits"
 check too-many-pixels 5 sim --catalog "$work/g9.csv" --nx 100000 --ny 100000 -o "$work/x.fits"
 
-echo "simulate catalog CLI: $passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish

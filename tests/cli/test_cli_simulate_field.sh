@@ -2,19 +2,7 @@
 # anacal-cli simulate cluster / constant-shear: outputs, headers, seeds, twins, errors; and a
 # simulate -> measure -> shear round trip.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-py=/usr/bin/python3
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-pycheck() {  # pycheck NAME PYTHON-CODE (asserts)
-  if $py -c "$2" >"$work/py" 2>&1; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1"; sed 's/^/  /' "$work/py"; fi
-}
+source "$(dirname "$0")/cli_test_lib.sh"
 
 check cluster 0 "$cli" simulate cluster --local --mass 5e14 --size 600 --seed 4 --threads 2 -o "$work/c0.fits" \
   --truth-out "$work/t0.fits" --noise-image-out "$work/n0.fits" --psf-out "$work/psf.fits"
@@ -58,6 +46,5 @@ pycheck measure-cat "
 from astropy.table import Table
 t=Table.read('$work/cat.fits'); assert len(t)>100 and t.meta['PIXSRC']=='header PIXSCALE' and t.meta['NOISESRC']=='header NOISEVAR'
 "
-if ls -a "$work" | grep -q '\.tmp'; then failed=$((failed + 1)); echo "FAIL: temporary files left"; else passed=$((passed + 1)); fi
-echo "$passed passed, $failed failed"
-[[ $failed == 0 ]]
+expect_no_temp_files
+finish
