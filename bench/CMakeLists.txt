@@ -9,5 +9,8 @@ target_compile_definitions(bench_fpfs PRIVATE ANACAL_SHARED_DIR="${ANACAL_SHARED
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE anacal::render benchmark::benchmark)
 
+add_executable(bench_fit bench_fit.cpp)
+target_link_libraries(bench_fit PRIVATE anacal::fit benchmark::benchmark)
+
 add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE anacal::sim anacal::render anacal::lensing anacal::psf benchmark::benchmark)

@@ -1,0 +1,145 @@
+#include "anacal/fit/fit_io.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "anacal/core/error.h"
+
+namespace anacal::fit {
+namespace {
+
+[[noreturn]] void invalid(const std::string& message) { core::fail(core::ErrorCode::kInvalidArgument, message); }
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string> split(std::string_view line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    out.emplace_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+// Non-comment, non-blank lines with their 1-based line numbers.
+std::vector<std::pair<int, std::string>> content_lines(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot open the file");
+  std::vector<std::pair<int, std::string>> lines;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::string_view t = trim(line);
+    if (t.empty() || t.front() == '#') continue;
+    lines.emplace_back(number, std::string(t));
+  }
+  if (in.bad()) core::fail(core::ErrorCode::kDataLoss, path + ": read error");
+  return lines;
+}
+
+// A number, or "nan"/"inf" spelled out (kept, so that validation can name them).
+double parse_number(const std::string& text, const std::string& path, int line, const std::string& column) {
+  double v = 0;
+  const char* first = text.data();
+  const char* last = first + text.size();
+  if (!text.empty() && *first == '+') ++first;
+  const auto [ptr, ec] = std::from_chars(first, last, v);
+  if (ec != std::errc() || ptr != last || text.empty())
+    invalid(path + ":" + std::to_string(line) + ": column " + column + ": not a number ('" + text + "')");
+  return v;
+}
+
+struct Table {
+  std::map<std::string, std::vector<double>> columns;
+};
+
+Table read_table(const std::string& path, const std::vector<std::string>& wanted) {
+  const auto lines = content_lines(path);
+  if (lines.empty()) invalid(path + ": no header line");
+  const std::vector<std::string> header = split(lines[0].second);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < header.size(); ++i) index[header[i]] = i;
+  Table t;
+  for (const std::string& name : wanted)
+    if (index.count(name)) t.columns[name] = {};
+  for (std::size_t l = 1; l < lines.size(); ++l) {
+    const std::vector<std::string> cells = split(lines[l].second);
+    if (cells.size() != header.size())
+      invalid(path + ":" + std::to_string(lines[l].first) + ": " + std::to_string(cells.size()) + " fields, the header has " +
+              std::to_string(header.size()));
+    for (auto& [name, values] : t.columns) values.push_back(parse_number(cells[index[name]], path, lines[l].first, name));
+  }
+  return t;
+}
+
+std::vector<double> take(Table& t, const std::string& name, const std::string& path) {
+  auto it = t.columns.find(name);
+  if (it == t.columns.end()) invalid(path + ": missing column '" + name + "'");
+  return std::move(it->second);
+}
+
+}  // namespace
+
+ProfileData read_profile_csv(const std::string& path) {
+  Table t = read_table(path, {"theta_lo", "theta_hi", "g_t", "g_t_err", "sigma"});
+  ProfileData d;
+  d.source = path;
+  d.theta_lo = take(t, "theta_lo", path);
+  d.theta_hi = take(t, "theta_hi", path);
+  d.g_t = take(t, "g_t", path);
+  if (t.columns.count("g_t_err")) d.sigma = take(t, "g_t_err", path);
+  else if (t.columns.count("sigma")) d.sigma = take(t, "sigma", path);
+  if (d.g_t.empty()) invalid(path + ": the profile has no rows");
+  return d;
+}
+
+std::vector<double> read_covariance_csv(const std::string& path, std::size_t expected) {
+  const auto lines = content_lines(path);
+  const std::size_t n = lines.size();
+  if (n == 0) invalid(path + ": the covariance file has no rows");
+  if (expected > 0 && n != expected)
+    invalid(path + ": the covariance has " + std::to_string(n) + " rows, the profile has " + std::to_string(expected) +
+            " bins");
+  std::vector<double> c;
+  c.reserve(n * n);
+  for (const auto& [number, text] : lines) {
+    const std::vector<std::string> cells = split(text);
+    if (cells.size() != n)
+      invalid(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) + " columns, expected " +
+              std::to_string(n) + " (the covariance must be square)");
+    for (std::size_t j = 0; j < n; ++j) c.push_back(parse_number(cells[j], path, number, std::to_string(j + 1)));
+  }
+  // The matrix checks (finite, symmetric, positive-definite) are validate_profile's.
+  ProfileData probe;
+  probe.source = path;
+  probe.theta_lo.assign(n, 0.0);
+  probe.theta_hi.assign(n, 1.0);
+  probe.g_t.assign(n, 0.0);
+  probe.covariance = c;
+  validate_profile(probe);
+  return c;
+}
+
+BiasTable read_bias_csv(const std::string& path) {
+  Table t = read_table(path, {"g_true", "m", "sigma_m"});
+  BiasTable b;
+  b.g_true = take(t, "g_true", path);
+  b.m = take(t, "m", path);
+  b.sigma_m = take(t, "sigma_m", path);
+  return b;
+}
+
+}  // namespace anacal::fit
