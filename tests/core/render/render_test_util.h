@@ -1,72 +1,24 @@
 #pragma once
 // Shared helpers for the renderer tests: reference paths, the GalSim manifest, stamp moments and
 // peak-relative differences.
-#include <algorithm>
-#include <cmath>
-#include <fstream>
 #include <memory>
-#include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "anacal/core/image.h"
-#include "anacal/io/fits_image.h"
 #include "anacal/psf/moffat.h"
+#include "reference_images.h"
 
 namespace anacal::render::testing {
 
-inline std::string shared_path(const std::string& relative) { return std::string(ANACAL_SHARED_DIR) + "/" + relative; }
-
-inline core::ImageD read_reference(const std::string& relative) { return io::read_image(shared_path(relative)).pixels; }
-
-inline nlohmann::json galsim_manifest() {
-  std::ifstream in(shared_path("reference/galsim/manifest.json"));
-  return nlohmann::json::parse(in);
-}
+using anacal::testing::galsim_manifest;
+using anacal::testing::max_rel_peak_diff;
+using anacal::testing::Moments;
+using anacal::testing::moments;
+using anacal::testing::peak;
+using anacal::testing::read_reference;
+using anacal::testing::shared_path;
 
 // The reference PSF: untruncated Moffat beta 2.5, FWHM 0.8".
 inline std::shared_ptr<const psf::Profile> reference_psf() {
   return std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8));
-}
-
-struct Moments {
-  double sum = 0, cx = 0, cy = 0, qxx = 0, qyy = 0, qxy = 0;
-};
-
-// Flux-weighted centroid and central second moments in pixel units (the manifest's definitions).
-inline Moments moments(const core::ImageD& image) {
-  Moments m;
-  for (std::int64_t j = 0; j < image.ny(); ++j)
-    for (std::int64_t i = 0; i < image.nx(); ++i) {
-      const double v = image(j, i);
-      m.sum += v;
-      m.cx += v * i;
-      m.cy += v * j;
-    }
-  m.cx /= m.sum;
-  m.cy /= m.sum;
-  for (std::int64_t j = 0; j < image.ny(); ++j)
-    for (std::int64_t i = 0; i < image.nx(); ++i) {
-      const double v = image(j, i), dx = i - m.cx, dy = j - m.cy;
-      m.qxx += v * dx * dx;
-      m.qyy += v * dy * dy;
-      m.qxy += v * dx * dy;
-    }
-  m.qxx /= m.sum;
-  m.qyy /= m.sum;
-  m.qxy /= m.sum;
-  return m;
-}
-
-inline double peak(const core::ImageD& image) {
-  return *std::max_element(image.values().begin(), image.values().end());
-}
-
-// max |a - b| / max(b); the images must have the same shape.
-inline double max_rel_peak_diff(const core::ImageD& a, const core::ImageD& b) {
-  double worst = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a.values()[k] - b.values()[k]));
-  return worst / peak(b);
 }
 
 }  // namespace anacal::render::testing
