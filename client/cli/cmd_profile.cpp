@@ -36,6 +36,7 @@ struct ProfileOptions {
   std::string constants = "lenstronomy";
   double pixel_scale = 0;
   std::string errors = "auto";
+  int group_size = 1;
   std::uint64_t seed = 1;
   std::string covariance_out;
   std::string model_out;
@@ -85,7 +86,11 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
       core::fail(ErrorCode::kInvalidArgument, "--pixel-scale must be finite and > 0 (got " + full(o.pixel_scale) + ")");
     pixel_scale = o.pixel_scale;
   }
-  const std::string errors_text = o.errors == "auto" ? (o.catalogues.size() > 1 ? "jackknife" : "shape") : o.errors;
+  if (o.catalogues.size() % static_cast<std::size_t>(o.group_size) != 0)
+    core::fail(ErrorCode::kInvalidArgument, "--group-size " + std::to_string(o.group_size) + " does not divide the " +
+                                                std::to_string(o.catalogues.size()) + " catalogues");
+  const std::size_t units = o.catalogues.size() / static_cast<std::size_t>(o.group_size);
+  const std::string errors_text = o.errors == "auto" ? (units > 1 ? "jackknife" : "shape") : o.errors;
   const analysis::ErrorOptions errors = analysis::ErrorOptions::parse(errors_text, o.seed);
   if (!o.covariance_out.empty() && errors.method != analysis::ErrorMethod::kJackknife &&
       errors.method != analysis::ErrorMethod::kBootstrap)
@@ -99,16 +104,23 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
 
   analysis::ModelGridOptions grid;
   grid.nodes_per_subbin = o.subbin_nodes;
+  // One resampling unit per group of consecutive catalogues (e.g. 2 for a 90° pair).
   std::vector<analysis::ProfileSums> parts;
   std::set<double> scales;
   std::int64_t rows = 0, outside = 0;
-  for (const std::string& path : o.catalogues) {
+  for (std::size_t i = 0; i < o.catalogues.size(); ++i) {
+    const std::string& path = o.catalogues[i];
     const analysis::SourceColumns src =
         analysis::SourceColumns::from_table(io::read_fits_table(path), path, pixel_scale);
     scales.insert(src.pixel_scale);
     rows += static_cast<std::int64_t>(src.size());
-    parts.push_back(analysis::catalogue_sums(src, center, bins, grid, o.allow_outside_center));
-    outside += parts.back().outside();
+    analysis::ProfileSums sums = analysis::catalogue_sums(src, center, bins, grid, o.allow_outside_center);
+    outside += sums.outside();
+    if (i % static_cast<std::size_t>(o.group_size) == 0) {
+      parts.push_back(std::move(sums));
+    } else {
+      parts.back() += sums;
+    }
   }
   const analysis::Profile profile = analysis::estimate_profile(parts, errors);
   const analysis::ProfileSums all = analysis::total(parts);
@@ -131,6 +143,8 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   meta.emplace_back("pixel_scale", scale_list);
   meta.emplace_back("pixel_scale_source", pixel_scale ? "--pixel-scale" : "catalogue PIXSCALE");
   meta.emplace_back("catalogues", cats);
+  meta.emplace_back("num_catalogues", std::to_string(o.catalogues.size()));
+  meta.emplace_back("group_size", std::to_string(o.group_size));
   meta.emplace_back("rows", std::to_string(rows));
   meta.emplace_back("rows_outside_bins", std::to_string(outside));
   meta.emplace_back("conventions", "phi = atan2(y - Y, x - X); e_T = -(e1 cos2phi + e2 sin2phi) of w e; "
@@ -149,7 +163,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   if (!o.covariance_out.empty()) {
     analysis::Metadata cm = {{"profile", std::filesystem::path(o.output).filename().string()},
                              {"error_method", analysis::to_string(errors.method)},
-                             {"num_catalogues", std::to_string(parts.size())}};
+                             {"resampling_units", std::to_string(parts.size())}};
     if (errors.method == analysis::ErrorMethod::kBootstrap) {
       cm.emplace_back("bootstrap_samples", std::to_string(errors.bootstrap_samples));
       cm.emplace_back("bootstrap_seed", std::to_string(errors.seed));
@@ -161,7 +175,8 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   std::int64_t binned = 0;
   for (const auto& b : profile.bins) binned += b.n_sources;
   note(global, "profile: " + std::to_string(bins.size()) + " bins, " + std::to_string(binned) + " of " +
-                   std::to_string(rows) + " sources in bins, " + std::to_string(parts.size()) + " catalogue(s), " +
+                   std::to_string(rows) + " sources in bins, " + std::to_string(o.catalogues.size()) + " catalogue(s) in " +
+                   std::to_string(parts.size()) + " unit(s), " +
                    analysis::to_string(errors.method) + " errors -> " + o.output);
 }
 
@@ -188,6 +203,10 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
                   "auto (jackknife for >= 2 catalogues, else shape), none, shape, jackknife or bootstrap:N")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Bootstrap seed")->capture_default_str();
+  cmd->add_option("--group-size", o->group_size,
+                  "Consecutive catalogues per jackknife/bootstrap unit (2 keeps 90-degree pairs together)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   cmd->add_option("--covariance-out", o->covariance_out, "Write the N x N covariance of g_t (jackknife/bootstrap) as CSV");
   cmd->add_option("--model-out", o->model_out, "Forward-model node file (default OUTPUT.model)");
   cmd->add_flag("--no-model", o->no_model, "Do not write the forward-model node file");

@@ -77,6 +77,11 @@ expect_ok halves-equal-whole bash -c "diff <(grep -v '^#' '$work/whole.csv') <(g
 check jackknife-cov 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/jk.csv" --covariance-out "$work/cov.csv"
 expect_grep jk-method '^# error_method: jackknife$' "$work/jk.csv"
 expect_ok cov-shape bash -c "[[ \$(grep -vc '^#' '$work/cov.csv') == 15 ]] && [[ \$(grep -v '^#' '$work/cov.csv' | head -1 | tr ',' '\n' | wc -l) == 15 ]]"
+check grouped 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/grouped.csv" --group-size 2
+expect_grep grouped-units '^# resampling_units: 1$' "$work/grouped.csv"
+expect_grep grouped-shape '^# error_method: shape$' "$work/grouped.csv"
+check group-not-divisor 3 "$cli" profile "$work/half1.fits" "$work/half2.fits" "$work/whole.fits" --center 2500,2500 -o "$work/g3.csv" --group-size 2
+expect_grep group-msg 'group-size' "$work/err"
 check bootstrap 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/bs.csv" --errors bootstrap:20 --seed 7 --no-model
 expect_grep bs-seed '^# bootstrap_seed: 7$' "$work/bs.csv"
 expect_ok no-model bash -c "[[ ! -e '$work/bs.csv.model' ]]"

@@ -104,7 +104,7 @@ void write_profile_csv(const std::string& path, const Profile& p, const Metadata
     f << "# error_method: " << to_string(p.error_method) << '\n';
     if (p.error_method == ErrorMethod::kBootstrap)
       f << "# bootstrap_samples: " << p.bootstrap_samples << "\n# bootstrap_seed: " << p.seed << '\n';
-    f << "# num_catalogues: " << p.num_catalogues << '\n';
+    f << "# resampling_units: " << p.num_catalogues << '\n';
     f << "# global_r_t: " << num(p.global_r_t) << '\n';
     f << "# g_t = sum(e_T)/sum(R_T) per bin; g_t_global uses global_r_t; theta_mean is R_T-weighted [arcsec]\n";
     f << "theta_lo,theta_hi,theta_mean,g_t,g_t_err,g_x,g_x_err,r_t,n_sources,g_t_global,g_x_global,r_x,sum_r_t,sum_w\n";

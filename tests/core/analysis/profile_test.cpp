@@ -375,7 +375,7 @@ TEST(ProfileFiles, ProfileAndCovarianceRoundTrip) {
   const CsvTable t = read_csv_table(path);
   EXPECT_EQ(t.meta.at("center_x"), "100.5");
   EXPECT_EQ(t.meta.at("error_method"), "jackknife");
-  EXPECT_EQ(t.meta.at("num_catalogues"), "5");
+  EXPECT_EQ(t.meta.at("resampling_units"), "5");
   ASSERT_EQ(t.rows.size(), 15u);
   const auto g = t.column("g_t"), err = t.column("g_t_err"), n = t.column("n_sources");
   for (std::size_t b = 0; b < 15; ++b) {

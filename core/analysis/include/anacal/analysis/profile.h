@@ -42,7 +42,7 @@ struct Profile {
   std::vector<ProfileBin> bins;
   double global_r_t = 0;  // Σ R_T / N over all binned sources
   ErrorMethod error_method = ErrorMethod::kShapeNoise;
-  int num_catalogues = 0;
+  int num_catalogues = 0;  // parts given (the resampling units)
   int bootstrap_samples = 0;
   std::uint64_t seed = 0;
   // Row-major N×N covariances of g_T and g_X (jackknife or bootstrap; diagonal otherwise).
