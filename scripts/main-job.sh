@@ -12,7 +12,7 @@ cli=$build/client/cli/anacal-cli
 out=${ANACAL_OUT_DIR:-$root/out}
 size=${ANACAL_FIELD_SIZE:-2000}
 mkdir -p "$out"
-"$cli" info | head -10
+"$cli" info
 "$cli" simulate cluster --mass 1e15 --z-lens 0.25 --z-source 1.0 --size "$size" --seed 1 \
   -o "$out/field.fits" --truth-out "$out/truth.fits" --noise-image-out "$out/noise.fits" \
   --psf-out "$out/psf.fits" --overwrite
