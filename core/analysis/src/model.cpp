@@ -88,6 +88,24 @@ ProfileModel ProfileModel::area_average(const RadialBins& bins, const ModelGridO
   return m;
 }
 
+ProfileModel ProfileModel::area_average(const std::vector<double>& lo, const std::vector<double>& hi,
+                                        const ModelGridOptions& options) {
+  if (lo.size() != hi.size() || lo.empty())
+    core::fail(ErrorCode::kInvalidArgument, "profile model: theta_lo and theta_hi must have the same non-zero length");
+  ProfileModel m;
+  m.kind_ = "area-average";
+  for (std::size_t b = 0; b < lo.size(); ++b) {
+    if (!std::isfinite(lo[b]) || !std::isfinite(hi[b]) || lo[b] < 0 || !(hi[b] > lo[b]))
+      core::fail(ErrorCode::kInvalidArgument, "profile model: " + bin_text(b, lo[b], hi[b]) + " needs finite 0 <= lo < hi");
+    const ModelGrid grid(RadialBins({lo[b], hi[b]}), options);
+    const std::vector<double> w = grid.area_weights();
+    std::vector<ModelNode> nodes;
+    for (std::size_t k = 0; k < grid.num_nodes(); ++k) nodes.push_back({grid.theta()[k], w[k]});
+    m.add_bin(lo[b], hi[b], nodes);
+  }
+  return m;
+}
+
 ProfileModel ProfileModel::from_nodes(std::vector<double> lo, std::vector<double> hi,
                                       const std::vector<std::vector<ModelNode>>& nodes, std::string kind) {
   if (lo.size() != hi.size() || lo.size() != nodes.size() || lo.empty())

@@ -125,6 +125,13 @@ TEST(ProfileModel, AreaAverageMatchesDirectIntegration) {
     const double ref = static_cast<double>(num / den);
     EXPECT_NEAR(got[b], ref, 1e-8 * ref) << "bin " << b;
   }
+  // The same from explicit (here non-contiguous) edges.
+  const ProfileModel gaps = ProfileModel::area_average(std::vector<double>{15, 111}, std::vector<double>{47, 143});
+  const auto g2 = gaps.predict(halo.lens());
+  EXPECT_DOUBLE_EQ(g2[0], got[0]);
+  EXPECT_DOUBLE_EQ(g2[1], got[3]);
+  EXPECT_THROW(ProfileModel::area_average(std::vector<double>{15, 111}, std::vector<double>{47}), core::Error);
+  EXPECT_THROW(ProfileModel::area_average(std::vector<double>{15}, std::vector<double>{15}), core::Error);
   // Also different from the mid-bin value (the reason for averaging), most in the first bin.
   EXPECT_GT(std::abs(got[0] / halo.lens().radial(31.0).g_t - 1), 5e-3);
 }

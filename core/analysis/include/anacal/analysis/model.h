@@ -30,6 +30,10 @@ class ProfileModel {
   // empty sub-bins are dropped.
   static ProfileModel from_sums(const ProfileSums& sums);
   static ProfileModel area_average(const RadialBins& bins, const ModelGridOptions& grid = {});
+  // The same for bins given by their edges, not necessarily contiguous (e.g. the theta_lo and
+  // theta_hi columns of a profile file); kInvalidArgument for unequal lengths or lo >= hi.
+  static ProfileModel area_average(const std::vector<double>& theta_lo, const std::vector<double>& theta_hi,
+                                   const ModelGridOptions& grid = {});
   // Explicit nodes per bin (e.g. read from a model file); weights are renormalised per bin
   // (kInvalidArgument if a bin's weights sum to <= 0, a node is not finite or > 0, or sizes differ).
   static ProfileModel from_nodes(std::vector<double> theta_lo, std::vector<double> theta_hi,
