@@ -187,6 +187,53 @@ TEST(Profile, PerBinResponseVersusGlobalResponse) {
   EXPECT_LT(p.bins[14].g_t_global / p.bins[14].g_t - 1, -0.005);
 }
 
+// χ² with shape-noise weights (σ_b² ∝ 1/n_b) minimised over log10 M at fixed c by golden section.
+double fit_log10_mass(const std::vector<double>& g, const std::vector<double>& n, const ProfileModel& model, double c) {
+  auto chi2 = [&](double lm) {
+    const lensing::NfwHalo halo(std::pow(10.0, lm), c, 0.25, 1.0);
+    const auto m = model.predict(halo.lens());
+    double s = 0;
+    for (std::size_t b = 0; b < g.size(); ++b) s += n[b] * (m[b] - g[b]) * (m[b] - g[b]);
+    return s;
+  };
+  double a = 14.0, b = 16.0;
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = b - r * (b - a), x2 = a + r * (b - a), f1 = chi2(x1), f2 = chi2(x2);
+  while (b - a > 1e-10) {
+    if (f1 < f2) {
+      b = x2, x2 = x1, f2 = f1, x1 = b - r * (b - a), f1 = chi2(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2, x2 = a + r * (b - a), f2 = chi2(x2);
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+TEST(Profile, GlobalResponseBiasesTheMass) {
+  // The paper's point (lensing.md §3): ⟨R_T⟩ rising ~15% toward the centre biases a mass fitted
+  // with a global response by a few per cent; the per-bin response recovers it.
+  const lensing::NfwHalo halo(1e15, 3.95, 0.25, 1.0);
+  core::Rng rng(21);
+  const RadialBins bins = RadialBins::paper_default();
+  ProfileSums s(bins);
+  for (int i = 0; i < 100000; ++i) {
+    TangentialSource t;
+    t.theta = std::sqrt(15.0 * 15.0 + rng.uniform() * (495.0 * 495.0 - 15.0 * 15.0));
+    t.r_t = 0.45 * (1 + 0.15 * std::exp(-(t.theta - 15) / 100.0)) * (1 + 0.2 * rng.normal());
+    t.e_t = t.r_t * halo.lens().radial(t.theta).g_t;
+    s.add(t);
+  }
+  const Profile p = estimate_profile({s});
+  const ProfileModel model = ProfileModel::from_sums(s);
+  std::vector<double> g, gg, n;
+  for (const ProfileBin& b : p.bins) g.push_back(b.g_t), gg.push_back(b.g_t_global), n.push_back(b.n_sources);
+  const double per_bin = std::pow(10.0, fit_log10_mass(g, n, model, 3.95)) / 1e15 - 1;
+  const double global = std::pow(10.0, fit_log10_mass(gg, n, model, 3.95)) / 1e15 - 1;
+  std::printf("mass bias: per-bin response %.2e, global response %+.4f\n", per_bin, global);
+  EXPECT_LT(std::abs(per_bin), 1e-5);
+  EXPECT_GT(std::abs(global), 0.01);
+}
+
 TEST(Profile, JackknifeOfIdenticalCataloguesIsZero) {
   const auto src = noisy_sources(5000, 2, 0.3);
   ProfileSums s;
