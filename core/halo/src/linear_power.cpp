@@ -14,8 +14,9 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kHubbleDistanceMpcH = 2997.92458;  // c / (100 km/s/Mpc) in Mpc/h
-// colossus' photon density constant (4 σ_SB T⁴ / c³ / ρ_c0 h²) and 7/8 (4/11)^{4/3}.
-constexpr double kOmegaGammaT4H2 = 4.48131796342e-07;
+// colossus' photon density constant (4 σ_SB T⁴ / c³ / ρ_c0 h², its newest literal; an older
+// one, 4.48131796342e-7, changes Ω_r by 3e-5 and nothing here by more than 1e-8) and 7/8 (4/11)^{4/3}.
+constexpr double kOmegaGammaT4H2 = 4.4814665013636476e-07;
 constexpr double kNuPerGamma = 0.22710731766;
 
 // σ(R) integration: k from kKMin (h/Mpc; colossus never goes below 1e-7) to x = kR = kXMax.
@@ -166,6 +167,7 @@ struct HaloCosmology::SigmaTable {
   std::vector<double> ln_sigma, slope;  // kAccurate: ln σ(R, 0) and d ln σ / d ln R at the nodes
   double step = 0;
   std::vector<double> log_r, log_sigma, second;  // kColossusSpline: log10 R, log10 σ, y''
+  std::vector<double> growth_x, growth_y, growth_m;  // kColossusSpline: ln(1 + z), D, y''
 };
 
 namespace {
@@ -268,8 +270,7 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
   }
   // Unnormalised D(0), then σ8: norm = (σ8 / σ_unnorm(8 Mpc/h))². The memo is off (id 0) until
   // D(0) is known.
-  growth0_ = 1.0;
-  growth0_ = growth_factor(0.0);
+  growth0_ = growth_unnormalised(0.0);
   static std::atomic<std::uint64_t> next_id{1};
   id_ = next_id++;
   norm_ = 1.0;
@@ -277,6 +278,16 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
 
   auto table = std::make_shared<SigmaTable>();
   if (p.sigma_interpolation == SigmaInterpolation::kColossusSpline) {
+    // colossus' growth table: 50 nodes uniform in ln(1 + z) from z = −0.998 to 500, spline in
+    // ln(1 + z); its high-z nodes (radiation-era formula) are > 7 nodes from z < 2 and matter
+    // there at < 1e-7, so the integral stands in for them.
+    const double x0 = std::log(0.002), x1 = std::log(501.0);
+    for (int j = 0; j < 50; ++j) {
+      const double x = x0 + (x1 - x0) * j / 49.0;
+      table->growth_x.push_back(x);
+      table->growth_y.push_back(growth_unnormalised(std::expm1(x)) / growth0_);
+    }
+    table->growth_m = not_a_knot_second_derivatives(table->growth_x, table->growth_y);
     table->log_r = colossus_sigma_nodes();
     for (double lr : table->log_r) table->log_sigma.push_back(0.5 * std::log10(norm_ * sigma2_integrals(std::pow(10.0, lr), nullptr, true)));
     table->second = not_a_knot_second_derivatives(table->log_r, table->log_sigma);
@@ -331,13 +342,8 @@ double HaloCosmology::shell_volume_mpc3_h3(double z1, double z2, double solid_an
 }
 
 // D ∝ E_D(a) ∫_0^a da'/(a' E_D(a'))³ with (a E_D)² = Ω_m0/a + L a², L = Ω_de0 + Ω_r0: with
-// a = u² the integrand 2u⁴/(Ω_m0 + L u⁶)^{3/2} is smooth at 0.
-double HaloCosmology::growth_factor(double z) const {
-  check_redshift(z, "z");
-  // Fits evaluate many halos at one redshift: remember the last D(z) per thread.
-  thread_local std::uint64_t memo_id = 0;
-  thread_local double memo_z = -1, memo_d = 0;
-  if (memo_id == id_ && memo_z == z && id_ != 0) return memo_d;
+// a = u² the integrand 2u⁴/(Ω_m0 + L u⁶)^{3/2} is smooth at 0. Valid for any z > −1.
+double HaloCosmology::growth_unnormalised(double z) const {
   const double om = params_.omega_m0, l = omega_de0_ + omega_r0_;
   const double a = 1.0 / (1.0 + z);
   const double integral = cosmology::integrate(
@@ -346,21 +352,46 @@ double HaloCosmology::growth_factor(double z) const {
         return 2.0 * u2 * u2 / std::pow(om + l * u6, 1.5);
       },
       0.0, std::sqrt(a), 1e-14);
-  const double e_d = std::sqrt(om / (a * a * a) + l);
-  const double d = 2.5 * om * e_d * integral / growth0_;
+  return 2.5 * om * std::sqrt(om / (a * a * a) + l) * integral;
+}
+
+double HaloCosmology::growth_factor_exact(double z) const {
+  check_redshift(z, "z");
+  // Fits evaluate many halos at one redshift: remember the last D(z) per thread.
+  thread_local std::uint64_t memo_id = 0;
+  thread_local double memo_z = -1, memo_d = 0;
+  if (memo_id == id_ && memo_z == z && id_ != 0) return memo_d;
+  const double d = growth_unnormalised(z) / growth0_;
   if (id_ != 0) memo_id = id_, memo_z = z, memo_d = d;
   return d;
 }
 
-double HaloCosmology::growth_factor_derivative(double z) const {
+double HaloCosmology::growth_factor_derivative_exact(double z) const {
   check_redshift(z, "z");
   const double om = params_.omega_m0, l = omega_de0_ + omega_r0_;
   const double a1 = 1.0 + z;
   const double e_d = std::sqrt(om * a1 * a1 * a1 + l);
-  const double d = growth_factor(z) * growth0_;  // unnormalised
-  const double integral = d / (2.5 * om * e_d);  // ∫_z^∞ (1 + z')/E_D³ dz'
+  const double d = growth_factor_exact(z) * growth0_;  // unnormalised
+  const double integral = d / (2.5 * om * e_d);        // ∫_z^∞ (1 + z')/E_D³ dz'
   const double de_dz = 1.5 * om * a1 * a1 / e_d;
   return 2.5 * om * (de_dz * integral - e_d * a1 / (e_d * e_d * e_d)) / growth0_;
+}
+
+double HaloCosmology::growth_factor(double z) const {
+  if (!table_ || table_->growth_x.empty()) return growth_factor_exact(z);
+  check_redshift(z, "z");
+  if (z == 0) return 1.0;  // colossus special-cases z = 0 too
+  double v, s;
+  spline_eval(table_->growth_x, table_->growth_y, table_->growth_m, std::log1p(z), v, s);
+  return v;
+}
+
+double HaloCosmology::growth_factor_derivative(double z) const {
+  if (!table_ || table_->growth_x.empty()) return growth_factor_derivative_exact(z);
+  check_redshift(z, "z");
+  double v, s;
+  spline_eval(table_->growth_x, table_->growth_y, table_->growth_m, std::log1p(z), v, s);
+  return s / (1.0 + z);
 }
 
 double HaloCosmology::growth_alpha_eff(double z) const {

@@ -70,8 +70,8 @@ TEST(LinearPower, ColossusIntermediates) {
     worst_r = std::max(worst_r, rel(r, row[t.index("R_L_Mpc_h_asMsunh")]));
     worst_s = std::max(worst_s, rel(c.sigma(r, z), row[t.index("sigma_RL_z_asMsunh")]));
     worst_nu = std::max(worst_nu, rel(c.peak_height(m, z), row[t.index("nu_asMsunh")]));
-    // colossus differentiates a spline through D(ln(1 + z)); we differentiate the integral.
-    EXPECT_NEAR(c.growth_alpha_eff(z), row[t.index("alpha_eff")], 3e-4 * 0.66);
+    // colossus differentiates its spline through D(ln(1 + z)), and so do we by default.
+    EXPECT_NEAR(c.growth_alpha_eff(z), row[t.index("alpha_eff")], 3e-5 * 0.66);
   }
   std::printf("R_L worst rel %.2e, sigma worst rel %.2e, nu worst rel %.2e, alpha_eff %.8f\n", worst_r, worst_s,
               worst_nu, c.growth_alpha_eff(z));
@@ -125,10 +125,15 @@ TEST(LinearPower, GrowthFactorMatchesOde) {
       if (std::abs(z - zt) < 0.5 * h * (1 + z)) out.push_back({zt, d});
   }
   (void)dz;
-  EXPECT_NEAR(c.growth_factor(0.0), 1.0, 1e-15);
-  for (const auto& [z, dun] : out) EXPECT_NEAR(c.growth_factor(z), dun / d, 2e-5) << z;
+  EXPECT_NEAR(c.growth_factor_exact(0.0), 1.0, 1e-15);
+  EXPECT_EQ(c.growth_factor(0.0), 1.0);
+  for (const auto& [z, dun] : out) {
+    EXPECT_NEAR(c.growth_factor_exact(z), dun / d, 2e-5) << z;
+    EXPECT_NEAR(c.growth_factor(z), dun / d, 5e-5) << z;  // colossus' 50-node spline
+  }
   // α_eff = dlnD/dlna from the same ODE at z = 0.
-  EXPECT_NEAR(c.growth_alpha_eff(0.0), dp / d, 1e-6);
+  EXPECT_NEAR(-c.growth_factor_derivative_exact(0.0), dp / d, 1e-6);
+  EXPECT_NEAR(c.growth_alpha_eff(0.0), dp / d, 1e-3);
 }
 
 TEST(LinearPower, PeakHeightIsDeltaCOverSigma) {

@@ -24,15 +24,15 @@ const HaloCosmology& planck18() {
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
-// Up to 1e15 Msun/h the mass function agrees to 1e-3. At 3e15 (n ~ 1e-11 (Mpc/h)^-3, irrelevant for
-// the counts) colossus' σ is 5–7e-5 below ours (its 19 spline nodes come from quad at epsrel 3e-3),
-// and f(σ) ∝ exp(−c/σ²) amplifies that 27-fold: 1.8e-3 there.
+// Up to 1e15 Msun/h the mass function agrees to 2.3e-4. At 3e15 (n ~ 1e-11 (Mpc/h)^-3, irrelevant
+// for the counts) colossus' σ(R = 21 Mpc/h) is 5e-5 below ours (presumably its 19 spline nodes,
+// integrated by quad at epsrel 3e-3), and f(σ) ∝ exp(−c/σ²) amplifies that 27-fold: 1.3e-3.
 TEST(Tinker, MassFunctionAndBiasMatchColossus) {
   const auto t = read_csv(lensing_reference("colossus_tinker08_hmf_tinker10_bias.csv"));
   double w200c = 0, w200m = 0, wf = 0, wb = 0;
   for (const auto& row : t.rows) {
     const double z = row[t.index("z")], m = row[t.index("M_Msun_h")];
-    const double tol = m <= 1e15 ? 1e-3 : 2.5e-3;
+    const double tol = m <= 1e15 ? 1e-3 : 2e-3;
     const double n200c = tinker08_dndlnm(planck18(), m, z, "200c");
     const double n200m = tinker08_dndlnm(planck18(), m, z, "200m");
     const double f = tinker08_f_sigma(planck18().sigma_of_mass(m, z), z, delta_mean(planck18(), z, "200c"));
@@ -90,7 +90,7 @@ void compare_counts(const std::string& key, ClusterCountsSetup setup, double tol
 }
 
 TEST(ClusterCounts, PaperSetupMatchesReference) {
-  compare_counts("paper_bins_z0.2_0.85_nz1", ClusterCountsSetup::paper(), 1e-3);
+  compare_counts("paper_bins_z0.2_0.85_nz1", ClusterCountsSetup::paper(), 5e-4);
 }
 
 TEST(ClusterCounts, OtherSetups) {

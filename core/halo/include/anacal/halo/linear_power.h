@@ -24,7 +24,9 @@ enum class TransferModel {
 // in log10 R (a not-a-knot cubic spline over 1e-12..1e3 Mpc/h, "reverse log-log" spacing), which
 // is off the exact integral by up to ~1e-3 at cluster scales; the reference values carry that, and
 // the mass function amplifies it (d ln f / d ln σ ≈ 20 at 3e15 Msun/h). kColossusSpline
-// reproduces colossus (default); kAccurate interpolates to < 1e-7 of the exact integral.
+// reproduces colossus (default): the 19 σ nodes integrate colossus' P(k) spline table, and D(z)
+// is colossus' 50-node spline in ln(1 + z). kAccurate interpolates σ to < 3e-7 of the exact
+// integral and integrates D(z) directly.
 enum class SigmaInterpolation { kColossusSpline, kAccurate };
 
 struct HaloCosmologyParams {
@@ -76,8 +78,12 @@ class HaloCosmology {
 
   // --- growth (colossus: 5/2 Ω_m0 E_D ∫ (1+z)/E_D³ dz with E_D² = Ω_m0 a⁻³ + Ω_de0 + Ω_r0, i.e.
   //     radiation treated as a constant so that D → a; normalised to D(0) = 1) --------------------
+  // With kColossusSpline D(z) is colossus' spline through 50 nodes in ln(1 + z) (off the integral
+  // by ~1e-5); the _exact forms integrate (and differentiate analytically) every time.
   double growth_factor(double z) const;
-  double growth_factor_derivative(double z) const;  // dD/dz (analytic)
+  double growth_factor_derivative(double z) const;  // dD/dz
+  double growth_factor_exact(double z) const;
+  double growth_factor_derivative_exact(double z) const;
   // α_eff = −(1 + z) (dD/dz) / D = d ln D / d ln a (Diemer & Joyce 2019).
   double growth_alpha_eff(double z) const;
 
@@ -111,6 +117,7 @@ class HaloCosmology {
   struct Transfer;
   // Unnormalised at z = 0; with colossus_pk, T² k^n_s comes from colossus' P(k) spline table.
   double sigma2_integrals(double r, double* dsigma2_dlnr, bool colossus_pk = false) const;
+  double growth_unnormalised(double z) const;
 
   HaloCosmologyParams params_;
   double omega_r0_ = 0, omega_de0_ = 0;
