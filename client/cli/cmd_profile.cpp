@@ -37,6 +37,7 @@ struct ProfileOptions {
   double pixel_scale = 0;
   std::string errors = "auto";
   int group_size = 1;
+  int sectors = 1;
   std::uint64_t seed = 1;
   std::string covariance_out;
   std::string model_out;
@@ -89,7 +90,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   if (o.catalogues.size() % static_cast<std::size_t>(o.group_size) != 0)
     core::fail(ErrorCode::kInvalidArgument, "--group-size " + std::to_string(o.group_size) + " does not divide the " +
                                                 std::to_string(o.catalogues.size()) + " catalogues");
-  const std::size_t units = o.catalogues.size() / static_cast<std::size_t>(o.group_size);
+  const std::size_t units = o.catalogues.size() / static_cast<std::size_t>(o.group_size) * static_cast<std::size_t>(o.sectors);
   const std::string errors_text = o.errors == "auto" ? (units > 1 ? "jackknife" : "shape") : o.errors;
   const analysis::ErrorOptions errors = analysis::ErrorOptions::parse(errors_text, o.seed);
   if (!o.covariance_out.empty() && errors.method != analysis::ErrorMethod::kJackknife &&
@@ -104,22 +105,27 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
 
   analysis::ModelGridOptions grid;
   grid.nodes_per_subbin = o.subbin_nodes;
-  // One resampling unit per group of consecutive catalogues (e.g. 2 for a 90° pair).
+  // One resampling unit per group of consecutive catalogues (e.g. 2 for a 90° pair) and
+  // azimuthal sector: unit (g, k) sums sector k of every catalogue of group g.
   std::vector<analysis::ProfileSums> parts;
   std::set<double> scales;
   std::int64_t rows = 0, outside = 0;
+  const auto group = static_cast<std::size_t>(o.group_size), nsec = static_cast<std::size_t>(o.sectors);
   for (std::size_t i = 0; i < o.catalogues.size(); ++i) {
     const std::string& path = o.catalogues[i];
     const analysis::SourceColumns src =
         analysis::SourceColumns::from_table(io::read_fits_table(path), path, pixel_scale);
     scales.insert(src.pixel_scale);
     rows += static_cast<std::int64_t>(src.size());
-    analysis::ProfileSums sums = analysis::catalogue_sums(src, center, bins, grid, o.allow_outside_center);
-    outside += sums.outside();
-    if (i % static_cast<std::size_t>(o.group_size) == 0) {
-      parts.push_back(std::move(sums));
-    } else {
-      parts.back() += sums;
+    std::vector<analysis::ProfileSums> sums =
+        analysis::catalogue_sector_sums(src, center, bins, o.sectors, grid, o.allow_outside_center);
+    for (std::size_t k = 0; k < nsec; ++k) {
+      outside += sums[k].outside();
+      if (i % group == 0) {
+        parts.push_back(std::move(sums[k]));
+      } else {
+        parts[(i / group) * nsec + k] += sums[k];
+      }
     }
   }
   const analysis::Profile profile = analysis::estimate_profile(parts, errors);
@@ -145,6 +151,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   meta.emplace_back("catalogues", cats);
   meta.emplace_back("num_catalogues", std::to_string(o.catalogues.size()));
   meta.emplace_back("group_size", std::to_string(o.group_size));
+  meta.emplace_back("sectors", std::to_string(o.sectors));
   meta.emplace_back("rows", std::to_string(rows));
   meta.emplace_back("rows_outside_bins", std::to_string(outside));
   meta.emplace_back("conventions", "phi = atan2(y - Y, x - X); e_T = -(e1 cos2phi + e2 sin2phi) of w e; "
@@ -206,6 +213,10 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--group-size", o->group_size,
                   "Consecutive catalogues per jackknife/bootstrap unit (2 keeps 90-degree pairs together)")
       ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--sectors", o->sectors,
+                  "Split every unit into N azimuthal sectors about the centre (jackknife within one catalogue)")
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--covariance-out", o->covariance_out, "Write the N x N covariance of g_t (jackknife/bootstrap) as CSV");
   cmd->add_option("--model-out", o->model_out, "Forward-model node file (default OUTPUT.model)");

@@ -82,6 +82,13 @@ expect_grep grouped-units '^# resampling_units: 1$' "$work/grouped.csv"
 expect_grep grouped-shape '^# error_method: shape$' "$work/grouped.csv"
 check group-not-divisor 3 "$cli" profile "$work/half1.fits" "$work/half2.fits" "$work/whole.fits" --center 2500,2500 -o "$work/g3.csv" --group-size 2
 expect_grep group-msg 'group-size' "$work/err"
+check sectors 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/sectors.csv" --sectors 8 --errors jackknife --covariance-out "$work/sectors_cov.csv"
+expect_grep sectors-units '^# resampling_units: 8$' "$work/sectors.csv"
+expect_ok sectors-zero-error "$py" -c "
+import numpy as np
+a = np.genfromtxt([l for l in open('$work/sectors.csv') if not l.startswith('#')], delimiter=',', names=True)
+assert np.all(a['g_t_err'] < 1e-12), a['g_t_err']  # noiseless: every sector gives 0.03
+"
 check bootstrap 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/bs.csv" --errors bootstrap:20 --seed 7 --no-model
 expect_grep bs-seed '^# bootstrap_seed: 7$' "$work/bs.csv"
 expect_ok no-model bash -c "[[ ! -e '$work/bs.csv.model' ]]"

@@ -1,6 +1,9 @@
 #include "anacal/analysis/profile_sums.h"
 
 #include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
 
 #include "anacal/core/error.h"
 
@@ -82,6 +85,24 @@ ProfileSums catalogue_sums(const SourceColumns& sources, LensCenter center, cons
   ProfileSums sums(bins, grid);
   sums.add(tangential_sources(sources, center));
   return sums;
+}
+
+std::vector<ProfileSums> catalogue_sector_sums(const SourceColumns& sources, LensCenter center, const RadialBins& bins,
+                                               int sectors, const ModelGridOptions& grid, bool allow_outside_center) {
+  if (sectors < 1 || sectors > 100000)
+    core::fail(core::ErrorCode::kInvalidArgument, "profile: sectors must be in [1, 100000] (got " + std::to_string(sectors) + ")");
+  check_center(sources, center, allow_outside_center);
+  const ProfileSums empty(bins, grid);
+  std::vector<ProfileSums> out(static_cast<std::size_t>(sectors), empty);  // all share one grid
+  const std::vector<TangentialSource> t = tangential_sources(sources, center);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    double phi = std::atan2(sources.y[i] - center.y, sources.x[i] - center.x);
+    if (phi < 0) phi += 2 * std::numbers::pi;
+    auto k = static_cast<std::size_t>(phi / (2 * std::numbers::pi) * sectors);
+    if (k >= out.size()) k = out.size() - 1;  // φ rounding up to 2π
+    out[k].add(t[i]);
+  }
+  return out;
 }
 
 }  // namespace anacal::analysis

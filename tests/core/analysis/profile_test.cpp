@@ -397,6 +397,32 @@ TEST(SourceColumns, FromCatalogueTable) {
   EXPECT_EQ(code_of([&] { check_center(sized, {NAN, 1}, true); }), ErrorCode::kInvalidArgument);
 }
 
+TEST(SourceColumns, SectorsAddUpAndGiveJackknifeErrors) {
+  // An isotropic noisy field on a 5000² grid: sector sums add up exactly to the catalogue's, and
+  // a 16-sector jackknife error agrees with the shape-noise error.
+  core::Rng rng(31);
+  const std::size_t n = 60000;
+  std::vector<double> x(n), y(n);
+  for (std::size_t i = 0; i < n; ++i) x[i] = rng.uniform() * 5000, y[i] = rng.uniform() * 5000;
+  io::Table t = fpfs_table(x, y);
+  std::vector<double> e1(n), e2(n);
+  for (std::size_t i = 0; i < n; ++i) e1[i] = 0.25 * rng.normal(), e2[i] = 0.25 * rng.normal();
+  t.columns()[2].data = e1;
+  t.columns()[4].data = e2;
+  const SourceColumns s = SourceColumns::from_table(t, "field");
+  const RadialBins bins(BinSpec::parse("linear:15:495:5").edges);
+  const auto sectors = catalogue_sector_sums(s, {2499.5, 2499.5}, bins, 16);
+  ASSERT_EQ(sectors.size(), 16u);
+  EXPECT_TRUE(total(sectors) == catalogue_sums(s, {2499.5, 2499.5}, bins));
+  const Profile jk = estimate_profile(sectors, ErrorOptions::parse("jackknife"));
+  const Profile sh = estimate_profile(sectors, ErrorOptions::parse("shape"));
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    EXPECT_GT(jk.bins[b].g_t_err, 0.5 * sh.bins[b].g_t_err) << b;
+    EXPECT_LT(jk.bins[b].g_t_err, 1.6 * sh.bins[b].g_t_err) << b;
+  }
+  EXPECT_EQ(code_of([&] { catalogue_sector_sums(s, {2499.5, 2499.5}, bins, 0); }), ErrorCode::kInvalidArgument);
+}
+
 struct TempDir {
   std::filesystem::path path;
   TempDir() : path(std::filesystem::temp_directory_path() / ("anacal_profile_" + std::to_string(::getpid()))) {

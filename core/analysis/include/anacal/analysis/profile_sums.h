@@ -62,4 +62,13 @@ class ProfileSums {
 ProfileSums catalogue_sums(const SourceColumns& sources, LensCenter center, const RadialBins& bins,
                            const ModelGridOptions& grid = {}, bool allow_outside_center = false);
 
+// The same split into `sectors` azimuthal sectors about the centre (sector k holds
+// 2πk/N <= φ < 2π(k + 1)/N, φ in [0, 2π) from +x): resampling units inside one catalogue that
+// each cover every radius. They add up exactly to catalogue_sums. kInvalidArgument for
+// sectors < 1.
+std::vector<ProfileSums> catalogue_sector_sums(const SourceColumns& sources, LensCenter center,
+                                               const RadialBins& bins, int sectors,
+                                               const ModelGridOptions& grid = {},
+                                               bool allow_outside_center = false);
+
 }  // namespace anacal::analysis
