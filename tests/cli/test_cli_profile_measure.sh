@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# End to end: `simulate cluster` (a 90° pair) -> `measure` -> `profile`. The measured tangential
+# shear of a 3e15 Msun halo is positive and of the NFW size in every bin, the cross shear small.
+set -u
+cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
+py=${ANACAL_PYTHON:-/usr/bin/python3}
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+passed=0; failed=0
+check() {  # check NAME EXPECTED_RC COMMAND...
+  local name=$1 want=$2; shift 2
+  "$@" >"$work/out" 2>"$work/err"; local rc=$?
+  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
+}
+expect_ok() {  # expect_ok NAME COMMAND...
+  local name=$1; shift
+  if "$@" >"$work/check" 2>&1; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $name"; sed 's/^/  /' "$work/check"; fi
+}
+
+halo=(--mass 3e15 --concentration 4 --z-lens 0.25 --z-source 1.0)
+for rot in 0 1; do
+  check "simulate-$rot" 0 "$cli" simulate cluster "${halo[@]}" --size 1500 --seed 11 --rotation $rot --noise-sigma 0.05 \
+    --psf-out "$work/psf.fits" -o "$work/img$rot.fits" --overwrite --threads 2 --local
+  check "measure-$rot" 0 "$cli" measure "$work/img$rot.fits" --psf "$work/psf.fits" --no-renoise --local --threads 2 \
+    -o "$work/cat$rot.fits"
+done
+# The halo sits on the patch centre, pixel (1500 − 1)/2.
+check profile 0 "$cli" profile "$work/cat0.fits" "$work/cat1.fits" --center 749.5,749.5 --bins linear:30:150:4 \
+  --group-size 2 --sectors 8 -o "$work/profile.csv"
+check model 0 "$cli" model nfw "${halo[@]}" --theta 40,70,100,130 --format csv
+cp "$work/out" "$work/nfw.csv"
+expect_ok signs "$py" -c "
+import numpy as np
+rows = lambda f: [l for l in open(f) if not l.startswith('#')]
+p = np.genfromtxt(rows('$work/profile.csv'), delimiter=',', names=True)
+nfw = np.genfromtxt('$work/nfw.csv', delimiter=',', names=True)
+print(p['g_t'], p['g_t_err'], p['g_x'], nfw['g_t'])
+assert np.all(p['n_sources'] > 50), p['n_sources']
+assert np.all(p['g_t'] > 0.4 * nfw['g_t']) and np.all(p['g_t'] < 1.6 * nfw['g_t']), (p['g_t'], nfw['g_t'])
+assert np.all(np.abs(p['g_x']) < 0.25 * nfw['g_t']), p['g_x']
+assert np.all(p['g_t_err'] > 0)
+"
+echo "test_cli_profile_measure: $passed passed, $failed failed"
+[[ $failed == 0 ]]
