@@ -12,7 +12,7 @@ anacal_gtest(test_cov core/cov DEPS anacal::cov nlohmann_json::nlohmann_json)
 anacal_gtest(test_pipeline core/pipeline DEPS anacal::pipeline)
 anacal_gtest(test_analysis core/analysis DEPS anacal::analysis anacal::io anacal::lensing anacal::cosmology)
 anacal_gtest(test_sim core/sim DEPS anacal::sim anacal::lensing anacal::render anacal::psf)
-anacal_gtest(test_fit core/fit DEPS anacal::fit anacal::lensing anacal::cosmology)
+anacal_gtest(test_fit core/fit DEPS anacal::fit anacal::analysis anacal::halo anacal::lensing anacal::cosmology)
 anacal_gtest(test_server_status server DEPS anacal_server_status)
 
 # Test tools: small programs the script tests drive.

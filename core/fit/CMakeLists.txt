@@ -1,2 +1,3 @@
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-anacal_core_library(fit DEPS anacal::common anacal::lensing anacal::cosmology PRIVATE_DEPS Eigen3::Eigen)
+anacal_core_library(fit DEPS anacal::common anacal::lensing anacal::cosmology anacal::analysis anacal::halo
+  PRIVATE_DEPS Eigen3::Eigen)

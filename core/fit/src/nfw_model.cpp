@@ -8,7 +8,6 @@
 
 #include "anacal/core/error.h"
 #include "anacal/cosmology/integrate.h"
-#include "anacal/lensing/paper_table.h"
 #include "nfw_shear_table.h"
 
 namespace anacal::fit {
@@ -138,17 +137,6 @@ void GalaxyWeightedNfwModel::predict(double log10_mass, double concentration, st
       sum += weight_[i] * g_t_at(table, kappa_s, log_theta_[i] - ln_theta_s);
     out[b] = sum;
   }
-}
-
-ConcentrationRelation paper_table_relation() {
-  return {"paper-table-lnM", [](double m) {
-            const auto& t = lensing::kPaperTable;
-            const double x = std::log(m);
-            std::size_t i = 0;  // segment [i, i + 1], the end segments extended
-            while (i + 2 < t.size() && x > std::log(t[i + 1].m200c_msun)) ++i;
-            const double x0 = std::log(t[i].m200c_msun), x1 = std::log(t[i + 1].m200c_msun);
-            return t[i].c200c + (t[i + 1].c200c - t[i].c200c) * (x - x0) / (x1 - x0);
-          }};
 }
 
 }  // namespace anacal::fit

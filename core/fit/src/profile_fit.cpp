@@ -155,7 +155,7 @@ void validate_profile(const ProfileData& d) {
 std::vector<int> bins_after_scale_cut(const ProfileData& d, double rmin_arcsec) {
   std::vector<int> used;
   for (std::size_t b = 0; b < d.g_t.size(); ++b)
-    if (0.5 * (d.theta_lo[b] + d.theta_hi[b]) >= rmin_arcsec) used.push_back(static_cast<int>(b));
+    if (d.theta_lo[b] >= rmin_arcsec * (1 - 1e-12)) used.push_back(static_cast<int>(b));
   return used;
 }
 
@@ -189,7 +189,9 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
     invalid(data.source + ": the scale cut at " + num(cut) + " arcsec leaves " + std::to_string(s.bins_used.size()) +
             " bins, fewer than the " + std::to_string(nfree + 1) + " needed");
   const Whitener wh = make_whitener(data, s.bins_used);
-  const ConcentrationRelation relation = o.relation ? *o.relation : paper_table_relation();
+  if (o.mode == ConcentrationMode::kRelation && !(o.relation && o.relation->c_of_m))
+    invalid("fit: concentration mode 'relation' needs a c(M) relation");
+  const ConcentrationRelation relation = o.relation ? *o.relation : ConcentrationRelation{};
   switch (o.mode) {
     case ConcentrationMode::kFree: s.concentration_model = "free"; break;
     case ConcentrationMode::kFixed: s.concentration_model = "fixed:" + num(o.fixed_concentration); break;
@@ -348,7 +350,7 @@ std::string FitSummary::brief_report() const {
   line(concentration);
   out << "  chi2 " << num(chi2) << " for " << dof << " dof (chi2/dof " << num(chi2_per_dof) << "), "
       << bins_used.size() << " bins";
-  if (scale_cut_arcsec > 0) out << " with centre >= " << num(scale_cut_arcsec) << " arcsec";
+  if (scale_cut_arcsec > 0) out << " with theta_lo >= " << num(scale_cut_arcsec) << " arcsec";
   out << "\n";
   if (samples > 0) {
     out << "  sampler: " << walkers << " walkers x " << steps << " steps (burn " << burn << ", thin " << thin

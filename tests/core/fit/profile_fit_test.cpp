@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "anacal/analysis/bins.h"
 #include "anacal/core/error.h"
+#include "anacal/fit/integration.h"
 #include "anacal/fit/profile_fit.h"
 #include "anacal/lensing/nfw.h"
 
@@ -178,25 +180,64 @@ TEST(ProfileFit, FixedConcentration) {
 
 TEST(ProfileFit, ConcentrationFromTheRelation) {
   const AreaAverageNfwModel model = paper_model();
-  const ConcentrationRelation rel = paper_table_relation();
+  const ConcentrationRelation rel = halo_concentration_relation(halo::ConcentrationRelation::kTable, 0.25);
+  EXPECT_EQ(rel.name, "table");
   EXPECT_NEAR(rel.c_of_m(5e14), 3.88, 1e-12);
   EXPECT_NEAR(rel.c_of_m(std::sqrt(8e14 * 8.5e14)), 3.91, 1e-12);  // halfway in ln M
   const double lm = std::log10(7e14);
   const ProfileData d = noiseless_mock(model, lm, rel.c_of_m(7e14), 1e-3);
-  const FitSummary s = fit_profile(d, model, quick_options(ConcentrationMode::kRelation));
-  EXPECT_EQ(s.concentration_model, "paper-table-lnM");
+  ProfileFitOptions o = quick_options(ConcentrationMode::kRelation);
+  o.relation = rel;
+  const FitSummary s = fit_profile(d, model, o);
+  EXPECT_EQ(s.concentration_model, "table");
   EXPECT_NEAR(std::pow(10.0, s.log10_mass.best_fit - lm), 1.0, 1e-6);
   EXPECT_NEAR(std::pow(10.0, s.log10_mass.median - lm), 1.0, 1e-3);
   EXPECT_NEAR(s.concentration.best_fit, rel.c_of_m(7e14), 1e-6);
   EXPECT_NEAR(s.concentration.median, rel.c_of_m(std::pow(10.0, s.log10_mass.median)), 1e-3);
-  // A custom relation is used when given.
-  ProfileFitOptions o = quick_options(ConcentrationMode::kRelation);
+  EXPECT_TRUE(s.usable) << s.brief_report();
+  // A custom relation is used when given; the relation mode without one is an error.
   o.relation = ConcentrationRelation{"constant-5", [](double) { return 5.0; }};
   o.run_sampler = false;
   const FitSummary c5 = fit_profile(d, model, o);
   EXPECT_EQ(c5.concentration_model, "constant-5");
   EXPECT_EQ(c5.concentration.best_fit, 5.0);
   EXPECT_FALSE(c5.usable);  // optimiser only
+  o.relation.reset();
+  EXPECT_THROW(fit_profile(d, model, o), core::Error);
+  // The Table is for z = 0.25 only.
+  EXPECT_THROW(halo_concentration_relation(halo::ConcentrationRelation::kTable, 0.3), core::Error);
+}
+
+TEST(ProfileFit, TabulatedIshiyamaRelationMatchesDirectCalls) {
+  const ConcentrationRelation rel = halo_concentration_relation(halo::ConcentrationRelation::kIshiyama21AsGiven, 0.25);
+  for (double m : {1.3e13, 2e14, 1e15, 7e15}) {
+    const double direct = halo::concentration_relation(m, 0.25, halo::ConcentrationRelation::kIshiyama21AsGiven);
+    EXPECT_NEAR(rel.c_of_m(m), direct, 1e-6 * direct) << m;
+  }
+}
+
+TEST(AnalysisProfileModel, AgreesWithTheLocalAreaAverage) {
+  std::vector<double> lo, hi;
+  paper_bins(lo, hi);
+  const NfwScaling scaling(0.25, 1.0);
+  const AreaAverageNfwModel local(scaling, lo, hi);
+  std::vector<double> edges = lo;
+  edges.push_back(hi.back());
+  const AnalysisProfileModel theirs(scaling, analysis::ProfileModel::area_average(analysis::RadialBins(edges)));
+  ASSERT_EQ(theirs.bins(), 15u);
+  std::vector<double> a(15), b(15);
+  for (double lm : {14.0, 15.0}) {
+    local.predict(lm, 4.0, a);
+    theirs.predict(lm, 4.0, b);
+    for (int i = 0; i < 15; ++i) EXPECT_NEAR(a[i], b[i], 1e-8 * std::abs(a[i])) << "bin " << i;
+  }
+  // And the fit runs on it.
+  ProfileData d = noiseless_mock(theirs, 14.8, 4.1, 1e-3);
+  ProfileFitOptions o = quick_options(ConcentrationMode::kFree);
+  o.run_sampler = false;
+  const FitSummary s = fit_profile(d, theirs, o);
+  EXPECT_NEAR(s.log10_mass.best_fit, 14.8, 1e-6);
+  EXPECT_NEAR(s.concentration.best_fit, 4.1, 1e-5);
 }
 
 TEST(ProfileFit, FullCovarianceEqualsDiagonalWhenDiagonal) {
@@ -224,15 +265,19 @@ TEST(ProfileFit, ScaleCutsInArcsecAndMpc) {
   const ProfileData d = noiseless_mock(model, 15.0, 4.0, 0.01);
   ProfileFitOptions o = quick_options(ConcentrationMode::kFree);
   o.run_sampler = false;
-  o.rmin_arcsec = 49.5;  // the paper's 0.2 Mpc: drops the first bin (centre 31″)
+  o.rmin_arcsec = 47;  // keeps [47, 79) on
   FitSummary s = fit_profile(d, model, o);
   ASSERT_EQ(s.bins_used.size(), 14u);
   EXPECT_EQ(s.bins_used.front(), 1);
+  o.rmin_arcsec = 49.5;  // the paper's 0.2 Mpc: keeps [79, 111) on
+  s = fit_profile(d, model, o);
+  ASSERT_EQ(s.bins_used.size(), 13u);
+  EXPECT_EQ(s.bins_used.front(), 2);
   o.rmin_arcsec = 0;
   o.rmin_mpc = 0.2;
   o.arcsec_per_mpc = NfwScaling(0.25, 1.0).arcsec_per_mpc();
   s = fit_profile(d, model, o);
-  EXPECT_EQ(s.bins_used.size(), 14u);
+  EXPECT_EQ(s.bins_used.size(), 13u);
   EXPECT_NEAR(s.scale_cut_arcsec, 49.54, 0.01);
   o.rmin_mpc = 0;
   o.rmin_arcsec = 460;  // leaves the last bin only: too few for two parameters

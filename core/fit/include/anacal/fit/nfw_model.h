@@ -81,14 +81,11 @@ class GalaxyWeightedNfwModel final : public BinnedModel {
   std::vector<std::size_t> start_;      // bin b owns [start_[b], start_[b + 1])
 };
 
-// c(M200c [Msun]) for the "relation" concentration mode, with the name written into summaries.
+// c(M200c [Msun]) for the "relation" concentration mode, with the name written into summaries
+// (halo_concentration_relation in integration.h gives core/halo's relations).
 struct ConcentrationRelation {
   std::string name;
   std::function<double(double m200c_msun)> c_of_m;
 };
-
-// The paper's Table (z = 0.25) interpolated linearly in ln M, extended linearly from the end
-// segments (lensing.md §4.2: "interpolate the Table in ln M ... and record which").
-ConcentrationRelation paper_table_relation();
 
 }  // namespace anacal::fit

@@ -32,12 +32,13 @@ enum class ConcentrationMode { kFree, kFixed, kRelation };
 struct ProfileFitOptions {
   ConcentrationMode mode = ConcentrationMode::kFree;
   double fixed_concentration = 4.0;  // kFixed
-  std::optional<ConcentrationRelation> relation;  // kRelation; paper_table_relation() if unset
+  std::optional<ConcentrationRelation> relation;  // required for kRelation
   // Flat priors (open intervals).
   double log10_mass_min = 13.0, log10_mass_max = 16.0;
   double concentration_min = 1.0, concentration_max = 15.0;
-  // Scale cut: bins whose centre (θ_lo + θ_hi)/2 is below the cut are dropped (rows and columns of
-  // the covariance too). At most one of these may be > 0; Mpc is physical at z_lens.
+  // Scale cut: only bins with θ_lo >= the cut are used (rows and columns of the covariance too;
+  // core/analysis's rule, 1e-12 relative slack: 0.2 Mpc = 49.5″ at z = 0.25 keeps the paper's bins
+  // from [79, 111) on). At most one of these may be > 0; Mpc is physical at z_lens.
   double rmin_arcsec = 0.0, rmin_mpc = 0.0;
   double arcsec_per_mpc = 0.0;  // needed with rmin_mpc: NfwScaling::arcsec_per_mpc()
   SamplerOptions sampler;  // defaults: 32 walkers, 10000 steps, 5000 burn-in (the paper's)
@@ -86,10 +87,10 @@ struct FitSummary {
 
 // Fits `model` (one prediction per profile bin) to `data`. kInvalidArgument for invalid data or
 // options, a model with the wrong number of bins, or a scale cut leaving fewer bins than free
-// parameters + 1.
+// parameters + 1, or kRelation without a relation.
 FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const ProfileFitOptions& options);
 
-// Bins used by a scale cut (in arcsec) under the centre rule above.
+// Bins used by a scale cut (in arcsec) under the rule above.
 std::vector<int> bins_after_scale_cut(const ProfileData& data, double rmin_arcsec);
 
 std::string to_string(ConcentrationMode mode);
