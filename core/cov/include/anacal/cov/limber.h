@@ -9,8 +9,9 @@
 //   C^hh = b̄² ∫ dχ n²/χ² P,                   C^hκ = b̄ ∫ dχ n W_κ/χ² P
 //
 // The χ integrals use composite Gauss–Legendre panels in z with χ, dχ/dz and D(z) tabulated once;
-// the spectra are evaluated directly (exact) or from a table in ln ℓ (cubic Lagrange in ln C,
-// < 1e-6 relative), which the covariance uses.
+// the spectra are evaluated directly (exact) or from a table in ln ℓ (cubic Lagrange in ln C;
+// < 1e-5 relative at 100 points per decade, the thin halo slab's BAO wiggles being the worst),
+// which the covariance uses.
 #include <vector>
 
 #include "anacal/halo/linear_power.h"
