@@ -8,6 +8,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/cosmology/integrate.h"
+#include "colossus_sigma.h"
 
 namespace anacal::halo {
 namespace {
@@ -275,6 +276,17 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
   id_ = next_id++;
   norm_ = 1.0;
   norm_ = p.sigma8 * p.sigma8 / sigma2_integrals(8.0, nullptr);
+  if (p.sigma_interpolation == SigmaInterpolation::kColossusSpline) {
+    // colossus normalises with its own quad of the exact spectrum (5.7e-6 off the integral for
+    // planck18); P(k) and every σ then carry that norm.
+    const Transfer& tf = *transfer_;
+    const double n_s = p.n_s;
+    const double s8 = detail::colossus_sigma(8.0, [&](double k) {
+      const double t = tf(k);
+      return t * t * std::pow(k, n_s);
+    });
+    norm_ = p.sigma8 * p.sigma8 / (s8 * s8);
+  }
 
   auto table = std::make_shared<SigmaTable>();
   if (p.sigma_interpolation == SigmaInterpolation::kColossusSpline) {
@@ -289,7 +301,11 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
     }
     table->growth_m = not_a_knot_second_derivatives(table->growth_x, table->growth_y);
     table->log_r = colossus_sigma_nodes();
-    for (double lr : table->log_r) table->log_sigma.push_back(0.5 * std::log10(norm_ * sigma2_integrals(std::pow(10.0, lr), nullptr, true)));
+    // Node values as colossus computes them: its quad over its P(k) spline (times the norm).
+    const PkTable& pk = transfer_->pk_table;
+    const double norm = norm_;
+    for (double lr : table->log_r)
+      table->log_sigma.push_back(std::log10(detail::colossus_sigma(std::pow(10.0, lr), [&](double k) { return norm * pk.eval(k); })));
     table->second = not_a_knot_second_derivatives(table->log_r, table->log_sigma);
     table_ = table;
     return;

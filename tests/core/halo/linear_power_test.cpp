@@ -32,9 +32,11 @@ const HaloCosmology& planck18_accurate() {
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
 TEST(LinearPower, Sigma8Normalisation) {
-  EXPECT_NEAR(planck18().sigma_exact(8.0, 0.0), 0.8102, 0.8102 * 1e-12);
+  EXPECT_NEAR(planck18_accurate().sigma_exact(8.0, 0.0), 0.8102, 0.8102 * 1e-12);
   EXPECT_NEAR(planck18_accurate().sigma(8.0, 0.0), 0.8102, 0.8102 * 1e-6);
-  // colossus' 19-node spline is normalised through the exact integral, not through itself.
+  // colossus normalises with its quad (5.7e-6 off the integral) and then interpolates a 19-node
+  // spline, which is not tied to σ8 at R = 8.
+  EXPECT_NEAR(planck18().sigma_exact(8.0, 0.0), 0.8102, 0.8102 * 1e-5);
   EXPECT_NEAR(planck18().sigma(8.0, 0.0), 0.8102, 0.8102 * 3e-3);
 }
 
@@ -76,8 +78,8 @@ TEST(LinearPower, ColossusIntermediates) {
   std::printf("R_L worst rel %.2e, sigma worst rel %.2e, nu worst rel %.2e, alpha_eff %.8f\n", worst_r, worst_s,
               worst_nu, c.growth_alpha_eff(z));
   EXPECT_LT(worst_r, 1e-6);
-  EXPECT_LT(worst_s, 1e-4);
-  EXPECT_LT(worst_nu, 1e-4);
+  EXPECT_LT(worst_s, 1e-6);
+  EXPECT_LT(worst_nu, 1e-6);
 }
 
 TEST(LinearPower, SigmaOfMassMatchesColossusMassFunctionFile) {
@@ -87,10 +89,10 @@ TEST(LinearPower, SigmaOfMassMatchesColossusMassFunctionFile) {
   for (const auto& row : t.rows) {
     const double z = row[t.index("z")], m = row[t.index("M_Msun_h")];
     worst = std::max(worst, rel(c.sigma_of_mass(m, z), row[t.index("sigma_M")]));
-    EXPECT_NEAR(c.peak_height(m, z), row[t.index("nu")], 1e-4 * row[t.index("nu")]);
+    EXPECT_NEAR(c.peak_height(m, z), row[t.index("nu")], 1e-6 * row[t.index("nu")]);
   }
   std::printf("sigma(M) worst rel %.2e\n", worst);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-6);
 }
 
 // D(z) against a direct integration of D'' + (2 + dlnH/dlna) D'/a ... in ln a: the growth ODE
@@ -162,7 +164,7 @@ TEST(LinearPower, DensityThresholdsAndBackground) {
   // Without relativistic species Ω_de = 1 − Ω_m.
   const HaloCosmology lss(HaloCosmologyParams::covariance_lss());
   EXPECT_NEAR(lss.omega_de0(), 1.0 - 0.3111, 1e-15);
-  EXPECT_NEAR(lss.sigma_exact(8.0), 0.8102, 1e-12);
+  EXPECT_NEAR(lss.sigma_exact(8.0), 0.8102, 1e-5);  // colossus' quad norm
 }
 
 TEST(LinearPower, BadInputs) {

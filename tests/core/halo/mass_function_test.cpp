@@ -24,15 +24,15 @@ const HaloCosmology& planck18() {
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
-// Up to 1e15 Msun/h the mass function agrees to 2.3e-4. At 3e15 (n ~ 1e-11 (Mpc/h)^-3, irrelevant
-// for the counts) colossus' σ(R = 21 Mpc/h) is 5e-5 below ours (presumably its 19 spline nodes,
-// integrated by quad at epsrel 3e-3), and f(σ) ∝ exp(−c/σ²) amplifies that 27-fold: 1.3e-3.
+// The contract is 1e-3. With colossus' quad, P(k) and growth splines reproduced, σ(M) matches to
+// 2e-8 and the mass function to 3e-7 even at 3e15 Msun/h, where f(σ) ∝ exp(−c/σ²) amplifies σ
+// errors ~30-fold.
 TEST(Tinker, MassFunctionAndBiasMatchColossus) {
   const auto t = read_csv(lensing_reference("colossus_tinker08_hmf_tinker10_bias.csv"));
   double w200c = 0, w200m = 0, wf = 0, wb = 0;
   for (const auto& row : t.rows) {
     const double z = row[t.index("z")], m = row[t.index("M_Msun_h")];
-    const double tol = m <= 1e15 ? 1e-3 : 2e-3;
+    const double tol = 1e-3;
     const double n200c = tinker08_dndlnm(planck18(), m, z, "200c");
     const double n200m = tinker08_dndlnm(planck18(), m, z, "200m");
     const double f = tinker08_f_sigma(planck18().sigma_of_mass(m, z), z, delta_mean(planck18(), z, "200c"));
@@ -51,7 +51,10 @@ TEST(Tinker, MassFunctionAndBiasMatchColossus) {
                 1e-6 * row[t.index("bias_tinker10_200c")]);
   }
   std::printf("tinker08 200c worst rel %.2e, 200m %.2e, f(sigma) %.2e; tinker10 bias %.2e\n", w200c, w200m, wf, wb);
-  EXPECT_LT(wb, 3e-4);
+  EXPECT_LT(w200c, 2e-6);  // what we measure: 2.2e-7
+  EXPECT_LT(w200m, 2e-6);
+  EXPECT_LT(wf, 2e-6);
+  EXPECT_LT(wb, 2e-6);
 }
 
 TEST(Tinker, DeltaMeanAndRange) {
@@ -90,16 +93,16 @@ void compare_counts(const std::string& key, ClusterCountsSetup setup, double tol
 }
 
 TEST(ClusterCounts, PaperSetupMatchesReference) {
-  compare_counts("paper_bins_z0.2_0.85_nz1", ClusterCountsSetup::paper(), 5e-4);
+  compare_counts("paper_bins_z0.2_0.85_nz1", ClusterCountsSetup::paper(), 2e-6);  // measured 1e-7
 }
 
 TEST(ClusterCounts, OtherSetups) {
-  compare_counts("public_notebook_bins_z0.2_0.85_nz1", ClusterCountsSetup::public_notebook(), 1e-3);
+  compare_counts("public_notebook_bins_z0.2_0.85_nz1", ClusterCountsSetup::public_notebook(), 2e-6);
   ClusterCountsSetup s = ClusterCountsSetup::paper();
   s.z_max = 1.0;
-  compare_counts("paper_bins_z0.2_1.0_nz1", s, 1e-3);
+  compare_counts("paper_bins_z0.2_1.0_nz1", s, 2e-6);
   s.z_shells = 40;
-  compare_counts("paper_bins_z0.2_1.0_nz40", s, 1e-3);
+  compare_counts("paper_bins_z0.2_1.0_nz40", s, 2e-6);
 }
 
 TEST(ClusterCounts, MeanLambdaOfTableMasses) {

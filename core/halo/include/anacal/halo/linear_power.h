@@ -24,9 +24,10 @@ enum class TransferModel {
 // in log10 R (a not-a-knot cubic spline over 1e-12..1e3 Mpc/h, "reverse log-log" spacing), which
 // is off the exact integral by up to ~1e-3 at cluster scales; the reference values carry that, and
 // the mass function amplifies it (d ln f / d ln σ ≈ 20 at 3e15 Msun/h). kColossusSpline
-// reproduces colossus (default): the 19 σ nodes integrate colossus' P(k) spline table, and D(z)
-// is colossus' 50-node spline in ln(1 + z). kAccurate interpolates σ to < 3e-7 of the exact
-// integral and integrates D(z) directly.
+// reproduces colossus (default): the σ8 norm and the 19 σ nodes come from colossus' own quad
+// (QUADPACK GK21 at epsrel 3e-3; the nodes over its P(k) spline table), and D(z) is colossus'
+// 50-node spline in ln(1 + z); σ(M) then matches colossus to 1e-8. kAccurate normalises with the
+// exact integral, interpolates σ to < 3e-7 of it and integrates D(z) directly.
 enum class SigmaInterpolation { kColossusSpline, kAccurate };
 
 struct HaloCosmologyParams {
