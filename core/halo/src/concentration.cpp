@@ -106,7 +106,9 @@ Ishiyama21Result ishiyama21(const HaloCosmology& cosmology, double m, double z, 
   r.r_lagrangian_mpc_h = cosmology.lagrangian_radius_mpc_h(m);
   r.sigma = cosmology.sigma(r.r_lagrangian_mpc_h, z);
   r.nu = kDeltaCollapse / r.sigma;
-  r.n_eff = -2.0 * cosmology.dln_sigma_dln_r(q.kappa * r.r_lagrangian_mpc_h) - 3.0;
+  // colossus evaluates the slope at κ R_L(M(ν)), with M(ν) through its inverse σ spline.
+  const double r_of_nu = cosmology.radius_of_sigma_mpc_h(r.sigma, z);
+  r.n_eff = -2.0 * cosmology.dln_sigma_dln_r(q.kappa * r_of_nu) - 3.0;
   r.alpha_eff = cosmology.growth_alpha_eff(z);
   const double a_n = q.a0 * (1.0 + q.a1 * (r.n_eff + 3.0));
   const double b_n = q.b0 * (1.0 + q.b1 * (r.n_eff + 3.0));

@@ -168,6 +168,7 @@ struct HaloCosmology::SigmaTable {
   std::vector<double> ln_sigma, slope;  // kAccurate: ln σ(R, 0) and d ln σ / d ln R at the nodes
   double step = 0;
   std::vector<double> log_r, log_sigma, second;  // kColossusSpline: log10 R, log10 σ, y''
+  std::vector<double> inv_x, inv_y, inv_m;         // kColossusSpline: the inverse spline R(σ)
   std::vector<double> growth_x, growth_y, growth_m;  // kColossusSpline: ln(1 + z), D, y''
 };
 
@@ -307,6 +308,10 @@ HaloCosmology::HaloCosmology(const HaloCosmologyParams& params) : params_(params
     for (double lr : table->log_r)
       table->log_sigma.push_back(std::log10(detail::colossus_sigma(std::pow(10.0, lr), [&](double k) { return norm * pk.eval(k); })));
     table->second = not_a_knot_second_derivatives(table->log_r, table->log_sigma);
+    // colossus inverts σ(R) with a second spline through the same nodes, log10 R(log10 σ).
+    table->inv_x.assign(table->log_sigma.rbegin(), table->log_sigma.rend());
+    table->inv_y.assign(table->log_r.rbegin(), table->log_r.rend());
+    table->inv_m = not_a_knot_second_derivatives(table->inv_x, table->inv_y);
     table_ = table;
     return;
   }
@@ -540,6 +545,27 @@ double HaloCosmology::dln_sigma_dln_r(double r) const {
   double v, s;
   hermite(table_->ln_sigma, table_->slope, table_->step, (lr - kTableLnRMin) / table_->step, v, s);
   return s;
+}
+
+double HaloCosmology::radius_of_sigma_mpc_h(double sigma, double z) const {
+  if (!std::isfinite(sigma) || sigma <= 0) invalid("sigma", sigma, "must be finite and > 0");
+  const double s0 = sigma / growth_factor(z);
+  if (!table_->inv_x.empty()) {
+    if (std::log10(s0) < table_->inv_x.front() || std::log10(s0) > table_->inv_x.back())
+      invalid("sigma", sigma, "is outside the sigma(R) table (R in [1e-12, 1e3] Mpc/h)");
+    double v, s;
+    spline_eval(table_->inv_x, table_->inv_y, table_->inv_m, std::log10(s0), v, s);
+    return std::pow(10.0, v);
+  }
+  // Accurate mode: Newton on ln σ(ln R), monotonic.
+  double lr = 0.0;
+  for (int i = 0; i < 100; ++i) {
+    const double r = std::exp(lr);
+    const double step = (std::log(sigma_exact(r) / s0)) / dln_sigma_dln_r_exact(r);
+    lr = std::clamp(lr - step, std::log(1e-12), std::log(1e3));
+    if (std::abs(step) < 1e-12) break;
+  }
+  return std::exp(lr);
 }
 
 double HaloCosmology::lagrangian_radius_mpc_h(double m) const {

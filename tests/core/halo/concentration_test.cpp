@@ -33,7 +33,7 @@ TEST(Ishiyama21, ColossusGridZ025) {
     EXPECT_NEAR(c, row[1], 2e-3 * row[1]) << row[0];
   }
   std::printf("ishiyama21 grid worst rel %.2e\n", worst);
-  EXPECT_LT(worst, 5e-4);  // what we measure (2.3e-4); the contract is 2e-3
+  EXPECT_LT(worst, 3e-4);  // what we measure (1.3e-4, colossus inverts a G(c, n) table); contract 2e-3
 }
 
 TEST(Ishiyama21, ColossusTableMassesAndIntermediates) {
@@ -46,8 +46,8 @@ TEST(Ishiyama21, ColossusTableMassesAndIntermediates) {
     worst = std::max(worst, rel(r.concentration, row[t.index("c200c_asMsunh")]));
     worst_neff = std::max(worst_neff, std::abs(r.n_eff - row[t.index("n_eff_asMsunh")]));
     EXPECT_NEAR(r.nu, row[t.index("nu_asMsunh")], 1e-4 * r.nu);
-    EXPECT_NEAR(r.n_eff, row[t.index("n_eff_asMsunh")], 2e-3);
-    EXPECT_NEAR(r.alpha_eff, row[t.index("alpha_eff")], 3e-4);
+    EXPECT_NEAR(r.n_eff, row[t.index("n_eff_asMsunh")], 1e-6);
+    EXPECT_NEAR(r.alpha_eff, row[t.index("alpha_eff")], 1e-6);
     EXPECT_NEAR(r.r_lagrangian_mpc_h, row[t.index("R_L_Mpc_h_asMsunh")], 1e-6 * r.r_lagrangian_mpc_h);
     EXPECT_NEAR(r.sigma, row[t.index("sigma_RL_z_asMsunh")], 1e-4 * r.sigma);
     EXPECT_NEAR(r.concentration, row[t.index("c200c_asMsunh")], 2e-3 * r.concentration);

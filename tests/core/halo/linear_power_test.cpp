@@ -167,6 +167,18 @@ TEST(LinearPower, DensityThresholdsAndBackground) {
   EXPECT_NEAR(lss.sigma_exact(8.0), 0.8102, 1e-5);  // colossus' quad norm
 }
 
+TEST(LinearPower, RadiusOfSigmaInvertsSigma) {
+  for (const HaloCosmology* c : {&planck18(), &planck18_accurate()}) {
+    for (double r : {0.5, 6.5, 21.0}) {
+      const double back = c->radius_of_sigma_mpc_h(c->sigma(r, 0.3), 0.3);
+      // colossus' inverse spline is its own interpolant: within 1e-3 of the forward one.
+      EXPECT_NEAR(back, r, (c == &planck18() ? 1e-3 : 1e-9) * r);
+    }
+  }
+  EXPECT_THROW(planck18().radius_of_sigma_mpc_h(0.0), core::Error);
+  EXPECT_THROW(planck18().radius_of_sigma_mpc_h(1e9), core::Error);
+}
+
 TEST(LinearPower, BadInputs) {
   const HaloCosmology& c = planck18();
   EXPECT_THROW(c.lagrangian_radius_mpc_h(0.0), core::Error);

@@ -101,6 +101,9 @@ class HaloCosmology {
   double sigma(double r_mpc_h, double z = 0.0) const;
   double sigma_exact(double r_mpc_h, double z = 0.0) const;  // direct quadrature in ln k
   double dln_sigma_dln_r(double r_mpc_h) const;              // z-independent
+  // R(σ, z): the inverse, as colossus evaluates it (its inverse spline log10 R(log10 σ) through the
+  // same nodes, which is not exactly the forward spline's inverse). kInvalidArgument outside.
+  double radius_of_sigma_mpc_h(double sigma, double z = 0.0) const;
   double dln_sigma_dln_r_exact(double r_mpc_h) const;
 
   // --- halos ----------------------------------------------------------------------------------
