@@ -1,8 +1,10 @@
 #include "anacal/halo/concentration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "anacal/core/error.h"
 
@@ -64,6 +66,111 @@ double solve_c_tilde(double ln_rhs, double n_eff) {
   return solve_c_tilde_bisection(ln_rhs, p);
 }
 
+// Not-a-knot cubic spline (scipy InterpolatedUnivariateSpline), n >= 4: second derivatives M by
+// substituting the end conditions M0 = ((h0 + h1) M1 − h0 M2)/h1 (and its mirror) into the
+// interior rows, then the Thomas algorithm on M1..M_{n−2}.
+std::vector<double> not_a_knot(const std::vector<double>& x, const std::vector<double>& y) {
+  const std::size_t n = x.size();
+  std::vector<double> h(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) h[i] = x[i + 1] - x[i];
+  const std::size_t k = n - 2;  // unknowns M1..M_{n-2}, index i - 1
+  std::vector<double> a(k, 0.0), b(k, 0.0), c(k, 0.0), d(k, 0.0);
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    a[i - 1] = h[i - 1], b[i - 1] = 2.0 * (h[i - 1] + h[i]), c[i - 1] = h[i];
+    d[i - 1] = 6.0 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
+  }
+  b[0] += h[0] * (h[0] + h[1]) / h[1];
+  c[0] -= h[0] * h[0] / h[1];
+  const double hl = h[n - 2], hp = h[n - 3];
+  b[k - 1] += hl * (hl + hp) / hp;
+  a[k - 1] -= hl * hl / hp;
+  for (std::size_t i = 1; i < k; ++i) {
+    const double w = a[i] / b[i - 1];
+    b[i] -= w * c[i - 1];
+    d[i] -= w * d[i - 1];
+  }
+  std::vector<double> m(n);
+  m[k] = d[k - 1] / b[k - 1];
+  for (std::size_t i = k - 1; i-- > 0;) m[i + 1] = (d[i] - c[i] * m[i + 2]) / b[i];
+  m[0] = ((h[0] + h[1]) * m[1] - h[0] * m[2]) / h[1];
+  m[n - 1] = ((hl + hp) * m[n - 2] - hl * m[n - 3]) / hp;
+  return m;
+}
+
+double spline_at(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& m, double v) {
+  std::size_t lo = 0, hi = x.size() - 1;
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    (x[mid] > v ? hi : lo) = mid;
+  }
+  const double h = x[hi] - x[lo], a = (x[hi] - v) / h, b = (v - x[lo]) / h;
+  return a * y[lo] + b * y[hi] + ((a * a * a - a) * m[lo] + (b * b * b - b) * m[hi]) * h * h / 6.0;
+}
+
+// colossus' c(G, n) lookup (concentration._diemer19_general): log10 G of the NFW G(c) on 80 log10 c
+// in [−1, 3] × 40 n in [−4, 0]; per n the rising part inverted by a spline onto 80 G values
+// spanning the whole table (clamped outside that n's range), then a bicubic interpolating spline
+// (scipy RectBivariateSpline, s = 0: not-a-knot in both directions) at (log10 rhs, n_eff).
+struct GcTable {
+  std::vector<double> g, n;
+  std::vector<std::vector<double>> c_of_g, c_of_g_m;  // per n column: values on g and y''
+  std::vector<double> g_min, g_max;                   // the rising range per n
+
+  GcTable() {
+    constexpr int kG = 80, kN = 40, kC = 80;
+    std::vector<double> lc(kC);
+    for (int j = 0; j < kC; ++j) lc[j] = -1.0 + 4.0 * j / (kC - 1);
+    for (int i = 0; i < kN; ++i) n.push_back(-4.0 + 4.0 * i / (kN - 1));
+    std::vector<std::vector<double>> lhs(kN, std::vector<double>(kC));
+    double lo = 1e300, hi = -1e300;
+    for (int i = 0; i < kN; ++i)
+      for (int j = 0; j < kC; ++j) {
+        const double c = std::pow(10.0, lc[j]);
+        lhs[i][j] = std::log10(c / std::pow(mu(c), (5.0 + n[i]) / 6.0));
+        lo = std::min(lo, lhs[i][j]), hi = std::max(hi, lhs[i][j]);
+      }
+    for (int k = 0; k < kG; ++k) g.push_back(lo + (hi - lo) * k / (kG - 1));
+    for (int i = 0; i < kN; ++i) {
+      std::vector<double> xs, ys;
+      for (int j = 0; j < kC; ++j)
+        if (j == kC - 1 || lhs[i][j + 1] - lhs[i][j] > 0) xs.push_back(lhs[i][j]), ys.push_back(lc[j]);
+      const std::vector<double> m = not_a_knot(xs, ys);
+      const double mn = *std::min_element(xs.begin(), xs.end()), mx = *std::max_element(xs.begin(), xs.end());
+      g_min.push_back(mn), g_max.push_back(mx);
+      std::vector<double> col(kG);
+      double res_min = 1e300, res_max = -1e300;
+      for (int k = 0; k < kG; ++k)
+        if (g[k] >= mn && g[k] <= mx) {
+          col[k] = spline_at(xs, ys, m, g[k]);
+          res_min = std::min(res_min, col[k]), res_max = std::max(res_max, col[k]);
+        }
+      for (int k = 0; k < kG; ++k) {
+        if (g[k] < mn) col[k] = res_min;
+        if (g[k] > mx) col[k] = res_max;
+      }
+      c_of_g_m.push_back(not_a_knot(g, col));
+      c_of_g.push_back(std::move(col));
+    }
+  }
+
+  // log10 c̃ at (log10 rhs, n_eff); NaN where colossus masks (rhs outside G_min(n)..G_max(n),
+  // both splines over n as colossus' interp_Gmin / interp_Gmax).
+  double operator()(double log_rhs, double n_eff) const {
+    if (!(n_eff >= n.front() && n_eff <= n.back())) return std::nan("");
+    const double gmin = spline_at(n, g_min, not_a_knot(n, g_min), n_eff);
+    const double gmax = spline_at(n, g_max, not_a_knot(n, g_max), n_eff);
+    if (!(log_rhs >= gmin && log_rhs <= gmax)) return std::nan("");
+    std::vector<double> across(n.size());
+    for (std::size_t i = 0; i < n.size(); ++i) across[i] = spline_at(g, c_of_g[i], c_of_g_m[i], log_rhs);
+    return spline_at(n, across, not_a_knot(n, across), n_eff);
+  }
+};
+
+const GcTable& gc_table() {
+  static const GcTable table;
+  return table;
+}
+
 }  // namespace
 
 MassDefinition parse_mass_definition(std::string_view name) {
@@ -114,7 +221,10 @@ Ishiyama21Result ishiyama21(const HaloCosmology& cosmology, double m, double z, 
   const double b_n = q.b0 * (1.0 + q.b1 * (r.n_eff + 3.0));
   const double c_alpha = 1.0 - q.c_alpha * (1.0 - r.alpha_eff);
   const double rhs = a_n / r.nu * (1.0 + r.nu * r.nu / b_n);
-  r.c_tilde = rhs > 0 ? solve_c_tilde(std::log(rhs), r.n_eff) : std::nan("");
+  if (cosmology.params().sigma_interpolation == SigmaInterpolation::kColossusSpline)
+    r.c_tilde = rhs > 0 ? std::pow(10.0, gc_table()(std::log10(rhs), r.n_eff)) : std::nan("");
+  else
+    r.c_tilde = rhs > 0 ? solve_c_tilde(std::log(rhs), r.n_eff) : std::nan("");
   if (!std::isfinite(r.c_tilde)) {
     std::ostringstream msg;
     msg.precision(6);

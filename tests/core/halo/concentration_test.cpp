@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -33,7 +34,7 @@ TEST(Ishiyama21, ColossusGridZ025) {
     EXPECT_NEAR(c, row[1], 2e-3 * row[1]) << row[0];
   }
   std::printf("ishiyama21 grid worst rel %.2e\n", worst);
-  EXPECT_LT(worst, 3e-4);  // what we measure (1.3e-4, colossus inverts a G(c, n) table); contract 2e-3
+  EXPECT_LT(worst, 1e-6);  // what we measure: 2.4e-8 (colossus' numerics reproduced); contract 2e-3
 }
 
 TEST(Ishiyama21, ColossusTableMassesAndIntermediates) {
@@ -61,15 +62,35 @@ TEST(Ishiyama21, ColossusTableMassesAndIntermediates) {
   }
   std::printf("ishiyama21 Table masses: c200c worst rel %.2e, M*h %.2e, cvir %.2e, n_eff worst abs %.2e\n", worst,
               worst_phys, worst_vir, worst_neff);
+  EXPECT_LT(std::max({worst, worst_phys, worst_vir}), 1e-6);
 }
 
+const HaloCosmology& planck18_accurate() {
+  static const HaloCosmology c([] {
+    HaloCosmologyParams p = HaloCosmologyParams::colossus_planck18();
+    p.sigma_interpolation = SigmaInterpolation::kAccurate;
+    return p;
+  }());
+  return c;
+}
+
+// The accurate mode solves the equation directly; colossus' c(G, n) table agrees with that to ~1e-5.
 TEST(Ishiyama21, SolvesItsOwnEquation) {
-  const Ishiyama21Result r = ishiyama21(planck18(), 3e14, 0.5);
+  const Ishiyama21Result r = ishiyama21(planck18_accurate(), 3e14, 0.5);
   const Ishiyama21Params q = ishiyama21_params(MassDefinition::k200c);
   const double a_n = q.a0 * (1 + q.a1 * (r.n_eff + 3)), b_n = q.b0 * (1 + q.b1 * (r.n_eff + 3));
   const double mu = std::log1p(r.c_tilde) - r.c_tilde / (1 + r.c_tilde);
   EXPECT_NEAR(r.c_tilde / std::pow(mu, (5 + r.n_eff) / 6), a_n / r.nu * (1 + r.nu * r.nu / b_n), 1e-10);
   EXPECT_NEAR(r.concentration, (1 - q.c_alpha * (1 - r.alpha_eff)) * r.c_tilde, 1e-12);
+  double worst = 0;
+  for (double m : {1e12, 1e13, 1e14, 1e15, 3e15}) {
+    const Ishiyama21Result a = ishiyama21(planck18_accurate(), m, 0.25), c = ishiyama21(planck18(), m, 0.25);
+    const double mu_c = std::log1p(c.c_tilde) - c.c_tilde / (1 + c.c_tilde);
+    const double a_n = q.a0 * (1 + q.a1 * (c.n_eff + 3)), b_n = q.b0 * (1 + q.b1 * (c.n_eff + 3));
+    worst = std::max(worst, rel(c.c_tilde / std::pow(mu_c, (5 + c.n_eff) / 6), a_n / c.nu * (1 + c.nu * c.nu / b_n)));
+    EXPECT_NEAR(a.concentration, c.concentration, 2e-3 * c.concentration) << m;  // different σ numerics too
+  }
+  EXPECT_LT(worst, 1e-4);  // the table's own inversion error
   // Lower concentrations at higher z for cluster masses (ν grows).
   EXPECT_LT(ishiyama21_concentration(planck18(), 1e14, 1.0), ishiyama21_concentration(planck18(), 1e14, 0.0));
 }

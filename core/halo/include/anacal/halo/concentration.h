@@ -8,6 +8,9 @@
 // Steps: ν = δ_c/σ(R_L, z); n_eff = −2 dlnσ/dlnR(κ R_L) − 3; α_eff = −(1+z) D'/D;
 // A_n = a0 [1 + a1 (n_eff + 3)], B_n = b0 [1 + b1 (n_eff + 3)], C_α = 1 − c_α (1 − α_eff);
 // c̃ solves c̃ / μ(c̃)^{(5 + n_eff)/6} = (A_n/ν)(1 + ν²/B_n) on the rising branch; c = C_α c̃.
+// With the cosmology's SigmaInterpolation::kColossusSpline (default) every step follows colossus'
+// numerics: n_eff at κ R(M(ν)) through its inverse σ spline, and c̃ from its c(G, n) lookup table
+// (80 × 40, bicubic); this reproduces colossus to 2e-8. kAccurate uses R_L and solves exactly.
 #include <string>
 #include <string_view>
 
