@@ -115,6 +115,7 @@ struct GcTable {
   std::vector<double> g, n;
   std::vector<std::vector<double>> c_of_g, c_of_g_m;  // per n column: values on g and y''
   std::vector<double> g_min, g_max;                   // the rising range per n
+  std::vector<double> g_min_m, g_max_m;               // their splines over n
 
   GcTable() {
     constexpr int kG = 80, kN = 40, kC = 80;
@@ -151,17 +152,28 @@ struct GcTable {
       c_of_g_m.push_back(not_a_knot(g, col));
       c_of_g.push_back(std::move(col));
     }
+    g_min_m = not_a_knot(n, g_min);
+    g_max_m = not_a_knot(n, g_max);
   }
 
   // log10 c̃ at (log10 rhs, n_eff); NaN where colossus masks (rhs outside G_min(n)..G_max(n),
   // both splines over n as colossus' interp_Gmin / interp_Gmax).
   double operator()(double log_rhs, double n_eff) const {
     if (!(n_eff >= n.front() && n_eff <= n.back())) return std::nan("");
-    const double gmin = spline_at(n, g_min, not_a_knot(n, g_min), n_eff);
-    const double gmax = spline_at(n, g_max, not_a_knot(n, g_max), n_eff);
+    const double gmin = spline_at(n, g_min, g_min_m, n_eff);
+    const double gmax = spline_at(n, g_max, g_max_m, n_eff);
     if (!(log_rhs >= gmin && log_rhs <= gmax)) return std::nan("");
+    // Every column shares the G grid: locate the interval once.
+    std::size_t lo = 0, hi = g.size() - 1;
+    while (hi - lo > 1) {
+      const std::size_t mid = (lo + hi) / 2;
+      (g[mid] > log_rhs ? hi : lo) = mid;
+    }
+    const double h = g[hi] - g[lo], a = (g[hi] - log_rhs) / h, b = (log_rhs - g[lo]) / h;
+    const double ca = (a * a * a - a) * h * h / 6.0, cb = (b * b * b - b) * h * h / 6.0;
     std::vector<double> across(n.size());
-    for (std::size_t i = 0; i < n.size(); ++i) across[i] = spline_at(g, c_of_g[i], c_of_g_m[i], log_rhs);
+    for (std::size_t i = 0; i < n.size(); ++i)
+      across[i] = a * c_of_g[i][lo] + b * c_of_g[i][hi] + ca * c_of_g_m[i][lo] + cb * c_of_g_m[i][hi];
     return spline_at(n, across, not_a_knot(n, across), n_eff);
   }
 };
