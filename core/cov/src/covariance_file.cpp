@@ -1,5 +1,6 @@
 #include "anacal/cov/covariance_file.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,10 +13,11 @@
 namespace anacal::cov {
 namespace {
 
+// Shortest representation that round-trips (0.3, not 0.29999999999999999).
 std::string num(double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
 }
 
 std::string list(const std::vector<double>& v) {

@@ -110,7 +110,7 @@ TEST(CovarianceFile, RoundTripWithHeader) {
   write_covariance_csv(path, r);
   const CovarianceMatrix m = read_covariance_csv(path);
   ASSERT_EQ(m.n, r.n);
-  for (std::size_t k = 0; k < r.total.size(); ++k) EXPECT_EQ(m.values[k], r.total[k]);  // 17 digits round-trip
+  for (std::size_t k = 0; k < r.total.size(); ++k) EXPECT_EQ(m.values[k], r.total[k]);  // shortest round-trip form
   auto meta = [&](const std::string& key) {
     for (const auto& [k, v] : m.meta)
       if (k == key) return v;
@@ -122,7 +122,7 @@ TEST(CovarianceFile, RoundTripWithHeader) {
   EXPECT_EQ(meta("counts_source"), "given");
   EXPECT_EQ(meta("theta_edges_arcsec"), "15,47,79");
   EXPECT_EQ(meta("variant"), "paper");
-  EXPECT_EQ(meta("sigma_gamma"), "0.29999999999999999");
+  EXPECT_EQ(meta("sigma_gamma"), "0.3");
   EXPECT_EQ(meta("n_s_arcmin2"), "27");
   EXPECT_NE(meta("f_sky"), "<missing>");
   // No overwrite unless asked; the old file stays intact.

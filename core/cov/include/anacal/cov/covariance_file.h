@@ -1,7 +1,8 @@
 #pragma once
 // Covariance files: N rows of N comma-separated numbers (row = bin), `# key: value` comment lines
 // first, no column header — the format `anacal-cli fit profile --covariance` reads (the same as
-// core/analysis' read_covariance_csv). Numbers are written with 17 significant digits. Writing is
+// core/analysis' read_covariance_csv). Numbers are written in the shortest form that
+// round-trips. Writing is
 // atomic (io::AtomicOutput) and refuses an existing file unless overwrite.
 #include <cstddef>
 #include <string>

@@ -1,0 +1,139 @@
+// `anacal-cli covariance`: the Gaussian covariance of the g_T profile for one richness bin
+// (core/cov; lensing.md §7), written as the N×N CSV that `fit profile --covariance` reads, or as
+// JSON with the inputs, the matrix, σ and each term's diagonal.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "anacal/analysis/bins.h"
+#include "anacal/core/error.h"
+#include "anacal/cov/covariance_file.h"
+#include "anacal/cov/gaussian_covariance.h"
+#include "anacal/io/atomic_file.h"
+#include "commands.h"
+
+namespace anacal::cli {
+namespace {
+
+struct CovarianceOptions {
+  std::vector<double> richness_bin;
+  std::string bins = "linear:15:495:15";
+  std::vector<double> z_lens_range = {0.2, 0.4};
+  double z_source = 1.0;
+  std::string variant = "paper";
+  double n_clusters = NAN, mean_bias = NAN;
+  std::vector<double> counts_z_range = {0.2, 0.85};
+  int counts_z_shells = 1;
+  double area_deg2 = 18000, n_source = 27, sigma_gamma = 0.3;
+  int threads = 0;
+  std::string output;
+  bool overwrite = false;
+  std::string format = "csv";
+};
+
+void require_pair(const std::string& option, const std::vector<double>& v) {
+  if (v.size() != 2) core::fail(core::ErrorCode::kInvalidArgument, option + " needs two comma-separated values (LO,HI)");
+}
+
+void write_json(const std::string& path, const cov::CovarianceResult& r, bool overwrite) {
+  nlohmann::ordered_json j;
+  for (const auto& [key, value] : cov::describe(r)) j["inputs"][key] = value;
+  j["n_clusters"] = r.n_clusters;
+  j["mean_bias"] = r.mean_bias;
+  j["f_sky"] = r.f_sky;
+  j["theta_edges_arcsec"] = r.edges_arcsec;
+  j["sigma"] = r.sigma();
+  for (std::size_t t = 0; t < cov::kNumTerms; ++t) {
+    std::vector<double> d(r.n);
+    for (std::size_t i = 0; i < r.n; ++i) d[i] = std::sqrt(r.terms[t][i * r.n + i]);
+    j["sigma_diag"][std::string(cov::term_name(static_cast<cov::Term>(t)))] = d;
+  }
+  std::vector<std::vector<double>> rows(r.n, std::vector<double>(r.n));
+  for (std::size_t i = 0; i < r.n; ++i)
+    for (std::size_t k = 0; k < r.n; ++k) rows[i][k] = r(i, k);
+  j["covariance"] = rows;
+  io::AtomicOutput out(path, overwrite);
+  {
+    std::ofstream f(out.temp_path());
+    f << j.dump(1) << '\n';
+    f.flush();
+    if (!f) core::fail(core::ErrorCode::kDataLoss, path + ": write failed");
+  }
+  out.commit();
+}
+
+void run_covariance(const CovarianceOptions& o, const GlobalOptions& global) {
+  require_pair("--richness-bin", o.richness_bin);
+  require_pair("--z-lens-range", o.z_lens_range);
+  require_pair("--counts-z-range", o.counts_z_range);
+  cov::CovarianceConfig c;
+  c.lambda_lo = o.richness_bin[0], c.lambda_hi = o.richness_bin[1];
+  c.edges_arcsec = analysis::BinSpec::parse(o.bins).edges;  // kInvalidArgument naming the spec
+  c.z_halo_min = o.z_lens_range[0], c.z_halo_max = o.z_lens_range[1];
+  c.z_source = o.z_source;
+  c.variant = cov::parse_variant(o.variant);
+  if (std::isnan(o.n_clusters) != std::isnan(o.mean_bias))
+    core::fail(core::ErrorCode::kInvalidArgument, "--n-clusters and --mean-bias go together (or neither: counts from the mass function)");
+  if (!std::isnan(o.n_clusters)) c.n_clusters = o.n_clusters, c.mean_bias = o.mean_bias;
+  c.counts.z_min = o.counts_z_range[0], c.counts.z_max = o.counts_z_range[1];
+  c.counts.z_shells = o.counts_z_shells;
+  c.area_deg2 = o.area_deg2;
+  c.n_source_arcmin2 = o.n_source;
+  c.sigma_gamma = o.sigma_gamma;
+  c.threads = o.threads;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const cov::CovarianceResult r = cov::gaussian_covariance(c);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (o.format == "json")
+    write_json(o.output, r, o.overwrite);
+  else
+    cov::write_covariance_csv(o.output, r, o.overwrite);
+
+  std::ostringstream msg;
+  msg.precision(6);
+  msg << "covariance: richness [" << c.lambda_lo << ", " << c.lambda_hi << "), N_cl " << r.n_clusters << ", b " << r.mean_bias
+      << (r.counts_from_halo ? " (core/halo)" : " (given)") << ", " << r.n << " bins, " << o.variant << ", sigma[0] "
+      << r.sigma().front() << ", " << seconds << " s -> " << o.output;
+  note(global, msg.str());
+  if (global.verbose)
+    for (const auto& [key, value] : cov::describe(r)) note(global, "  " + key + ": " + value);
+}
+
+}  // namespace
+
+void register_covariance(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<CovarianceOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "covariance", "Gaussian covariance of the g_T profile for a richness bin (Wu et al. 2019; N_cl, b from Tinker08/10)");
+  cmd->add_option("--richness-bin", o->richness_bin, "Richness bin LO,HI (lambda)")->required()->delimiter(',')->type_name("LO,HI");
+  cmd->add_option("--bins", o->bins, "Angular bins in arcsec: linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")
+      ->capture_default_str();
+  cmd->add_option("--z-lens-range", o->z_lens_range, "Halo slab for C_hh and C_hk, ZMIN,ZMAX")
+      ->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
+  cmd->add_option("--z-source", o->z_source, "Source plane redshift")->capture_default_str();
+  cmd->add_option("--variant", o->variant, "paper (with C_hk^2, C_kk from z = 0) or codelike (no C_hk^2, C_kk from z = 0.1)")
+      ->check(CLI::IsMember({"paper", "codelike"}))->capture_default_str();
+  cmd->add_option("--n-clusters", o->n_clusters, "Cluster count of the bin (with --mean-bias; default: from the mass function)");
+  cmd->add_option("--mean-bias", o->mean_bias, "Mean halo bias of the bin (with --n-clusters)");
+  cmd->add_option("--counts-z-range", o->counts_z_range, "Redshift range of the cluster counts, ZMIN,ZMAX")
+      ->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
+  cmd->add_option("--counts-z-shells", o->counts_z_shells, "Redshift shells of the cluster counts")->capture_default_str();
+  cmd->add_option("--area", o->area_deg2, "Survey area in deg^2 (f_sky and the counts)")->capture_default_str();
+  cmd->add_option("--n-source", o->n_source, "Source density per arcmin^2")->capture_default_str();
+  cmd->add_option("--sigma-gamma", o->sigma_gamma, "Shape noise per component")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "Output file (CSV: N rows of N values, # header)")->required();
+  cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output");
+  cmd->add_option("--format", o->format, "csv (the fit's covariance file) or json (inputs, matrix, sigma, terms)")
+      ->check(CLI::IsMember({"csv", "json"}))->capture_default_str();
+  cmd->callback([o, &global] { run_covariance(*o, global); });
+}
+
+}  // namespace anacal::cli
