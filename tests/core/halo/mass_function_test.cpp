@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 #include "anacal/core/error.h"
@@ -72,6 +73,7 @@ TEST(Tinker, DeltaMeanAndRange) {
 
 nlohmann::json counts_reference() {
   std::ifstream in(lensing_reference("colossus_counts_bias.json"));
+  if (!in) throw std::runtime_error("cannot open " + lensing_reference("colossus_counts_bias.json"));
   return nlohmann::json::parse(in);
 }
 
