@@ -40,6 +40,9 @@ struct ProfileOptions {
   int sectors = 1;
   std::uint64_t seed = 1;
   std::string covariance_out;
+  std::vector<std::string> sums_in;
+  std::string sums_out;
+  bool bins_given = false;
   std::string model_out;
   bool no_model = false;
   int subbin_nodes = 8;
@@ -69,7 +72,11 @@ analysis::LensCenter parse_center(const std::string& text) {
 }
 
 void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
-  const analysis::LensCenter center = parse_center(o.center);
+  if (o.catalogues.empty() && o.sums_in.empty())
+    core::fail(ErrorCode::kInvalidArgument, "profile needs catalogues or --sums files");
+  if (!o.catalogues.empty() && o.center.empty())
+    core::fail(ErrorCode::kInvalidArgument, "--center X,Y is required with catalogues");
+  const analysis::LensCenter center = o.center.empty() ? analysis::LensCenter{} : parse_center(o.center);
   const analysis::BinUnit unit = analysis::parse_bin_unit(o.bins_unit);
   const analysis::BinSpec spec = analysis::BinSpec::parse(o.bins);
   const bool have_z = o.z_lens != 0;
@@ -79,8 +86,25 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
     core::fail(ErrorCode::kInvalidArgument, "--bins-unit mpc needs --z-lens to convert the edges to arcsec");
   const cosmology::Cosmology cosmo = cosmology::Cosmology::named(o.cosmology);
   const cosmology::ConstantSet constants = cosmology::parse_constant_set(o.constants, "--constants");
-  const analysis::RadialBins bins = analysis::RadialBins::from_spec(
+  analysis::RadialBins bins = analysis::RadialBins::from_spec(
       spec, unit, have_z ? std::optional<double>(o.z_lens) : std::nullopt, cosmo, constants);
+  analysis::ModelGridOptions grid;
+  grid.nodes_per_subbin = o.subbin_nodes;
+  std::vector<analysis::SumsFile> sums_files;
+  for (const std::string& path : o.sums_in) sums_files.push_back(analysis::read_sums_file(path));
+  if (o.catalogues.empty() && !o.bins_given) {  // a pure merge takes its bins from the files
+    bins = sums_files.front().units.front().bins();
+    grid = sums_files.front().units.front().grid().options();
+  }
+  std::size_t file_units = 0;
+  for (std::size_t f = 0; f < sums_files.size(); ++f)
+    for (const analysis::ProfileSums& u : sums_files[f].units) {
+      ++file_units;
+      if (!(u.bins() == bins) || !(u.grid().options() == grid))
+        core::fail(ErrorCode::kInvalidArgument, o.sums_in[f] + ": its bins or model grid differ from this run's (" +
+                                                    spec.text + ", " + std::to_string(grid.nodes_per_subbin) +
+                                                    " nodes per sub-bin)");
+    }
   std::optional<double> pixel_scale;
   if (o.pixel_scale != 0) {
     if (!std::isfinite(o.pixel_scale) || o.pixel_scale <= 0)
@@ -90,7 +114,8 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   if (o.catalogues.size() % static_cast<std::size_t>(o.group_size) != 0)
     core::fail(ErrorCode::kInvalidArgument, "--group-size " + std::to_string(o.group_size) + " does not divide the " +
                                                 std::to_string(o.catalogues.size()) + " catalogues");
-  const std::size_t units = o.catalogues.size() / static_cast<std::size_t>(o.group_size) * static_cast<std::size_t>(o.sectors);
+  const std::size_t units =
+      o.catalogues.size() / static_cast<std::size_t>(o.group_size) * static_cast<std::size_t>(o.sectors) + file_units;
   const std::string errors_text = o.errors == "auto" ? (units > 1 ? "jackknife" : "shape") : o.errors;
   const analysis::ErrorOptions errors = analysis::ErrorOptions::parse(errors_text, o.seed);
   if (!o.covariance_out.empty() && errors.method != analysis::ErrorMethod::kJackknife &&
@@ -99,15 +124,14 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   const std::string model_path = o.no_model ? "" : (o.model_out.empty() ? o.output + ".model" : o.model_out);
 
   // Refuse before any work if an output exists: all files appear, or none.
-  for (const std::string& path : {o.output, model_path, o.covariance_out})
+  for (const std::string& path : {o.output, model_path, o.covariance_out, o.sums_out})
     if (!path.empty() && !o.overwrite && std::filesystem::exists(path))
       core::fail(ErrorCode::kAlreadyExists, path + " exists (use --overwrite to replace it)");
 
-  analysis::ModelGridOptions grid;
-  grid.nodes_per_subbin = o.subbin_nodes;
   // One resampling unit per group of consecutive catalogues (e.g. 2 for a 90° pair) and
   // azimuthal sector: unit (g, k) sums sector k of every catalogue of group g.
   std::vector<analysis::ProfileSums> parts;
+  std::vector<std::string> names;
   std::set<double> scales;
   std::int64_t rows = 0, outside = 0;
   const auto group = static_cast<std::size_t>(o.group_size), nsec = static_cast<std::size_t>(o.sectors);
@@ -123,21 +147,31 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
       outside += sums[k].outside();
       if (i % group == 0) {
         parts.push_back(std::move(sums[k]));
+        names.push_back(std::filesystem::path(path).filename().string() + (group > 1 ? "+" : "") +
+                        (nsec > 1 ? "#sector" + std::to_string(k) : ""));
       } else {
         parts[(i / group) * nsec + k] += sums[k];
       }
     }
   }
+  for (std::size_t f = 0; f < sums_files.size(); ++f)
+    for (std::size_t u = 0; u < sums_files[f].units.size(); ++u) {
+      parts.push_back(sums_files[f].units[u]);
+      names.push_back(sums_files[f].names[u]);
+      outside += parts.back().outside();
+    }
   const analysis::Profile profile = analysis::estimate_profile(parts, errors);
   const analysis::ProfileSums all = analysis::total(parts);
 
   analysis::Metadata meta;
   meta.emplace_back("anacal_version", core::product_version() + " (git " + core::git_revision() + ")");
-  meta.emplace_back("center_x", full(center.x));
-  meta.emplace_back("center_y", full(center.y));
-  meta.emplace_back("center_unit", "pixel (0-based, x = column)");
+  if (!o.catalogues.empty()) {
+    meta.emplace_back("center_x", full(center.x));
+    meta.emplace_back("center_y", full(center.y));
+    meta.emplace_back("center_unit", "pixel (0-based, x = column)");
+  }
   if (have_z) meta.emplace_back("z_lens", full(o.z_lens));
-  meta.emplace_back("bins", spec.text);
+  meta.emplace_back("bins", o.catalogues.empty() && !o.bins_given ? "from the sums files" : spec.text);
   meta.emplace_back("bins_unit", o.bins_unit);
   if (unit == analysis::BinUnit::kMpc)
     meta.emplace_back("bins_conversion", o.cosmology + ", " + std::string(cosmology::to_string(constants)) + " constants");
@@ -152,6 +186,11 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   meta.emplace_back("num_catalogues", std::to_string(o.catalogues.size()));
   meta.emplace_back("group_size", std::to_string(o.group_size));
   meta.emplace_back("sectors", std::to_string(o.sectors));
+  if (!o.sums_in.empty()) {
+    std::string files;
+    for (const auto& f : o.sums_in) files += (files.empty() ? "" : ", ") + std::filesystem::path(f).filename().string();
+    meta.emplace_back("sums_files", files);
+  }
   meta.emplace_back("rows", std::to_string(rows));
   meta.emplace_back("rows_outside_bins", std::to_string(outside));
   meta.emplace_back("conventions", "phi = atan2(y - Y, x - X); e_T = -(e1 cos2phi + e2 sin2phi) of w e; "
@@ -160,7 +199,14 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   if (!o.covariance_out.empty())
     meta.emplace_back("covariance", std::filesystem::path(o.covariance_out).filename().string());
 
-  // Model and covariance first, the profile (which names them) last.
+  // Sums, model and covariance first, the profile (which names them) last.
+  if (!o.sums_out.empty()) {
+    analysis::Metadata sm;
+    for (const auto& kv : meta)
+      if (kv.first != "model" && kv.first != "covariance" && kv.first != "edges_arcsec") sm.push_back(kv);
+    analysis::write_sums_file(o.sums_out, parts, names, sm, o.overwrite);
+  }
+  // Model and covariance, then the profile.
   if (!model_path.empty()) {
     analysis::Metadata mm = {{"profile", std::filesystem::path(o.output).filename().string()},
                              {"nodes_per_subbin", std::to_string(grid.nodes_per_subbin)},
@@ -193,10 +239,13 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<ProfileOptions>();
   CLI::App* cmd = app.add_subcommand("profile", "Tangential shear profile of FPFS catalogues about a lens centre");
   cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
-      ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)")->required();
-  cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")->capture_default_str();
+  cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column; required with catalogues)");
+  CLI::Option* bins = cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")
+                          ->capture_default_str();
+  cmd->add_option("--sums", o->sums_in, "Add the exact per-unit sums of earlier runs (--sums-out files; repeatable)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--sums-out", o->sums_out, "Write the exact per-unit sums, to stack with later runs");
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical, needs --z-lens)")
       ->check(CLI::IsMember({"arcsec", "mpc"}))
       ->capture_default_str();
@@ -227,7 +276,10 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
   cmd->add_option("-o,--output", o->output, "Profile CSV")->required();
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
-  cmd->callback([o, &global] { run_profile(global, *o); });
+  cmd->callback([o, &global, bins] {
+    o->bins_given = bins->count() > 0;
+    run_profile(global, *o);
+  });
 }
 
 }  // namespace anacal::cli

@@ -89,6 +89,17 @@ import numpy as np
 a = np.genfromtxt([l for l in open('$work/sectors.csv') if not l.startswith('#')], delimiter=',', names=True)
 assert np.all(a['g_t_err'] < 1e-12), a['g_t_err']  # noiseless: every sector gives 0.03
 "
+# Sums files: two runs stacked later equal one run over both catalogues, bit for bit.
+check sums-1 0 "$cli" profile "$work/half1.fits" --center 2500,2500 -o "$work/s1.csv" --sums-out "$work/s1.sums" --no-model
+check sums-2 0 "$cli" profile "$work/half2.fits" --center 2500,2500 -o "$work/s2.csv" --sums-out "$work/s2.sums" --no-model
+check sums-merge 0 "$cli" profile --sums "$work/s1.sums" --sums "$work/s2.sums" -o "$work/merged.csv" --errors none
+expect_ok sums-equal-halves bash -c "diff <(grep -v '^#' '$work/halves.csv') <(grep -v '^#' '$work/merged.csv') && diff <(grep -v '^#' '$work/halves.csv.model') <(grep -v '^#' '$work/merged.csv.model')"
+check sums-plus-cat 0 "$cli" profile "$work/half2.fits" --sums "$work/s1.sums" --center 2500,2500 -o "$work/mixed.csv" --errors none --no-model
+expect_ok sums-mixed-equal bash -c "diff <(grep -v '^#' '$work/halves.csv') <(grep -v '^#' '$work/mixed.csv')"
+check sums-other-bins 3 "$cli" profile "$work/half2.fits" --sums "$work/s1.sums" --center 2500,2500 --bins linear:15:495:5 -o "$work/z.csv"
+expect_grep sums-other-bins-msg 's1.sums' "$work/err"
+check nothing 3 "$cli" profile -o "$work/z.csv"
+check no-center 3 "$cli" profile "$work/half2.fits" -o "$work/z.csv"
 check bootstrap 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/bs.csv" --errors bootstrap:20 --seed 7 --no-model
 expect_grep bs-seed '^# bootstrap_seed: 7$' "$work/bs.csv"
 expect_ok no-model bash -c "[[ ! -e '$work/bs.csv.model' ]]"
@@ -102,7 +113,7 @@ expect_grep log-rows '^400,|,400,' "$work/log.csv"
 check exists 2 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/whole.csv"
 expect_grep exists-msg 'exists' "$work/err"
 check overwrite 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/whole.csv" --overwrite
-expect_ok no-temp bash -c "! ls '$work' | grep -v -E '\.(fits|csv|model)$|^(out|err|check)$'"
+expect_ok no-temp bash -c "! ls '$work' | grep -v -E '\.(fits|csv|model|sums)$|^(out|err|check)$'"
 
 # Bad input: exit 3 naming the problem.
 check missing-col 3 "$cli" profile "$work/missing.fits" --center 2500,2500 -o "$work/x.csv"

@@ -22,4 +22,28 @@ double ExactSum::value() const {
   return static_cast<double>(static_cast<std::int64_t>(hi)) + std::ldexp(static_cast<double>(lo), -64);
 }
 
+std::string ExactSum::to_hex() const {
+  __extension__ typedef unsigned __int128 U;
+  U u = static_cast<U>(v_);
+  std::string out(32, '0');
+  for (int i = 31; i >= 0; --i, u >>= 4) out[i] = "0123456789abcdef"[static_cast<int>(u & 0xf)];
+  return out;
+}
+
+ExactSum ExactSum::from_hex(std::string_view text) {
+  __extension__ typedef unsigned __int128 U;
+  if (text.size() != 32) core::fail(core::ErrorCode::kInvalidArgument, "profile sums: '" + std::string(text) + "' is not 32 hex digits");
+  U u = 0;
+  for (char c : text) {
+    int d;
+    if (c >= '0' && c <= '9') d = c - '0';
+    else if (c >= 'a' && c <= 'f') d = c - 'a' + 10;
+    else core::fail(core::ErrorCode::kInvalidArgument, "profile sums: '" + std::string(text) + "' is not 32 hex digits");
+    u = (u << 4) | static_cast<U>(d);
+  }
+  ExactSum s;
+  s.v_ = static_cast<Fixed>(u);
+  return s;
+}
+
 }  // namespace anacal::analysis

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "anacal/core/error.h"
@@ -200,6 +201,116 @@ ProfileModel read_model_csv(const std::string& path) {
   }
   const auto kind = t.meta.count("model_kind") ? t.meta.at("model_kind") : std::string("nodes");
   return ProfileModel::from_nodes(lo, hi, nodes, kind);
+}
+
+void write_sums_file(const std::string& path, const std::vector<ProfileSums>& units, const std::vector<std::string>& names,
+                     const Metadata& meta, bool overwrite) {
+  if (units.empty() || units.size() != names.size())
+    core::fail(ErrorCode::kInvalidArgument, path + ": sums need one name per unit and at least one unit");
+  const ProfileSums& first = units.front();
+  for (const ProfileSums& u : units)
+    if (!(u.bins() == first.bins()) || !(u.grid().options() == first.grid().options()))
+      core::fail(ErrorCode::kInvalidArgument, path + ": all units of a sums file need the same bins and model grid");
+  write_atomic(path, overwrite, [&](std::ostream& f) {
+    f << "# anacal profile sums v1\n";
+    write_meta(f, meta);
+    f << "# edges_arcsec: " << join(first.bins().edges()) << '\n';
+    f << "# nodes_per_subbin: " << first.grid().options().nodes_per_subbin << '\n';
+    f << "# max_subbin_ratio: " << num(first.grid().options().max_subbin_ratio) << '\n';
+    for (std::size_t u = 0; u < units.size(); ++u) {
+      if (names[u].find_first_of(",\n") != std::string::npos)
+        core::fail(ErrorCode::kInvalidArgument, path + ": unit name '" + names[u] + "' has a comma or newline");
+      const ProfileSums& s = units[u];
+      f << "unit," << u << ',' << names[u] << "\noutside," << u << ',' << s.outside() << '\n';
+      for (std::size_t b = 0; b < s.size(); ++b) {
+        const BinSums& t = s.bin(b);
+        f << "bin," << u << ',' << b << ',' << t.count;
+        for (const ExactSum* x : {&t.w, &t.e_t, &t.e_x, &t.r_t, &t.r_x, &t.e_t2, &t.e_x2, &t.theta, &t.r_t_theta})
+          f << ',' << x->to_hex();
+        f << '\n';
+      }
+      f << "model," << u;
+      for (const ExactSum& w : s.model_weights()) f << ',' << w.to_hex();
+      f << '\n';
+    }
+  });
+}
+
+SumsFile read_sums_file(const std::string& path) {
+  std::ifstream f = open_input(path);
+  SumsFile out;
+  std::string line;
+  std::size_t n = 0;
+  std::optional<ProfileSums> proto;
+  auto make_proto = [&]() -> const ProfileSums& {
+    if (!proto) {
+      for (const char* key : {"edges_arcsec", "nodes_per_subbin", "max_subbin_ratio"})
+        if (!out.meta.count(key)) core::fail(ErrorCode::kInvalidArgument, path + ": no '# " + std::string(key) + ":' line");
+      ModelGridOptions grid;
+      const auto nodes = parse_list(path, "nodes_per_subbin", out.meta.at("nodes_per_subbin"));
+      const auto ratio = parse_list(path, "max_subbin_ratio", out.meta.at("max_subbin_ratio"));
+      if (nodes.size() != 1 || ratio.size() != 1) core::fail(ErrorCode::kInvalidArgument, path + ": bad model grid lines");
+      grid.nodes_per_subbin = static_cast<int>(nodes[0]);
+      grid.max_subbin_ratio = ratio[0];
+      proto.emplace(RadialBins(parse_list(path, "edges_arcsec", out.meta.at("edges_arcsec"))), grid);
+    }
+    return *proto;
+  };
+  auto unit_index = [&](const std::string& text) {
+    double v;
+    if (!parse_double(text, v) || v != std::floor(v) || v < 0 || v >= static_cast<double>(out.units.size()))
+      bad_line(path, n, "unit '" + text + "' is not a unit declared before");
+    return static_cast<std::size_t>(v);
+  };
+  while (std::getline(f, line)) {
+    ++n;
+    const std::string s = trim(line);
+    if (s.empty()) continue;
+    if (s[0] == '#') {
+      const std::size_t colon = s.find(':');
+      if (colon != std::string::npos) out.meta[trim(std::string_view(s).substr(1, colon - 1))] = trim(std::string_view(s).substr(colon + 1));
+      continue;
+    }
+    const auto fields = split_commas(s);
+    const std::string& kind = fields[0];
+    if (kind == "unit" && fields.size() == 3) {
+      if (fields[1] != std::to_string(out.units.size())) bad_line(path, n, "units must be numbered 0, 1, ... in order");
+      out.units.push_back(make_proto());
+      out.names.push_back(fields[2]);
+    } else if (kind == "outside" && fields.size() == 3) {
+      double v;
+      if (!parse_double(fields[2], v)) bad_line(path, n, "bad count");
+      out.units[unit_index(fields[1])].set_outside(static_cast<std::int64_t>(v));
+    } else if (kind == "bin" && fields.size() == 13) {
+      ProfileSums& u = out.units[unit_index(fields[1])];
+      double b, c;
+      if (!parse_double(fields[2], b) || b < 0 || b >= static_cast<double>(u.size()) || b != std::floor(b))
+        bad_line(path, n, "bin '" + fields[2] + "' out of range");
+      if (!parse_double(fields[3], c) || c < 0 || c != std::floor(c)) bad_line(path, n, "bad count '" + fields[3] + "'");
+      BinSums& t = u.mutable_bin(static_cast<std::size_t>(b));
+      t.count = static_cast<std::int64_t>(c);
+      ExactSum* dst[] = {&t.w, &t.e_t, &t.e_x, &t.r_t, &t.r_x, &t.e_t2, &t.e_x2, &t.theta, &t.r_t_theta};
+      try {
+        for (std::size_t i = 0; i < 9; ++i) *dst[i] = ExactSum::from_hex(fields[4 + i]);
+      } catch (const core::Error& e) {
+        bad_line(path, n, e.what());
+      }
+    } else if (kind == "model" && fields.size() >= 2) {
+      ProfileSums& u = out.units[unit_index(fields[1])];
+      auto& w = u.mutable_model_weights();
+      if (fields.size() != w.size() + 2)
+        bad_line(path, n, std::to_string(fields.size() - 2) + " model weights for " + std::to_string(w.size()) + " nodes");
+      try {
+        for (std::size_t k = 0; k < w.size(); ++k) w[k] = ExactSum::from_hex(fields[2 + k]);
+      } catch (const core::Error& e) {
+        bad_line(path, n, e.what());
+      }
+    } else {
+      bad_line(path, n, "unknown or malformed record '" + kind + "'");
+    }
+  }
+  if (out.units.empty()) core::fail(ErrorCode::kInvalidArgument, path + ": no units");
+  return out;
 }
 
 void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite) {

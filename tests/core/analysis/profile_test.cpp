@@ -485,5 +485,41 @@ TEST(ProfileFiles, ProfileAndCovarianceRoundTrip) {
   EXPECT_EQ(code_of([&] { read_csv_table(dir.file("none.csv")); }), ErrorCode::kNotFound);
 }
 
+TEST(ProfileFiles, SumsFilesRoundTripExactly) {
+  TempDir dir;
+  std::vector<ProfileSums> parts;
+  for (int k = 0; k < 3; ++k) {
+    ProfileSums s;
+    s.add(noisy_sources(3000, 70 + k, 0.2));
+    parts.push_back(s);
+  }
+  const std::string path = dir.file("a.sums");
+  write_sums_file(path, parts, {"a", "b", "c"}, {{"center_x", "1"}});
+  EXPECT_EQ(code_of([&] { write_sums_file(path, parts, {"a", "b", "c"}, {}); }), ErrorCode::kAlreadyExists);
+  EXPECT_EQ(code_of([&] { write_sums_file(dir.file("x.sums"), parts, {"a"}, {}); }), ErrorCode::kInvalidArgument);
+  const SumsFile back = read_sums_file(path);
+  ASSERT_EQ(back.units.size(), 3u);
+  EXPECT_EQ(back.names, (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_EQ(back.meta.at("center_x"), "1");
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_TRUE(back.units[k] == parts[k]) << k;
+  EXPECT_TRUE(total(back.units) == total(parts));
+  // Negative sums survive (two's complement).
+  ExactSum neg;
+  neg.add(-1.25e-7);
+  EXPECT_TRUE(ExactSum::from_hex(neg.to_hex()) == neg);
+  EXPECT_EQ(code_of([] { ExactSum::from_hex("12"); }), ErrorCode::kInvalidArgument);
+  // A corrupt record names its line.
+  {
+    std::ifstream in(path);
+    std::ofstream out(dir.file("bad.sums"));
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) out << (++n == 12 ? "bin,0,1,zz" : line) << '\n';
+  }
+  std::string what;
+  EXPECT_EQ(code_of([&] { read_sums_file(dir.file("bad.sums")); }, &what), ErrorCode::kInvalidArgument);
+  EXPECT_NE(what.find("bad.sums:12"), std::string::npos) << what;
+}
+
 }  // namespace
 }  // namespace anacal::analysis

@@ -4,6 +4,8 @@
 // 90° pairs or many realisations therefore merge (and jackknife-subtract) exactly. Terms must
 // satisfy |x| < 2^62; the quantum (5.4e-20) is far below double rounding of any lensing sum.
 #include <cstdint>
+#include <string>
+#include <string_view>
 
 namespace anacal::analysis {
 
@@ -24,6 +26,10 @@ class ExactSum {
   friend ExactSum operator-(ExactSum a, const ExactSum& b) { return a -= b; }
   friend bool operator==(const ExactSum& a, const ExactSum& b) { return a.v_ == b.v_; }
   double value() const;  // the sum rounded to double
+  // The exact state as 32 hex digits (two's complement), for files that merge exactly; from_hex
+  // throws kInvalidArgument for anything else.
+  std::string to_hex() const;
+  static ExactSum from_hex(std::string_view text);
 
  private:
   __extension__ typedef __int128 Fixed;

@@ -44,6 +44,20 @@ void write_model_csv(const std::string& path, const ProfileModel& model, const M
 // metadata lists written by write_model_csv.
 ProfileModel read_model_csv(const std::string& path);
 
+// Sums files: the exact per-unit ProfileSums (every ExactSum as 32 hex digits), so that profiles
+// of separate runs (realisations, clusters) stack bit for bit. Lines after the `# key: value`
+// header: `unit,U,NAME`, `outside,U,N`, `bin,U,B,COUNT,w,e_t,e_x,r_t,r_x,e_t2,e_x2,theta,r_t_theta`
+// and `model,U,W0,W1,...` (all nodes of the grid).
+void write_sums_file(const std::string& path, const std::vector<ProfileSums>& units,
+                     const std::vector<std::string>& names, const Metadata& meta, bool overwrite = false);
+struct SumsFile {
+  std::map<std::string, std::string> meta;
+  std::vector<std::string> names;
+  std::vector<ProfileSums> units;
+};
+// kNotFound / kInvalidArgument (naming the line) for a missing or malformed file.
+SumsFile read_sums_file(const std::string& path);
+
 // Row-major N×N.
 struct Covariance {
   std::size_t n = 0;

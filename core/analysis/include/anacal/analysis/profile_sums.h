@@ -49,6 +49,10 @@ class ProfileSums {
   // Node k: Σ R_T ℓ_k(θ) over the sources of its sub-bin (ModelGrid).
   const std::vector<ExactSum>& model_weights() const { return model_; }
   std::int64_t outside() const { return outside_; }
+  // Raw access for reading sums files (profile_io); not for accumulation.
+  BinSums& mutable_bin(std::size_t b) { return bins_[b]; }
+  std::vector<ExactSum>& mutable_model_weights() { return model_; }
+  void set_outside(std::int64_t n) { outside_ = n; }
 
  private:
   void check_compatible(const ProfileSums& o) const;
