@@ -185,7 +185,7 @@ CovarianceResult gaussian_covariance(const CovarianceConfig& config) {
   ls.z_halo_min = config.z_halo_min, ls.z_halo_max = config.z_halo_max;
   const halo::HaloCosmology lss(config.lss_cosmology);
   const LimberSpectra spectra(lss, ls);
-  const SpectraTable table(spectra, panels.front().a, panels.back().b, 100, config.threads);
+  const SpectraTable table(spectra, panels.front().a, panels.back().b, 100, 30, config.threads);
 
   const bool with_cross = config.variant == Variant::kPaper;
   const double b = r.mean_bias, inv_nh = 1.0 / r.n_h_per_sr, pre = 1.0 / (4.0 * kPi * r.f_sky * 2.0 * kPi);

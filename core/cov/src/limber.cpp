@@ -69,23 +69,35 @@ LimberSpectra::LimberSpectra(const halo::HaloCosmology& cosmology, const LimberS
   });
 }
 
-AngularSpectra LimberSpectra::unit_bias(double ell) const {
+double LimberSpectra::kappa_kappa(double ell) const {
   if (!std::isfinite(ell) || ell <= 0) invalid("multipole", ell, "must be finite and > 0");
-  const halo::HaloCosmology& c = *cosmology_;
-  const double norm = c.power_norm(), n_s = c.params().n_s, k_num = ell + 0.5;
-  auto power = [&](const Node& node) {
-    const double k = k_num / node.chi, t = c.transfer(k);
-    return norm * t * t * std::pow(k, n_s) * node.growth2;
-  };
+  double kk = 0.0;
+  for (const Node& n : kappa_) kk += n.weight * power(n, ell + 0.5);
+  return kk;
+}
+
+AngularSpectra LimberSpectra::halo_unit_bias(double ell) const {
+  if (!std::isfinite(ell) || ell <= 0) invalid("multipole", ell, "must be finite and > 0");
   AngularSpectra out;
-  for (const Node& n : kappa_) out.kk += n.weight * power(n);
   // hh and hk share the χ nodes: one P per node.
   for (std::size_t i = 0; i < halo_hh_.size(); ++i) {
-    const double p = power(halo_hh_[i]);
+    const double p = power(halo_hh_[i], ell + 0.5);
     out.hh += halo_hh_[i].weight * p;
     out.hk += halo_hk_[i].weight * p;
   }
   return out;
+}
+
+double LimberSpectra::power(const Node& node, double ell_half) const {
+  const halo::HaloCosmology& c = *cosmology_;
+  const double k = ell_half / node.chi, t = c.transfer(k);
+  return c.power_norm() * t * t * std::pow(k, c.params().n_s) * node.growth2;
+}
+
+AngularSpectra LimberSpectra::unit_bias(double ell) const {
+  AngularSpectra s = halo_unit_bias(ell);
+  s.kk = kappa_kappa(ell);
+  return s;
 }
 
 AngularSpectra LimberSpectra::at(double ell, double mean_bias) const {
@@ -95,23 +107,14 @@ AngularSpectra LimberSpectra::at(double ell, double mean_bias) const {
   return s;
 }
 
-SpectraTable::SpectraTable(const LimberSpectra& spectra, double ell_min, double ell_max, int points_per_decade,
-                           int threads)
-    : spectra_(&spectra) {
-  if (!(ell_min > 0) || !(ell_max > ell_min) || !std::isfinite(ell_max))
-    invalid("table range", ell_max, "needs 0 < ell_min < ell_max");
-  if (points_per_decade < 4) invalid("points_per_decade", points_per_decade, "must be >= 4");
-  // One extra point each side keeps the 4-point stencil inside the table at both ends.
-  step_ = std::log(10.0) / points_per_decade;
-  ln_min_ = std::log(ell_min) - step_;
-  const int n = static_cast<int>(std::ceil((std::log(ell_max) - std::log(ell_min)) / step_)) + 3;
-  ln_kk_.resize(n), ln_hh_.resize(n), ln_hk_.resize(n);
+namespace {
+
+// Calls f(i, ℓ_i) for i in [0, n), round-robin over `workers` threads.
+template <class F>
+void parallel_points(int n, int threads, F&& f) {
   const int workers = std::max(1, std::min(core::resolve_threads(threads), n));
   auto work = [&](int first) {
-    for (int i = first; i < n; i += workers) {
-      const AngularSpectra s = spectra.unit_bias(std::exp(ln_min_ + i * step_));
-      ln_kk_[i] = std::log(s.kk), ln_hh_[i] = std::log(s.hh), ln_hk_[i] = std::log(s.hk);
-    }
+    for (int i = first; i < n; i += workers) f(i);
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < workers; ++t) pool.emplace_back(work, t);
@@ -119,19 +122,62 @@ SpectraTable::SpectraTable(const LimberSpectra& spectra, double ell_min, double 
   for (auto& t : pool) t.join();
 }
 
-AngularSpectra SpectraTable::unit_bias(double ell) const {
-  const double x = (std::log(ell) - ln_min_) / step_;
-  const int n = static_cast<int>(ln_kk_.size());
-  if (!(x >= 1.0) || x > n - 2.0) return spectra_->unit_bias(ell);
-  const int i0 = std::min(static_cast<int>(std::floor(x)) - 1, n - 4);
-  const double t = x - i0;  // in [1, 2]
-  // Lagrange weights on nodes 0..3 at t.
-  const double w0 = -(t - 1) * (t - 2) * (t - 3) / 6.0, w1 = t * (t - 2) * (t - 3) / 2.0,
-               w2 = -t * (t - 1) * (t - 3) / 2.0, w3 = t * (t - 1) * (t - 2) / 6.0;
-  auto interp = [&](const std::vector<double>& y) {
-    return std::exp(w0 * y[i0] + w1 * y[i0 + 1] + w2 * y[i0 + 2] + w3 * y[i0 + 3]);
+}  // namespace
+
+SpectraTable::SpectraTable(const LimberSpectra& spectra, double ell_min, double ell_max, int halo_ppd, int kappa_ppd,
+                           int threads)
+    : spectra_(&spectra) {
+  if (!(ell_min > 0) || !(ell_max > ell_min) || !std::isfinite(ell_max))
+    invalid("table range", ell_max, "needs 0 < ell_min < ell_max");
+  if (halo_ppd < 4) invalid("halo points per decade", halo_ppd, "must be >= 4");
+  if (kappa_ppd < 4) invalid("kappa points per decade", kappa_ppd, "must be >= 4");
+  // One extra point each side keeps the 4-point stencil inside the table at both ends.
+  auto layout = [&](Grid& g, int ppd) {
+    g.step = std::log(10.0) / ppd;
+    g.ln_min = std::log(ell_min) - g.step;
+    return static_cast<int>(std::ceil((std::log(ell_max) - std::log(ell_min)) / g.step)) + 3;
   };
-  return {interp(ln_kk_), interp(ln_hh_), interp(ln_hk_)};
+  const int nk = layout(kappa_, kappa_ppd), nh = layout(halo_, halo_ppd);
+  kappa_.a.resize(nk);
+  halo_.a.resize(nh), halo_.b.resize(nh);
+  // One pool over both grids: the κκ points cost ~5x the halo points.
+  parallel_points(nk + nh, threads, [&](int i) {
+    if (i < nk) {
+      kappa_.a[i] = std::log(spectra.kappa_kappa(std::exp(kappa_.ln_min + i * kappa_.step)));
+    } else {
+      const int j = i - nk;
+      const AngularSpectra s = spectra.halo_unit_bias(std::exp(halo_.ln_min + j * halo_.step));
+      halo_.a[j] = std::log(s.hh), halo_.b[j] = std::log(s.hk);
+    }
+  });
+}
+
+bool SpectraTable::Grid::stencil(double ln_ell, int& i0, double w[4]) const {
+  const double x = (ln_ell - ln_min) / step;
+  const int n = static_cast<int>(a.size());
+  if (!(x >= 1.0) || x > n - 2.0) return false;
+  i0 = std::min(static_cast<int>(std::floor(x)) - 1, n - 4);
+  const double t = x - i0;  // in [1, 2]
+  w[0] = -(t - 1) * (t - 2) * (t - 3) / 6.0, w[1] = t * (t - 2) * (t - 3) / 2.0;
+  w[2] = -t * (t - 1) * (t - 3) / 2.0, w[3] = t * (t - 1) * (t - 2) / 6.0;
+  return true;
+}
+
+AngularSpectra SpectraTable::unit_bias(double ell) const {
+  const double ln_ell = std::log(ell);
+  int i0 = 0;
+  double w[4];
+  auto interp = [&](const std::vector<double>& y) {
+    return std::exp(w[0] * y[i0] + w[1] * y[i0 + 1] + w[2] * y[i0 + 2] + w[3] * y[i0 + 3]);
+  };
+  AngularSpectra out;
+  if (halo_.stencil(ln_ell, i0, w)) {
+    out.hh = interp(halo_.a), out.hk = interp(halo_.b);
+  } else {
+    out = spectra_->halo_unit_bias(ell);
+  }
+  out.kk = kappa_.stencil(ln_ell, i0, w) ? interp(kappa_.a) : spectra_->kappa_kappa(ell);
+  return out;
 }
 
 }  // namespace anacal::cov

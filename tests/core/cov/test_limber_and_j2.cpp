@@ -55,7 +55,7 @@ TEST(Limber, BiasScalingAndKernelStart) {
 
 TEST(Limber, TableInterpolation) {
   const LimberSpectra spectra(lss(), LimberSetup{});
-  const SpectraTable table(spectra, 1.0, 1e6, 100, 2);  // the covariance's density
+  const SpectraTable table(spectra, 1.0, 1e6, 100, 30, 2);  // the covariance's densities
   for (double ell : {1.3, 17.0, 433.0, 5021.0, 77777.0, 9.9e5}) {
     const AngularSpectra e = spectra.unit_bias(ell), t = table.unit_bias(ell);
     EXPECT_NEAR(t.kk / e.kk, 1.0, 1e-5) << ell;

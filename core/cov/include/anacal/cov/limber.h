@@ -9,9 +9,8 @@
 //   C^hh = b̄² ∫ dχ n²/χ² P,                   C^hκ = b̄ ∫ dχ n W_κ/χ² P
 //
 // The χ integrals use composite Gauss–Legendre panels in z with χ, dχ/dz and D(z) tabulated once;
-// the spectra are evaluated directly (exact) or from a table in ln ℓ (cubic Lagrange in ln C;
-// < 1e-5 relative at 100 points per decade, the thin halo slab's BAO wiggles being the worst),
-// which the covariance uses.
+// the spectra are evaluated directly (exact) or from a table in ln ℓ (cubic Lagrange in ln C,
+// < 1e-5 relative), which the covariance uses.
 #include <vector>
 
 #include "anacal/halo/linear_power.h"
@@ -39,28 +38,39 @@ class LimberSpectra {
   // Direct quadrature at ℓ > 0 (kInvalidArgument otherwise); hh and hk for b̄ = 1.
   AngularSpectra unit_bias(double ell) const;
   AngularSpectra at(double ell, double mean_bias) const;
+  // The parts: C^κκ alone, or C^hh and C^hκ (b̄ = 1) alone (kk left 0).
+  double kappa_kappa(double ell) const;
+  AngularSpectra halo_unit_bias(double ell) const;
 
  private:
   struct Node {
     double chi, weight, growth2;  // weight includes dχ/dz and the kernel factors
   };
+  double power(const Node& node, double ell_half) const;  // P((ℓ + ½)/χ, z) at a node
+
   const halo::HaloCosmology* cosmology_;
   LimberSetup setup_;
   std::vector<Node> kappa_, halo_hh_, halo_hk_;
 };
 
-// C_ℓ tabulated on a log grid (points_per_decade) over [ell_min, ell_max] and interpolated; for
-// ℓ outside the table, the exact integral.
+// C_ℓ tabulated on log grids over [ell_min, ell_max] and interpolated; for ℓ outside the table,
+// the exact integral. C^κκ (a broad kernel, smooth in ℓ) needs fewer points per decade than the
+// thin halo slab's C^hh and C^hκ, which keep BAO wiggles.
 class SpectraTable {
  public:
-  SpectraTable(const LimberSpectra& spectra, double ell_min, double ell_max, int points_per_decade = 40,
-               int threads = 0);
+  SpectraTable(const LimberSpectra& spectra, double ell_min, double ell_max, int halo_points_per_decade = 100,
+               int kappa_points_per_decade = 30, int threads = 0);
   AngularSpectra unit_bias(double ell) const;
 
  private:
+  struct Grid {
+    double ln_min = 0, step = 0;
+    std::vector<double> a, b;  // ln of the tabulated spectra (b unused for κκ)
+    // Lagrange stencil for ln ℓ; false outside the grid.
+    bool stencil(double ln_ell, int& i0, double w[4]) const;
+  };
   const LimberSpectra* spectra_;
-  double ln_min_ = 0, step_ = 0;
-  std::vector<double> ln_kk_, ln_hh_, ln_hk_;
+  Grid kappa_, halo_;
 };
 
 }  // namespace anacal::cov
