@@ -35,6 +35,7 @@ int run(int argc, char** argv) {
   register_measure(app, global);
   register_shear(app, global);
   register_profile(app, global);
+  register_fit(app, global);
   register_covariance(app, global);
   register_simulate(app, global);
   register_simulate_fields(*app.get_subcommand("simulate"), global);
