@@ -8,7 +8,7 @@ anacal_gtest(test_fpfs core/fpfs DEPS anacal::fpfs anacal::io anacal::psf nlohma
 anacal_gtest(test_cosmology core/cosmology DEPS anacal::cosmology nlohmann_json::nlohmann_json)
 anacal_gtest(test_lensing core/lensing DEPS anacal::lensing quadmath)
 anacal_gtest(test_halo core/halo DEPS anacal::halo nlohmann_json::nlohmann_json)
-anacal_gtest(test_cov core/cov DEPS anacal::cov nlohmann_json::nlohmann_json)
+anacal_gtest(test_cov core/cov DEPS anacal::cov anacal::analysis nlohmann_json::nlohmann_json)
 anacal_gtest(test_pipeline core/pipeline DEPS anacal::pipeline)
 anacal_gtest(test_analysis core/analysis DEPS anacal::analysis anacal::io anacal::lensing anacal::cosmology)
 anacal_gtest(test_sim core/sim DEPS anacal::sim anacal::lensing anacal::render anacal::psf)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "anacal/analysis/profile_io.h"
 #include "anacal/core/error.h"
 #include "anacal/cov/covariance_file.h"
 #include "anacal/cov/gaussian_covariance.h"
@@ -134,6 +135,18 @@ TEST(CovarianceFile, RoundTripWithHeader) {
   }
   write_covariance_csv(path, r, true);
   EXPECT_EQ(read_covariance_csv(path).n, r.n);
+  std::filesystem::remove(path);
+}
+
+// The fit reads covariances through core/analysis: the header must not disturb it.
+TEST(CovarianceFile, ReadableByTheProfileFit) {
+  const CovarianceResult r = gaussian_covariance(quick());
+  const std::string path = temp_path("for_fit.csv");
+  std::filesystem::remove(path);
+  write_covariance_csv(path, r);
+  const analysis::Covariance c = analysis::read_covariance_csv(path, r.n);
+  ASSERT_EQ(c.n, r.n);
+  for (std::size_t k = 0; k < r.total.size(); ++k) EXPECT_EQ(c.values[k], r.total[k]);
   std::filesystem::remove(path);
 }
 
