@@ -22,7 +22,7 @@ double parse_number(std::string_view spec, std::string_view s) {
   double v = 0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(v))
-    bad_spec(spec, "'" + std::string(s) + "' is not a finite number");
+    bad_spec(spec, std::string("'").append(s).append("' is not a finite number"));
   return v;
 }
 

@@ -75,7 +75,10 @@ void write_meta(std::ostream& f, const Metadata& meta) {
 
 std::string join(const std::vector<double>& v) {
   std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + num(v[i]);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ',';
+    s += num(v[i]);
+  }
   return s;
 }
 
