@@ -6,31 +6,9 @@
 #include <string>
 
 #include "anacal/core/error.h"
+#include "anacal/cosmology/integrate.h"
 
 namespace anacal::analysis {
-
-void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double>& weights) {
-  nodes.assign(n, 0.0);
-  weights.assign(n, 0.0);
-  for (int i = 0; i < n; ++i) {
-    double x = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5));  // Tricomi's first guess
-    double dp = 1.0;
-    for (int iter = 0; iter < 100; ++iter) {
-      double p0 = 1.0, p1 = x;
-      for (int k = 2; k <= n; ++k) {
-        const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (x * p1 - p0) / (x * x - 1.0);
-      const double dx = p1 / dp;
-      x -= dx;
-      if (std::abs(dx) < 1e-16) break;
-    }
-    nodes[n - 1 - i] = x;  // ascending
-    weights[n - 1 - i] = 2.0 / ((1.0 - x * x) * dp * dp);
-  }
-}
 
 ModelGrid::ModelGrid(const RadialBins& bins, const ModelGridOptions& options) : bins_(bins), options_(options) {
   const int n = options.nodes_per_subbin;
@@ -38,7 +16,9 @@ ModelGrid::ModelGrid(const RadialBins& bins, const ModelGridOptions& options) : 
     core::fail(core::ErrorCode::kInvalidArgument, "profile model: nodes per sub-bin must be in [1, 32] (got " + std::to_string(n) + ")");
   if (!std::isfinite(options.max_subbin_ratio) || !(options.max_subbin_ratio > 1.0) || options.max_subbin_ratio > 1e6)
     core::fail(core::ErrorCode::kInvalidArgument, "profile model: the sub-bin edge ratio must be > 1");
-  gauss_legendre(n, gl_x_, gl_w_);
+  const cosmology::GaussLegendreRule& rule = cosmology::gauss_legendre(n);
+  gl_x_ = rule.nodes;
+  gl_w_ = rule.weights;
   lagrange_den_.resize(n);
   for (int k = 0; k < n; ++k) {
     double d = 1.0;

@@ -49,7 +49,4 @@ class ModelGrid {
   std::vector<double> lagrange_den_;  // 1 / Π_{j≠k} (t_k − t_j)
 };
 
-// n-point Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n, to rounding).
-void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double>& weights);
-
 }  // namespace anacal::analysis
