@@ -1,7 +1,7 @@
 # Shared helpers of the CLI test scripts (sourced, not run). Each check counts as passed or
 # failed; finish prints the "N passed, N failed" line and sets the exit status.
 cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-py=/usr/bin/python3
+py=${ANACAL_PYTHON:-/usr/bin/python3}
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 passed=0; failed=0
 
@@ -19,6 +19,10 @@ expect_grep() {  # expect_grep NAME PATTERN FILE
 expect_lines() {  # expect_lines NAME N FILE
   local n; n=$(wc -l <"$3")
   if [[ $n == "$2" ]]; then pass; else fail "$1: $n lines, expected $2"; fi
+}
+expect_ok() {  # expect_ok NAME COMMAND...: a check that must succeed (output in $work/check)
+  local name=$1; shift
+  if "$@" >"$work/check" 2>&1; then pass; else fail "$name"; sed 's/^/  /' "$work/check"; fi
 }
 pycheck() {  # pycheck NAME PYTHON-CODE: passes when the code exits 0
   if "$py" -c "$2" >"$work/py" 2>&1; then pass; else fail "$1"; sed 's/^/  /' "$work/py"; fi

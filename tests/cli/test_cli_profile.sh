@@ -3,23 +3,7 @@
 # a noiseless tangential field recovers g_t exactly with g_x = 0, halves stack to the whole,
 # the model and covariance files, Mpc bins, overwrite rules and bad input with exit codes.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-py=${ANACAL_PYTHON:-/usr/bin/python3}
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_grep() {  # expect_grep NAME PATTERN FILE
-  if grep -qE -- "$2" "$3"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $1: /$2/ not in $3"; sed 's/^/  /' "$3" | head -20; fi
-}
-expect_ok() {  # expect_ok NAME COMMAND... (a check that must succeed)
-  local name=$1; shift
-  if "$@" >"$work/check" 2>&1; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $name"; sed 's/^/  /' "$work/check"; fi
-}
+source "$(dirname "$0")/cli_test_lib.sh"
 
 # 30000 sources on a 5000^2 px, 0.2"/px field with e = R g_pattern (g_T = 0.03, no noise),
 # de/dg = R varying across the field, w = 1: g_t = 0.03 and g_x = 0 in every bin.
@@ -137,5 +121,4 @@ check bad-errors 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --errors
 check no-file 2 "$cli" profile "$work/none.fits" --center 1,1 -o "$work/y.csv"
 expect_ok nothing-written bash -c "[[ ! -e '$work/y.csv' && ! -e '$work/y.csv.model' ]]"
 
-echo "test_cli_profile: $passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish

@@ -2,20 +2,7 @@
 # End to end: `simulate cluster` (a 90° pair) -> `measure` -> `profile`. The measured tangential
 # shear of a 3e15 Msun halo is positive and of the NFW size in every bin, the cross shear small.
 set -u
-cli=${ANACAL_CLI:?ANACAL_CLI must point at anacal-cli}
-py=${ANACAL_PYTHON:-/usr/bin/python3}
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-passed=0; failed=0
-check() {  # check NAME EXPECTED_RC COMMAND...
-  local name=$1 want=$2; shift 2
-  "$@" >"$work/out" 2>"$work/err"; local rc=$?
-  if [[ $rc == "$want" ]]; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL $name: exit $rc, expected $want"; sed 's/^/  stderr: /' "$work/err"; fi
-}
-expect_ok() {  # expect_ok NAME COMMAND...
-  local name=$1; shift
-  if "$@" >"$work/check" 2>&1; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL $name"; sed 's/^/  /' "$work/check"; fi
-}
+source "$(dirname "$0")/cli_test_lib.sh"
 
 halo=(--mass 3e15 --concentration 4 --z-lens 0.25 --z-source 1.0)
 for rot in 0 1; do
@@ -40,5 +27,4 @@ assert np.all(p['g_t'] > 0.4 * nfw['g_t']) and np.all(p['g_t'] < 1.6 * nfw['g_t'
 assert np.all(np.abs(p['g_x']) < 0.25 * nfw['g_t']), p['g_x']
 assert np.all(p['g_t_err'] > 0)
 "
-echo "test_cli_profile_measure: $passed passed, $failed failed"
-[[ $failed == 0 ]]
+finish
