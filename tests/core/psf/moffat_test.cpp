@@ -7,43 +7,20 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/cosmology/integrate.h"
 
 namespace anacal::psf {
 namespace {
 
-// Gauss-Legendre nodes and weights on [-1, 1] by Newton iteration on P_n.
-struct GaussLegendre {
-  std::vector<double> x, w;
-  explicit GaussLegendre(int n) : x(n), w(n) {
-    for (int i = 0; i < n; ++i) {
-      double z = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5)), dp = 0;
-      for (int it = 0; it < 100; ++it) {
-        double p0 = 1, p1 = z;
-        for (int k = 2; k <= n; ++k) {
-          const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-          p0 = p1;
-          p1 = p2;
-        }
-        dp = n * (z * p1 - p0) / (z * z - 1);
-        const double dz = p1 / dp;
-        z -= dz;
-        if (std::abs(dz) < 1e-16) break;
-      }
-      x[i] = z;
-      w[i] = 2 / ((1 - z * z) * dp * dp);
-    }
-  }
-};
-
 // Unit-flux Hankel transform of the real-space Moffat at t = k rd:
 // F(t) = 2 (beta - 1) int_0^inf (1 + r^2)^-beta J0(t r) r dr, panels of 0.25 rd out to 400 rd.
 double hankel_moffat(double beta, double t) {
-  static const GaussLegendre gl(12);
+  const cosmology::GaussLegendreRule& gl = cosmology::gauss_legendre(12);
   double total = 0;
   for (double a = 0; a < 400; a += 0.25) {
-    for (std::size_t i = 0; i < gl.x.size(); ++i) {
-      const double r = a + 0.125 * (gl.x[i] + 1);
-      total += 0.125 * gl.w[i] * std::pow(1 + r * r, -beta) * std::cyl_bessel_j(0.0, t * r) * r;
+    for (std::size_t i = 0; i < gl.nodes.size(); ++i) {
+      const double r = a + 0.125 * (gl.nodes[i] + 1);
+      total += 0.125 * gl.weights[i] * std::pow(1 + r * r, -beta) * std::cyl_bessel_j(0.0, t * r) * r;
     }
   }
   return 2 * (beta - 1) * total;
