@@ -38,3 +38,4 @@ foreach(test ${cli_tests})
   set_tests_properties(cli.${stem} PROPERTIES LABELS cli ENVIRONMENT
     "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY}")
 endforeach()
+anacal_gtest(test_server_runtime server_runtime DEPS anacal_server_runtime)

@@ -1,0 +1,21 @@
+#pragma once
+// The daemon's resource limits (service.md §4): reported by GetServerInfo, enforced by the
+// services before work starts, so a breach is a clear RESOURCE_EXHAUSTED instead of an OOM.
+#include <cstdint>
+
+namespace anacal::server {
+
+struct ServerLimits {
+  std::int64_t max_pixels = 100'000'000;               // 4 x 5000^2
+  std::int64_t max_upload_bytes = 2LL << 30;           // one upload
+  std::int64_t max_spool_bytes = 8LL << 30;            // all uploads held at once
+  int max_concurrent_jobs = 0;                         // worker slots; 0 = CPUs (resolved at start)
+  int max_queued_jobs = 64;                            // waiting for a slot
+  int max_message_bytes = 8 << 20;                     // gRPC receive and send
+  int chunk_bytes = 1 << 20;                           // upload chunks and output batches
+  double upload_ttl_s = 3600;
+  double result_ttl_s = 86400;
+  double exit_timeout_s = 60;                          // drain after SIGTERM
+};
+
+}  // namespace anacal::server
