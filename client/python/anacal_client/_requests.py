@@ -1,0 +1,214 @@
+"""Request builders: Python arguments -> anacal.v1 messages. No channel needed (unit-testable)."""
+from __future__ import annotations
+
+import io
+import os
+from typing import Any, Dict, Iterable, Mapping, Optional
+
+import numpy as np
+
+from ._proto.anacal.v1 import common_pb2, fit_pb2, measure_pb2, simulate_pb2
+
+# EstimatorConfig fields a caller may set as keyword settings.
+ESTIMATOR_FIELDS = tuple(f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields)
+
+
+def _enum_value(desc, value: Any, what: str) -> int:
+    """An enum (EnumDescriptor) value given as int, full name or short name ("moffat")."""
+    if isinstance(value, int):
+        return value
+    names = [v.name for v in desc.values]
+    prefix = next((n[: -len("UNSPECIFIED")] for n in names if n.endswith("_UNSPECIFIED")), "")
+    text = str(value).upper().replace("-", "_")
+    for name in (text, prefix + text):
+        if name in desc.values_by_name:
+            return desc.values_by_name[name].number
+    short = [n[len(prefix):].lower() for n in names if not n.endswith("UNSPECIFIED")]
+    raise ValueError(f"{what}: unknown value '{value}' (one of {', '.join(short)})")
+
+
+def estimator_config(settings: Mapping[str, Any]) -> common_pb2.EstimatorConfig:
+    """EstimatorConfig from keyword settings; unknown names raise ValueError naming them all."""
+    unknown = sorted(k for k in settings if k not in ESTIMATOR_FIELDS)
+    if unknown:
+        raise ValueError(f"unknown estimator setting(s): {', '.join(unknown)} "
+                         f"(known: {', '.join(ESTIMATOR_FIELDS)})")
+    cfg = common_pb2.EstimatorConfig()
+    for key, value in settings.items():
+        if value is None:
+            continue
+        if key == "preset":
+            cfg.preset = _enum_value(common_pb2.EstimatorPreset.DESCRIPTOR, value, "preset")
+        elif key in ("yaml", "overrides"):
+            items = [value] if isinstance(value, str) else list(value)
+            getattr(cfg, key).extend(str(v) for v in items)
+        else:
+            field = common_pb2.EstimatorConfig.DESCRIPTOR.fields_by_name[key]
+            try:
+                setattr(cfg, key, int(value) if field.cpp_type in (1, 2, 3, 4) else float(value))
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"estimator setting {key}: {err}") from None
+    return cfg
+
+
+def array_to_fits(array: Any, header: Optional[Mapping[str, Any]] = None) -> bytes:
+    """A 2-D numpy array as the bytes of a FITS file with one primary image HDU."""
+    from astropy.io import fits
+
+    data = np.asarray(array)
+    if data.ndim != 2:
+        raise ValueError(f"image array must be 2-D, got shape {data.shape}")
+    if data.dtype.kind not in "fiu":
+        raise ValueError(f"image array must be numeric, got dtype {data.dtype}")
+    if data.dtype.kind in "iu" or data.dtype.itemsize < 4:
+        data = data.astype(np.float32)
+    hdu = fits.PrimaryHDU(data=np.ascontiguousarray(data))
+    for key, value in (header or {}).items():
+        hdu.header[key] = value
+    buf = io.BytesIO()
+    hdu.writeto(buf)
+    return buf.getvalue()
+
+
+def is_array(value: Any) -> bool:
+    return isinstance(value, np.ndarray) or (hasattr(value, "__array__") and not isinstance(value, (str, bytes, os.PathLike)))
+
+
+def psf_spec(psf: Any, image_source) -> Optional[common_pb2.PsfSpec]:
+    """PsfSpec from None (server default), a dict(model=..., fwhm=..., beta=...), or an image
+    (FITS path / array, turned into an ImageSource by `image_source`)."""
+    if psf is None:
+        return None
+    if isinstance(psf, common_pb2.PsfSpec):
+        return psf
+    if isinstance(psf, Mapping):
+        unknown = sorted(set(psf) - {"model", "fwhm", "beta"})
+        if unknown:
+            raise ValueError(f"psf: unknown key(s) {', '.join(unknown)} (model, fwhm, beta)")
+        spec = common_pb2.PsfSpec(model=_enum_value(common_pb2.PsfModel.DESCRIPTOR,
+                                                    psf.get("model", "moffat"), "psf model"))
+        if spec.model == common_pb2.PSF_MODEL_IMAGE:
+            raise ValueError("psf: give an image PSF as a FITS path or an array, not a dict")
+        if psf.get("fwhm") is not None:
+            spec.fwhm = float(psf["fwhm"])
+        if psf.get("beta") is not None:
+            spec.beta = float(psf["beta"])
+        return spec
+    spec = common_pb2.PsfSpec(model=common_pb2.PSF_MODEL_IMAGE)
+    spec.image.CopyFrom(image_source(psf, "psf"))
+    return spec
+
+
+def renoise_fields(req: measure_pb2.MeasureImageRequest, *, noise_source, renoise_seed, no_renoise) -> None:
+    chosen = [noise_source is not None, renoise_seed is not None, bool(no_renoise)]
+    if sum(chosen) > 1:
+        raise ValueError("give at most one of noise_image, renoise_seed, no_renoise")
+    if noise_source is not None:
+        req.renoise = measure_pb2.RENOISE_MODE_NOISE_IMAGE
+        req.noise.CopyFrom(noise_source)
+    elif renoise_seed is not None:
+        req.renoise = measure_pb2.RENOISE_MODE_SEED
+        req.noise_seed = int(renoise_seed)
+    elif no_renoise:
+        req.renoise = measure_pb2.RENOISE_MODE_NONE
+
+
+def output_options(*, raw_columns: bool = True, columns: Optional[Iterable[str]] = None,
+                   batch_bytes: int = 0, fmt: Any = None, server_output_path: Optional[str] = None,
+                   overwrite: bool = False) -> common_pb2.OutputOptions:
+    out = common_pb2.OutputOptions(raw_columns=raw_columns, batch_bytes=int(batch_bytes),
+                                   overwrite=bool(overwrite))
+    if fmt is not None:
+        out.format = _enum_value(common_pb2.OutputFormat.DESCRIPTOR, fmt, "format")
+    if columns:
+        out.columns.extend(columns)
+    if server_output_path:
+        out.server_output_path = os.fspath(server_output_path)
+    return out
+
+
+def _set_fields(msg, values: Mapping[str, Any], what: str) -> None:
+    """Set scalar/enum fields of `msg` by name; unknown names raise ValueError naming them."""
+    fields = msg.DESCRIPTOR.fields_by_name
+    unknown = sorted(k for k in values if k not in fields)
+    if unknown:
+        raise ValueError(f"unknown {what} option(s): {', '.join(unknown)} "
+                         f"(known: {', '.join(sorted(fields))})")
+    for key, value in values.items():
+        if value is None:
+            continue
+        field = fields[key]
+        if field.enum_type is not None:
+            setattr(msg, key, _enum_value(field.enum_type, value, key))
+        elif field.label == field.LABEL_REPEATED:
+            getattr(msg, key).extend(value)
+        elif field.message_type is not None:
+            getattr(msg, key).CopyFrom(value)
+        else:
+            setattr(msg, key, value)
+
+
+def field_spec(**options) -> simulate_pb2.FieldSpec:
+    spec = simulate_pb2.FieldSpec()
+    _set_fields(spec, options, "simulation field")
+    return spec
+
+
+def cluster_spec(**options) -> simulate_pb2.ClusterSpec:
+    spec = simulate_pb2.ClusterSpec()
+    _set_fields(spec, options, "cluster")
+    return spec
+
+
+def constant_shear_spec(**options) -> simulate_pb2.ConstantShearSpec:
+    spec = simulate_pb2.ConstantShearSpec()
+    _set_fields(spec, options, "constant-shear")
+    return spec
+
+
+def split_field_options(options: Dict[str, Any], kind_fields: Iterable[str]):
+    """Split keyword options into FieldSpec options and the kind's (cluster/shear) options."""
+    kind_fields = set(kind_fields)
+    field_names = set(simulate_pb2.FieldSpec.DESCRIPTOR.fields_by_name)
+    kind = {k: v for k, v in options.items() if k in kind_fields}
+    field = {k: v for k, v in options.items() if k not in kind_fields}
+    unknown = sorted(k for k in field if k not in field_names)
+    if unknown:
+        raise ValueError(f"unknown simulation option(s): {', '.join(unknown)} "
+                         f"(known: {', '.join(sorted(field_names | kind_fields))})")
+    return field, kind
+
+
+def fit_profile_request(theta_lo, theta_hi, g_t, *, sigma=None, covariance=None,
+                        covariance_server_path=None, source: str = "", **options) -> fit_pb2.FitProfileRequest:
+    req = fit_pb2.FitProfileRequest()
+    lo, hi, g = (np.asarray(a, dtype=float).ravel() for a in (theta_lo, theta_hi, g_t))
+    if not (len(lo) == len(hi) == len(g)):
+        raise ValueError(f"profile: theta_lo, theta_hi and g_t differ in length ({len(lo)}, {len(hi)}, {len(g)})")
+    req.profile.theta_lo.extend(lo.tolist())
+    req.profile.theta_hi.extend(hi.tolist())
+    req.profile.g_t.extend(g.tolist())
+    req.profile.source = source or "python"
+    if sigma is not None:
+        s = np.asarray(sigma, dtype=float).ravel()
+        if len(s) != len(g):
+            raise ValueError(f"profile: sigma has {len(s)} values for {len(g)} bins")
+        req.profile.sigma.extend(s.tolist())
+    if covariance is not None and covariance_server_path is not None:
+        raise ValueError("give covariance or covariance_server_path, not both")
+    if covariance is not None:
+        c = np.asarray(covariance, dtype=float)
+        if c.shape != (len(g), len(g)):
+            raise ValueError(f"covariance: shape {c.shape}, expected {(len(g), len(g))}")
+        req.covariance.values.extend(c.ravel().tolist())
+    elif covariance_server_path is not None:
+        req.covariance_server_path = os.fspath(covariance_server_path)
+    if isinstance(options.get("nodes"), Mapping):
+        nodes = options.pop("nodes")
+        msg = fit_pb2.ModelNodes()
+        msg.bin.extend(int(b) for b in nodes["bin"])
+        msg.theta.extend(float(t) for t in nodes["theta"])
+        msg.weight.extend(float(w) for w in nodes["weight"])
+        options["nodes"] = msg
+    _set_fields(req, options, "fit")
+    return req
