@@ -30,6 +30,18 @@ foreach(test ${python_tests})
     "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY};ANACAL_SAMPLE_CATALOGUE_TOOL=$<TARGET_FILE:write_sample_catalogue>")
 endforeach()
 
+# Python client tests: the staged anacal_client package (target python_stubs) and, once the
+# target exists, the daemon. Exit code 77 = skipped (reported as such by CTest).
+set(anacal_client_env "PYTHONPATH=${ANACAL_PYTHON_DIR}")
+if(TARGET anacald)
+  list(APPEND anacal_client_env "ANACALD=$<TARGET_FILE:anacald>")
+endif()
+foreach(test ${python_tests})
+  get_filename_component(stem "${test}" NAME_WE)
+  set_property(TEST python.${stem} APPEND PROPERTY ENVIRONMENT ${anacal_client_env})
+  set_property(TEST python.${stem} PROPERTY SKIP_RETURN_CODE 77)
+endforeach()
+
 # CLI tests: shell scripts driving the real binary.
 file(GLOB cli_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh")
 foreach(test ${cli_tests})
