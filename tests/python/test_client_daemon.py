@@ -1,0 +1,280 @@
+"""anacal_client against a real anacald (TF Serving's subprocess pattern): health SERVING, info,
+measure (upload, server path, numpy array) identical column by column to `anacal-cli measure
+--local`, oversize message -> RESOURCE_EXHAUSTED, truncated / non-FITS / short uploads ->
+INVALID_ARGUMENT or DATA_LOSS with health still SERVING, a path outside the roots ->
+PERMISSION_DENIED, SIGTERM during a stream drains and exits 0; simulation, fit and jobs when the
+daemon offers them.
+
+Run by CTest with /usr/bin/python3; env: PYTHONPATH=<build>/python, ANACALD (set once the anacald
+target exists; until then the whole file is skipped, exit 77), ANACAL_CLI.
+"""
+import hashlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import unittest
+
+import grpc
+import numpy as np
+from astropy.io import fits
+from astropy.table import Table
+
+from anacal_client import AnacalError, Client
+from anacal_client.daemon import Daemon
+from anacal_client._proto.anacal.v1 import measure_pb2, measure_pb2_grpc
+
+ANACALD = os.environ.get("ANACALD", "")
+ANACAL_CLI = os.environ.get("ANACAL_CLI", "")
+PSF = {"model": "moffat", "fwhm": 0.8, "beta": 2.5}
+# Skip only while the anacald target does not exist (CTest then passes no ANACALD); once it
+# exists, a missing binary is a failure, not a skip.
+SKIP = None if ANACALD else "ANACALD is not set: the anacald target does not exist yet in this build"
+
+
+def require_binaries():
+    for name, path in (("ANACALD", ANACALD), ("ANACAL_CLI", ANACAL_CLI)):
+        if not os.access(path, os.X_OK):
+            raise AssertionError(f"{name}={path!r} is not built (cmake --build <build> --target "
+                                 f"{'anacald' if name == 'ANACALD' else 'anacal-cli'})")
+
+def run_cli(*args, check=True):
+    out = subprocess.run([ANACAL_CLI, *args], capture_output=True, text=True, timeout=300)
+    if check and out.returncode != 0:
+        raise AssertionError(f"anacal-cli {' '.join(args)} -> {out.returncode}\n{out.stderr}")
+    return out
+
+
+def simulate(path, size=256, seed=1):
+    run_cli("simulate", "constant-shear", "--local", "--g", "0.02", "--size", str(size), "--seed", str(seed),
+            "-o", path)
+
+
+def local_catalogue(image, out):
+    run_cli("measure", "--local", image, "--psf-fwhm", str(PSF["fwhm"]), "--psf-beta", str(PSF["beta"]),
+            "-o", out, "-q")
+    return Table.read(out, hdu="CATALOG")
+
+
+def assert_identical(test, got, want):
+    test.assertEqual(got.colnames, want.colnames)
+    test.assertEqual(len(got), len(want))
+    for name in want.colnames:
+        a, b = np.asarray(got[name]), np.asarray(want[name])
+        test.assertEqual(a.dtype.kind, b.dtype.kind, name)
+        test.assertEqual(a.dtype.itemsize, b.dtype.itemsize, name)
+        test.assertTrue(np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f"column {name} differs")
+
+
+def start_daemon(root, *extra):
+    return Daemon(ANACALD, args=["--allowed-root", root, "--threads", "1", "--exit-timeout", "30",
+                                 *extra]).start()
+
+
+@unittest.skipIf(SKIP, SKIP)
+class DaemonTests(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        require_binaries()
+        cls.tmp = tempfile.mkdtemp(prefix="anacal-client-daemon-")
+        cls.root = os.path.join(cls.tmp, "root")
+        os.makedirs(cls.root)
+        cls.image = os.path.join(cls.root, "sim.fits")
+        simulate(cls.image)
+        cls.local = local_catalogue(cls.image, os.path.join(cls.tmp, "local_anacal.fits"))
+        cls.daemon = start_daemon(cls.root)
+        cls.client = Client(cls.daemon.target, timeout=120)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        rc = cls.daemon.stop()
+        cls.daemon.cleanup()
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+        assert rc == 0, f"anacald exited with {rc}"
+
+    def assert_serving(self):
+        self.assertEqual(self.client.health(), "SERVING")
+
+    def test_health(self):
+        self.assert_serving()
+        self.assertEqual(self.client.health("anacal.v1.MeasurementService"), "SERVING")
+
+    def test_info(self):
+        info = self.client.info()
+        self.assertEqual(info["api_version"], "anacal.v1")
+        self.assertEqual(info["limits"]["max_message_bytes"], 8 << 20)
+        self.assertIn(os.path.realpath(self.root), [os.path.realpath(r) for r in info["allowed_roots"]])
+        self.assertTrue(info["build"]["server_version"])
+
+    def test_measure_upload_is_identical_to_local(self):
+        t = self.client.measure(self.image, psf=PSF)
+        assert_identical(self, t, self.local)
+        self.assertEqual(t.meta["summary"]["detections"], len(self.local))
+        for key in ("PIXCONV", "SHEARCON", "CONFSHA"):
+            self.assertIn(key, t.meta)
+        self.assertEqual(t.meta["CONFSHA"], self.local.meta["CONFSHA"])
+
+    def test_measure_server_path_is_identical_to_local(self):
+        t = self.client.measure(self.image, psf=PSF, server_path=True)
+        assert_identical(self, t, self.local)
+
+    def test_measure_typed_columns_equal_raw_columns(self):
+        raw = self.client.measure(self.image, psf=PSF, server_path=True)
+        typed = self.client.measure(self.image, psf=PSF, server_path=True, raw_columns=False)
+        assert_identical(self, typed, raw)
+
+    def test_measure_numpy_array(self):
+        with fits.open(self.image) as hdul:
+            hdu = next(h for h in hdul if h.data is not None and h.data.ndim == 2)
+            data, header = hdu.data.copy(), hdu.header
+        kw = {}
+        for key, name in (("NOISEVAR", "noise_variance"), ("PIXSCALE", "pixel_scale")):
+            if key in header:
+                kw[name] = float(header[key])
+        from_array = self.client.measure(data, psf=PSF, **kw)
+        from_file = self.client.measure(self.image, psf=PSF, **kw)
+        assert_identical(self, from_array, from_file)
+        self.assertGreater(len(from_array), 0)
+
+    def test_oversize_message_is_resource_exhausted(self):
+        channel = grpc.insecure_channel(self.daemon.target, options=[("grpc.max_send_message_length", 64 << 20)])
+        stub = measure_pb2_grpc.MeasurementServiceStub(channel)
+        blob = b"\0" * (9 << 20)
+        reqs = iter([measure_pb2.UploadImageRequest(header=measure_pb2.UploadHeader(
+                         file_name="big.fits", total_bytes=len(blob), sha256=hashlib.sha256(blob).hexdigest())),
+                     measure_pb2.UploadImageRequest(chunk=blob)])
+        with self.assertRaises(grpc.RpcError) as ctx:
+            stub.UploadImage(reqs, timeout=60)
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.RESOURCE_EXHAUSTED)
+        channel.close()
+        self.assert_serving()
+
+    def test_truncated_fits_upload(self):
+        with open(self.image, "rb") as f:
+            data = f.read()
+        truncated = data[: len(data) // 2 + 17]
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(truncated, psf=PSF)
+        self.assertIn(ctx.exception.code(), (grpc.StatusCode.INVALID_ARGUMENT, grpc.StatusCode.DATA_LOSS),
+                      str(ctx.exception))
+        self.assert_serving()
+
+    def test_non_fits_upload(self):
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(b"this is not a FITS file\n" * 200, psf=PSF)
+        self.assertIn(ctx.exception.code(), (grpc.StatusCode.INVALID_ARGUMENT, grpc.StatusCode.DATA_LOSS),
+                      str(ctx.exception))
+        self.assert_serving()
+
+    def test_upload_shorter_than_announced_is_data_loss(self):
+        channel = grpc.insecure_channel(self.daemon.target)
+        stub = measure_pb2_grpc.MeasurementServiceStub(channel)
+        with open(self.image, "rb") as f:
+            data = f.read()
+        reqs = iter([measure_pb2.UploadImageRequest(header=measure_pb2.UploadHeader(
+                         file_name="sim.fits", total_bytes=len(data), sha256=hashlib.sha256(data).hexdigest())),
+                     measure_pb2.UploadImageRequest(chunk=data[:4096])])
+        with self.assertRaises(grpc.RpcError) as ctx:
+            stub.UploadImage(reqs, timeout=60)
+        self.assertIn(ctx.exception.code(), (grpc.StatusCode.DATA_LOSS, grpc.StatusCode.INVALID_ARGUMENT))
+        channel.close()
+        self.assert_serving()
+
+    def test_path_outside_roots_is_permission_denied(self):
+        outside = os.path.join(self.tmp, "outside.fits")
+        shutil.copyfile(self.image, outside)
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(outside, psf=PSF, server_path=True)
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.PERMISSION_DENIED, str(ctx.exception))
+        # A path that climbs out of the root is outside too.
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(os.path.join(self.root, "..", "outside.fits"), psf=PSF, server_path=True)
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.PERMISSION_DENIED, str(ctx.exception))
+
+    def test_missing_upload_is_not_found(self):
+        from anacal_client._proto.anacal.v1 import common_pb2
+
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(common_pb2.ImageSource(upload_id="no-such-upload"), psf=PSF)
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.NOT_FOUND, str(ctx.exception))
+
+    def test_unknown_setting_through_overrides_is_invalid_argument(self):
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(self.image, psf=PSF, server_path=True, overrides=["no_such_key=3"])
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.INVALID_ARGUMENT, str(ctx.exception))
+
+    def optional(self, fn):
+        try:
+            return fn()
+        except AnacalError as err:
+            if err.code() == grpc.StatusCode.UNIMPLEMENTED:
+                self.skipTest(f"anacald does not implement this yet: {err}")
+            raise
+
+    def test_simulation_matches_local(self):
+        res = self.optional(lambda: self.client.simulate_constant_shear(0.02, size=128, seed=4))
+        local = os.path.join(self.tmp, "sim_local.fits")
+        run_cli("simulate", "constant-shear", "--local", "--g", "0.02", "--size", "128", "--seed", "4",
+                "-o", local)
+        np.testing.assert_array_equal(res.data("image"), fits.getdata(local))
+
+    def test_fit_profile(self):
+        theta_lo = np.array([60.0, 120.0, 240.0, 480.0])
+        theta_hi = theta_lo * 2
+        g_t = np.array([0.06, 0.04, 0.025, 0.012])
+        res = self.optional(lambda: self.client.fit_profile(theta_lo, theta_hi, g_t, sigma=0.1 * g_t + 0.002,
+                                                            z_lens=0.25, z_source=1.0, optimize_only=True))
+        self.assertIn("log10_mass", res)
+        self.assertTrue(13 < res["log10_mass"]["best_fit"] < 16.5, res["log10_mass"])
+
+    def test_measure_job(self):
+        out = os.path.join(self.root, "job_anacal.fits")
+        job = self.optional(lambda: self.client.submit_job("measure", self.image, psf=PSF, server_path=True,
+                                                           server_output_path=out))
+        self.assertTrue(job["job_id"])
+        self.assertIn(job["job_id"], [j["job_id"] for j in self.client.list_jobs()])
+        final = self.client.wait_job(job["job_id"], timeout=120)
+        self.assertEqual(final["state"], "JOB_STATE_SUCCEEDED", final)
+        self.assertEqual(self.client.get_job(job["job_id"])["state"], "JOB_STATE_SUCCEEDED")
+        written = final["result_location"][0] if final.get("result_location") else out
+        assert_identical(self, Table.read(written, hdu="CATALOG"), self.local)
+
+
+@unittest.skipIf(SKIP, SKIP)
+class ShutdownTests(unittest.TestCase):
+    def test_sigterm_during_a_stream_drains_and_exits_0(self):
+        require_binaries()
+        with tempfile.TemporaryDirectory() as tmp:
+            image = os.path.join(tmp, "big.fits")
+            simulate(image, size=1024, seed=2)
+            d = start_daemon(tmp)
+            client = Client(d.target, timeout=300)
+            sent = threading.Event()
+
+            def on_progress(p):
+                if not sent.is_set():
+                    sent.set()
+                    os.kill(d.pid, signal.SIGTERM)
+
+            try:
+                t = client.measure(image, psf=PSF, server_path=True, progress=on_progress)
+                self.assertTrue(sent.is_set(), "no progress event arrived before the summary")
+                self.assertGreater(len(t), 0)
+                self.assertEqual(t.meta["summary"]["detections"], len(t))
+                rc = d.stop(timeout=60)
+                self.assertEqual(rc, 0, d.log())
+            finally:
+                client.close()
+                d.kill()
+                d.cleanup()
+
+
+if __name__ == "__main__":
+    result = unittest.main(exit=False, verbosity=2).result
+    if not result.wasSuccessful():
+        sys.exit(1)
+    sys.exit(77 if result.testsRun and len(result.skipped) == result.testsRun else 0)
