@@ -54,8 +54,8 @@ def simulate(path, size=256, seed=1):
 
 
 def local_catalogue(image, out):
-    run_cli("measure", "--local", image, "--psf-fwhm", str(PSF["fwhm"]), "--psf-beta", str(PSF["beta"]),
-            "-o", out, "-q")
+    run_cli("-q", "measure", "--local", image, "--psf-fwhm", str(PSF["fwhm"]), "--psf-beta", str(PSF["beta"]),
+            "-o", out)
     return Table.read(out, hdu="CATALOG")
 
 

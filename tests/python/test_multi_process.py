@@ -49,7 +49,7 @@ class RoundRobinPool(unittest.TestCase):
             run_cli("simulate", "constant-shear", "--local", "--g", "0.02", "--size", "128", "--seed", str(10 + i),
                     "-o", image)
             out = os.path.join(self.tmp, f"sim{i}_local.fits")
-            run_cli("measure", "--local", image, "--psf-fwhm", "0.8", "--psf-beta", "2.5", "-o", out, "-q")
+            run_cli("-q", "measure", "--local", image, "--psf-fwhm", "0.8", "--psf-beta", "2.5", "-o", out)
             self.images.append(image)
             self.local.append(Table.read(out, hdu="CATALOG"))
         self.daemons = [Daemon(ANACALD, args=["--allowed-root", self.tmp, "--threads", "1"]).start()
