@@ -261,6 +261,22 @@ class ClientAgainstFakeServer(unittest.TestCase):
             self.client.list_jobs()
         self.assertEqual(ctx.exception.code(), grpc.StatusCode.UNIMPLEMENTED)
 
+    def test_examples(self):
+        import subprocess
+
+        examples = os.path.join(os.path.dirname(__file__), "..", "..", "client", "python", "examples")
+        names = sorted(n for n in os.listdir(examples) if n.endswith(".py"))
+        self.assertEqual(names, ["fit_profile.py", "jobs.py", "measure_image.py", "simulate_and_measure.py"])
+        import py_compile
+
+        for name in names:
+            py_compile.compile(os.path.join(examples, name), cfile=os.path.join(self.tmp.name, name + "c"),
+                               doraise=True)
+        out = subprocess.run([sys.executable, os.path.join(examples, "measure_image.py"), "/data/field.fits",
+                              "--server", self.target, "--server-path"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        self.assertIn("/data/field.fits: 4 detections", out.stdout)
+
 
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
