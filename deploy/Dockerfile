@@ -16,11 +16,12 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
-# Reference data (../shared) is not in the build context, so only the tests that need none run.
-RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/anacal -DANACAL_BUILD_BENCH=OFF \
- && cmake --build build -j"$(nproc)" --target anacald anacal-cli python_stubs \
- && install -D -m 0755 build/server/daemon/anacald /opt/anacal/bin/anacald \
- && install -D -m 0755 build/client/cli/anacal-cli /opt/anacal/bin/anacal-cli \
+# Reference data (../shared) is not in the build context, so the test suites are not built here;
+# CI runs them on the same package set (scripts/setup-debian.sh).
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/anacal \
+      -DANACAL_BUILD_TESTS=OFF -DANACAL_BUILD_BENCH=OFF \
+ && cmake --build build -j"$(nproc)" \
+ && cmake --install build \
  && python3 -m pip wheel --no-deps --no-build-isolation --no-index build/python -w /opt/anacal/share/python \
  && install -D -m 0644 deploy/anacald.yaml /opt/anacal/etc/anacald.yaml
 

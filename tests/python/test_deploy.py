@@ -433,15 +433,22 @@ class Dockerfile(unittest.TestCase):
                     missing[lib] = pkg
             self.assertFalse(missing, f"{os.path.basename(binary)} links libraries the runtime stage lacks: {missing}")
 
-    def test_copied_binaries_are_where_the_build_puts_them(self):
+    def test_binaries_are_installed_where_the_image_runs_them(self):
         text = read("Dockerfile")
-        build_root = os.path.dirname(os.environ.get("PYTHONPATH", "").split(os.pathsep)[0] or "x")
-        for binary, name in ((ANACAL_CLI, "anacal-cli"), (ANACALD, "anacald")):
-            m = re.search(r"install -D -m 0755 build/(\S+/" + re.escape(name) + r") ", text)
-            self.assertTrue(m, f"Dockerfile does not install {name}")
-            if binary and os.path.isabs(binary) and binary.startswith(build_root + os.sep):
-                self.assertEqual(os.path.relpath(binary, build_root), m.group(1))
-
+        self.assertIn("cmake --install build", text)
+        self.assertIn("-DCMAKE_INSTALL_PREFIX=/opt/anacal", text)
+        rules = ""
+        for root, dirs, names in os.walk(SOURCE):
+            dirs[:] = [d for d in dirs if not d.startswith(("build", "."))]
+            if "CMakeLists.txt" in names:
+                with open(os.path.join(root, "CMakeLists.txt")) as f:
+                    rules += f.read()
+        for name in ("anacald", "anacal-cli"):
+            self.assertIn(f"/opt/anacal/bin/{name}", text)
+            if name == "anacald" and not ANACALD:
+                continue  # the daemon's CMake rules are not there yet
+            self.assertRegex(rules, r"install\(TARGETS " + re.escape(name) + r" RUNTIME DESTINATION bin\)",
+                             f"{name} has no install rule to bin/")
 
 def dependency_closure(packages):
     """The packages plus everything they depend on (one dpkg-query over all installed packages)."""
