@@ -253,25 +253,41 @@ class ShutdownTests(unittest.TestCase):
             simulate(image, size=1024, seed=2)
             d = start_daemon(tmp)
             client = Client(d.target, timeout=300)
-            sent = threading.Event()
+            stub = measure_pb2_grpc.MeasurementServiceStub(client.channel)
+            req = client.measure_request(image, psf=PSF, server_path=True)
+            health_after = []
 
-            def on_progress(p):
-                if not sent.is_set():
-                    sent.set()
-                    os.kill(d.pid, signal.SIGTERM)
+            def watch_health():
+                # After SIGTERM the daemon must stop reporting SERVING (NOT_SERVING, then gone).
+                for _ in range(200):
+                    try:
+                        status = client.health(timeout=2)
+                    except AnacalError as err:
+                        status = err.code().name
+                    if status != "SERVING":
+                        health_after.append(status)
+                        return
+                    threading.Event().wait(0.05)
 
             try:
-                t = client.measure(image, psf=PSF, server_path=True, progress=on_progress)
-                self.assertTrue(sent.is_set(), "no progress event arrived before the summary")
-                self.assertGreater(len(t), 0)
-                self.assertEqual(t.meta["summary"]["detections"], len(t))
+                kinds, watcher = [], None
+                for ev in stub.MeasureImage(req, timeout=300):
+                    kinds.append(ev.WhichOneof("event"))
+                    if watcher is None and kinds[-1] != "summary":
+                        os.kill(d.pid, signal.SIGTERM)  # the stream is open: drain must finish it
+                        watcher = threading.Thread(target=watch_health)
+                        watcher.start()
+                self.assertIsNotNone(watcher, f"the first event was the summary: {kinds}")
+                self.assertEqual(kinds[-1], "summary", kinds)
+                self.assertIn("schema", kinds)
                 rc = d.stop(timeout=60)
+                watcher.join()
                 self.assertEqual(rc, 0, d.log())
+                self.assertTrue(health_after and health_after[0] in ("NOT_SERVING", "UNAVAILABLE"), health_after)
             finally:
                 client.close()
                 d.kill()
                 d.cleanup()
-
 
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result

@@ -115,6 +115,55 @@ class RoundRobinPool(unittest.TestCase):
             survivors = [self.served(d) - b for d, b in zip(self.daemons, baseline) if d is not victim]
             self.assertTrue(all(s > 1 for s in survivors), survivors)
 
+@unittest.skipIf(SKIP, SKIP)
+class NodePoolOnUnixSockets(unittest.TestCase):
+    """deploy/slurm/node_pool_driver.py feeding two unix-socket daemons (Slurm node-pool mode)."""
+
+    def test_driver_measures_every_image_once(self):
+        for name, path in (("ANACALD", ANACALD), ("ANACAL_CLI", ANACAL_CLI)):
+            if not os.access(path, os.X_OK):
+                raise AssertionError(f"{name}={path!r} is not built")
+        tmp = tempfile.mkdtemp(prefix="anacal-pool-")
+        daemons = []
+        try:
+            images = []
+            for i in range(3):
+                image = os.path.join(tmp, f"pool{i}.fits")
+                run_cli("simulate", "constant-shear", "--local", "--g", "0.02", "--size", "128", "--seed",
+                        str(20 + i), "-o", image)
+                images.append(image)
+            listing = os.path.join(tmp, "files.txt")
+            with open(listing, "w") as f:
+                f.write("\n".join(images) + "\n")
+            out = os.path.join(tmp, "out")
+            os.makedirs(out)
+            for r in range(2):
+                daemons.append(Daemon(ANACALD, listen=f"unix:{tmp}/anacald.{r}.sock",
+                                      args=["--allowed-root", tmp, "--threads", "1"]).start())
+            driver = os.path.join(os.path.dirname(__file__), "..", "..", "deploy", "slurm", "node_pool_driver.py")
+            run = subprocess.run([sys.executable, driver, "--list", listing, "--out", out,
+                                  *[d.listen for d in daemons]], capture_output=True, text=True, timeout=300)
+            self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
+            for image in images:
+                got = os.path.join(out, os.path.basename(image)[:-5] + "_anacal.fits")
+                want = os.path.join(tmp, os.path.basename(image)[:-5] + "_local.fits")
+                run_cli("-q", "measure", "--local", image, "-o", want)
+                a, b = Table.read(got, hdu="CATALOG"), Table.read(want, hdu="CATALOG")
+                self.assertEqual(a.colnames, b.colnames)
+                for name in b.colnames:
+                    x, y = np.asarray(a[name]), np.asarray(b[name])
+                    self.assertTrue(np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{image}: {name}")
+            again = subprocess.run([sys.executable, driver, "--list", listing, "--out", out,
+                                    *[d.listen for d in daemons]], capture_output=True, text=True, timeout=300)
+            self.assertEqual(again.returncode, 0, again.stderr)
+            self.assertEqual(again.stdout.count("skip "), len(images))
+        finally:
+            for d in daemons:
+                d.kill()
+                d.cleanup()
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
     if not result.wasSuccessful():

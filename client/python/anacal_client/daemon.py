@@ -68,21 +68,34 @@ class Daemon:
         self.proc = subprocess.Popen(self.command(port_file), stdout=self._log, stderr=subprocess.STDOUT,
                                      env=env, start_new_session=True)
         deadline = time.monotonic() + self.startup_timeout
+        unix = self.listen.startswith("unix:")
         while True:
             if self.proc.poll() is not None:
                 raise DaemonError(f"anacald exited with {self.proc.returncode} during start-up:\n{self.log()}")
-            if os.path.exists(port_file):
+            # The port file appears once the daemon is SERVING; a unix-only daemon writes none,
+            # so there the health service is asked instead.
+            if not unix and os.path.exists(port_file):
                 text = open(port_file).read().strip()
                 if text:
                     self.port = int(text)
                     break
+            if unix and os.path.exists(self.listen[len("unix:"):]) and self._serving():
+                break
             if time.monotonic() > deadline:
                 self.kill()
-                raise DaemonError(f"anacald wrote no port file within {self.startup_timeout} s:\n{self.log()}")
+                raise DaemonError(f"anacald did not become ready within {self.startup_timeout} s:\n{self.log()}")
             time.sleep(0.02)
-        if self.listen.startswith("unix:"):
-            self.port = None
         return self
+
+    def _serving(self) -> bool:
+        from .client import Client
+        from .errors import AnacalError
+
+        try:
+            with Client(self.listen) as c:
+                return c.health(timeout=2) == "SERVING"
+        except AnacalError:
+            return False
 
     def stop(self, timeout: float = 60.0, sig: int = signal.SIGTERM) -> int:
         """Send `sig` (SIGTERM: drain) and wait; returns the exit code."""
