@@ -156,8 +156,9 @@ class Client:
         self.retries = (3 if self.multi_address else 0) if retries is None else int(retries)
         opts = [("grpc.max_receive_message_length", MAX_MESSAGE_BYTES),
                 ("grpc.max_send_message_length", MAX_MESSAGE_BYTES),
-                ("grpc.enable_retries", 1),
-                ("grpc.keepalive_time_ms", 60000)]
+                ("grpc.enable_retries", 1)]
+        # No client keepalive by default: pings the server's policy does not permit end in
+        # GOAWAY(too_many_pings) and would kill long, silent measurement streams.
         lb = load_balancing or ("round_robin" if self.multi_address else None)
         opts.append(("grpc.service_config", json.dumps(service_config(lb))))
         opts.extend(options or [])
