@@ -48,9 +48,9 @@ def run_cli(*args, check=True):
     return out
 
 
-def simulate(path, size=256, seed=1):
+def simulate(path, size=256, seed=1, *extra):
     run_cli("simulate", "constant-shear", "--local", "--g", "0.02", "--size", str(size), "--seed", str(seed),
-            "-o", path)
+            "-o", path, *extra)
 
 
 def local_catalogue(image, out):
@@ -250,7 +250,7 @@ class ShutdownTests(unittest.TestCase):
         require_binaries()
         with tempfile.TemporaryDirectory() as tmp:
             image = os.path.join(tmp, "big.fits")
-            simulate(image, size=1024, seed=2)
+            simulate(image, 1024, 2, "--density", "20")  # a big, sparse field: quick to render, not to measure
             d = start_daemon(tmp)
             client = Client(d.target, timeout=300)
             stub = measure_pb2_grpc.MeasurementServiceStub(client.channel)
