@@ -7,3 +7,52 @@ target_link_libraries(anacal_server_status PUBLIC anacal::common gRPC::grpc++)
 add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp)
 target_include_directories(anacal_server_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/runtime")
 target_link_libraries(anacal_server_runtime PUBLIC anacal_server_status anacal::config spdlog::spdlog gRPC::grpc++)
+
+# InfoService (server/services/info_service.*).
+add_library(anacal_service_info STATIC services/info_service.cpp)
+target_include_directories(anacal_service_info PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_service_info PUBLIC anacal_server_runtime anacal_proto anacal::config anacal::io
+  anacal::cosmology anacal::halo PRIVATE yaml-cpp)
+
+# The anacald daemon (server/daemon/): config layering, auth, logging, life cycle. The services it
+# serves are linked into anacal_daemon and listed in daemon/services.cpp, one line each.
+add_library(anacal_daemon STATIC daemon/daemon_config.cpp daemon/auth.cpp daemon/logging.cpp daemon/request_log.cpp
+  daemon/services.cpp daemon/service_catalog.cpp daemon/daemon.cpp)
+target_include_directories(anacal_daemon PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/daemon")
+target_link_libraries(anacal_daemon PUBLIC anacal_server_runtime anacal_proto anacal_service_info anacal::config
+  anacal::psf anacal::fpfs anacal::io gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog CLI11::CLI11
+  PRIVATE yaml-cpp)
+add_executable(anacald daemon/main.cpp)
+target_link_libraries(anacald PRIVATE anacal_daemon)
+install(TARGETS anacald RUNTIME DESTINATION bin)
+
+# grpc.health.v1 C++ stubs (from Debian's grpc-proto) for clients and tests that probe health.
+set(health_proto /usr/share/grpc-proto/grpc/health/v1/health.proto)
+set(health_gen "${PROJECT_BINARY_DIR}/generated/health")
+file(MAKE_DIRECTORY "${health_gen}")
+add_custom_command(
+  OUTPUT "${health_gen}/grpc/health/v1/health.pb.cc" "${health_gen}/grpc/health/v1/health.pb.h"
+         "${health_gen}/grpc/health/v1/health.grpc.pb.cc" "${health_gen}/grpc/health/v1/health.grpc.pb.h"
+  COMMAND protobuf::protoc -I /usr/share/grpc-proto --cpp_out "${health_gen}" --grpc_out "${health_gen}"
+          --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN} "${health_proto}"
+  DEPENDS "${health_proto}"
+  COMMENT "protoc grpc/health/v1/health.proto")
+add_library(anacal_health_proto STATIC "${health_gen}/grpc/health/v1/health.pb.cc"
+  "${health_gen}/grpc/health/v1/health.grpc.pb.cc")
+target_include_directories(anacal_health_proto PUBLIC "${health_gen}")
+target_link_libraries(anacal_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_compile_options(anacal_health_proto PRIVATE -w)
+
+# SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
+# with the proto <-> core conversions and the mockable core interfaces they share.
+add_library(anacal_service_sim_fit_jobs STATIC services/simulation_service.cpp services/fit_service.cpp
+  services/job_service.cpp services/proto_convert.cpp services/file_stream.cpp services/service_cores.cpp)
+target_include_directories(anacal_service_sim_fit_jobs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_server_runtime anacal_proto anacal::pipeline
+  anacal::fit anacal::cov anacal::io anacal::config)
+
+# MeasurementService (server/services/measurement_service.*): uploads and the streamed measurement.
+add_library(anacal_server_measure STATIC services/measurement_service.cpp)
+target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_server_measure PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
+  anacal::config PRIVATE yaml-cpp)

@@ -2,10 +2,14 @@
 // What every service handler gets from the daemon: limits, the default settings loaded at start,
 // the path policy, spool and results directories, admission control and the shutdown token.
 // Handlers hold a const reference; the daemon owns it and outlives the gRPC server.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <stop_token>
 #include <string>
+#include <vector>
 
 #include <spdlog/logger.h>
 
@@ -28,6 +32,11 @@ struct ServiceEnv {
   std::stop_token shutdown;              // trips at the drain deadline: running work must stop
   std::shared_ptr<spdlog::logger> logger;
   int cpus = 1;                          // sched_getaffinity
+  // Filled by the daemon for GetServerInfo (defaults keep tests that build an env by hand valid).
+  std::string config_sha256;             // the daemon's effective configuration
+  std::vector<std::string> features;     // "upload", "server_path", "jobs", ... (set before serving)
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  std::shared_ptr<std::atomic<std::int64_t>> requests_served = std::make_shared<std::atomic<std::int64_t>>(0);
 };
 
 }  // namespace anacal::server
