@@ -1,0 +1,396 @@
+#include "job_service.h"
+
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "anacal/core/error.h"
+#include "anacal/io/atomic_file.h"
+#include "anacal/io/table.h"
+#include "call_stop.h"
+#include "fit_service.h"
+#include "proto_convert.h"
+#include "simulation_service.h"
+#include "status_mapping.h"
+
+namespace anacal::server {
+namespace {
+
+using core::ErrorCode;
+namespace fs = std::filesystem;
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+bool terminal(v1::JobState s) {
+  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED || s == v1::JOB_STATE_CANCELLED;
+}
+
+std::string new_job_id() {
+  static std::atomic<std::uint64_t> counter{0};
+  std::random_device rd;
+  std::ostringstream s;
+  s << "job-" << std::hex << (static_cast<std::uint64_t>(rd()) << 16 ^ rd()) << "-" << std::dec << ++counter;
+  return s.str();
+}
+
+void set_progress(v1::Job& job, const std::string& stage, double started) {
+  auto* p = job.mutable_progress();
+  p->set_stage(stage);
+  p->set_elapsed_s(started > 0 ? unix_now() - started : 0);
+  p->set_eta_s(-1);
+}
+
+}  // namespace
+
+struct JobServiceImpl::Record {
+  v1::Job job;                  // guarded by mutex_
+  v1::SubmitJobRequest request;
+  std::string fingerprint;      // the serialised request, for idempotent resubmission
+  std::stop_source cancel;      // CancelJob
+  std::uint64_t version = 0;    // bumped on every change; WatchJob waits on it
+  std::chrono::steady_clock::time_point finished{};
+};
+
+JobServiceImpl::JobServiceImpl(const ServiceEnv& env, JobCores cores) : env_(env), cores_(std::move(cores)) {
+  const int workers = env_.admission ? std::max(1, env_.admission->slots()) : 1;
+  for (int i = 0; i < workers; ++i) workers_.emplace_back([this](std::stop_token st) { worker_loop(st); });
+}
+
+JobServiceImpl::~JobServiceImpl() { shutdown(); }
+
+void JobServiceImpl::shutdown() {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_ && workers_.empty()) return;
+    stopping_ = true;
+    for (auto& r : queue_) {
+      r->job.set_state(v1::JOB_STATE_CANCELLED);
+      r->job.mutable_error()->set_code(grpc::StatusCode::UNAVAILABLE);
+      r->job.mutable_error()->set_message("the server shut down before the job started");
+      r->job.set_finished_unix_s(unix_now());
+      ++r->version;
+    }
+    queue_.clear();
+    for (auto& [id, r] : jobs_)
+      if (r->job.state() == v1::JOB_STATE_RUNNING) r->cancel.request_stop();
+  }
+  changed_.notify_all();
+  for (auto& w : workers_) w.request_stop();
+  changed_.notify_all();
+  workers_.clear();  // joins
+}
+
+std::shared_ptr<JobServiceImpl::Record> JobServiceImpl::find_locked(const std::string& job_id) const {
+  const auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) core::fail(ErrorCode::kNotFound, "job_id: no job '" + job_id + "' (unknown or expired)");
+  return it->second;
+}
+
+void JobServiceImpl::purge_expired_locked() {
+  const auto now = std::chrono::steady_clock::now();
+  const auto ttl = std::chrono::duration<double>(env_.limits.result_ttl_s);
+  for (auto it = jobs_.begin(); it != jobs_.end();) {
+    const auto& r = *it->second;
+    if (terminal(r.job.state()) && now - r.finished > ttl) {
+      std::error_code ec;
+      fs::remove_all(env_.results_dir / it->first, ec);
+      if (!r.job.request_id().empty()) by_request_id_.erase(r.job.request_id());
+      it = jobs_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request, v1::Job* response) {
+  try {
+    std::string kind;
+    switch (request->work_case()) {
+      case v1::SubmitJobRequest::kMeasure: kind = "measure"; break;
+      case v1::SubmitJobRequest::kSimulate: kind = "simulate"; break;
+      case v1::SubmitJobRequest::kFit: kind = "fit"; break;
+      default: core::fail(ErrorCode::kInvalidArgument, "work: give measure, simulate or fit");
+    }
+    std::string fingerprint;
+    request->SerializeToString(&fingerprint);
+    std::lock_guard lock(mutex_);
+    if (stopping_ || (env_.admission && env_.admission->draining()))
+      core::fail(ErrorCode::kUnavailable, "the server is shutting down; submit the job elsewhere");
+    purge_expired_locked();
+    if (!request->request_id().empty()) {
+      const auto it = by_request_id_.find(request->request_id());
+      if (it != by_request_id_.end()) {
+        const auto& r = *jobs_.at(it->second);
+        if (r.fingerprint != fingerprint)
+          core::fail(ErrorCode::kAlreadyExists, "request_id: '" + request->request_id() +
+                                                    "' was already used for a different request (job " + it->second + ")");
+        *response = r.job;
+        return grpc::Status::OK;
+      }
+    }
+    if (static_cast<int>(queue_.size()) >= env_.limits.max_queued_jobs)
+      core::fail(ErrorCode::kResourceExhausted, "job queue full: " + std::to_string(queue_.size()) +
+                                                    " jobs waiting (max_queued " + std::to_string(env_.limits.max_queued_jobs) + ")");
+    auto r = std::make_shared<Record>();
+    r->request = *request;
+    r->fingerprint = std::move(fingerprint);
+    r->job.set_job_id(new_job_id());
+    r->job.set_request_id(request->request_id());
+    r->job.set_kind(kind);
+    r->job.set_state(v1::JOB_STATE_QUEUED);
+    r->job.set_created_unix_s(unix_now());
+    set_progress(r->job, "queued", 0);
+    jobs_[r->job.job_id()] = r;
+    if (!request->request_id().empty()) by_request_id_[request->request_id()] = r->job.job_id();
+    queue_.push_back(r);
+    *response = r->job;
+    if (env_.logger) env_.logger->info("SubmitJob {}: {} job {}", request->request_id(), kind, r->job.job_id());
+  } catch (const core::Error& e) {
+    return to_grpc_status(e);
+  }
+  changed_.notify_all();
+  return grpc::Status::OK;
+}
+
+grpc::Status JobServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request, v1::Job* response) {
+  try {
+    std::lock_guard lock(mutex_);
+    purge_expired_locked();
+    *response = find_locked(request->job_id())->job;
+    return grpc::Status::OK;
+  } catch (const core::Error& e) {
+    return to_grpc_status(e);
+  }
+}
+
+grpc::Status JobServiceImpl::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*, v1::ListJobsResponse* response) {
+  std::lock_guard lock(mutex_);
+  purge_expired_locked();
+  std::vector<const v1::Job*> jobs;
+  for (const auto& [id, r] : jobs_) jobs.push_back(&r->job);
+  std::sort(jobs.begin(), jobs.end(), [](const v1::Job* a, const v1::Job* b) {
+    return a->created_unix_s() != b->created_unix_s() ? a->created_unix_s() < b->created_unix_s() : a->job_id() < b->job_id();
+  });
+  for (const auto* j : jobs) *response->add_jobs() = *j;
+  return grpc::Status::OK;
+}
+
+grpc::Status JobServiceImpl::CancelJob(grpc::ServerContext*, const v1::CancelJobRequest* request, v1::Job* response) {
+  try {
+    {
+      std::lock_guard lock(mutex_);
+      auto r = find_locked(request->job_id());
+      if (r->job.state() == v1::JOB_STATE_QUEUED) {
+        queue_.erase(std::remove(queue_.begin(), queue_.end(), r), queue_.end());
+        r->job.set_state(v1::JOB_STATE_CANCELLED);
+        r->job.mutable_error()->set_code(grpc::StatusCode::CANCELLED);
+        r->job.mutable_error()->set_message("cancelled before it started");
+        r->job.set_finished_unix_s(unix_now());
+        r->finished = std::chrono::steady_clock::now();
+        ++r->version;
+      } else if (r->job.state() == v1::JOB_STATE_RUNNING) {
+        r->cancel.request_stop();  // the worker records CANCELLED when the core has stopped
+      }
+      *response = r->job;
+    }
+    changed_.notify_all();
+    return grpc::Status::OK;
+  } catch (const core::Error& e) {
+    return to_grpc_status(e);
+  }
+}
+
+grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
+                                      grpc::ServerWriter<v1::JobEvent>* writer) {
+  try {
+    std::shared_ptr<Record> r;
+    {
+      std::lock_guard lock(mutex_);
+      r = find_locked(request->job_id());
+    }
+    std::uint64_t seen = 0;
+    bool first = true;
+    while (true) {
+      v1::JobEvent event;
+      {
+        std::unique_lock lock(mutex_);
+        changed_.wait_for(lock, std::chrono::milliseconds(200),
+                          [&] { return first || r->version != seen || stopping_ || context->IsCancelled(); });
+        if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob cancelled by the client");
+        if (!first && r->version == seen) {
+          if (stopping_) return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+          continue;
+        }
+        first = false;
+        seen = r->version;
+        *event.mutable_job() = r->job;
+      }
+      if (!writer->Write(event)) return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
+      if (terminal(event.job().state())) return grpc::Status::OK;
+    }
+  } catch (const core::Error& e) {
+    return to_grpc_status(e);
+  }
+}
+
+void JobServiceImpl::worker_loop(std::stop_token stop) {
+  while (true) {
+    std::shared_ptr<Record> r;
+    {
+      std::unique_lock lock(mutex_);
+      changed_.wait(lock, stop, [&] { return !queue_.empty() || stopping_; });
+      if (stop.stop_requested() || stopping_) return;
+      r = queue_.front();
+      queue_.pop_front();
+      r->job.set_state(v1::JOB_STATE_RUNNING);
+      r->job.set_started_unix_s(unix_now());
+      set_progress(r->job, "waiting for a slot", r->job.started_unix_s());
+      ++r->version;
+    }
+    changed_.notify_all();
+    run(*r);
+    changed_.notify_all();
+  }
+}
+
+void JobServiceImpl::run(Record& r) {
+  CallStop stop(nullptr, env_.shutdown);
+  std::stop_callback on_cancel(r.cancel.get_token(), [&stop] { stop.cancel(); });
+  v1::JobState state = v1::JOB_STATE_SUCCEEDED;
+  int code = 0;
+  std::string message;
+  try {
+    Admission::Slot slot;
+    int threads = 0;
+    if (env_.admission) {
+      // The job waits here like any caller; a full admission queue means "try again shortly".
+      while (true) {
+        try {
+          slot = env_.admission->acquire(stop.token());
+          break;
+        } catch (const core::Error& e) {
+          if (e.code() != ErrorCode::kResourceExhausted || stop.stopped()) throw;
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+      }
+      threads = slot.threads();
+    }
+    {
+      std::lock_guard lock(mutex_);
+      set_progress(r.job, "running", r.job.started_unix_s());
+      ++r.version;
+    }
+    changed_.notify_all();
+    execute(r, stop.token(), threads);
+    if (const auto why = stop.stop_error()) throw *why;
+  } catch (const core::Error& e) {
+    const auto why = stop.stop_error();
+    const core::Error& err = why ? *why : e;
+    state = why ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED;
+    code = to_grpc_status(err).error_code();
+    message = to_grpc_status(err).error_message();
+  } catch (const std::exception& e) {
+    state = v1::JOB_STATE_FAILED;
+    code = grpc::StatusCode::INTERNAL;
+    message = std::string("internal error: ") + e.what();
+  }
+  std::lock_guard lock(mutex_);
+  r.job.set_state(state);
+  if (state != v1::JOB_STATE_SUCCEEDED) {
+    r.job.mutable_error()->set_code(code);
+    r.job.mutable_error()->set_message(message);
+  }
+  r.job.set_finished_unix_s(unix_now());
+  set_progress(r.job, state == v1::JOB_STATE_SUCCEEDED ? "done" : "stopped", r.job.started_unix_s());
+  r.finished = std::chrono::steady_clock::now();
+  ++r.version;
+  if (env_.logger)
+    env_.logger->info("job {} ({}): {}{}", r.job.job_id(), r.job.kind(), v1::JobState_Name(state),
+                      message.empty() ? "" : ": " + message);
+}
+
+void JobServiceImpl::execute(Record& r, std::stop_token stop, int threads) {
+  const std::string id = r.job.job_id();  // immutable after submit
+  const fs::path dir = env_.results_dir / id;
+  v1::Job result;  // the fields a successful job adds
+  if (r.request.has_measure()) {
+    const auto& m = r.request.measure();
+    pipeline::MeasureRequest req = measure_request(m, env_);
+    req.stop = stop;
+    if (req.threads <= 0 || (threads > 0 && req.threads > threads)) req.threads = threads;
+    const pipeline::MeasureOutcome out = cores_.measure->measure(req);
+    if (stop.stop_requested()) core::fail(ErrorCode::kCancelled, "stopped");
+    std::string path;
+    if (!m.output().server_output_path().empty()) {
+      path = env_.paths.output(m.output().server_output_path()).string();
+    } else {
+      fs::create_directories(dir);
+      path = (dir / fs::path(pipeline::default_catalogue_path(req.image_path)).filename()).string();
+    }
+    io::TableWriteOptions tw;
+    tw.overwrite = m.output().overwrite();
+    io::write_fits_table(path, out.catalogue, tw);
+    result.add_result_location(path);
+    auto* s = result.mutable_measure_summary();
+    s->set_request_id(m.request_id());
+    s->set_nx(out.nx);
+    s->set_ny(out.ny);
+    s->set_detections(static_cast<std::int64_t>(out.catalogue.num_rows()));
+    s->set_w_positive(static_cast<std::int64_t>(out.shear.w_positive));
+    s->set_g1(out.shear.g1);
+    s->set_g2(out.shear.g2);
+    s->set_sum_w(out.shear.sum_w);
+    s->set_sum_we1(out.shear.sum_we1);
+    s->set_sum_we2(out.shear.sum_we2);
+    s->set_sum_r11(out.shear.sum_r11);
+    s->set_sum_r22(out.shear.sum_r22);
+    s->set_psf_description(out.psf_description);
+    s->set_threads(req.threads);
+    s->set_server_output_path(path);
+    for (const auto& w : out.warnings) s->add_warnings(w);
+    s->mutable_timings()->set_read_s(out.read_seconds);
+    s->mutable_timings()->set_setup_s(out.setup_seconds);
+    s->mutable_timings()->set_total_s(out.total_seconds);
+  } else if (r.request.has_simulate()) {
+    const auto& q = r.request.simulate();
+    pipeline::SimulationRequest req = simulation_request(q, env_);
+    req.stop = stop;
+    if (req.threads <= 0 || (threads > 0 && req.threads > threads)) req.threads = threads;
+    const std::string stem = checked_stem(q.output_stem(), "simulation");
+    fs::path out_dir = dir;
+    if (!q.output().server_output_path().empty()) out_dir = env_.paths.output_directory(q.output().server_output_path());
+    const auto paths = simulation_paths(req, out_dir, stem, q.output().overwrite());
+    pipeline::check_simulation_outputs(paths);
+    const pipeline::SimulationResult sim = cores_.simulate->simulate(req);
+    if (stop.stop_requested()) core::fail(ErrorCode::kCancelled, "stopped");
+    if (out_dir == dir) fs::create_directories(dir);
+    *result.mutable_simulate_summary() = simulation_summary(sim);
+    result.mutable_simulate_summary()->set_request_id(q.request_id());
+    for (const auto& p : cores_.simulate->write(sim, paths)) {
+      result.add_result_location(p);
+      result.mutable_simulate_summary()->add_server_paths(p);
+    }
+  } else {
+    v1::FitProfileResponse fit;
+    run_fit_profile(*cores_.fit, env_, r.request.fit(), threads, fit);
+    fs::create_directories(dir);
+    const std::string path = (dir / "fit.json").string();
+    {
+      io::AtomicOutput out(path, true);
+      std::ofstream f(out.temp_path(), std::ios::binary);
+      f << fit.json();
+      f.close();
+      if (!f) core::fail(ErrorCode::kInternal, path + ": write failed");
+      out.commit();
+    }
+    result.add_result_location(path);
+    *result.mutable_fit_result() = std::move(fit);
+  }
+  std::lock_guard lock(mutex_);
+  r.job.MergeFrom(result);
+}
+
+}  // namespace anacal::server

@@ -1,0 +1,67 @@
+#pragma once
+// anacal.v1.JobService: long-running work that outlives one connection (service.md §2.3).
+// SubmitJob queues a measure, simulate or fit request and returns at once; a fixed set of worker
+// threads (one per Admission slot) runs queued jobs, each inside an Admission slot, with a stop
+// token tripped by CancelJob or the server's shutdown. Outputs are written under
+// env.results_dir/<job_id>/ (FITS, or fit.json) and kept for limits.result_ttl_s after the job
+// ends. Idempotent per request_id (a different request under a known id is ALREADY_EXISTS); at
+// most limits.max_queued_jobs jobs wait (beyond: RESOURCE_EXHAUSTED).
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "anacal/v1/jobs.grpc.pb.h"
+#include "service_cores.h"
+#include "service_env.h"
+
+namespace anacal::server {
+
+struct JobCores {
+  std::shared_ptr<MeasureCore> measure = default_measure_core();
+  std::shared_ptr<SimulationCore> simulate = default_simulation_core();
+  std::shared_ptr<FitCore> fit = default_fit_core();
+};
+
+class JobServiceImpl final : public v1::JobService::Service {
+ public:
+  explicit JobServiceImpl(const ServiceEnv& env, JobCores cores = {});
+  ~JobServiceImpl() override;  // = shutdown()
+  JobServiceImpl(const JobServiceImpl&) = delete;
+  JobServiceImpl& operator=(const JobServiceImpl&) = delete;
+
+  grpc::Status SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request, v1::Job* response) override;
+  grpc::Status GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request, v1::Job* response) override;
+  grpc::Status ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
+                        v1::ListJobsResponse* response) override;
+  grpc::Status CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request, v1::Job* response) override;
+  grpc::Status WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
+                        grpc::ServerWriter<v1::JobEvent>* writer) override;
+
+  // Cancels queued jobs, stops running ones and joins the workers (idempotent).
+  void shutdown();
+
+ private:
+  struct Record;
+  void worker_loop(std::stop_token stop);
+  void run(Record& record);
+  void execute(Record& record, std::stop_token stop, int threads);
+  void purge_expired_locked();
+  std::shared_ptr<Record> find_locked(const std::string& job_id) const;
+
+  const ServiceEnv& env_;
+  JobCores cores_;
+  mutable std::mutex mutex_;
+  std::condition_variable_any changed_;
+  std::map<std::string, std::shared_ptr<Record>> jobs_;
+  std::map<std::string, std::string> by_request_id_;
+  std::deque<std::shared_ptr<Record>> queue_;
+  bool stopping_ = false;
+  std::vector<std::jthread> workers_;
+};
+
+}  // namespace anacal::server
