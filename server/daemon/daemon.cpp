@@ -253,7 +253,8 @@ int run_daemon(const DaemonConfig& c) {
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(make_request_log_interceptor(log, env.requests_served));
+  auto in_flight = std::make_shared<std::atomic<int>>(0);
+  interceptors.push_back(make_request_log_interceptor(log, env.requests_served, in_flight));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
 
   std::vector<std::unique_ptr<grpc::Service>> services;
@@ -316,22 +317,21 @@ int run_daemon(const DaemonConfig& c) {
   const auto drain = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(c.exit_timeout));
   log->info("{} received: NOT_SERVING, draining for up to {:.3g} s", sig == SIGTERM ? "SIGTERM" : "SIGINT", c.exit_timeout);
   health->SetServingStatus(false);
-  env.admission->begin_drain();
-  const auto deadline = std::chrono::system_clock::now() + drain;
-  // Shutdown() waits for the running handlers; at the deadline their stop tokens must trip so they
-  // return, hence the timer.
-  std::jthread timer([&shutdown, deadline, log](std::stop_token done) {
-    std::mutex m;
-    std::condition_variable_any cv;
-    std::unique_lock lock(m);
-    if (!cv.wait_until(lock, done, deadline, [] { return false; }) && !done.stop_requested()) {
-      log->warn("exit timeout reached: stopping the work still running");
-      shutdown.request_stop();
-    }
-  });
-  server->Shutdown(deadline);
-  timer.request_stop();
-  timer.join();
+  env.admission->begin_drain();  // new work: UNAVAILABLE, so clients retry elsewhere
+  // Wait for the calls in flight ourselves: grpc's Shutdown(deadline) would also wait for idle
+  // client connections to go away, holding every exit for the whole timeout.
+  const auto deadline = std::chrono::steady_clock::now() + drain;
+  const auto stop_requested = shutdown.get_token();
+  while (in_flight->load() > 0 && std::chrono::steady_clock::now() < deadline && !stop_requested.stop_requested())
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const int left = in_flight->load();
+  if (left > 0) {
+    log->warn("{}: stopping the {} call(s) still running", stop_requested.stop_requested() ? "forced" : "exit timeout reached",
+              left);
+    shutdown.request_stop();
+  }
+  // A short grace lets stopped handlers send their own status before the calls are cancelled.
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(left > 0 ? 500 : 0));
   shutdown.request_stop();  // jobs still queued or running in the services' own pools
   server->Wait();
   server.reset();

@@ -30,8 +30,14 @@ std::string clean(std::string id) {
 class RequestLog final : public grpc::experimental::Interceptor {
  public:
   RequestLog(grpc::experimental::ServerRpcInfo* info, std::shared_ptr<spdlog::logger> logger,
-             std::shared_ptr<std::atomic<std::int64_t>> served)
-      : info_(info), logger_(std::move(logger)), served_(std::move(served)), start_(std::chrono::steady_clock::now()) {}
+             std::shared_ptr<std::atomic<std::int64_t>> served, std::shared_ptr<std::atomic<int>> in_flight)
+      : info_(info), logger_(std::move(logger)), served_(std::move(served)), in_flight_(std::move(in_flight)),
+        start_(std::chrono::steady_clock::now()) {
+    if (in_flight_) in_flight_->fetch_add(1);
+  }
+  ~RequestLog() override {
+    if (in_flight_) in_flight_->fetch_sub(1);
+  }
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::POST_RECV_INITIAL_METADATA)) {
@@ -66,28 +72,32 @@ class RequestLog final : public grpc::experimental::Interceptor {
   grpc::experimental::ServerRpcInfo* info_;
   std::shared_ptr<spdlog::logger> logger_;
   std::shared_ptr<std::atomic<std::int64_t>> served_;
+  std::shared_ptr<std::atomic<int>> in_flight_;
   std::chrono::steady_clock::time_point start_;
   std::string request_id_;
 };
 
 class RequestLogFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
-  RequestLogFactory(std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served)
-      : logger_(std::move(logger)), served_(std::move(served)) {}
+  RequestLogFactory(std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served,
+                    std::shared_ptr<std::atomic<int>> in_flight)
+      : logger_(std::move(logger)), served_(std::move(served)), in_flight_(std::move(in_flight)) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo* info) override {
-    return new RequestLog(info, logger_, served_);
+    return new RequestLog(info, logger_, served_, in_flight_);
   }
 
  private:
   std::shared_ptr<spdlog::logger> logger_;
   std::shared_ptr<std::atomic<std::int64_t>> served_;
+  std::shared_ptr<std::atomic<int>> in_flight_;
 };
 
 }  // namespace
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> make_request_log_interceptor(
-    std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served) {
-  return std::make_unique<RequestLogFactory>(std::move(logger), std::move(served));
+    std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served,
+    std::shared_ptr<std::atomic<int>> in_flight) {
+  return std::make_unique<RequestLogFactory>(std::move(logger), std::move(served), std::move(in_flight));
 }
 
 }  // namespace anacal::server

@@ -1,7 +1,8 @@
 #pragma once
 // A server interceptor for every call (ClickHouse's "request id on every call"): takes the
 // client's `x-request-id` metadata or makes one, echoes it in the response metadata, logs one
-// line per finished call (method, peer, status, duration) and counts the calls served.
+// line per finished call (method, peer, status, duration), counts the calls served (health
+// probes excluded) and the calls in flight (the drain waits for those).
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -14,6 +15,7 @@ namespace anacal::server {
 inline constexpr const char* kRequestIdMetadata = "x-request-id";
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> make_request_log_interceptor(
-    std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served);
+    std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served,
+    std::shared_ptr<std::atomic<int>> in_flight);
 
 }  // namespace anacal::server

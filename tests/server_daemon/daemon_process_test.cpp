@@ -1,0 +1,311 @@
+// The real anacald binary as a subprocess (TF Serving's pattern): port file, health, unix socket,
+// TLS with bearer tokens, refused insecure remote listen, SIGTERM, bad PSF before listening.
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+#include <signal.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "anacal/core/sha256.h"
+#include "anacal/v1/info.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+fs::path make_temp_dir(const std::string& tag) {
+  const fs::path d = fs::temp_directory_path() / ("anacald_proc_" + tag + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Daemon {
+ public:
+  Daemon(const fs::path& dir, std::vector<std::string> args) : dir_(dir), log_(dir / "anacald.log") {
+    std::vector<std::string> argv = {ANACALD_BINARY};
+    argv.insert(argv.end(), args.begin(), args.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      std::vector<char*> cargv;
+      for (auto& a : argv) cargv.push_back(a.data());
+      cargv.push_back(nullptr);
+      ::execv(cargv[0], cargv.data());
+      ::_exit(127);
+    }
+  }
+  ~Daemon() {
+    if (pid_ > 0 && !exited_) {
+      ::kill(pid_, SIGKILL);
+      int st = 0;
+      ::waitpid(pid_, &st, 0);
+    }
+  }
+
+  // The port from the port file once it appears; -1 if the process exits first or 20 s pass.
+  int wait_port(const fs::path& port_file) {
+    for (int i = 0; i < 2000; ++i) {
+      if (fs::exists(port_file)) return std::stoi(slurp(port_file));
+      if (poll_exit()) return -1;
+      std::this_thread::sleep_for(10ms);
+    }
+    return -1;
+  }
+  // Waits for an unix socket to accept (the daemon writes no port file for it).
+  bool wait_file(const fs::path& p) {
+    for (int i = 0; i < 2000; ++i) {
+      if (fs::exists(p)) return true;
+      if (poll_exit()) return false;
+      std::this_thread::sleep_for(10ms);
+    }
+    return false;
+  }
+  // Exit code (or 128 + signal); -1 if still running after 20 s.
+  int wait_exit() {
+    for (int i = 0; i < 2000; ++i) {
+      if (poll_exit()) return status_;
+      std::this_thread::sleep_for(10ms);
+    }
+    return -1;
+  }
+  void signal(int sig) { ::kill(pid_, sig); }
+  std::string log() const { return slurp(log_); }
+
+ private:
+  bool poll_exit() {
+    if (exited_) return true;
+    int st = 0;
+    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
+      exited_ = true;
+      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      return true;
+    }
+    return false;
+  }
+  fs::path dir_, log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = -1;
+};
+
+grpc::health::v1::HealthCheckResponse::ServingStatus health(const std::shared_ptr<grpc::Channel>& channel,
+                                                            const std::string& service, grpc::Status* status_out = nullptr,
+                                                            std::chrono::milliseconds timeout = 10s) {
+  auto stub = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + timeout);
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service(service);
+  grpc::health::v1::HealthCheckResponse resp;
+  const grpc::Status s = stub->Check(&ctx, req, &resp);
+  if (status_out) *status_out = s;
+  return s.ok() ? resp.status() : grpc::health::v1::HealthCheckResponse::UNKNOWN;
+}
+
+grpc::Status server_info(const std::shared_ptr<grpc::Channel>& channel, anacal::v1::ServerInfo* info,
+                         const std::string& token = "") {
+  auto stub = anacal::v1::InfoService::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  return stub->GetServerInfo(&ctx, {}, info);
+}
+
+TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
+  const fs::path dir = make_temp_dir("basic");
+  const fs::path port_file = dir / "port";
+  const fs::path sock = dir / "anacald.sock";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--listen", "unix:" + sock.string(), "--port-file", port_file.string(),
+                 "--threads", "1", "--exit-timeout", "5", "--set", "snr_min=10", "--allowed-root", dir.string(),
+                 "--spool-dir", (dir / "spool").string(), "--results-dir", (dir / "results").string()});
+  const int port = d.wait_port(port_file);
+  ASSERT_GT(port, 0) << d.log();
+  EXPECT_TRUE(fs::is_directory(dir / "spool"));
+  EXPECT_TRUE(fs::is_directory(dir / "results"));
+
+  auto tcp = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
+  EXPECT_EQ(health(tcp, ""), grpc::health::v1::HealthCheckResponse::SERVING);
+  EXPECT_EQ(health(tcp, "anacal.v1.InfoService"), grpc::health::v1::HealthCheckResponse::SERVING);
+  grpc::Status unknown;
+  health(tcp, "anacal.v1.NoSuchService", &unknown);
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::NOT_FOUND);
+
+  anacal::v1::ServerInfo info;
+  ASSERT_TRUE(server_info(tcp, &info).ok());
+  EXPECT_EQ(info.api_version(), "anacal.v1");
+  EXPECT_EQ(info.threads(), 1);
+  EXPECT_EQ(info.config_sha256().size(), 64u);
+  EXPECT_NE(info.psf_description().find("moffat"), std::string::npos);
+  ASSERT_EQ(info.allowed_roots_size(), 1);
+  EXPECT_EQ(info.limits().max_queued_jobs(), 64);
+
+  // The same server over its unix socket.
+  auto unix_channel = grpc::CreateChannel("unix:" + sock.string(), grpc::InsecureChannelCredentials());
+  EXPECT_EQ(health(unix_channel, ""), grpc::health::v1::HealthCheckResponse::SERVING);
+  anacal::v1::ServerInfo info2;
+  ASSERT_TRUE(server_info(unix_channel, &info2).ok());
+  EXPECT_EQ(info2.instance_id(), info.instance_id());
+  EXPECT_GE(info2.requests_served(), 1);
+
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
+  EXPECT_FALSE(fs::exists(port_file));
+  EXPECT_FALSE(fs::exists(sock));
+  const std::string log = d.log();
+  EXPECT_NE(log.find("SIGTERM received"), std::string::npos) << log;
+  EXPECT_NE(log.find("request_id="), std::string::npos) << log;
+  fs::remove_all(dir);
+}
+
+TEST(AnacaldProcess, HealthWatchSeesNotServingWhileDraining) {
+  const fs::path dir = make_temp_dir("watch");
+  const fs::path port_file = dir / "port";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--exit-timeout", "0.5"});
+  const int port = d.wait_port(port_file);
+  ASSERT_GT(port, 0) << d.log();
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
+  auto stub = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 20s);
+  grpc::health::v1::HealthCheckRequest req;
+  auto watch = stub->Watch(&ctx, req);
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  // The open watch is a call in flight: the drain waits for it up to the exit timeout, then stops it.
+  d.signal(SIGTERM);
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  while (watch->Read(&resp)) {
+  }
+  EXPECT_FALSE(watch->Finish().ok());
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
+  EXPECT_NE(d.log().find("exit timeout reached"), std::string::npos) << d.log();
+  EXPECT_FALSE(fs::exists(port_file));
+  fs::remove_all(dir);
+}
+
+TEST(AnacaldProcess, SigintAlsoExitsZeroAndJsonLogs) {
+  const fs::path dir = make_temp_dir("sigint");
+  const fs::path port_file = dir / "port";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--log-format", "json"});
+  ASSERT_GT(d.wait_port(port_file), 0) << d.log();
+  d.signal(SIGINT);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
+  // Every line is one JSON object.
+  std::istringstream lines(d.log());
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    EXPECT_EQ(line.front(), '{') << line;
+    EXPECT_EQ(line.back(), '}') << line;
+  }
+  EXPECT_GT(n, 3);
+  fs::remove_all(dir);
+}
+
+TEST(AnacaldProcess, NonLoopbackWithoutTlsIsRefused) {
+  const fs::path dir = make_temp_dir("remote");
+  Daemon d(dir, {"--listen", "0.0.0.0:0", "--port-file", (dir / "port").string()});
+  EXPECT_EQ(d.wait_exit(), 1) << d.log();
+  EXPECT_NE(d.log().find("--allow-insecure-remote"), std::string::npos) << d.log();
+  EXPECT_FALSE(fs::exists(dir / "port"));
+  fs::remove_all(dir);
+}
+
+TEST(AnacaldProcess, BadPsfFailsBeforeListening) {
+  const fs::path dir = make_temp_dir("badpsf");
+  const fs::path psf = dir / "psf.fits";
+  std::ofstream(psf) << "this is not a FITS file\n";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", (dir / "port").string(), "--set",
+                 "observation.psf.model=image", "--set", "observation.psf.file=" + psf.string()});
+  const int code = d.wait_exit();
+  EXPECT_NE(code, 0) << d.log();
+  EXPECT_NE(code, -1);
+  EXPECT_FALSE(fs::exists(dir / "port"));
+  EXPECT_NE(d.log().find("psf.fits"), std::string::npos) << d.log();
+  EXPECT_EQ(d.log().find("SERVING"), std::string::npos) << d.log();
+
+  // A bad value of the estimator settings too, and a bad flag is a usage error (2).
+  Daemon e(dir, {"--listen", "127.0.0.1:0", "--set", "observation.psf.fwhm=-1"});
+  EXPECT_EQ(e.wait_exit(), 1) << e.log();
+  EXPECT_NE(e.log().find("fwhm"), std::string::npos) << e.log();
+  Daemon f(dir, {"--threads", "x"});
+  EXPECT_EQ(f.wait_exit(), 2) << f.log();
+  fs::remove_all(dir);
+}
+
+bool have_openssl() { return std::system("openssl version > /dev/null 2>&1") == 0; }
+
+TEST(AnacaldProcess, TlsWithBearerTokens) {
+  if (!have_openssl()) GTEST_SKIP() << "openssl is not installed";
+  const fs::path dir = make_temp_dir("tls");
+  const std::string cmd = "cd " + dir.string() +
+                          " && openssl req -x509 -newkey rsa:2048 -nodes -keyout key.pem -out cert.pem -days 1 "
+                          "-subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 > openssl.log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "openssl.log");
+  const fs::path tokens = dir / "tokens";
+  std::ofstream(tokens) << anacal::core::sha256_hex("right-token") << "\n";
+  ::chmod(tokens.c_str(), 0600);
+
+  const fs::path port_file = dir / "port";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--tls-cert", (dir / "cert.pem").string(),
+                 "--tls-key", (dir / "key.pem").string(), "--token-file", tokens.string()});
+  const int port = d.wait_port(port_file);
+  ASSERT_GT(port, 0) << d.log();
+
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = slurp(dir / "cert.pem");
+  grpc::ChannelArguments args;
+  args.SetSslTargetNameOverride("localhost");
+  auto channel = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port), grpc::SslCredentials(ssl), args);
+
+  anacal::v1::ServerInfo info;
+  EXPECT_EQ(server_info(channel, &info, "wrong-token").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(server_info(channel, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  const grpc::Status ok = server_info(channel, &info, "right-token");
+  EXPECT_TRUE(ok.ok()) << ok.error_message();
+  EXPECT_EQ(info.api_version(), "anacal.v1");
+  // Health probes need no token.
+  EXPECT_EQ(health(channel, ""), grpc::health::v1::HealthCheckResponse::SERVING);
+  // A plaintext client cannot talk to the TLS port.
+  auto plain = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
+  grpc::Status plain_status;
+  health(plain, "", &plain_status, 500ms);
+  EXPECT_FALSE(plain_status.ok());
+
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
+
+  // A token file others can read is refused at start.
+  ::chmod(tokens.c_str(), 0644);
+  Daemon e(dir, {"--listen", "127.0.0.1:0", "--tls-cert", (dir / "cert.pem").string(), "--tls-key",
+                 (dir / "key.pem").string(), "--token-file", tokens.string()});
+  EXPECT_EQ(e.wait_exit(), 1) << e.log();
+  EXPECT_NE(e.log().find("chmod 600"), std::string::npos) << e.log();
+  fs::remove_all(dir);
+}
+
+}  // namespace
