@@ -177,7 +177,7 @@ int run_daemon(const DaemonConfig& c) {
   std::stop_source shutdown;
   std::vector<ListenAddress> addresses;
   fs::path owned_temp;  // the default $TMPDIR/anacald-<pid>, removed at exit
-  std::shared_ptr<grpc::ServerCredentials> credentials;
+  std::shared_ptr<grpc::ServerCredentials> tls, local_tcp, local_unix;
   try {
     for (const auto& l : c.listen) addresses.push_back(parse_listen_address(l));
     for (const auto& a : addresses)
@@ -214,17 +214,27 @@ int run_daemon(const DaemonConfig& c) {
         core::fail(ErrorCode::kNotFound, "port_file " + c.port_file + ": directory " + parent.string() + " does not exist");
     }
 
+    std::shared_ptr<grpc::AuthMetadataProcessor> processor;
+    if (!c.token_file.empty()) {
+      for (const auto& a : addresses)
+        if (!a.loopback() && !c.tls())
+          core::fail(ErrorCode::kInvalidArgument, "token_file with listen " + a.text +
+                                                      ": bearer tokens to a non-loopback address need TLS "
+                                                      "(--tls-cert, --tls-key); they would travel in the clear");
+      auto hashes = load_token_hashes(c.token_file);
+      log->info("bearer tokens: {} accepted (token_file {})", hashes.size(), c.token_file);
+      processor = std::make_shared<BearerTokenProcessor>(std::move(hashes));
+    }
     if (c.tls()) {
-      std::shared_ptr<grpc::AuthMetadataProcessor> processor;
-      if (!c.token_file.empty()) {
-        auto hashes = load_token_hashes(c.token_file);
-        log->info("bearer tokens: {} accepted (token_file {})", hashes.size(), c.token_file);
-        processor = std::make_shared<BearerTokenProcessor>(std::move(hashes));
-      }
-      credentials = make_tls_credentials({c.tls_cert, c.tls_key, c.tls_client_ca}, processor);
+      tls = make_tls_credentials({c.tls_cert, c.tls_key, c.tls_client_ca}, processor);
       log->info("TLS on every listener{}", c.tls_client_ca.empty() ? "" : ", client certificates required (mutual TLS)");
-    } else {
-      credentials = grpc::InsecureServerCredentials();
+    } else if (processor) {
+      // Plaintext on loopback or a unix socket with tokens: gRPC's local credentials accept plain
+      // clients (no handshake on the wire) and, unlike insecure ones, run the token processor.
+      local_tcp = grpc::experimental::LocalServerCredentials(LOCAL_TCP);
+      local_tcp->SetAuthMetadataProcessor(processor);
+      local_unix = grpc::experimental::LocalServerCredentials(UDS);
+      local_unix->SetAuthMetadataProcessor(processor);
     }
   } catch (const core::Error& e) {
     log->error("start-up failed: {}", e.what());
@@ -241,6 +251,9 @@ int run_daemon(const DaemonConfig& c) {
   std::vector<int> ports(addresses.size(), 0);
   for (std::size_t i = 0; i < addresses.size(); ++i) {
     const auto& a = addresses[i];
+    std::shared_ptr<grpc::ServerCredentials> credentials =
+        tls ? tls : a.unix_socket ? local_unix : local_tcp;
+    if (!credentials) credentials = grpc::InsecureServerCredentials();
     builder.AddListeningPort(a.unix_socket ? "unix:" + a.path : a.text, credentials,
                              a.unix_socket ? nullptr : &ports[i]);
   }
@@ -295,8 +308,8 @@ int run_daemon(const DaemonConfig& c) {
       if (first_tcp_port < 0) first_tcp_port = ports[i];
     }
   }
-  log->info("SERVING on {} ({}; {} worker slots, queue {}, {}; services {})", join(where),
-            c.tls() ? "TLS" : "plaintext", env.admission->slots(), env.admission->max_queued(),
+  log->info("SERVING on {} ({}{}; {} worker slots, queue {}, {}; services {})", join(where),
+            c.tls() ? "TLS" : "plaintext", c.token_file.empty() ? "" : " + bearer tokens", env.admission->slots(), env.admission->max_queued(),
             env.paths.enabled() ? "allowed roots " + join(c.allowed_roots) : "no server-side paths", join(names));
   bool port_file_written = false;
   if (!c.port_file.empty()) {

@@ -197,7 +197,7 @@ const std::vector<Field>& fields() {
       string_field("tls_key", &DaemonConfig::tls_key, "TLS private key (PEM)"),
       string_field("tls_client_ca", &DaemonConfig::tls_client_ca, "CA bundle for client certificates: mutual TLS"),
       string_field("token_file", &DaemonConfig::token_file,
-                   "Bearer tokens: one hex SHA-256 of a token per line (mode 0600; needs TLS)"),
+                   "Bearer tokens: one hex SHA-256 of a token per line (mode 0600; TLS unless loopback/unix)"),
       bool_field("allow_insecure_remote", &DaemonConfig::allow_insecure_remote,
                  "Permit plaintext on a non-loopback address"),
       string_field("log_format", &DaemonConfig::log_format, "plain or json"),
@@ -383,8 +383,6 @@ void validate(const DaemonConfig& c) {
   check(c.tls_cert.empty() == c.tls_key.empty(), c.tls_cert.empty() ? "tls_key" : "tls_cert",
         "tls_cert and tls_key must be given together");
   check(c.tls_client_ca.empty() || c.tls(), "tls_client_ca", "mutual TLS needs tls_cert and tls_key as well");
-  check(c.token_file.empty() || c.tls(), "token_file",
-        "bearer tokens need TLS (tls_cert, tls_key): the token would otherwise travel in the clear");
   for (const auto& s : c.set)
     check(s.find('=') != std::string::npos && s.find('=') > 0, "set", "'" + s + "' is not KEY=VALUE");
 }

@@ -1,6 +1,9 @@
 #include "services.h"
 
+#include "fit_service.h"
 #include "info_service.h"
+#include "job_service.h"
+#include "simulation_service.h"
 
 namespace anacal::server {
 namespace {
@@ -16,6 +19,9 @@ void add(grpc::ServerBuilder& builder, const ServiceEnv& env, std::vector<std::u
 void register_services(grpc::ServerBuilder& builder, const ServiceEnv& env,
                        std::vector<std::unique_ptr<grpc::Service>>& keep) {
   add<InfoServiceImpl>(builder, env, keep);
+  add<SimulationServiceImpl>(builder, env, keep);
+  add<FitServiceImpl>(builder, env, keep);
+  add<JobServiceImpl>(builder, env, keep);
 }
 
 }  // namespace anacal::server

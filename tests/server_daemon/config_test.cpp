@@ -124,8 +124,8 @@ TEST(DaemonConfig, BadValuesNameTheKeyAndTheOrigin) {
   EXPECT_NE(r.output.find("max_message_bytes"), std::string::npos) << r.output;
   r = parse({"--tls-cert", "/tmp/c.pem"});
   EXPECT_NE(r.output.find("tls_key"), std::string::npos) << r.output;
-  r = parse({"--token-file", "/tmp/t"});
-  EXPECT_NE(r.output.find("token_file"), std::string::npos) << r.output;
+  r = parse({"--tls-client-ca", "/tmp/ca.pem"});
+  EXPECT_NE(r.output.find("tls_client_ca"), std::string::npos) << r.output;
   r = parse({"--config", "/nonexistent/anacald.yaml"});
   EXPECT_FALSE(r.config);
   EXPECT_NE(r.output.find("/nonexistent/anacald.yaml"), std::string::npos) << r.output;

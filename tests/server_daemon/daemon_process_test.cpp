@@ -257,6 +257,36 @@ TEST(AnacaldProcess, BadPsfFailsBeforeListening) {
   fs::remove_all(dir);
 }
 
+TEST(AnacaldProcess, TokensOnPlaintextLoopbackAndUnixSocket) {
+  const fs::path dir = make_temp_dir("localtok");
+  const fs::path tokens = dir / "tokens";
+  std::ofstream(tokens) << anacal::core::sha256_hex("right-token") << "\n";
+  ::chmod(tokens.c_str(), 0600);
+  const fs::path port_file = dir / "port";
+  const fs::path sock = dir / "a.sock";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--listen", "unix:" + sock.string(), "--port-file", port_file.string(),
+                 "--token-file", tokens.string()});
+  const int port = d.wait_port(port_file);
+  ASSERT_GT(port, 0) << d.log();
+  for (const std::string target : {"127.0.0.1:" + std::to_string(port), "unix:" + sock.string()}) {
+    auto channel = grpc::CreateChannel(target, grpc::InsecureChannelCredentials());
+    anacal::v1::ServerInfo info;
+    EXPECT_EQ(server_info(channel, &info, "wrong-token").error_code(), grpc::StatusCode::UNAUTHENTICATED) << target;
+    EXPECT_EQ(server_info(channel, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED) << target;
+    const grpc::Status ok = server_info(channel, &info, "right-token");
+    EXPECT_TRUE(ok.ok()) << target << ": " << ok.error_message();
+    EXPECT_EQ(health(channel, ""), grpc::health::v1::HealthCheckResponse::SERVING) << target;
+  }
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
+
+  // Tokens to a remote plaintext address are refused, even with --allow-insecure-remote.
+  Daemon e(dir, {"--listen", "0.0.0.0:0", "--allow-insecure-remote", "--token-file", tokens.string()});
+  EXPECT_EQ(e.wait_exit(), 1) << e.log();
+  EXPECT_NE(e.log().find("need TLS"), std::string::npos) << e.log();
+  fs::remove_all(dir);
+}
+
 bool have_openssl() { return std::system("openssl version > /dev/null 2>&1") == 0; }
 
 TEST(AnacaldProcess, TlsWithBearerTokens) {
