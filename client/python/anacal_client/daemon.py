@@ -75,7 +75,8 @@ class Daemon:
             # The port file appears once the daemon is SERVING; a unix-only daemon writes none,
             # so there the health service is asked instead.
             if not unix and os.path.exists(port_file):
-                text = open(port_file).read().strip()
+                with open(port_file) as f:
+                    text = f.read().strip()
                 if text:
                     self.port = int(text)
                     break
