@@ -1,14 +1,25 @@
-// `anacal-cli measure IMAGE.fits --local ...`: detect and measure with the FPFS estimator and write
+// `anacal-cli measure IMAGE.fits [--local] ...`: detect and measure with the FPFS estimator and write
 // the catalogue (AnaCal's columns) beside the image. The work is core/pipeline's measure_image, the
-// same function the server runs, so local and remote results are identical.
+// same function the server runs, so local and remote results are identical. Without --local the
+// image (and PSF / noise image) is uploaded to anacald, or named on the server with --server-path,
+// and the catalogue file the server streams back is written here atomically.
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/sha256.h"
+#include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/measure.h"
+#include "anacal/v1/measure.grpc.pb.h"
 #include "commands.h"
+#include "remote/remote.h"
 #include "settings_options.h"
 
 namespace anacal::cli {
@@ -32,24 +43,26 @@ struct MeasureOptions {
   std::string format = "auto";
   bool overwrite = false;
   int threads = 0;
+  bool server_path = false;
 };
 
-void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
-  if (!o.local)
-    core::fail(core::ErrorCode::kUnavailable,
-               "measuring through anacald is not available in this build yet; run with --local");
-  SettingsOptions layered = o.settings;
-  // Dedicated options are --set overrides applied last, so they win over --config files and --set.
-  auto add = [&](const std::string& key, const std::string& value) { layered.overrides.push_back(key + "=" + value); };
-  auto num = [](double v) {
-    std::ostringstream s;
-    s.precision(17);
-    s << v;
-    return s.str();
-  };
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+// The dedicated options as --set overrides, applied after the user's --set (so they win), except
+// the PSF file, which the caller handles (a local path, an upload or a server path).
+std::vector<std::string> dedicated_overrides(const MeasureOptions& o, bool with_psf_file) {
+  std::vector<std::string> out;
+  auto add = [&](const std::string& key, const std::string& value) { out.push_back(key + "=" + value); };
   if (!o.psf_file.empty()) {
-    add("observation.psf.model", "image");
-    add("observation.psf.file", "'" + o.psf_file + "'");
+    if (with_psf_file) {
+      add("observation.psf.model", "image");
+      add("observation.psf.file", "'" + o.psf_file + "'");
+    }
   } else if (o.psf_fwhm != 0 || o.psf_beta != 0) {
     add("observation.psf.model", "moffat");
     if (o.psf_fwhm != 0) add("observation.psf.fwhm", num(o.psf_fwhm));
@@ -58,6 +71,226 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   if (o.noise_variance != 0) add("observation.noise_variance", num(o.noise_variance));
   if (o.pixel_scale != 0) add("observation.pixel_scale", num(o.pixel_scale));
   if (o.mag_zero_given) add("observation.mag_zero", num(o.mag_zero));
+  return out;
+}
+
+struct OutputTarget {
+  std::string format;  // fits | ecsv
+  std::string path;    // "-" = stdout
+};
+
+OutputTarget output_target(const MeasureOptions& o) {
+  OutputTarget t{o.format, o.output};
+  if (t.format == "auto") t.format = t.path.size() > 5 && t.path.substr(t.path.size() - 5) == ".ecsv" ? "ecsv" : "fits";
+  if (t.path == "-" && o.format == "auto") t.format = "ecsv";
+  if (t.path.empty()) t.path = pipeline::default_catalogue_path(o.image, t.format == "ecsv" ? ".ecsv" : ".fits");
+  if (t.path == "-" && t.format != "ecsv")
+    core::fail(core::ErrorCode::kInvalidArgument, "-o - writes to stdout, which needs --format ecsv");
+  return t;
+}
+
+std::string summary_line(const std::string& image, std::int64_t nx, std::int64_t ny, std::int64_t detections,
+                         std::int64_t w_positive, double g1, double g2, double sigma0, const std::string& renoise,
+                         int threads, double seconds, const std::string& output) {
+  std::ostringstream msg;
+  msg.precision(4);
+  msg << image << ": " << nx << "x" << ny << ", " << detections << " detections, " << w_positive << " with w > 0, g1 = " << g1
+      << ", g2 = " << g2 << ", sigma0 = " << sigma0 << ", renoise " << renoise << ", " << threads << " threads, " << seconds
+      << " s -> " << output;
+  return msg.str();
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) core::fail(core::ErrorCode::kNotFound, "--config " + path + ": cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// ---- remote -------------------------------------------------------------------------------------
+
+constexpr std::size_t kUploadChunk = 1 << 20;  // the server's default chunk_bytes
+
+// Uploads one file (sha256 first, then 1 MiB chunks); returns the upload id.
+std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& path, const GlobalOptions& global,
+                        remote::ProgressDisplay& display) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read (" + ec.message() + ")");
+  const std::string sha = core::sha256_file_hex(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read");
+  remote::Call call(global.remote, std::chrono::hours(1));
+  v1::UploadImageResponse response;
+  auto writer = stub.UploadImage(&call.context(), &response);
+  v1::UploadImageRequest msg;
+  auto* h = msg.mutable_header();
+  h->set_file_name(std::filesystem::path(path).filename().string());
+  h->set_total_bytes(static_cast<std::int64_t>(size));
+  h->set_sha256(sha);
+  h->set_content_type("application/fits");
+  const auto t0 = std::chrono::steady_clock::now();
+  bool open = writer->Write(msg);
+  std::string buf(kUploadChunk, '\0');
+  std::int64_t sent = 0;
+  auto last = t0;
+  while (open && in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::size_t n = static_cast<std::size_t>(in.gcount());
+    if (n == 0) break;
+    v1::UploadImageRequest chunk;
+    chunk.set_chunk(buf.data(), n);
+    open = writer->Write(chunk);
+    sent += static_cast<std::int64_t>(n);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last >= std::chrono::milliseconds(250) || sent == static_cast<std::int64_t>(size)) {
+      v1::Progress p;
+      p.set_stage("upload");
+      p.set_done(sent);
+      p.set_total(static_cast<std::int64_t>(size));
+      const double el = std::chrono::duration<double>(now - t0).count();
+      p.set_elapsed_s(el);
+      p.set_eta_s(sent > 0 ? el * (static_cast<double>(size) - sent) / sent : -1);
+      display.progress(p);
+      last = now;
+    }
+  }
+  if (open) writer->WritesDone();
+  remote::check(writer->Finish(), "UploadImage " + path, global.remote);
+  return response.upload_id();
+}
+
+void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, const GlobalOptions& global) {
+  remote::Call call(global.remote, std::chrono::seconds(15));
+  v1::DeleteUploadResponse r;
+  v1::DeleteUploadRequest req;
+  req.set_upload_id(id);
+  (void)stub.DeleteUpload(&call.context(), req, &r);  // best effort: the spool TTL cleans up otherwise
+}
+
+void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
+  const OutputTarget target = output_target(o);
+  // Fail on an existing output before any upload; the temporary file sits beside it.
+  std::unique_ptr<io::AtomicOutput> atomic;
+  if (target.path != "-") atomic = std::make_unique<io::AtomicOutput>(target.path, o.overwrite);
+
+  auto stub = v1::MeasurementService::NewStub(remote::make_channel(global.remote));
+  remote::ProgressDisplay display(global.remote.progress, global.quiet);
+  std::vector<std::string> uploads;
+  struct Cleanup {
+    std::function<void()> f;
+    ~Cleanup() { f(); }
+  } cleanup{[&] {
+    for (const auto& id : uploads) delete_upload(*stub, id, global);
+  }};
+  auto source = [&](const std::string& path, v1::ImageSource* s) {
+    if (o.server_path) {
+      s->set_server_path(path);
+    } else {
+      uploads.push_back(upload_file(*stub, path, global, display));
+      s->set_upload_id(uploads.back());
+    }
+  };
+
+  v1::MeasureImageRequest req;
+  req.set_request_id("cli-" + std::to_string(::getpid()) + "-" +
+                     std::to_string(std::chrono::system_clock::now().time_since_epoch().count()));
+  source(o.image, req.mutable_image());
+  req.mutable_image()->set_hdu(o.hdu);
+  auto* est = req.mutable_estimator();
+  for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
+  for (const auto& s : o.settings.overrides) est->add_overrides(s);
+  for (const auto& s : dedicated_overrides(o, /*with_psf_file=*/false)) est->add_overrides(s);
+  if (!o.psf_file.empty()) {
+    req.mutable_psf()->set_model(v1::PSF_MODEL_IMAGE);
+    source(o.psf_file, req.mutable_psf()->mutable_image());
+  }
+  if (!o.noise_image.empty()) {
+    req.set_renoise(v1::RENOISE_MODE_NOISE_IMAGE);
+    source(o.noise_image, req.mutable_noise());
+  } else if (o.no_renoise) {
+    req.set_renoise(v1::RENOISE_MODE_NONE);
+  } else {
+    req.set_renoise(v1::RENOISE_MODE_SEED);
+    req.set_noise_seed(o.noise_seed >= 0 ? static_cast<std::uint64_t>(o.noise_seed) : 0);
+    if (o.noise_seed < 0)
+      note(global, "renoising with a generated noise image (seed 0); give --noise-image, --noise-seed or --no-renoise");
+  }
+  req.set_threads(o.threads);
+  req.mutable_output()->set_format(target.format == "ecsv" ? v1::OUTPUT_FORMAT_ECSV : v1::OUTPUT_FORMAT_FITS);
+  req.mutable_output()->set_overwrite(o.overwrite);
+
+  std::ofstream file;
+  if (atomic) {
+    file.open(atomic->temp_path(), std::ios::binary | std::ios::trunc);
+    if (!file) core::fail(core::ErrorCode::kPermissionDenied, target.path + ": cannot write " + atomic->temp_path());
+  }
+  std::ostream& sink = atomic ? static_cast<std::ostream&>(file) : std::cout;
+  core::Sha256 sha;
+  std::int64_t written = 0;
+  std::string expected_sha;
+  v1::MeasureSummary summary;
+  bool have_summary = false;
+  remote::Call call(global.remote, std::chrono::hours(24));
+  auto reader = stub->MeasureImage(&call.context(), req);
+  for (v1::MeasureEvent e; reader->Read(&e);) {
+    switch (e.event_case()) {
+      case v1::MeasureEvent::kProgress: display.progress(e.progress()); break;
+      case v1::MeasureEvent::kLog: display.log(e.log()); break;
+      case v1::MeasureEvent::kFile: {
+        const auto& f = e.file();
+        if (f.offset() != written)
+          core::fail(core::ErrorCode::kDataLoss, "MeasureImage: catalogue chunk at offset " + std::to_string(f.offset()) +
+                                                     ", expected " + std::to_string(written));
+        sink.write(f.data().data(), static_cast<std::streamsize>(f.data().size()));
+        sha.update(f.data().data(), f.data().size());
+        written += static_cast<std::int64_t>(f.data().size());
+        if (f.last()) expected_sha = f.sha256();
+        break;
+      }
+      case v1::MeasureEvent::kSummary:
+        summary = e.summary();
+        have_summary = true;
+        break;
+      default: break;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  display.finish();
+  remote::check(status, "MeasureImage " + o.image, global.remote);
+  sink.flush();
+  if (!sink) core::fail(core::ErrorCode::kResourceExhausted, target.path + ": writing the catalogue failed (disk full?)");
+  if (!have_summary || expected_sha.empty())
+    core::fail(core::ErrorCode::kDataLoss, "MeasureImage: the stream ended without the whole catalogue and summary");
+  if (sha.hex_digest() != expected_sha)
+    core::fail(core::ErrorCode::kDataLoss, "MeasureImage: catalogue SHA-256 mismatch (the file was not written)");
+  if (atomic) {
+    file.close();
+    atomic->commit();
+  }
+  for (const auto& w : summary.warnings()) (void)w;  // already shown as log events
+  note(global, summary_line(o.image, summary.nx(), summary.ny(), summary.detections(), summary.w_positive(), summary.g1(),
+                            summary.g2(), summary.sigma0(), summary.renoising(), summary.threads(),
+                            summary.timings().total_s(), target.path) +
+                   " (server " + remote::target(global.remote).display + ")");
+  if (global.verbose) {
+    std::ostringstream t;
+    t.precision(3);
+    const auto& tm = summary.timings();
+    t << "server timings: queued " << tm.queued_s() << " s, read + checksums " << tm.read_s() << " s, set-up " << tm.setup_s()
+      << " s, compute " << tm.compute_s() << " s, write " << tm.write_s() << " s, total " << tm.total_s()
+      << " s; PSF: " << summary.psf_description();
+    note(global, t.str());
+  }
+}
+
+void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
+  if (!o.local) return run_measure_remote(o, global);
+  if (o.server_path) core::fail(core::ErrorCode::kInvalidArgument, "--server-path names files on the server; drop --local");
+  SettingsOptions layered = o.settings;
+  // Dedicated options are --set overrides applied last, so they win over --config files and --set.
+  for (const auto& s : dedicated_overrides(o, /*with_psf_file=*/true)) layered.overrides.push_back(s);
 
   pipeline::MeasureRequest req;
   req.image_path = o.image;
@@ -79,13 +312,9 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
     note(global, "PSF: the configured model (" + req.settings.observation.psf.model +
                      " fwhm=" + num(req.settings.observation.psf.fwhm) + "); give --psf or --psf-fwhm/--psf-beta for your data");
 
-  std::string format = o.format;
-  std::string output = o.output;
-  if (format == "auto") format = output.size() > 5 && output.substr(output.size() - 5) == ".ecsv" ? "ecsv" : "fits";
-  if (output == "-" && format == "auto") format = "ecsv";
-  if (output.empty()) output = pipeline::default_catalogue_path(o.image, format == "ecsv" ? ".ecsv" : ".fits");
-  if (output == "-" && format != "ecsv")
-    core::fail(core::ErrorCode::kInvalidArgument, "-o - writes to stdout, which needs --format ecsv");
+  const OutputTarget target = output_target(o);
+  const std::string& format = target.format;
+  const std::string& output = target.path;
 
   const pipeline::MeasureOutcome out = pipeline::measure_image(req);
   for (const auto& w : out.warnings) note(global, "warning: " + w);
@@ -96,13 +325,10 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
     wo.overwrite = o.overwrite;
     io::write_fits_table(output, out.catalogue, wo);
   }
-  std::ostringstream msg;
-  msg.precision(4);
-  msg << o.image << ": " << out.nx << "x" << out.ny << ", " << out.process.detections << " detections, "
-      << out.process.w_positive << " with w > 0, g1 = " << out.shear.g1 << ", g2 = " << out.shear.g2 << ", sigma0 = "
-      << out.estimator.sigmas.sigma0 << ", renoise " << fpfs::to_string(out.process.renoising) << ", "
-      << out.process.threads << " threads, " << out.total_seconds << " s -> " << output;
-  note(global, msg.str());
+  note(global, summary_line(o.image, out.nx, out.ny, static_cast<std::int64_t>(out.process.detections),
+                            static_cast<std::int64_t>(out.process.w_positive), out.shear.g1, out.shear.g2,
+                            out.estimator.sigmas.sigma0, fpfs::to_string(out.process.renoising), out.process.threads,
+                            out.total_seconds, output));
   if (global.verbose) {
     std::ostringstream t;
     t.precision(3);
@@ -120,6 +346,8 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand("measure", "Detect and measure galaxy shapes with FPFS (AnaCal 0.7.1)");
   cmd->add_option("image", o->image, "FITS image")->required();
   cmd->add_flag("--local", o->local, "Run the core in this process (no anacald)");
+  cmd->add_flag("--server-path", o->server_path,
+                "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
   cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")->excludes(psf);
   cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta")->excludes(psf);

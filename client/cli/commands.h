@@ -3,14 +3,18 @@
 // core::Error and become exit codes in main().
 #include <CLI/CLI.hpp>
 
+#include "remote/remote_options.h"
+
 namespace anacal::cli {
 
 struct GlobalOptions {
   bool quiet = false;    // -q: only errors
   bool verbose = false;  // -v: also the effective configuration
+  remote::RemoteOptions remote;  // --server, --token-file, --tls-ca, --progress, --deadline (remote/remote.h)
 };
 
 void register_info(CLI::App& app, const GlobalOptions& global);
+void register_health(CLI::App& app, const GlobalOptions& global);
 void register_config(CLI::App& app, const GlobalOptions& global);
 void register_psf(CLI::App& app, const GlobalOptions& global);
 void register_model(CLI::App& app, const GlobalOptions& global);

@@ -9,6 +9,7 @@
 #include "anacal/core/version.h"
 #include "commands.h"
 #include "exit_codes.h"
+#include "remote/remote.h"
 
 namespace anacal::cli {
 
@@ -26,9 +27,11 @@ int run(int argc, char** argv) {
   GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Print only errors");
   app.add_flag("-v,--verbose", global.verbose, "Also print the effective configuration");
+  remote::add_remote_options(app, global.remote);
   app.footer("Exit codes: 0 ok, 1 failed, 2 usage, 3 bad input, 4 server unavailable, "
              "5 resource limit, 130 interrupted (docs/cli.md).");
   register_info(app, global);
+  register_health(app, global);
   register_config(app, global);
   register_psf(app, global);
   register_model(app, global);
@@ -41,6 +44,8 @@ int run(int argc, char** argv) {
   register_simulate_fields(*app.get_subcommand("simulate"), global);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own exit status (e.g. health: 4 = not serving)
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);  // prints help/version to stdout, usage errors to stderr
     return rc == 0 ? kExitOk : kExitUsage;
@@ -55,6 +60,9 @@ int main(int argc, char** argv) {
   using namespace anacal;
   try {
     return cli::run(argc, argv);
+  } catch (const cli::remote::RemoteError& e) {
+    std::cerr << "anacal-cli: error: " << e.what() << '\n';
+    return e.exit_code();
   } catch (const core::Error& e) {
     std::cerr << "anacal-cli: error: " << e.what() << '\n';
     return cli::exit_code_for(e.code());

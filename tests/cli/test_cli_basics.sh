@@ -6,7 +6,7 @@ source "$(dirname "$0")/cli_test_lib.sh"
 check version 0 "$cli" --version
 expect_grep version-text '^anacal-cli [0-9]+\.[0-9]+\.[0-9]+ \(git [0-9a-f]+' "$work/out"
 
-check info 0 "$cli" info
+check info 0 "$cli" info --local
 for key in product git_revision grpc protobuf fftw cfitsio cpus config_sha256 shear_convention; do
   expect_grep "info-$key" "^$key " "$work/out"
 done
@@ -15,7 +15,7 @@ expect_grep info-protobuf-version '^protobuf +3\.21' "$work/out"
 expect_grep info-cfitsio-version '^cfitsio +4\.2' "$work/out"
 expect_grep info-config 'snr_min: 12' "$work/out"
 
-check info-json 0 "$cli" info --format json
+check info-json 0 "$cli" info --local --format json
 expect_grep info-json-sha '"config_sha256": "[0-9a-f]{64}"' "$work/out"
 
 check dump 0 "$cli" config dump
