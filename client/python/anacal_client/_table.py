@@ -4,7 +4,6 @@ from __future__ import annotations
 from typing import Any, Dict, Iterable, List, Optional
 
 import numpy as np
-from astropy.table import Table
 
 from ._proto.anacal.v1 import common_pb2
 
@@ -106,7 +105,10 @@ class CatalogAssembler:
             raise ValueError(f"catalogue column '{name}': {len(values)} values for {n} rows")
         return np.fromiter(values, dtype=dtype.newbyteorder("="), count=n)
 
-    def table(self) -> Table:
+    def table(self):
+        """The astropy Table (astropy is imported here: importing anacal_client stays fast)."""
+        from astropy.table import Table
+
         if self.schema.total_rows and self.schema.total_rows != self.rows:
             raise ValueError(f"catalogue '{self.schema.name}': {self.rows} rows received, "
                              f"schema announced {self.schema.total_rows}")
@@ -134,7 +136,7 @@ def _unit(text: str) -> Any:
 
 def catalog_table(schema: common_pb2.CatalogSchema,
                   batches: Iterable[common_pb2.CatalogBatch],
-                  summary: Optional[Dict[str, Any]] = None) -> Table:
+                  summary: Optional[Dict[str, Any]] = None):
     """Build the Table of a schema and its batches (what Client.measure does with a stream)."""
     acc = CatalogAssembler(schema)
     for b in batches:
