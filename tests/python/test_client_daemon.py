@@ -122,6 +122,18 @@ class DaemonTests(unittest.TestCase):
         t = self.client.measure(self.image, psf=PSF, server_path=True)
         assert_identical(self, t, self.local)
 
+    def test_measure_to_a_fits_file(self):
+        out = os.path.join(self.tmp, "streamed_anacal.fits")
+        summary = self.client.measure_to_file(self.image, out, psf=PSF)
+        self.assertEqual(summary["detections"], len(self.local))
+        assert_identical(self, Table.read(out, hdu="CATALOG"), self.local)
+        fitsverify = os.environ.get("FITSVERIFY")
+        if fitsverify:
+            check = subprocess.run([fitsverify, "-q", out], capture_output=True, text=True)
+            self.assertEqual(check.returncode, 0, check.stdout + check.stderr)
+        with self.assertRaises(FileExistsError):
+            self.client.measure_to_file(self.image, out, psf=PSF)
+
     def test_measure_typed_columns_equal_raw_columns(self):
         raw = self.client.measure(self.image, psf=PSF, server_path=True)
         typed = self.client.measure(self.image, psf=PSF, server_path=True, raw_columns=False)

@@ -326,7 +326,8 @@ class Client:
                         columns: Optional[List[str]] = None, raw_columns: bool = True,
                         batch_bytes: int = 0, server_output_path: Optional[str] = None,
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
-                        uploads: Optional[List[str]] = None, progress: Optional[ProgressCallback] = None,
+                        output_format: Optional[str] = None, uploads: Optional[List[str]] = None,
+                        progress: Optional[ProgressCallback] = None,
                         **settings) -> measure_pb2.MeasureImageRequest:
         """The MeasureImageRequest `measure` sends (uploads images unless server_path)."""
         if noise_variance is not None:
@@ -347,7 +348,7 @@ class Client:
                                                                uploads, progress)
         rq.renoise_fields(req, noise_source=noise, renoise_seed=renoise_seed, no_renoise=no_renoise)
         req.output.CopyFrom(rq.output_options(raw_columns=raw_columns, columns=columns,
-                                              batch_bytes=batch_bytes,
+                                              batch_bytes=batch_bytes, fmt=output_format,
                                               server_output_path=server_output_path, overwrite=overwrite))
         return req
 
@@ -376,6 +377,20 @@ class Client:
                 self._forget(uploads)
 
         return self._retrying(attempt)
+
+    def measure_to_file(self, image: Any, path: PathLike, output_format: str = "fits", *,
+                        overwrite: bool = False, **kwargs) -> Dict[str, Any]:
+        """Measure and write the catalogue file the server streams (FITS or ECSV: the bytes
+        `anacal-cli measure --local` would write), atomically; returns the summary."""
+        path = os.fspath(path)
+        if os.path.exists(path) and not overwrite:
+            raise FileExistsError(f"{path} exists (pass overwrite=True)")
+        table = self.measure(image, output_format=output_format, **kwargs)
+        files = table.meta.get("files", {})
+        if len(files) != 1:
+            raise AnacalError(grpc.StatusCode.INTERNAL, f"expected one catalogue file, got {sorted(files)}")
+        _write_atomic(path, next(iter(files.values())), overwrite)
+        return table.meta["summary"]
 
     def _run_measure(self, req: measure_pb2.MeasureImageRequest,
                      progress: Optional[ProgressCallback], timeout: Optional[float]):
