@@ -1,0 +1,236 @@
+#pragma once
+// The cluster test of the seed paper (issue 7 item 3; lensing.md §3, §8; simulation.md §3): for
+// each halo (M200c, c200c) and realisation, a field and its 90-degree twin are simulated, measured
+// in memory, and reduced to small exact sums about the halo centre: the profile sums of each twin
+// (analysis::ProfileSums), and response sums binned in radius and in the true kappa at the detected
+// position. A realisation is a pure function of (configuration fingerprint, halo, realisation,
+// lens mode) and is stored as one small JSON file, so an interrupted run resumes, shards run on
+// separate machines, and their files merge. The analysis reads the files back:
+//   * stacked g_T per bin with the per-bin response and with the global response;
+//   * shear bias m_b = g_T/g_true - 1 per bin against g_true (the NFW model over the detected
+//     positions) and the fit m = a + b g^2;
+//   * NFW fits (c fixed at the Table value, c free) per realisation and of the stack, for every
+//     inner scale cut, with the per-bin and the global response;
+//   * mean response against radius and against kappa, for the exact and the no-kappa modes.
+// Covariance of the fits: the diagonal of the realisations' scatter (delete-one jackknife over
+// realisations), because the fields' noise is not the analytic survey covariance's (the twins
+// cancel most shape noise and the source density differs); see docs/architecture.md.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "anacal/analysis/exact_sum.h"
+#include "anacal/analysis/profile_sums.h"
+#include "anacal/config/settings.h"
+#include "anacal/lensing/paper_table.h"
+#include "anacal/sim/noise.h"
+
+namespace anacal::validation {
+
+enum class ClusterLensMode { kExact = 0, kNoKappa = 1 };
+std::string_view to_string(ClusterLensMode mode);                    // "exact", "no-kappa"
+ClusterLensMode cluster_lens_mode_from_string(std::string_view name);  // kInvalidArgument otherwise
+
+struct ClusterValidationConfig {
+  std::vector<lensing::TableHalo> haloes{lensing::kPaperTable.begin(), lensing::kPaperTable.end()};
+  int realisations = 4;
+  std::vector<ClusterLensMode> modes = {ClusterLensMode::kExact};
+  std::uint64_t seed = 0;
+
+  // The field (simulation.md §1): CatSim stand-in at its density, LSST i band.
+  std::int64_t size = 5000;
+  double pixel_scale = 0.2;
+  double psf_fwhm = 0.8, psf_beta = 2.5;
+  double density_arcmin2 = 238.3;
+  double noise_sigma = sim::kLsstIBandNoiseSigma;  // 0 = noiseless
+  bool renoise = true;                             // AnaCal's noise-bias correction (seeded noise)
+  double noiseless_threshold_variance = sim::kLsstIBandNoiseSigma * sim::kLsstIBandNoiseSigma;
+  config::FpfsSettings fpfs;
+  double z_lens = 0.25, z_source = 1.0;
+
+  // Binning of the stored sums (arcsec; the paper's 15 linear bins by default) and of kappa.
+  std::vector<double> bin_edges_arcsec = {15, 47, 79, 111, 143, 175, 207, 239, 271, 303, 335, 367, 399, 431, 463, 495};
+  std::vector<double> kappa_edges = {0, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0};
+
+  // Analysis only (not part of the fingerprint).
+  std::vector<double> rmin_mpc = {0.1, 0.2, 0.3, 0.4};
+  double reference_rmin_mpc = 0.2;  // the cut of the headline numbers
+  int mcmc_steps = 0;               // > 0: the stack fits also run the sampler (burn-in half)
+  std::uint64_t fit_seed = 1;
+};
+
+// kInvalidArgument naming the field.
+void validate_config(const ClusterValidationConfig& config);
+// SHA-256 (hex) of everything that changes a realisation's result.
+std::string cluster_fingerprint(const ClusterValidationConfig& config);
+// The galaxy seed of (halo mass, realisation): the Table index of the mass when it is in the Table
+// (else a hash of its bits), so the same mass gets the same fields in any list of masses; both lens
+// modes share it (paired comparison).
+std::uint64_t realisation_seed(std::uint64_t seed, double mass, int realisation);
+
+// Count, Σ R and Σ R² per bin of some variable (radius or kappa), R = (R11 + R22)/2 per source.
+struct ResponseHistogram {
+  std::vector<double> edges;
+  std::vector<std::int64_t> count;
+  std::vector<analysis::ExactSum> sum_r, sum_r2;
+  explicit ResponseHistogram(std::vector<double> edges = {});
+  void add(double x, double r);  // ignored outside [edges.front(), edges.back())
+  ResponseHistogram& operator+=(const ResponseHistogram& o);  // kInvalidArgument for other edges
+  friend bool operator==(const ResponseHistogram&, const ResponseHistogram&) = default;
+};
+
+struct ClusterMemberSums {
+  analysis::ProfileSums profile;
+  ResponseHistogram by_radius, by_kappa;
+  std::int64_t detections = 0, sources = 0;
+  friend bool operator==(const ClusterMemberSums& a, const ClusterMemberSums& b) {
+    return a.profile == b.profile && a.by_radius == b.by_radius && a.by_kappa == b.by_kappa &&
+           a.detections == b.detections && a.sources == b.sources;
+  }
+};
+
+struct ClusterUnit {
+  int halo = 0;  // index into config.haloes
+  int realisation = 0;
+  ClusterLensMode mode = ClusterLensMode::kExact;
+};
+
+struct ClusterRealisationResult {
+  std::string fingerprint;
+  double mass = 0, concentration = 0;
+  int realisation = 0;
+  ClusterLensMode mode = ClusterLensMode::kExact;
+  std::uint64_t seed = 0;
+  std::array<ClusterMemberSums, 2> members;  // rotation 0 and its 90-degree twin
+  double simulate_seconds = 0, measure_seconds = 0;  // both images
+  std::string host;
+};
+
+// Simulates and measures one unit (threads: 0 = the CPUs this process may use).
+ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config, const ClusterUnit& unit, int threads = 0,
+                                          std::stop_token stop = {});
+
+// Files: DIR/cluster_M<mass>_<mode>_r<realisation>.json, written atomically.
+std::string cluster_result_file_name(double mass, ClusterLensMode mode, int realisation);
+std::string format_cluster_result(const ClusterRealisationResult& result);
+// kDataLoss naming `source` for anything malformed.
+ClusterRealisationResult parse_cluster_result(std::string_view text, const ClusterValidationConfig& config,
+                                              const std::string& source);
+void write_cluster_result(const std::string& dir, const ClusterRealisationResult& result);
+// nullopt if absent; kDataLoss if unreadable or malformed; kFailedPrecondition if it belongs to
+// another configuration (fingerprint) or another unit.
+std::optional<ClusterRealisationResult> read_cluster_result(const std::string& dir, const ClusterValidationConfig& config,
+                                                            const ClusterUnit& unit);
+
+// All units of the configuration, halo-major, then realisation, then mode; a shard i of n takes
+// the (halo, realisation) pairs whose position in that order is i modulo n (both modes together).
+std::vector<ClusterUnit> cluster_units(const ClusterValidationConfig& config, int shard_index = 0, int shard_count = 1);
+
+struct ClusterRunOptions {
+  std::string results_dir;  // created if missing
+  int shard_index = 0, shard_count = 1;
+  int threads = 0;
+  std::stop_token stop{};
+  // Called after each unit: (unit, computed (false = resumed from its file), result).
+  std::function<void(const ClusterUnit&, bool, const ClusterRealisationResult&)> progress;
+};
+
+struct ClusterRunReport {
+  int computed = 0, resumed = 0, replaced_corrupt = 0;
+  double seconds = 0;
+};
+
+// Computes the shard's missing units (a corrupt file is recomputed and replaced).
+ClusterRunReport run_cluster_validation(const ClusterValidationConfig& config, const ClusterRunOptions& options);
+
+// Every unit of the configuration whose file exists (all shards), valid files only; a file of
+// another configuration is kFailedPrecondition.
+std::vector<ClusterRealisationResult> load_cluster_results(const ClusterValidationConfig& config, const std::string& dir);
+
+// ---- Analysis ---------------------------------------------------------------------------------
+
+struct ClusterProfileBin {
+  double theta_lo = 0, theta_hi = 0, theta_mean = 0;
+  std::int64_t n_sources = 0;
+  double g_t = 0, g_t_err = 0, g_x = 0, g_x_err = 0;  // per-bin response, realisation scatter
+  double g_t_global = 0;                              // ⟨e_T⟩_b / ⟨R_T⟩ of all bins
+  double g_true = 0;                                  // Σ R_T g_true(θ_i) / Σ R_T (NFW truth of the mode)
+  double m = 0, m_err = 0, m_global = 0;              // g_t/g_true - 1
+  double r_t = 0;                                     // Σ R_T / n
+};
+
+struct ResponseBin {
+  double lo = 0, hi = 0;
+  std::int64_t n = 0;
+  double mean_r = 0, mean_r_err = 0;  // error: jackknife over realisations (>= 3), else within the sample
+  double ratio_to_last = 0, ratio_to_last_err = 0;  // to the outermost (radius) / lowest-kappa populated bin
+};
+
+struct ResponseTrend {
+  std::vector<ResponseBin> bins;
+  double slope = 0, slope_err = 0, intercept = 0, chi2 = 0;  // weighted straight line R(x)
+  int dof = 0;
+};
+
+struct MassFit {
+  std::string response;  // "per-bin" or "global"
+  std::string concentration;  // "fixed" or "free"
+  double rmin_mpc = 0;
+  int bins_used = 0;
+  // The stack.
+  bool stack_usable = false;
+  std::string stack_message;
+  double stack_log10_mass = 0, stack_mass_bias = 0, stack_concentration = 0, stack_chi2 = 0;
+  int stack_dof = 0;
+  double stack_mass_bias_lo = 0, stack_mass_bias_hi = 0;  // 16/84 % with mcmc_steps > 0
+  // Per realisation: mean of M/M_true - 1, its scatter and the error of the mean.
+  int realisations_fitted = 0;
+  double mean_mass_bias = 0, mass_bias_scatter = 0, mean_mass_bias_err = 0;
+  double mean_concentration = 0, concentration_scatter = 0;
+  std::vector<double> realisation_mass_bias;
+};
+
+struct ClusterHaloSummary {
+  double mass = 0, concentration = 0;
+  ClusterLensMode mode = ClusterLensMode::kExact;
+  int realisations = 0;
+  std::vector<int> realisation_ids;
+  std::int64_t detections = 0;
+  std::string covariance;  // what the fits and errors used
+  double global_r_t = 0;
+  std::vector<ClusterProfileBin> profile;
+  double g_x_over_g_t = 0;          // Σ|g_x| / Σ|g_t| over bins (the twins' cancellation)
+  double g_x_over_g_t_single = 0;   // the same from rotation 0 only
+  double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;  // m = a + b g^2
+  int bias_points = 0;
+  bool bias_usable = false;
+  ResponseTrend response_radius, response_kappa;
+  std::vector<MassFit> fits;  // exact mode only
+  double simulate_seconds = 0, measure_seconds = 0;
+};
+
+struct ClusterValidationSummary {
+  std::string fingerprint;
+  std::vector<ClusterHaloSummary> haloes;  // config order, modes inside; absent ones skipped
+  // m = a + b g^2 over every exact-mode bin of every halo.
+  double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;
+  int bias_points = 0;
+  bool bias_usable = false;
+  int realisations_used = 0;                   // result files used (each two images)
+  double simulate_seconds = 0, measure_seconds = 0;  // summed over the files
+  double seconds_per_image = 0;
+  double analysis_seconds = 0;
+};
+
+ClusterValidationSummary summarise_cluster_validation(const ClusterValidationConfig& config,
+                                                      const std::vector<ClusterRealisationResult>& results);
+std::string cluster_summary_json(const ClusterValidationSummary& summary, const ClusterValidationConfig& config,
+                                 const ClusterRunReport* run = nullptr);
+std::string cluster_summary_text(const ClusterValidationSummary& summary, const ClusterRunReport* run = nullptr);
+
+}  // namespace anacal::validation

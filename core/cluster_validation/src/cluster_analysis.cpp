@@ -1,0 +1,433 @@
+// The analysis over stored realisations: stacked profiles, shear bias against g_true, the
+// response trends and the NFW fits. Errors come from the realisations' scatter (delete-one
+// jackknife over realisations) when there are at least 3, else from shape noise.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "anacal/analysis/model.h"
+#include "anacal/core/error.h"
+#include "anacal/fit/bias_fit.h"
+#include "anacal/fit/integration.h"
+#include "anacal/fit/profile_fit.h"
+#include "anacal/lensing/nfw.h"
+#include "anacal/validation/cluster_validation.h"
+
+namespace anacal::validation {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMinJackknife = 3;
+
+struct BinValues {
+  std::vector<double> g_t, g_x, g_t_global, err_t, err_x, r_t;
+};
+
+BinValues values(const analysis::ProfileSums& s) {
+  BinValues v;
+  double sum_r = 0;
+  std::int64_t n = 0;
+  for (std::size_t b = 0; b < s.size(); ++b) {
+    sum_r += s.bin(b).r_t.value();
+    n += s.bin(b).count;
+  }
+  const double global_r = n > 0 ? sum_r / static_cast<double>(n) : kNaN;
+  for (std::size_t b = 0; b < s.size(); ++b) {
+    const analysis::BinSums& x = s.bin(b);
+    const double r = x.r_t.value();
+    const bool ok = x.count > 0 && r > 0;
+    v.g_t.push_back(ok ? x.e_t.value() / r : kNaN);
+    v.g_x.push_back(ok ? x.e_x.value() / x.r_x.value() : kNaN);
+    v.err_t.push_back(ok ? std::sqrt(x.e_t2.value()) / r : kNaN);
+    v.err_x.push_back(ok ? std::sqrt(x.e_x2.value()) / x.r_x.value() : kNaN);
+    v.g_t_global.push_back(ok ? x.e_t.value() / static_cast<double>(x.count) / global_r : kNaN);
+    v.r_t.push_back(x.count > 0 ? r / static_cast<double>(x.count) : kNaN);
+  }
+  return v;
+}
+
+// Delete-one jackknife standard errors of f(total − part_k) over the parts.
+template <class Sum, class F>
+std::vector<double> jackknife(const Sum& total, const std::vector<Sum>& parts, F f) {
+  const std::size_t n = parts.size();
+  std::vector<std::vector<double>> loo;
+  for (const Sum& p : parts) {
+    Sum rest = total;
+    rest -= p;
+    loo.push_back(f(rest));
+  }
+  const std::size_t nb = loo.front().size();
+  std::vector<double> err(nb, kNaN);
+  for (std::size_t b = 0; b < nb; ++b) {
+    double mean = 0;
+    for (const auto& l : loo) mean += l[b];
+    mean /= static_cast<double>(n);
+    double ss = 0;
+    for (const auto& l : loo) ss += (l[b] - mean) * (l[b] - mean);
+    err[b] = std::sqrt(static_cast<double>(n - 1) / static_cast<double>(n) * ss);
+  }
+  return err;
+}
+
+// ResponseHistogram with subtraction for the jackknife.
+struct Hist {
+  ResponseHistogram h;
+  Hist& operator-=(const Hist& o) {
+    for (std::size_t b = 0; b < h.count.size(); ++b) {
+      h.count[b] -= o.h.count[b];
+      h.sum_r[b] -= o.h.sum_r[b];
+      h.sum_r2[b] -= o.h.sum_r2[b];
+    }
+    return *this;
+  }
+};
+
+std::vector<double> means(const Hist& x) {
+  std::vector<double> m;
+  for (std::size_t b = 0; b < x.h.count.size(); ++b)
+    m.push_back(x.h.count[b] > 0 ? x.h.sum_r[b].value() / static_cast<double>(x.h.count[b]) : kNaN);
+  return m;
+}
+
+ResponseTrend trend(const Hist& total, const std::vector<Hist>& parts, bool reference_last) {
+  ResponseTrend t;
+  const std::vector<double> m = means(total);
+  const std::size_t nb = m.size();
+  int ref = -1;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const std::size_t b = reference_last ? nb - 1 - i : i;
+    if (total.h.count[b] > 0) {
+      ref = static_cast<int>(b);
+      break;
+    }
+  }
+  auto ratios = [&](const Hist& x) {
+    std::vector<double> mm = means(x), r(nb, kNaN);
+    if (ref >= 0)
+      for (std::size_t b = 0; b < nb; ++b) r[b] = mm[b] / mm[ref];
+    return r;
+  };
+  std::vector<double> err(nb, kNaN), ratio_err(nb, kNaN);
+  if (parts.size() >= kMinJackknife) {
+    err = jackknife(total, parts, means);
+    ratio_err = jackknife(total, parts, ratios);
+  } else {
+    for (std::size_t b = 0; b < nb; ++b) {
+      const double n = static_cast<double>(total.h.count[b]);
+      if (n > 1) err[b] = std::sqrt(std::max(0.0, total.h.sum_r2[b].value() / n - m[b] * m[b]) / (n - 1));
+    }
+    for (std::size_t b = 0; b < nb; ++b)
+      if (ref >= 0) ratio_err[b] = std::hypot(err[b] / m[ref], m[b] * err[ref] / (m[ref] * m[ref]));
+  }
+  const std::vector<double> rat = ratios(total);
+  // Weighted straight line mean_r = intercept + slope x over the populated bins (x = bin centre).
+  double s = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  std::vector<std::array<double, 3>> pts;
+  for (std::size_t b = 0; b < nb; ++b) {
+    ResponseBin rb;
+    rb.lo = total.h.edges[b];
+    rb.hi = total.h.edges[b + 1];
+    rb.n = total.h.count[b];
+    rb.mean_r = m[b];
+    rb.mean_r_err = err[b];
+    rb.ratio_to_last = rat[b];
+    rb.ratio_to_last_err = ratio_err[b];
+    t.bins.push_back(rb);
+    if (std::isfinite(m[b]) && std::isfinite(err[b]) && err[b] > 0) {
+      const double x = 0.5 * (rb.lo + rb.hi), w = 1 / (err[b] * err[b]);
+      s += w, sx += w * x, sy += w * m[b], sxx += w * x * x, sxy += w * x * m[b];
+      pts.push_back({x, m[b], w});
+    }
+  }
+  const double det = s * sxx - sx * sx;
+  if (pts.size() >= 2 && det > 0) {
+    t.slope = (s * sxy - sx * sy) / det;
+    t.intercept = (sxx * sy - sx * sxy) / det;
+    t.slope_err = std::sqrt(s / det);
+    for (const auto& p : pts) t.chi2 += p[2] * std::pow(p[1] - t.intercept - t.slope * p[0], 2);
+    t.dof = static_cast<int>(pts.size()) - 2;
+  } else {
+    t.slope = t.slope_err = t.intercept = kNaN;
+  }
+  return t;
+}
+
+struct FitInput {
+  std::vector<double> lo, hi, g, sigma;
+  std::vector<std::size_t> bins;  // indices into the profile
+};
+
+fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& full_model, const fit::NfwScaling& scaling,
+                        double c_true, bool c_free, double rmin_mpc, bool sampler, const ClusterValidationConfig& config) {
+  fit::ProfileData d;
+  d.theta_lo = in.lo;
+  d.theta_hi = in.hi;
+  d.g_t = in.g;
+  d.sigma = in.sigma;
+  d.source = "cluster stack";
+  fit::ProfileFitOptions o;
+  o.mode = c_free ? fit::ConcentrationMode::kFree : fit::ConcentrationMode::kFixed;
+  o.fixed_concentration = c_true;
+  o.rmin_mpc = rmin_mpc;
+  o.arcsec_per_mpc = scaling.arcsec_per_mpc();
+  o.run_sampler = sampler;
+  if (sampler) {
+    o.sampler.steps = config.mcmc_steps;
+    o.sampler.burn = config.mcmc_steps / 2;
+    o.sampler.seed = config.fit_seed;
+    o.sampler.threads = 1;
+  }
+  const fit::AnalysisProfileModel model(scaling, full_model.subset(in.bins));
+  return fit::fit_profile(d, model, o);
+}
+
+bool fit_ok(const fit::FitSummary& s) {
+  return s.usable || s.message == "optimiser only (no sampler run)";
+}
+
+analysis::ProfileModel model_of(const analysis::ProfileSums& sums) {
+  try {
+    return analysis::ProfileModel::from_sums(sums);
+  } catch (const core::Error&) {
+    return analysis::ProfileModel::area_average(sums.bins());  // a bin without response (tiny fields)
+  }
+}
+
+}  // namespace
+
+ClusterValidationSummary summarise_cluster_validation(const ClusterValidationConfig& config,
+                                                      const std::vector<ClusterRealisationResult>& results) {
+  validate_config(config);
+  const auto t_start = std::chrono::steady_clock::now();
+  ClusterValidationSummary out;
+  out.fingerprint = cluster_fingerprint(config);
+  const fit::NfwScaling scaling(config.z_lens, config.z_source);
+  std::vector<double> all_g, all_m, all_err;
+
+  for (const lensing::TableHalo& th : config.haloes) {
+    for (ClusterLensMode mode : config.modes) {
+      std::vector<const ClusterRealisationResult*> rs;
+      for (const auto& r : results)
+        if (r.mode == mode && std::fabs(r.mass / th.m200c_msun - 1) < 1e-9 && r.fingerprint == out.fingerprint) rs.push_back(&r);
+      if (rs.empty()) continue;
+      std::sort(rs.begin(), rs.end(), [](auto* a, auto* b) { return a->realisation < b->realisation; });
+      ClusterHaloSummary hs;
+      hs.mass = th.m200c_msun;
+      hs.concentration = th.c200c;
+      hs.mode = mode;
+      hs.realisations = static_cast<int>(rs.size());
+      const bool jack = hs.realisations >= kMinJackknife;
+      hs.covariance = jack ? "diagonal, delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
+                           : "diagonal, shape noise of the stack (fewer than 3 realisations)";
+
+      std::vector<analysis::ProfileSums> pairs, singles;
+      std::vector<Hist> by_r, by_k;
+      for (const auto* r : rs) {
+        hs.realisation_ids.push_back(r->realisation);
+        pairs.push_back(r->members[0].profile + r->members[1].profile);
+        singles.push_back(r->members[0].profile);
+        Hist hr{r->members[0].by_radius}, hk{r->members[0].by_kappa};
+        hr.h += r->members[1].by_radius;
+        hk.h += r->members[1].by_kappa;
+        by_r.push_back(hr);
+        by_k.push_back(hk);
+        hs.detections += r->members[0].detections + r->members[1].detections;
+        hs.simulate_seconds += r->simulate_seconds;
+        hs.measure_seconds += r->measure_seconds;
+      }
+      analysis::ProfileSums stack = pairs.front(), single = singles.front();
+      Hist hr = by_r.front(), hk = by_k.front();
+      for (std::size_t k = 1; k < pairs.size(); ++k) {
+        stack += pairs[k];
+        single += singles[k];
+        hr.h += by_r[k].h;
+        hk.h += by_k[k].h;
+      }
+
+      const BinValues v = values(stack);
+      std::vector<double> err_t = v.err_t, err_x = v.err_x, err_global = v.err_t;
+      if (jack) {
+        err_t = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_t; });
+        err_x = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_x; });
+        err_global = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_t_global; });
+      }
+      double sum_r = 0;
+      std::int64_t n_all = 0;
+      for (std::size_t b = 0; b < stack.size(); ++b) sum_r += stack.bin(b).r_t.value(), n_all += stack.bin(b).count;
+      hs.global_r_t = n_all > 0 ? sum_r / static_cast<double>(n_all) : kNaN;
+
+      // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
+      const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
+      const lensing::NfwLens lens = halo.lens();
+      const analysis::ProfileModel truth_model = model_of(stack);
+      const std::vector<double> g_true = truth_model.predict([&](double theta) {
+        const lensing::RadialLensing rl = lens.radial(theta);
+        return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
+      });
+
+      const BinValues vs = values(single);
+      double sum_gx = 0, sum_gt = 0, sum_gx1 = 0, sum_gt1 = 0;
+      std::vector<double> bg, bm, be;
+      for (std::size_t b = 0; b < stack.size(); ++b) {
+        ClusterProfileBin pb;
+        const analysis::BinSums& s = stack.bin(b);
+        pb.theta_lo = stack.bins().lo(b);
+        pb.theta_hi = stack.bins().hi(b);
+        pb.theta_mean = s.r_t.value() > 0 ? s.r_t_theta.value() / s.r_t.value() : kNaN;
+        pb.n_sources = s.count;
+        pb.g_t = v.g_t[b];
+        pb.g_t_err = err_t[b];
+        pb.g_x = v.g_x[b];
+        pb.g_x_err = err_x[b];
+        pb.g_t_global = v.g_t_global[b];
+        pb.g_true = g_true[b];
+        pb.m = pb.g_t / pb.g_true - 1;
+        pb.m_err = pb.g_t_err / pb.g_true;
+        pb.m_global = pb.g_t_global / pb.g_true - 1;
+        pb.r_t = v.r_t[b];
+        hs.profile.push_back(pb);
+        if (std::isfinite(pb.g_t) && std::isfinite(pb.g_x)) sum_gx += std::fabs(pb.g_x), sum_gt += std::fabs(pb.g_t);
+        if (std::isfinite(vs.g_t[b]) && std::isfinite(vs.g_x[b])) sum_gx1 += std::fabs(vs.g_x[b]), sum_gt1 += std::fabs(vs.g_t[b]);
+        if (std::isfinite(pb.m) && std::isfinite(pb.m_err) && pb.m_err > 0 && pb.g_true > 0) {
+          bg.push_back(pb.g_true);
+          bm.push_back(pb.m);
+          be.push_back(pb.m_err);
+        }
+      }
+      hs.g_x_over_g_t = sum_gt > 0 ? sum_gx / sum_gt : kNaN;
+      hs.g_x_over_g_t_single = sum_gt1 > 0 ? sum_gx1 / sum_gt1 : kNaN;
+      hs.bias_points = static_cast<int>(bg.size());
+      if (bg.size() >= 2) {
+        try {
+          const fit::BiasFitSummary bf = fit::fit_shear_bias(bg, bm, be, "cluster shear bias");
+          hs.bias_a = bf.a, hs.bias_b = bf.b, hs.bias_a_err = bf.sigma_a(), hs.bias_b_err = bf.sigma_b();
+          hs.bias_chi2 = bf.chi2;
+          hs.bias_usable = bf.usable;
+        } catch (const core::Error&) {
+          hs.bias_usable = false;
+        }
+      }
+      if (mode == ClusterLensMode::kExact) {
+        all_g.insert(all_g.end(), bg.begin(), bg.end());
+        all_m.insert(all_m.end(), bm.begin(), bm.end());
+        all_err.insert(all_err.end(), be.begin(), be.end());
+      }
+
+      hs.response_radius = trend(hr, by_r, /*reference_last=*/true);
+      hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
+
+      // NFW fits, exact mode only (the no-kappa fields are not NFW lensing).
+      if (mode == ClusterLensMode::kExact) {
+        const double n = static_cast<double>(rs.size());
+        for (const char* response : {"per-bin", "global"}) {
+          const bool global = std::string(response) == "global";
+          const std::vector<double>& g_stack = global ? v.g_t_global : v.g_t;
+          const std::vector<double>& e_stack = global ? err_global : err_t;
+          FitInput stack_in;
+          for (std::size_t b = 0; b < stack.size(); ++b)
+            if (std::isfinite(g_stack[b]) && std::isfinite(e_stack[b]) && e_stack[b] > 0) {
+              stack_in.bins.push_back(b);
+              stack_in.lo.push_back(stack.bins().lo(b));
+              stack_in.hi.push_back(stack.bins().hi(b));
+              stack_in.g.push_back(g_stack[b]);
+              stack_in.sigma.push_back(e_stack[b]);
+            }
+          // Per realisation: its own profile; σ = √N × the stack's (the scatter of one field) with
+          // the jackknife, else its own shape noise.
+          std::vector<FitInput> real_in;
+          std::vector<analysis::ProfileModel> real_models;
+          for (std::size_t k = 0; k < pairs.size(); ++k) {
+            const BinValues vk = values(pairs[k]);
+            FitInput in;
+            for (std::size_t b : stack_in.bins) {
+              const double g = global ? vk.g_t_global[b] : vk.g_t[b];
+              const double e = jack ? std::sqrt(n) * e_stack[b] : vk.err_t[b];
+              if (!std::isfinite(g) || !std::isfinite(e) || !(e > 0)) continue;
+              in.bins.push_back(b);
+              in.lo.push_back(stack.bins().lo(b));
+              in.hi.push_back(stack.bins().hi(b));
+              in.g.push_back(g);
+              in.sigma.push_back(e);
+            }
+            real_in.push_back(std::move(in));
+            real_models.push_back(model_of(pairs[k]));
+          }
+          const analysis::ProfileModel stack_model = model_of(stack);
+          for (const bool c_free : {false, true}) {
+            for (double rmin : config.rmin_mpc) {
+              MassFit mf;
+              mf.response = response;
+              mf.concentration = c_free ? "free" : "fixed";
+              mf.rmin_mpc = rmin;
+              try {
+                const fit::FitSummary s = run_fit(stack_in, stack_model, scaling, th.c200c, c_free, rmin,
+                                                  config.mcmc_steps > 0, config);
+                mf.bins_used = static_cast<int>(s.bins_used.size());
+                mf.stack_usable = fit_ok(s);
+                mf.stack_message = s.message;
+                mf.stack_log10_mass = s.log10_mass.best_fit;
+                mf.stack_mass_bias = std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1;
+                mf.stack_concentration = s.concentration.best_fit;
+                mf.stack_chi2 = s.chi2;
+                mf.stack_dof = s.dof;
+                mf.stack_mass_bias_lo = std::pow(10.0, s.log10_mass.p16) / th.m200c_msun - 1;
+                mf.stack_mass_bias_hi = std::pow(10.0, s.log10_mass.p84) / th.m200c_msun - 1;
+              } catch (const core::Error& e) {
+                mf.stack_message = e.what();
+              }
+              std::vector<double> cs;
+              for (std::size_t k = 0; k < real_in.size(); ++k) {
+                try {
+                  const fit::FitSummary s = run_fit(real_in[k], real_models[k], scaling, th.c200c, c_free, rmin, false, config);
+                  if (!fit_ok(s)) continue;
+                  mf.realisation_mass_bias.push_back(std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1);
+                  cs.push_back(s.concentration.best_fit);
+                } catch (const core::Error&) {
+                }
+              }
+              mf.realisations_fitted = static_cast<int>(mf.realisation_mass_bias.size());
+              auto mean_sd = [](const std::vector<double>& x, double& mean, double& sd) {
+                mean = sd = kNaN;
+                if (x.empty()) return;
+                mean = 0;
+                for (double y : x) mean += y;
+                mean /= static_cast<double>(x.size());
+                if (x.size() < 2) return;
+                double ss = 0;
+                for (double y : x) ss += (y - mean) * (y - mean);
+                sd = std::sqrt(ss / static_cast<double>(x.size() - 1));
+              };
+              mean_sd(mf.realisation_mass_bias, mf.mean_mass_bias, mf.mass_bias_scatter);
+              mean_sd(cs, mf.mean_concentration, mf.concentration_scatter);
+              mf.mean_mass_bias_err = mf.mass_bias_scatter / std::sqrt(static_cast<double>(mf.realisations_fitted));
+              hs.fits.push_back(std::move(mf));
+            }
+          }
+        }
+      }
+      out.realisations_used += hs.realisations;
+      out.simulate_seconds += hs.simulate_seconds;
+      out.measure_seconds += hs.measure_seconds;
+      out.haloes.push_back(std::move(hs));
+    }
+  }
+  out.bias_points = static_cast<int>(all_g.size());
+  if (all_g.size() >= 2) {
+    try {
+      const fit::BiasFitSummary bf = fit::fit_shear_bias(all_g, all_m, all_err, "cluster shear bias (all masses)");
+      out.bias_a = bf.a, out.bias_b = bf.b, out.bias_a_err = bf.sigma_a(), out.bias_b_err = bf.sigma_b();
+      out.bias_chi2 = bf.chi2;
+      out.bias_usable = bf.usable;
+    } catch (const core::Error&) {
+      out.bias_usable = false;
+    }
+  }
+  out.seconds_per_image =
+      out.realisations_used > 0 ? (out.simulate_seconds + out.measure_seconds) / (2.0 * out.realisations_used) : 0.0;
+  out.analysis_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return out;
+}
+
+}  // namespace anacal::validation

@@ -1,0 +1,160 @@
+// The summary as JSON (every number; NaN becomes null) and as a short text report.
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "anacal/validation/cluster_validation.h"
+
+namespace anacal::validation {
+namespace {
+
+using nlohmann::json;
+
+json trend_json(const ResponseTrend& t, const char* variable) {
+  json bins = json::array();
+  for (const ResponseBin& b : t.bins)
+    bins.push_back({{std::string(variable) + "_lo", b.lo},
+                    {std::string(variable) + "_hi", b.hi},
+                    {"n", b.n},
+                    {"mean_r", b.mean_r},
+                    {"mean_r_err", b.mean_r_err},
+                    {"ratio", b.ratio_to_last},
+                    {"ratio_err", b.ratio_to_last_err}});
+  return {{"bins", bins},           {"slope", t.slope}, {"slope_err", t.slope_err},
+          {"intercept", t.intercept}, {"chi2", t.chi2},   {"dof", t.dof}};
+}
+
+json fit_json(const MassFit& f) {
+  return {{"response", f.response},
+          {"concentration", f.concentration},
+          {"rmin_mpc", f.rmin_mpc},
+          {"bins_used", f.bins_used},
+          {"stack",
+           {{"usable", f.stack_usable},
+            {"message", f.stack_message},
+            {"log10_mass", f.stack_log10_mass},
+            {"mass_bias", f.stack_mass_bias},
+            {"mass_bias_p16", f.stack_mass_bias_lo},
+            {"mass_bias_p84", f.stack_mass_bias_hi},
+            {"concentration", f.stack_concentration},
+            {"chi2", f.stack_chi2},
+            {"dof", f.stack_dof}}},
+          {"realisations",
+           {{"fitted", f.realisations_fitted},
+            {"mean_mass_bias", f.mean_mass_bias},
+            {"mean_mass_bias_err", f.mean_mass_bias_err},
+            {"mass_bias_scatter", f.mass_bias_scatter},
+            {"mean_concentration", f.mean_concentration},
+            {"concentration_scatter", f.concentration_scatter},
+            {"mass_bias", f.realisation_mass_bias}}}};
+}
+
+std::string num(double x, int precision = 4) {
+  if (!std::isfinite(x)) return "nan";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*g", precision, x);
+  return buf;
+}
+
+}  // namespace
+
+std::string cluster_summary_json(const ClusterValidationSummary& s, const ClusterValidationConfig& c,
+                                 const ClusterRunReport* run) {
+  json haloes = json::array();
+  for (const ClusterHaloSummary& h : s.haloes) {
+    json profile = json::array();
+    for (const ClusterProfileBin& b : h.profile)
+      profile.push_back({{"theta_lo", b.theta_lo}, {"theta_hi", b.theta_hi}, {"theta_mean", b.theta_mean},
+                         {"n_sources", b.n_sources}, {"g_t", b.g_t}, {"g_t_err", b.g_t_err}, {"g_x", b.g_x},
+                         {"g_x_err", b.g_x_err}, {"g_t_global", b.g_t_global}, {"g_true", b.g_true}, {"m", b.m},
+                         {"m_err", b.m_err}, {"m_global", b.m_global}, {"r_t", b.r_t}});
+    json fits = json::array();
+    for (const MassFit& f : h.fits) fits.push_back(fit_json(f));
+    haloes.push_back({{"mass", h.mass},
+                      {"concentration", h.concentration},
+                      {"lens_mode", std::string(to_string(h.mode))},
+                      {"realisations", h.realisations},
+                      {"realisation_ids", h.realisation_ids},
+                      {"images", 2 * h.realisations},
+                      {"detections", h.detections},
+                      {"covariance", h.covariance},
+                      {"global_r_t", h.global_r_t},
+                      {"profile", profile},
+                      {"g_x_over_g_t", h.g_x_over_g_t},
+                      {"g_x_over_g_t_rotation0_only", h.g_x_over_g_t_single},
+                      {"shear_bias",
+                       {{"a", h.bias_a}, {"a_err", h.bias_a_err}, {"b", h.bias_b}, {"b_err", h.bias_b_err},
+                        {"chi2", h.bias_chi2}, {"points", h.bias_points}, {"usable", h.bias_usable}}},
+                      {"response_vs_radius", trend_json(h.response_radius, "theta")},
+                      {"response_vs_kappa", trend_json(h.response_kappa, "kappa")},
+                      {"fits", fits},
+                      {"simulate_seconds", h.simulate_seconds},
+                      {"measure_seconds", h.measure_seconds}});
+  }
+  json j = {{"command", "validate cluster"},
+            {"fingerprint", s.fingerprint},
+            {"size", c.size},
+            {"pixel_scale", c.pixel_scale},
+            {"noise_sigma", c.noise_sigma},
+            {"density_arcmin2", c.density_arcmin2},
+            {"z_lens", c.z_lens},
+            {"z_source", c.z_source},
+            {"seed", c.seed},
+            {"realisations_requested", c.realisations},
+            {"realisations_used", s.realisations_used},
+            {"images_used", 2 * s.realisations_used},
+            {"rmin_mpc", c.rmin_mpc},
+            {"reference_rmin_mpc", c.reference_rmin_mpc},
+            {"mcmc_steps", c.mcmc_steps},
+            {"haloes", haloes},
+            {"shear_bias",
+             {{"a", s.bias_a}, {"a_err", s.bias_a_err}, {"b", s.bias_b}, {"b_err", s.bias_b_err},
+              {"chi2", s.bias_chi2}, {"points", s.bias_points}, {"usable", s.bias_usable}}},
+            {"cost",
+             {{"simulate_seconds", s.simulate_seconds},
+              {"measure_seconds", s.measure_seconds},
+              {"seconds_per_image", s.seconds_per_image},
+              {"analysis_seconds", s.analysis_seconds}}}};
+  if (run)
+    j["run"] = {{"computed", run->computed}, {"resumed", run->resumed}, {"replaced_corrupt", run->replaced_corrupt},
+                {"seconds", run->seconds}};
+  return j.dump(2) + "\n";
+}
+
+std::string cluster_summary_text(const ClusterValidationSummary& s, const ClusterRunReport* run) {
+  std::ostringstream o;
+  o << "cluster validation: " << s.realisations_used << " realisations (" << 2 * s.realisations_used << " images), "
+    << num(s.seconds_per_image, 3) << " s per image";
+  if (run) o << "; this run computed " << run->computed << ", resumed " << run->resumed << " in " << num(run->seconds, 3) << " s";
+  o << "\n";
+  for (const ClusterHaloSummary& h : s.haloes) {
+    o << "M200c " << num(h.mass) << " c " << num(h.concentration) << " [" << to_string(h.mode) << "], " << h.realisations
+      << " realisations, " << h.covariance << "\n";
+    o << "  theta_lo theta_hi      g_t  g_t_err   g_true        m    m_err m_global   R_mean\n";
+    for (const ClusterProfileBin& b : h.profile) {
+      char line[200];
+      std::snprintf(line, sizeof line, "  %8.1f %8.1f %8.5f %8.5f %8.5f %8.4f %8.4f %8.4f %8.4f\n", b.theta_lo,
+                    b.theta_hi, b.g_t, b.g_t_err, b.g_true, b.m, b.m_err, b.m_global, b.r_t);
+      o << line;
+    }
+    o << "  m = a + b g^2: a " << num(h.bias_a) << " +- " << num(h.bias_a_err) << ", b " << num(h.bias_b) << " +- "
+      << num(h.bias_b_err) << " (" << h.bias_points << " bins)\n";
+    o << "  |g_x|/|g_t| " << num(h.g_x_over_g_t) << " (rotation 0 alone " << num(h.g_x_over_g_t_single) << ")\n";
+    const ResponseTrend& rr = h.response_radius;
+    if (!rr.bins.empty())
+      o << "  response inner/outer bin " << num(rr.bins.front().ratio_to_last) << " +- "
+        << num(rr.bins.front().ratio_to_last_err) << "; dR/dkappa " << num(h.response_kappa.slope) << " +- "
+        << num(h.response_kappa.slope_err) << "\n";
+    for (const MassFit& f : h.fits)
+      o << "  fit " << f.response << " response, c " << f.concentration << ", rmin " << num(f.rmin_mpc) << " Mpc: stack "
+        << num(100 * f.stack_mass_bias, 3) << "%, realisations " << num(100 * f.mean_mass_bias, 3) << " +- "
+        << num(100 * f.mean_mass_bias_err, 3) << "% (scatter " << num(100 * f.mass_bias_scatter, 3) << "%, "
+        << f.realisations_fitted << " fits)\n";
+  }
+  o << "all masses: m = a + b g^2: a " << num(s.bias_a) << " +- " << num(s.bias_a_err) << ", b " << num(s.bias_b)
+    << " +- " << num(s.bias_b_err) << " (" << s.bias_points << " bins)\n";
+  return o.str();
+}
+
+}  // namespace anacal::validation

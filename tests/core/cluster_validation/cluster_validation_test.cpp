@@ -1,0 +1,262 @@
+// The cluster validation on tiny fields (400 x 400 px, a 2e15 Msun halo, low noise): resuming,
+// sharding and merging give the same sums bit for bit, the 90-degree twin is the same scene turned
+// about the halo (so its tangential profile repeats the first member's; it does not cancel
+// tangential shape noise), and the no-kappa mode shows no response trend with kappa.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "anacal/core/error.h"
+#include "anacal/validation/cluster_validation.h"
+
+namespace anacal::validation {
+namespace {
+
+namespace fs = std::filesystem;
+
+ClusterValidationConfig tiny_config() {
+  ClusterValidationConfig c;
+  c.haloes = {{2e15, 4.0}};
+  c.realisations = 4;
+  c.modes = {ClusterLensMode::kExact, ClusterLensMode::kNoKappa};
+  c.size = 400;
+  c.noise_sigma = 0.1;
+  c.seed = 7;
+  c.bin_edges_arcsec = {8, 20, 38};
+  c.kappa_edges = {0, 0.15, 0.2, 0.3, 0.5, 1.0};
+  c.rmin_mpc = {0.0, 0.05};
+  c.reference_rmin_mpc = 0.05;
+  return c;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("anacal_cluster_validation_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+class ClusterValidationTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    full_dir_ = new fs::path(fresh_dir("full"));
+    ClusterRunOptions o;
+    o.results_dir = full_dir_->string();
+    o.threads = 2;
+    report_ = run_cluster_validation(tiny_config(), o);
+    full_ = new std::vector<ClusterRealisationResult>(load_cluster_results(tiny_config(), o.results_dir));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*full_dir_);
+    delete full_dir_;
+    delete full_;
+  }
+  static fs::path* full_dir_;
+  static ClusterRunReport report_;
+  static std::vector<ClusterRealisationResult>* full_;
+};
+fs::path* ClusterValidationTest::full_dir_ = nullptr;
+ClusterRunReport ClusterValidationTest::report_;
+std::vector<ClusterRealisationResult>* ClusterValidationTest::full_ = nullptr;
+
+void expect_same_sums(const std::vector<ClusterRealisationResult>& a, const std::vector<ClusterRealisationResult>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].realisation, b[i].realisation);
+    EXPECT_EQ(a[i].mode, b[i].mode);
+    EXPECT_EQ(a[i].seed, b[i].seed);
+    EXPECT_TRUE(a[i].members[0] == b[i].members[0]) << "realisation " << a[i].realisation;
+    EXPECT_TRUE(a[i].members[1] == b[i].members[1]) << "realisation " << a[i].realisation;
+  }
+}
+
+// Equal, NaN included (a bin without sources in some leave-one-out stack has no error).
+void expect_same(double a, double b) {
+  if (std::isnan(a) || std::isnan(b)) {
+    EXPECT_TRUE(std::isnan(a) && std::isnan(b)) << a << " vs " << b;
+  } else {
+    EXPECT_EQ(a, b);
+  }
+}
+
+void expect_same_summary(const ClusterValidationSummary& a, const ClusterValidationSummary& b) {
+  ASSERT_EQ(a.haloes.size(), b.haloes.size());
+  for (std::size_t h = 0; h < a.haloes.size(); ++h) {
+    ASSERT_EQ(a.haloes[h].profile.size(), b.haloes[h].profile.size());
+    for (std::size_t k = 0; k < a.haloes[h].profile.size(); ++k) {
+      expect_same(a.haloes[h].profile[k].g_t, b.haloes[h].profile[k].g_t);
+      expect_same(a.haloes[h].profile[k].g_t_err, b.haloes[h].profile[k].g_t_err);
+      expect_same(a.haloes[h].profile[k].m, b.haloes[h].profile[k].m);
+    }
+    ASSERT_EQ(a.haloes[h].fits.size(), b.haloes[h].fits.size());
+    for (std::size_t k = 0; k < a.haloes[h].fits.size(); ++k) {
+      expect_same(a.haloes[h].fits[k].stack_log10_mass, b.haloes[h].fits[k].stack_log10_mass);
+      EXPECT_EQ(a.haloes[h].fits[k].realisation_mass_bias, b.haloes[h].fits[k].realisation_mass_bias);
+    }
+  }
+  expect_same(a.bias_b, b.bias_b);
+}
+
+TEST_F(ClusterValidationTest, FullRunStoresEveryUnit) {
+  EXPECT_EQ(report_.computed, 8);
+  EXPECT_EQ(report_.resumed, 0);
+  ASSERT_EQ(full_->size(), 8u);
+  for (const auto& r : *full_) {
+    EXPECT_GT(r.members[0].detections, 20);
+    EXPECT_GT(r.members[1].detections, 20);
+    EXPECT_EQ(r.members[0].sources, r.members[1].sources);  // the twin has the same galaxies
+  }
+  for (const auto& e : fs::directory_iterator(*full_dir_)) EXPECT_EQ(e.path().extension(), ".json") << e.path();
+}
+
+TEST_F(ClusterValidationTest, ResumeGivesIdenticalNumbers) {
+  const fs::path dir = fresh_dir("resume");
+  fs::create_directories(dir);
+  for (const auto& e : fs::directory_iterator(*full_dir_)) fs::copy_file(e.path(), dir / e.path().filename());
+  const ClusterValidationConfig c = tiny_config();
+  // One file lost, one cut short (as by a crash of a non-atomic writer).
+  fs::remove(dir / cluster_result_file_name(2e15, ClusterLensMode::kExact, 1));
+  const fs::path cut = dir / cluster_result_file_name(2e15, ClusterLensMode::kNoKappa, 3);
+  fs::resize_file(cut, fs::file_size(cut) / 2);
+  ClusterRunOptions o;
+  o.results_dir = dir.string();
+  o.threads = 1;  // results do not depend on the thread count
+  const ClusterRunReport rep = run_cluster_validation(c, o);
+  EXPECT_EQ(rep.computed, 2);
+  EXPECT_EQ(rep.resumed, 6);
+  EXPECT_EQ(rep.replaced_corrupt, 1);
+  const auto resumed = load_cluster_results(c, dir.string());
+  expect_same_sums(*full_, resumed);
+  expect_same_summary(summarise_cluster_validation(c, *full_), summarise_cluster_validation(c, resumed));
+  fs::remove_all(dir);
+}
+
+TEST_F(ClusterValidationTest, ShardsUnionEqualsTheFullRun) {
+  const fs::path dir = fresh_dir("shards");
+  const ClusterValidationConfig c = tiny_config();
+  int computed = 0;
+  for (int i = 0; i < 3; ++i) {  // three "servers", one directory each
+    ClusterRunOptions o;
+    o.results_dir = (dir / std::to_string(i)).string();
+    o.shard_index = i;
+    o.shard_count = 3;
+    o.threads = 1;
+    computed += run_cluster_validation(c, o).computed;
+  }
+  EXPECT_EQ(computed, 8);
+  fs::create_directories(dir / "merged");
+  for (int i = 0; i < 3; ++i)
+    for (const auto& e : fs::directory_iterator(dir / std::to_string(i))) fs::copy_file(e.path(), dir / "merged" / e.path().filename());
+  const auto merged = load_cluster_results(c, (dir / "merged").string());
+  expect_same_sums(*full_, merged);
+  expect_same_summary(summarise_cluster_validation(c, *full_), summarise_cluster_validation(c, merged));
+  fs::remove_all(dir);
+}
+
+TEST_F(ClusterValidationTest, TwinDoesNotCancelTangentialShapeNoise) {
+  // Turning positions and shapes by 90 degrees about the halo leaves e_T and e_X of every galaxy
+  // unchanged, so adding the twin does not cancel the intrinsic-shape part of g_X (it would if
+  // only the shapes were turned).
+  const auto s = summarise_cluster_validation(tiny_config(), *full_);
+  ASSERT_EQ(s.haloes.size(), 2u);
+  const ClusterHaloSummary& h = s.haloes[0];
+  EXPECT_EQ(h.mode, ClusterLensMode::kExact);
+  EXPECT_EQ(h.realisations, 4);
+  EXPECT_GT(h.g_x_over_g_t, 0.5 * h.g_x_over_g_t_single);
+  EXPECT_LT(h.g_x_over_g_t, 2.0 * h.g_x_over_g_t_single);
+  for (const ClusterProfileBin& b : h.profile) {
+    EXPECT_GT(b.g_t, 0);
+    EXPECT_GT(b.g_true, 0.05);
+  }
+}
+
+TEST_F(ClusterValidationTest, NoKappaResponseHasNoKappaTrend) {
+  const auto s = summarise_cluster_validation(tiny_config(), *full_);
+  ASSERT_EQ(s.haloes.size(), 2u);
+  const ClusterHaloSummary& nk = s.haloes[1];
+  ASSERT_EQ(nk.mode, ClusterLensMode::kNoKappa);
+  ASSERT_TRUE(std::isfinite(nk.response_kappa.slope_err));
+  EXPECT_LT(std::fabs(nk.response_kappa.slope), 3 * nk.response_kappa.slope_err)
+      << nk.response_kappa.slope << " +- " << nk.response_kappa.slope_err;
+  EXPECT_TRUE(nk.fits.empty());  // no NFW fit of shear-only fields
+  const ClusterHaloSummary& ex = s.haloes[0];
+  EXPECT_FALSE(ex.fits.empty());
+  ASSERT_EQ(ex.fits.size(), 8u);  // {per-bin, global} x {c fixed, c free} x 2 cuts
+  EXPECT_EQ(ex.fits[0].response, "per-bin");
+  EXPECT_EQ(ex.fits[0].concentration, "fixed");
+  EXPECT_TRUE(ex.fits[0].stack_usable) << ex.fits[0].stack_message;
+  EXPECT_EQ(ex.fits[0].realisations_fitted, 4);
+  EXPECT_TRUE(std::isfinite(ex.fits[0].mean_mass_bias_err));
+}
+
+TEST_F(ClusterValidationTest, ResultFileRoundTrip) {
+  const ClusterValidationConfig c = tiny_config();
+  const ClusterRealisationResult& r = full_->front();
+  const std::string text = format_cluster_result(r);
+  const ClusterRealisationResult back = parse_cluster_result(text, c, "memory");
+  EXPECT_EQ(format_cluster_result(back), text);
+  EXPECT_TRUE(back.members[0] == r.members[0]);
+  try {
+    parse_cluster_result(text.substr(0, text.size() / 3), c, "cut.json");
+    FAIL() << "a truncated file parsed";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kDataLoss);
+    EXPECT_NE(std::string(e.what()).find("cut.json"), std::string::npos);
+  }
+}
+
+TEST_F(ClusterValidationTest, AnotherConfigurationIsRefused) {
+  ClusterValidationConfig other = tiny_config();
+  other.noise_sigma = 0.2;
+  EXPECT_NE(cluster_fingerprint(other), cluster_fingerprint(tiny_config()));
+  ClusterRunOptions o;
+  o.results_dir = full_dir_->string();
+  try {
+    run_cluster_validation(other, o);
+    FAIL() << "results of another configuration were reused";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kFailedPrecondition);
+  }
+}
+
+TEST(ClusterValidationUnits, ShardsPartitionTheUnits) {
+  ClusterValidationConfig c = tiny_config();
+  c.haloes = {{1e15, 3.95}, {5e14, 3.88}};
+  c.realisations = 5;
+  const auto all = cluster_units(c);
+  EXPECT_EQ(all.size(), 20u);
+  std::size_t n = 0;
+  for (int i = 0; i < 4; ++i) {
+    const auto part = cluster_units(c, i, 4);
+    n += part.size();
+    ASSERT_EQ(part.size() % 2, 0u);
+    for (std::size_t k = 0; k < part.size(); k += 2) {  // both modes of a realisation go together
+      EXPECT_EQ(part[k].halo, part[k + 1].halo);
+      EXPECT_EQ(part[k].realisation, part[k + 1].realisation);
+    }
+  }
+  EXPECT_EQ(n, all.size());
+  EXPECT_THROW(cluster_units(c, 4, 4), core::Error);
+}
+
+TEST(ClusterValidationUnits, SeedsFollowTheMassNotItsPosition) {
+  EXPECT_EQ(realisation_seed(3, 1e15, 2), realisation_seed(3, 1e15 * (1 + 1e-12), 2));
+  EXPECT_NE(realisation_seed(3, 1e15, 2), realisation_seed(3, 1e15, 3));
+  EXPECT_NE(realisation_seed(3, 1e15, 2), realisation_seed(3, 1.1e15, 2));
+  EXPECT_NE(realisation_seed(3, 1e15, 2), realisation_seed(4, 1e15, 2));
+}
+
+TEST(ClusterValidationUnits, BadConfigurationsAreRejected) {
+  ClusterValidationConfig c = tiny_config();
+  c.realisations = 0;
+  EXPECT_THROW(validate_config(c), core::Error);
+  c = tiny_config();
+  c.bin_edges_arcsec = {10, 5};
+  EXPECT_THROW(validate_config(c), core::Error);
+  EXPECT_THROW(cluster_lens_mode_from_string("xlens"), core::Error);
+}
+
+}  // namespace
+}  // namespace anacal::validation
