@@ -27,6 +27,10 @@ void register_covariance(CLI::App& app, const GlobalOptions& global);
 void register_simulate(CLI::App& app, const GlobalOptions& global);
 // Adds `cluster` and `constant-shear` to the `simulate` command.
 void register_simulate_fields(CLI::App& simulate, const GlobalOptions& global);
+// Adds `cluster` to the `validate` command (cmd_validate_cluster.cpp); validate_parent() returns
+// that command, creating it if no one has registered it yet.
+void register_validate_cluster(CLI::App& validate, const GlobalOptions& global);
+CLI::App& validate_parent(CLI::App& app);
 
 // One line on stderr unless -q.
 void note(const GlobalOptions& global, const std::string& message);

@@ -42,6 +42,7 @@ int run(int argc, char** argv) {
   register_covariance(app, global);
   register_simulate(app, global);
   register_simulate_fields(*app.get_subcommand("simulate"), global);
+  register_validate_cluster(validate_parent(app), global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -1,0 +1,168 @@
+// `anacal-cli validate cluster`: the seed paper's cluster test (core/cluster_validation). Each
+// realisation (a field and its 90-degree twin) is one small result file in --results-dir, so runs
+// resume, --shard I/N splits the realisations between machines, and copying their files into one
+// directory merges them; the analysis always reads every valid file of the configuration.
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "anacal/core/error.h"
+#include "anacal/lensing/paper_table.h"
+#include "anacal/validation/cluster_validation.h"
+#include "commands.h"
+
+namespace anacal::cli {
+namespace {
+
+using core::ErrorCode;
+
+struct ValidateClusterOptions {
+  std::vector<std::string> masses;  // "M" (the Table's c) or "M:c"
+  int realisations = 4;
+  std::int64_t size = 5000;
+  std::string results_dir = "cluster_validation";
+  std::string lens_mode = "both";
+  std::vector<double> rmin_mpc = {0.1, 0.2, 0.3, 0.4};
+  std::vector<double> bins;
+  int threads = 0;
+  std::string format = "text";
+  bool local = false;
+  std::string shard = "0/1";
+  std::uint64_t seed = 0;
+  double noise_sigma = -1;  // < 0: LSST i band
+  double density = 0;
+  int mcmc_steps = 0;
+  bool analyse_only = false;
+};
+
+std::vector<lensing::TableHalo> parse_masses(const std::vector<std::string>& items) {
+  std::vector<lensing::TableHalo> out;
+  if (items.empty()) return {lensing::kPaperTable.begin(), lensing::kPaperTable.end()};
+  for (const std::string& item : items) {
+    const auto colon = item.find(':');
+    double m = 0, c = 0;
+    try {
+      m = std::stod(item.substr(0, colon));
+      if (colon != std::string::npos) c = std::stod(item.substr(colon + 1));
+    } catch (const std::exception&) {
+      core::fail(ErrorCode::kInvalidArgument, "--masses: '" + item + "' is not M or M:c");
+    }
+    if (colon == std::string::npos) {
+      const auto table = lensing::paper_table_concentration(m);
+      if (!table)
+        core::fail(ErrorCode::kInvalidArgument,
+                   "--masses: " + item + " is not in the paper's Table (1e14 ... 1.1e15); give it as M:c");
+      c = *table;
+    }
+    out.push_back({m, c});
+  }
+  return out;
+}
+
+std::pair<int, int> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  int i = -1, n = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    std::size_t used = 0;
+    i = std::stoi(text.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("index");
+    const std::string tail = text.substr(slash + 1);
+    n = std::stoi(tail, &used);
+    if (used != tail.size()) throw std::invalid_argument("count");
+  } catch (const std::exception&) {
+    core::fail(ErrorCode::kInvalidArgument, "--shard: '" + text + "' is not I/N");
+  }
+  if (n < 1 || i < 0 || i >= n) core::fail(ErrorCode::kInvalidArgument, "--shard " + text + ": need 0 <= I < N");
+  return {i, n};
+}
+
+void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& global) {
+  if (!o.local && !o.analyse_only)
+    core::fail(ErrorCode::kUnavailable,
+               "validate cluster: running the realisations on anacald servers is not available yet; use --local "
+               "(and --shard I/N with one --results-dir per machine, merged by copying the files together)");
+  validation::ClusterValidationConfig c;
+  c.haloes = parse_masses(o.masses);
+  c.realisations = o.realisations;
+  c.size = o.size;
+  c.modes = o.lens_mode == "both" ? std::vector<validation::ClusterLensMode>{validation::ClusterLensMode::kExact,
+                                                                             validation::ClusterLensMode::kNoKappa}
+                                  : std::vector<validation::ClusterLensMode>{
+                                        validation::cluster_lens_mode_from_string(o.lens_mode)};
+  c.rmin_mpc = o.rmin_mpc;
+  if (!o.bins.empty()) c.bin_edges_arcsec = o.bins;
+  c.seed = o.seed;
+  if (o.noise_sigma >= 0) c.noise_sigma = o.noise_sigma;
+  if (o.density > 0) c.density_arcmin2 = o.density;
+  c.mcmc_steps = o.mcmc_steps;
+  validation::validate_config(c);
+  const auto [shard_index, shard_count] = parse_shard(o.shard);
+
+  validation::ClusterRunReport report;
+  if (!o.analyse_only) {
+    validation::ClusterRunOptions ro;
+    ro.results_dir = o.results_dir;
+    ro.shard_index = shard_index;
+    ro.shard_count = shard_count;
+    ro.threads = o.threads;
+    ro.progress = [&global](const validation::ClusterUnit&, bool computed, const validation::ClusterRealisationResult& r) {
+      std::ostringstream m;
+      m.precision(4);
+      m << (computed ? "computed " : "resumed ") << validation::cluster_result_file_name(r.mass, r.mode, r.realisation);
+      if (computed) m << " (simulate " << r.simulate_seconds << " s, measure " << r.measure_seconds << " s)";
+      note(global, m.str());
+    };
+    report = validation::run_cluster_validation(c, ro);
+  }
+  const auto results = validation::load_cluster_results(c, o.results_dir);
+  if (results.empty())
+    core::fail(ErrorCode::kFailedPrecondition, o.results_dir + ": no results of this configuration to analyse");
+  const validation::ClusterValidationSummary summary = validation::summarise_cluster_validation(c, results);
+  const validation::ClusterRunReport* rp = o.analyse_only ? nullptr : &report;
+  if (o.format == "json") {
+    std::cout << validation::cluster_summary_json(summary, c, rp);
+  } else {
+    std::cout << validation::cluster_summary_text(summary, rp);
+  }
+}
+
+}  // namespace
+
+CLI::App& validate_parent(CLI::App& app) {
+  for (CLI::App* s : app.get_subcommands([](CLI::App*) { return true; }))
+    if (s->get_name() == "validate") return *s;
+  return *app.add_subcommand("validate", "Validation runs of the estimator and the mass fits on simulations");
+}
+
+void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) {
+  auto o = std::make_shared<ValidateClusterOptions>();
+  CLI::App* cmd = validate.add_subcommand(
+      "cluster", "The paper's cluster test: realisations (+ 90-degree twins) per mass, profiles, shear bias, "
+                 "response trends, NFW fits; resumable and shardable");
+  cmd->add_option("--masses", o->masses, "M200c list (Msun), each M (the Table's c) or M:c; default the paper's Table")
+      ->delimiter(',');
+  cmd->add_option("--realisations", o->realisations, "Realisations per mass (each a field and its twin)")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--size", o->size, "Field side in pixels (the paper: 5000)")->check(CLI::Range(128, 20000));
+  cmd->add_option("--results-dir", o->results_dir, "One result file per realisation (created; resumed from)");
+  cmd->add_option("--lens-mode", o->lens_mode, "exact, no-kappa or both")
+      ->check(CLI::IsMember({"exact", "no-kappa", "both"}));
+  cmd->add_option("--rmin-mpc", o->rmin_mpc, "Inner scale cuts of the fits, physical Mpc")->delimiter(',');
+  cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")->delimiter(',');
+  cmd->add_option("--seed", o->seed, "Base seed (the field of a mass and realisation is fixed by it)");
+  cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--density", o->density, "Sources per arcmin^2 (default 238.3)")->check(CLI::PositiveNumber);
+  cmd->add_option("--mcmc-steps", o->mcmc_steps, "Also run the sampler for the stack fits (0 = optimiser only)")
+      ->check(CLI::Range(0, 100000));
+  cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--format", o->format, "json or text")->check(CLI::IsMember({"json", "text"}));
+  cmd->add_flag("--local", o->local, "Run the realisations in this process");
+  cmd->add_option("--shard", o->shard, "Compute only shard I of N (0-based) of the realisations");
+  cmd->add_flag("--analyse-only", o->analyse_only, "Compute nothing; analyse the results already in --results-dir");
+  cmd->callback([o, &global] { run_validate_cluster(*o, global); });
+}
+
+}  // namespace anacal::cli

@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# anacal-cli validate cluster on tiny fields: JSON keys, resume (nothing recomputed, same numbers),
+# shards merged by copying their files, the exit code without --local, and bad options.
+source "$(dirname "$0")/cli_test_lib.sh"
+
+common=(--masses 2e15:4 --realisations 3 --size 400 --bins 8,20,38 --rmin-mpc 0,0.05 --noise-sigma 0.1 --seed 7 --threads 2)
+
+check "usage: no --local" 4 "$cli" validate cluster "${common[@]}" --results-dir "$work/r"
+expect_grep "usage: no --local message" "--local" "$work/err"
+check "bad mass" 3 "$cli" validate cluster --local --masses 3e15 --results-dir "$work/r"
+expect_grep "bad mass message" "not in the paper's Table" "$work/err"
+check "bad shard" 3 "$cli" validate cluster --local "${common[@]}" --shard 2/2 --results-dir "$work/r"
+check "bad lens mode" 2 "$cli" validate cluster --local --lens-mode xlens --results-dir "$work/r"
+
+check "full run" 0 "$cli" validate cluster --local "${common[@]}" --lens-mode both --format json --results-dir "$work/full"
+cp "$work/out" "$work/full.json"
+expect_grep "progress on stderr" "computed cluster_M2.000000e\+15_exact_r000000.json" "$work/err"
+pycheck "json keys" "
+import json
+j = json.load(open('$work/full.json'))
+for k in ['realisations_used', 'images_used', 'haloes', 'shear_bias', 'cost', 'run', 'fingerprint']:
+    assert k in j, k
+assert j['realisations_used'] == 6, j['realisations_used']
+assert j['run']['computed'] == 6 and j['run']['resumed'] == 0
+for k in ['simulate_seconds', 'measure_seconds', 'seconds_per_image']:
+    assert j['cost'][k] > 0, k
+for k in ['a', 'a_err', 'b', 'b_err', 'points', 'usable']:
+    assert k in j['shear_bias'], k
+modes = [h['lens_mode'] for h in j['haloes']]
+assert modes == ['exact', 'no-kappa'], modes
+ex, nk = j['haloes']
+for h in (ex, nk):
+    for k in ['mass', 'concentration', 'realisations', 'covariance', 'profile', 'shear_bias',
+              'response_vs_radius', 'response_vs_kappa', 'g_x_over_g_t', 'fits']:
+        assert k in h, k
+    assert h['realisations'] == 3
+    for b in h['profile']:
+        for k in ['theta_lo', 'theta_hi', 'g_t', 'g_t_err', 'g_t_global', 'g_true', 'm', 'm_err', 'r_t']:
+            assert k in b, k
+    for k in ['bins', 'slope', 'slope_err']:
+        assert k in h['response_vs_kappa'], k
+assert len(nk['fits']) == 0
+assert len(ex['fits']) == 8, len(ex['fits'])
+f = ex['fits'][0]
+assert f['response'] == 'per-bin' and f['concentration'] == 'fixed' and f['rmin_mpc'] == 0
+for k in ['log10_mass', 'mass_bias', 'usable', 'chi2', 'dof']:
+    assert k in f['stack'], k
+for k in ['fitted', 'mean_mass_bias', 'mean_mass_bias_err', 'mass_bias_scatter', 'mass_bias']:
+    assert k in f['realisations'], k
+assert f['realisations']['fitted'] == 3
+"
+n=$(ls "$work/full" | grep -c '\.json$')
+[[ $n == 6 ]] && pass || fail "6 result files expected, found $n"
+expect_no_temp_files
+
+# Resume: nothing computed, the same analysis.
+check "resume" 0 "$cli" validate cluster --local "${common[@]}" --lens-mode both --format json --results-dir "$work/full"
+cp "$work/out" "$work/resumed.json"
+pycheck "resume: same numbers" "
+import json
+a = json.load(open('$work/full.json')); b = json.load(open('$work/resumed.json'))
+assert b['run']['computed'] == 0 and b['run']['resumed'] == 6, b['run']
+assert a['haloes'] == b['haloes']
+assert a['shear_bias'] == b['shear_bias']
+"
+
+# Two shards in two directories, merged by copying.
+for i in 0 1; do
+  check "shard $i" 0 "$cli" -q validate cluster --local "${common[@]}" --lens-mode both --shard $i/2 --results-dir "$work/s$i"
+done
+mkdir -p "$work/merged" && cp "$work"/s0/*.json "$work"/s1/*.json "$work/merged/"
+check "merged analysis" 0 "$cli" validate cluster "${common[@]}" --lens-mode both --analyse-only --format json --results-dir "$work/merged"
+cp "$work/out" "$work/merged.json"
+pycheck "shards: same numbers" "
+import json
+a = json.load(open('$work/full.json')); b = json.load(open('$work/merged.json'))
+assert 'run' not in b
+assert [h['profile'] for h in a['haloes']] == [h['profile'] for h in b['haloes']]
+assert a['shear_bias'] == b['shear_bias']
+"
+
+check "text format" 0 "$cli" validate cluster "${common[@]}" --lens-mode both --analyse-only --results-dir "$work/merged"
+expect_grep "text: header" "cluster validation: 6 realisations" "$work/out"
+expect_grep "text: fits" "fit per-bin response, c fixed" "$work/out"
+
+# Another configuration on the same directory is refused (exit 3), never mixed in.
+check "other configuration" 3 "$cli" validate cluster --local "${common[@]}" --density 300 --results-dir "$work/full"
+expect_grep "other configuration message" "another configuration" "$work/err"
+finish
