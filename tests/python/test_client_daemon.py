@@ -257,6 +257,53 @@ class DaemonTests(unittest.TestCase):
 
 
 @unittest.skipIf(SKIP, SKIP)
+class TlsAndTokens(unittest.TestCase):
+    """Client(root_certificates=..., token=...): TLS channel composed with access-token credentials."""
+
+    def test_token_over_tls(self):
+        require_binaries()
+        openssl = shutil.which("openssl")
+        if not openssl:
+            self.skipTest("openssl is not installed: no certificate to test TLS with")
+        with tempfile.TemporaryDirectory() as tmp:
+            cert, key = os.path.join(tmp, "server.crt"), os.path.join(tmp, "server.key")
+            subprocess.run([openssl, "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1", "-subj",
+                            "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                            "-keyout", key, "-out", cert], check=True, capture_output=True, timeout=60)
+            tokens = os.path.join(tmp, "tokens")
+            with open(tokens, "w") as f:
+                f.write(hashlib.sha256(b"s3cret-token").hexdigest() + "\n")
+            os.chmod(tokens, 0o600)
+            d = Daemon(ANACALD, args=["--tls-cert", cert, "--tls-key", key, "--token-file", tokens]).start()
+            try:
+                with Client(d.target, token="s3cret-token", root_certificates=cert, timeout=30) as c:
+                    self.assertEqual(c.info()["api_version"], "anacal.v1")
+                for token in ("wrong", None):
+                    with Client(d.target, token=token, root_certificates=cert, timeout=30) as c:
+                        with self.assertRaises(AnacalError) as ctx:
+                            c.info()
+                        self.assertEqual(ctx.exception.code(), grpc.StatusCode.UNAUTHENTICATED, str(ctx.exception))
+                self.assertEqual(d.stop(timeout=60), 0, d.log())
+            finally:
+                d.kill()
+                d.cleanup()
+            # Plaintext loopback: the token travels as call metadata.
+            d = Daemon(ANACALD, args=["--token-file", tokens]).start()
+            try:
+                with Client(d.target, token="s3cret-token", timeout=30) as c:
+                    self.assertEqual(c.health(), "SERVING")
+                    self.assertEqual(c.info()["api_version"], "anacal.v1")
+                with Client(d.target, token="wrong", timeout=30) as c:
+                    with self.assertRaises(AnacalError) as ctx:
+                        c.info()
+                    self.assertEqual(ctx.exception.code(), grpc.StatusCode.UNAUTHENTICATED, str(ctx.exception))
+                self.assertEqual(d.stop(timeout=60), 0, d.log())
+            finally:
+                d.kill()
+                d.cleanup()
+
+
+@unittest.skipIf(SKIP, SKIP)
 class ShutdownTests(unittest.TestCase):
     def test_sigterm_during_a_stream_drains_and_exits_0(self):
         require_binaries()
