@@ -15,6 +15,8 @@
 #include <sstream>
 #include <thread>
 
+#include <grpcpp/generic/generic_stub.h>
+
 #include "anacal/core/sha256.h"
 #include "anacal/v1/info.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -132,6 +134,43 @@ grpc::Status server_info(const std::shared_ptr<grpc::Channel>& channel, anacal::
   return stub->GetServerInfo(&ctx, {}, info);
 }
 
+// ServerReflection.ServerReflectionInfo with list_services (field 7 = ""), through the generic
+// stub: the raw response bytes, in which the service names appear verbatim.
+std::string reflection_list_services(const std::shared_ptr<grpc::Channel>& channel) {
+  grpc::GenericStub stub(channel);
+  grpc::CompletionQueue cq;
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+  auto call = stub.PrepareCall(&ctx, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  auto step = [&](auto&& start) {
+    void* tag = nullptr;
+    bool ok = false;
+    start(reinterpret_cast<void*>(1));
+    return cq.Next(&tag, &ok) && ok;
+  };
+  std::string out;
+  if (!step([&](void* t) { call->StartCall(t); })) return out;
+  const std::string request("\x3a\x00", 2);
+  grpc::Slice slice(request);
+  grpc::ByteBuffer buffer(&slice, 1);
+  if (!step([&](void* t) { call->Write(buffer, t); })) return out;
+  if (!step([&](void* t) { call->WritesDone(t); })) return out;
+  grpc::ByteBuffer response;
+  if (step([&](void* t) { call->Read(&response, t); })) {
+    std::vector<grpc::Slice> slices;
+    (void)response.Dump(&slices);
+    for (const auto& sl : slices) out.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
+  }
+  grpc::Status status;
+  step([&](void* t) { call->Finish(&status, t); });
+  cq.Shutdown();
+  void* tag;
+  bool ok;
+  while (cq.Next(&tag, &ok)) {
+  }
+  return out;
+}
+
 TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
   const fs::path dir = make_temp_dir("basic");
   const fs::path port_file = dir / "port";
@@ -159,6 +198,12 @@ TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
   EXPECT_NE(info.psf_description().find("moffat"), std::string::npos);
   ASSERT_EQ(info.allowed_roots_size(), 1);
   EXPECT_EQ(info.limits().max_queued_jobs(), 64);
+
+  // Reflection lists the API, health and itself.
+  const std::string services = reflection_list_services(tcp);
+  EXPECT_NE(services.find("anacal.v1.InfoService"), std::string::npos) << services;
+  EXPECT_NE(services.find("grpc.health.v1.Health"), std::string::npos) << services;
+  EXPECT_NE(services.find("grpc.reflection.v1alpha.ServerReflection"), std::string::npos) << services;
 
   // The same server over its unix socket.
   auto unix_channel = grpc::CreateChannel("unix:" + sock.string(), grpc::InsecureChannelCredentials());
@@ -268,7 +313,7 @@ TEST(AnacaldProcess, TokensOnPlaintextLoopbackAndUnixSocket) {
                  "--token-file", tokens.string()});
   const int port = d.wait_port(port_file);
   ASSERT_GT(port, 0) << d.log();
-  for (const std::string target : {"127.0.0.1:" + std::to_string(port), "unix:" + sock.string()}) {
+  for (const std::string& target : {"127.0.0.1:" + std::to_string(port), "unix:" + sock.string()}) {
     auto channel = grpc::CreateChannel(target, grpc::InsecureChannelCredentials());
     anacal::v1::ServerInfo info;
     EXPECT_EQ(server_info(channel, &info, "wrong-token").error_code(), grpc::StatusCode::UNAUTHENTICATED) << target;
