@@ -1,29 +1,16 @@
 // `anacal-cli simulate cluster` and `simulate constant-shear`: a whole field (image, truth
-// catalogue, optional renoising noise image and PSF image) from core/sim's simulate_field.
-#include <cmath>
-#include <filesystem>
-#include <iostream>
+// catalogue, optional renoising noise image and PSF image) from core/pipeline's simulate_field,
+// in this process with --local, else on anacald (the same function there).
 #include <memory>
-#include <sstream>
+#include <string>
 
-#include "anacal/core/error.h"
-#include "anacal/core/version.h"
-#include "anacal/io/fits_image.h"
-#include "anacal/io/table.h"
-#include "anacal/lensing/nfw.h"
-#include "anacal/lensing/paper_table.h"
-#include "anacal/psf/draw.h"
-#include "anacal/psf/moffat.h"
-#include "anacal/psf/psf_image.h"
-#include "anacal/render/renderer.h"
-#include "anacal/sim/field.h"
+#include "anacal/pipeline/simulate.h"
 #include "anacal/sim/noise.h"
 #include "commands.h"
+#include "simulate_remote.h"
 
 namespace anacal::cli {
 namespace {
-
-using core::ErrorCode;
 
 // Options every field simulation takes.
 struct FieldCommon {
@@ -45,7 +32,7 @@ struct FieldCommon {
   std::string noise_image_out, truth_out, psf_out, output;
   std::string dtype = "float32";
   bool overwrite = false;
-  bool local = false;  // accepted for symmetry with measure; simulations always run in-process for now
+  bool local = false;
   int threads = 0;
 
   void add_to(CLI::App& cmd, std::int64_t default_size) {
@@ -79,167 +66,66 @@ struct FieldCommon {
     cmd.add_option("--dtype", dtype, "float32 or float64 pixels")->check(CLI::IsMember({"float32", "float64"}));
     cmd.add_flag("--overwrite", overwrite, "Replace existing outputs");
     cmd.add_option("--threads", threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
-    cmd.add_flag("--local", local, "Run in this process (simulations run in-process until anacald serves them)");
+    cmd.add_flag("--local", local, "Run in this process instead of on anacald");
   }
 
-  std::vector<std::string> outputs() const {
-    std::vector<std::string> v = {output};
-    for (const auto* p : {&noise_image_out, &truth_out, &psf_out})
-      if (!p->empty()) v.push_back(*p);
-    return v;
+  // The request of the shared pipeline (core/pipeline/simulate.h).
+  pipeline::SimulationRequest request() const {
+    pipeline::SimulationRequest r;
+    r.size = size;
+    r.seed = seed;
+    r.rotation = rotation;
+    r.layout = layout;
+    r.population = population;
+    r.catalog_path = catalog;
+    r.fixed_morphology = fixed_morphology;
+    r.fixed_hlr = fixed_hlr;
+    r.fixed_mag = fixed_mag;
+    r.density = density;
+    r.spacing = spacing;
+    r.pixel_centres = pixel_centres;
+    r.pixel_scale = pixel_scale;
+    r.psf_fwhm = psf_fwhm;
+    r.psf_beta = psf_beta;
+    r.noise_sigma = no_noise ? 0.0 : noise_sigma;
+    r.noise_image = !noise_image_out.empty();
+    r.truth = !truth_out.empty();
+    r.psf_image = !psf_out.empty();
+    r.float64 = dtype == "float64";
+    r.threads = threads;
+    return r;
   }
 
-  // Fails before any work if an output exists and --overwrite was not given.
-  void check_outputs() const {
-    if (overwrite) return;
-    for (const auto& p : outputs())
-      if (std::filesystem::exists(p))
-        core::fail(ErrorCode::kAlreadyExists, p + ": exists (use --overwrite to replace it)");
-  }
-
-  sim::FieldOptions field_options() const {
-    sim::FieldOptions f;
-    f.nx = f.ny = size;
-    f.pixel_scale = pixel_scale;
-    f.seed = seed;
-    f.rotation = rotation;
-    f.layout.kind = layout == "grid"          ? sim::LayoutKind::kGrid
-                    : layout == "hex"         ? sim::LayoutKind::kHex
-                    : layout == "random_disk" ? sim::LayoutKind::kRandomDisk
-                                              : sim::LayoutKind::kRandom;
-    if (density > 0) f.layout.density_arcmin2 = density;
-    f.layout.spacing_arcsec = spacing;
-    f.layout.force_pixel_center = pixel_centres;
-    if (population == "fixed") {
-      f.population.kind = sim::PopulationKind::kFixed;
-      f.population.fixed.morphology = fixed_morphology == "dev" ? sim::FixedMorphology::kDeVaucouleurs
-                                      : fixed_morphology == "bd" ? sim::FixedMorphology::kBulgeDisk
-                                                                 : sim::FixedMorphology::kExponential;
-      f.population.fixed.hlr = fixed_hlr;
-      f.population.fixed.mag = fixed_mag;
-    } else if (population == "catalog") {
-      if (catalog.empty()) core::fail(ErrorCode::kInvalidArgument, "--population catalog needs --catalog FILE");
-      f.population.kind = sim::PopulationKind::kCatalog;
-      f.population.catalog = std::make_shared<sim::CatalogPopulation>(io::read_fits_table(catalog));
-    }
-    f.noise_sigma = no_noise ? 0.0 : noise_sigma;
-    f.renoise_image = !noise_image_out.empty();
-    f.threads = threads;
-    return f;
+  pipeline::SimulationPaths paths() const {
+    pipeline::SimulationPaths p;
+    p.image = output;
+    p.noise_image = noise_image_out;
+    p.truth = truth_out;
+    p.psf = psf_out;
+    p.overwrite = overwrite;
+    return p;
   }
 };
-
-void write_outputs(const FieldCommon& c, const sim::FieldOptions& fo, const sim::FieldResult& r, const psf::Moffat& psf,
-                   io::Header header, const GlobalOptions& global) {
-  sim::describe_field(fo, header);
-  header.set("PSFMODEL", "moffat", "PSF profile (untruncated)");
-  header.set("PSFFWHM", c.psf_fwhm, "[arcsec] PSF FWHM");
-  header.set("PSFBETA", c.psf_beta, "Moffat beta");
-  header.set("PIXSCALE", c.pixel_scale, "[arcsec/pixel] pixel scale");
-  header.set("MAGZERO", 30.0, "magnitude zero point");
-  header.set("METHOD", "auto", "GalSim drawImage method reproduced (with the pixel)");
-  const psf::GSParams gs;
-  header.set("GSFOLD", gs.folding_threshold, "GSParams folding_threshold");
-  header.set("GSMAXK", gs.maxk_threshold, "GSParams maxk_threshold");
-  header.set("GSKACC", gs.kvalue_accuracy, "GSParams kvalue_accuracy");
-  header.set("GSMINFFT", gs.minimum_fft_size, "GSParams minimum_fft_size");
-  header.set("GSMAXFFT", gs.maximum_fft_size, "GSParams maximum_fft_size");
-  header.set("NSOURCE", static_cast<std::int64_t>(r.truth.size()), "sources simulated");
-  std::int64_t passed = 0;
-  for (const auto& t : r.truth) passed += t.drawn;
-  header.set("NDRAWN", passed, "sources rendered (truth column drawn)");
-  header.set("NINFIELD", static_cast<std::int64_t>(r.drawn), "of them with light inside the image");
-  io::ImageWriteOptions iw;
-  iw.pixel_type = c.dtype == "float64" ? io::PixelType::kFloat64 : io::PixelType::kFloat32;
-  iw.overwrite = c.overwrite;
-  io::write_image(c.output, r.image, header, iw);
-  if (r.noise_image) {
-    io::Header nh = header;
-    nh.set("NOISEFLD", "renoise", "independent pure-noise field for renoising");
-    io::write_image(c.noise_image_out, *r.noise_image, nh, iw);
-  }
-  if (!c.truth_out.empty()) {
-    io::Table truth = sim::truth_table(r.truth);
-    for (const auto& card : header.cards()) truth.header().set(card.key, card.value, card.comment);
-    io::TableWriteOptions tw;
-    tw.overwrite = c.overwrite;
-    tw.extname = "TRUTH";
-    io::write_fits_table(c.truth_out, truth, tw);
-  }
-  if (!c.psf_out.empty()) {
-    psf::DrawOptions d;
-    d.pixel_scale = c.pixel_scale;
-    const psf::PreparedPsf p = psf::prepare_psf_image(psf::draw(psf, d));
-    io::Header ph;
-    ph.set("PSFMODEL", "moffat", "PSF profile (untruncated)");
-    ph.set("FWHM", c.psf_fwhm, "[arcsec] PSF FWHM");
-    ph.set("BETA", c.psf_beta, "Moffat beta");
-    ph.set("PIXSCALE", c.pixel_scale, "[arcsec/pixel] pixel scale");
-    ph.set("METHOD", "auto", "with the pixel response; centre on pixel N/2; sum 1");
-    io::ImageWriteOptions pw;
-    pw.overwrite = c.overwrite;
-    io::write_image(c.psf_out, p.image, ph, pw);
-  }
-  std::ostringstream msg;
-  msg.precision(4);
-  msg << c.output << ": " << c.size << "x" << c.size << ", " << r.truth.size() << " sources, " << passed
-      << " rendered (" << r.drawn << " reach the image), " << r.total_seconds << " s (lensing " << r.lensing_seconds << " s, rendering " << r.render_seconds
-      << " s, noise " << r.noise_seconds << " s)";
-  note(global, msg.str());
-}
 
 struct ClusterOptions {
   FieldCommon common;
   double mass = 1e15, concentration = 0, z_lens = 0.25, z_source = 1.0;
   std::string lens_mode = "exact";
   double centre_x = 0, centre_y = 0;
-};
 
-void run_cluster(const ClusterOptions& o, const GlobalOptions& global) {
-  o.common.check_outputs();
-  double c = o.concentration;
-  if (c == 0) {
-    const auto table = lensing::paper_table_concentration(o.mass);
-    if (!table)
-      core::fail(ErrorCode::kInvalidArgument,
-                 "--concentration is needed for a mass that is not in the paper's Table (1e14 ... 1.1e15)");
-    c = *table;
+  pipeline::SimulationRequest request() const {
+    pipeline::SimulationRequest r = common.request();
+    r.kind = pipeline::SimulationKind::kCluster;
+    r.mass = mass;
+    r.concentration = concentration;
+    r.z_lens = z_lens;
+    r.z_source = z_source;
+    r.lens_mode = lens_mode;
+    r.halo_x = centre_x;
+    r.halo_y = centre_y;
+    return r;
   }
-  const lensing::NfwHalo halo(o.mass, c, o.z_lens, o.z_source);
-  sim::NfwLensingOptions lo;
-  lo.no_kappa = o.lens_mode == "no-kappa" || o.lens_mode == "xlens-no-kappa";
-  lo.centre_x = o.centre_x;
-  lo.centre_y = o.centre_y;
-  const sim::LensMode mode = o.lens_mode.rfind("xlens", 0) == 0 ? sim::LensMode::kNfwXlens : sim::LensMode::kNfwExact;
-  const auto model = sim::SourceLensingModel::nfw(halo.lens(), mode, lo);
-  const auto psf = std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(o.common.psf_beta, o.common.psf_fwhm));
-  render::RenderSettings rs;
-  rs.pixel_scale = o.common.pixel_scale;
-  const render::Renderer renderer(psf, rs);
-  const sim::FieldOptions fo = o.common.field_options();
-  const sim::FieldResult r = sim::simulate_field(fo, model, renderer);
-
-  const auto& p = halo.params();
-  io::Header h;
-  h.set("SIMKIND", "cluster", "NFW cluster field");
-  h.set("LENSMODE", o.lens_mode, "exact, xlens (50\" window), no-kappa, xlens-no-kappa");
-  h.set("M200C", o.mass, "[Msun] halo mass M200c (no h), w.r.t. rho_crit(z_lens)");
-  h.set("C200C", c, "concentration c200c");
-  h.set("ZLENS", o.z_lens, "lens redshift");
-  h.set("ZSOURCE", o.z_source, "source redshift (all sources)");
-  h.set("HALOX", o.centre_x, "[arcsec] halo centre from the patch centre");
-  h.set("HALOY", o.centre_y, "[arcsec] halo centre from the patch centre");
-  h.set("COSMO", "planck18", "astropy Planck18 (flat LCDM, massive neutrinos)");
-  h.set("H0", 67.66, "[km/s/Mpc]");
-  h.set("OM0", 0.30966, "Omega_m0");
-  h.set("CONSTSET", "lenstronomy", "physical constants of the lensing truth");
-  h.set("THETAS", p.theta_s_arcsec, "[arcsec] NFW scale radius");
-  h.set("KAPPAS", p.kappa_s, "NFW kappa_s");
-  h.set("R200", p.r200_mpc, "[Mpc] r200c (physical)");
-  h.set("SIGCRIT", p.sigma_crit_msun_mpc2, "[Msun/Mpc^2] Sigma_crit");
-  h.set("GMAX", lo.g_max, "|g| clip");
-  write_outputs(o.common, fo, r, *psf, h, global);
-}
+};
 
 struct ConstantShearCliOptions {
   FieldCommon common;
@@ -247,29 +133,29 @@ struct ConstantShearCliOptions {
   int component = 1;
   std::string sign = "+";
   double kappa = 0;
+
+  pipeline::SimulationRequest request() const {
+    pipeline::SimulationRequest r = common.request();
+    r.kind = pipeline::SimulationKind::kConstantShear;
+    r.g = g;
+    r.component = component;
+    r.sign = sign;
+    r.kappa = kappa;
+    return r;
+  }
 };
 
-void run_constant_shear(const ConstantShearCliOptions& o, const GlobalOptions& global) {
-  o.common.check_outputs();
-  sim::ConstantShearOptions cs;
-  cs.component = o.component;
-  cs.value = o.g;
-  cs.sign_digit = o.sign == "-" ? 0 : o.sign == "+" ? 1 : 2;
-  cs.kappa = o.kappa;
-  const auto model = sim::SourceLensingModel::constant_shear(cs);
-  const auto psf = std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(o.common.psf_beta, o.common.psf_fwhm));
-  render::RenderSettings rs;
-  rs.pixel_scale = o.common.pixel_scale;
-  const render::Renderer renderer(psf, rs);
-  const sim::FieldOptions fo = o.common.field_options();
-  const sim::FieldResult r = sim::simulate_field(fo, model, renderer);
-  io::Header h;
-  h.set("SIMKIND", "constant-shear", "constant shear test field");
-  h.set("SHEARCMP", o.component, "component carrying the test shear");
-  h.set("SHEARVAL", o.g, "|gamma| of the test (applied as shear; g = gamma/(1-kappa))");
-  h.set("SHEARSGN", o.sign, "sign: +, - or 0");
-  h.set("KAPPA", o.kappa, "convergence");
-  write_outputs(o.common, fo, r, *psf, h, global);
+// Without --local the field is simulated by anacald (cmd_simulate_remote.cpp); with it, here.
+void run_field(const FieldCommon& common, const pipeline::SimulationRequest& request, const GlobalOptions& global) {
+  const pipeline::SimulationPaths paths = common.paths();
+  pipeline::check_simulation_outputs(paths);
+  if (!common.local) {
+    run_simulate_remote(request, paths, global);
+    return;
+  }
+  const pipeline::SimulationResult result = pipeline::simulate_field(request);
+  pipeline::write_simulation(result, paths);
+  note(global, pipeline::simulation_summary_line(request, result, paths.image));
 }
 
 }  // namespace
@@ -288,7 +174,7 @@ void register_simulate_fields(CLI::App& simulate, const GlobalOptions& global) {
   cluster->add_option("--halo-x", c->centre_x, "Halo centre x offset from the patch centre, arcsec");
   cluster->add_option("--halo-y", c->centre_y, "Halo centre y offset from the patch centre, arcsec");
   c->common.add_to(*cluster, 5000);
-  cluster->callback([c, &global] { run_cluster(*c, global); });
+  cluster->callback([c, &global] { run_field(c->common, c->request(), global); });
 
   auto s = std::make_shared<ConstantShearCliOptions>();
   CLI::App* cs = simulate.add_subcommand("constant-shear", "A constant-shear calibration field");
@@ -297,7 +183,7 @@ void register_simulate_fields(CLI::App& simulate, const GlobalOptions& global) {
   cs->add_option("--sign", s->sign, "+, - or 0")->check(CLI::IsMember({"+", "-", "0"}));
   cs->add_option("--kappa", s->kappa, "Convergence")->check(CLI::Range(0.0, 0.99));
   s->common.add_to(*cs, 4000);
-  cs->callback([s, &global] { run_constant_shear(*s, global); });
+  cs->callback([s, &global] { run_field(s->common, s->request(), global); });
 }
 
 }  // namespace anacal::cli

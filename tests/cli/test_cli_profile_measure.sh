@@ -6,7 +6,7 @@ source "$(dirname "$0")/cli_test_lib.sh"
 
 halo=(--mass 3e15 --concentration 4 --z-lens 0.25 --z-source 1.0)
 for rot in 0 1; do
-  check "simulate-$rot" 0 "$cli" simulate cluster "${halo[@]}" --size 1500 --seed 11 --rotation $rot --noise-sigma 0.05 \
+  check "simulate-$rot" 0 "$cli" simulate cluster --local "${halo[@]}" --size 1500 --seed 11 --rotation $rot --noise-sigma 0.05 \
     --psf-out "$work/psf.fits" -o "$work/img$rot.fits" --overwrite --threads 2 --local
   check "measure-$rot" 0 "$cli" measure "$work/img$rot.fits" --psf "$work/psf.fits" --no-renoise --local --threads 2 \
     -o "$work/cat$rot.fits"

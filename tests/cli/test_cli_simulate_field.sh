@@ -6,8 +6,8 @@ source "$(dirname "$0")/cli_test_lib.sh"
 
 check cluster 0 "$cli" simulate cluster --local --mass 5e14 --size 600 --seed 4 --threads 2 -o "$work/c0.fits" \
   --truth-out "$work/t0.fits" --noise-image-out "$work/n0.fits" --psf-out "$work/psf.fits"
-check twin 0 "$cli" simulate cluster --mass 5e14 --size 600 --seed 4 --rotation 1 -o "$work/c1.fits" --truth-out "$work/t1.fits"
-check same-seed 0 "$cli" simulate cluster --mass 5e14 --size 600 --seed 4 --threads 1 -o "$work/c0b.fits"
+check twin 0 "$cli" simulate cluster --local --mass 5e14 --size 600 --seed 4 --rotation 1 -o "$work/c1.fits" --truth-out "$work/t1.fits"
+check same-seed 0 "$cli" simulate cluster --local --mass 5e14 --size 600 --seed 4 --threads 1 -o "$work/c0b.fits"
 pycheck cluster-files "
 from astropy.io import fits
 from astropy.table import Table
@@ -27,7 +27,7 @@ assert abs(n.std()-0.59574)<0.01 and abs(np.corrcoef(n.ravel(),a.ravel())[0,1])<
 assert abs(np.corrcoef((a-np.median(a)).ravel(),(c1-np.median(c1)).ravel())[0,1])<0.5
 p=fits.getdata(w+'/psf.fits'); assert p.shape==(64,64) and abs(p.sum()-1)<1e-12 and p.argmax()==32*64+32
 "
-check shear-field 0 "$cli" simulate constant-shear --g 0.05 --component 2 --sign - --kappa 0.05 --size 400 --no-noise \
+check shear-field 0 "$cli" simulate constant-shear --local --g 0.05 --component 2 --sign - --kappa 0.05 --size 400 --no-noise \
   --layout grid --spacing 6 --population fixed --dtype float64 -o "$work/s.fits" --truth-out "$work/st.fits"
 pycheck shear-truth "
 from astropy.table import Table
@@ -36,10 +36,10 @@ t=Table.read('$work/st.fits'); d=t[t['drawn']]
 assert len(d)>50
 assert np.allclose(d['g2'],-0.05/0.95) and np.allclose(d['g1'],0) and np.allclose(d['mu'],1/(0.95**2-0.05**2))
 "
-check exists 2 "$cli" simulate cluster --mass 5e14 --size 600 -o "$work/c0.fits"
-check bad-mass 2 "$cli" simulate cluster --mass -1 --size 600 -o "$work/x.fits"
-check no-table-c 3 "$cli" simulate cluster --mass 3e14 --size 600 -o "$work/x.fits"
-check bad-zs 3 "$cli" simulate cluster --mass 1e15 --z-source 0.2 --size 600 -o "$work/x.fits"
+check exists 2 "$cli" simulate cluster --local --mass 5e14 --size 600 -o "$work/c0.fits"
+check bad-mass 2 "$cli" simulate cluster --local --mass -1 --size 600 -o "$work/x.fits"
+check no-table-c 3 "$cli" simulate cluster --local --mass 3e14 --size 600 -o "$work/x.fits"
+check bad-zs 3 "$cli" simulate cluster --local --mass 1e15 --z-source 0.2 --size 600 -o "$work/x.fits"
 # Round trip: the simulated field measures with its own PSF and noise image.
 check measure 0 "$cli" measure "$work/c0.fits" --local --psf "$work/psf.fits" --noise-image "$work/n0.fits" -o "$work/cat.fits"
 pycheck measure-cat "
