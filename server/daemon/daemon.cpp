@@ -257,6 +257,9 @@ int run_daemon(const DaemonConfig& c) {
     builder.AddListeningPort(a.unix_socket ? "unix:" + a.path : a.text, credentials,
                              a.unix_socket ? nullptr : &ports[i]);
   }
+  // Without SO_REUSEPORT a second daemon on a taken port fails at start instead of silently
+  // sharing the port's connections with the first.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(env.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(env.limits.max_message_bytes);
   // Long silent measurement streams must survive NATs and load balancers (service.md §4).

@@ -435,6 +435,9 @@ ParsedCommandLine parse_command_line(int argc, const char* const* argv, const En
     else opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   }
   app.add_flag("--version", version, "Print the version and the linked library versions, then exit");
+  std::string footer = "Environment: ANACALD_CONFIG";
+  for (const auto& f : fields()) footer += ", " + env_name(f.key);
+  app.footer(footer + ".\nExit codes: 0 stopped cleanly, 1 start-up failed, 2 configuration error. See docs/anacald.md.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,6 +3,7 @@
 #include "fit_service.h"
 #include "info_service.h"
 #include "job_service.h"
+#include "measurement_service.h"
 #include "simulation_service.h"
 
 namespace anacal::server {
@@ -22,6 +23,7 @@ void register_services(grpc::ServerBuilder& builder, const ServiceEnv& env,
   add<SimulationServiceImpl>(builder, env, keep);
   add<FitServiceImpl>(builder, env, keep);
   add<JobServiceImpl>(builder, env, keep);
+  add<MeasurementServiceImpl>(builder, env, keep);
 }
 
 }  // namespace anacal::server

@@ -280,6 +280,23 @@ TEST(AnacaldProcess, NonLoopbackWithoutTlsIsRefused) {
   fs::remove_all(dir);
 }
 
+TEST(AnacaldProcess, TakenPortFailsAtStart) {
+  const fs::path dir = make_temp_dir("taken");
+  const fs::path port_file = dir / "port";
+  Daemon first(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string()});
+  const int port = first.wait_port(port_file);
+  ASSERT_GT(port, 0) << first.log();
+  const fs::path second_dir = dir / "second";
+  fs::create_directories(second_dir);
+  Daemon second(second_dir, {"--listen", "127.0.0.1:" + std::to_string(port), "--port-file", (second_dir / "port").string()});
+  EXPECT_EQ(second.wait_exit(), 1) << second.log();
+  EXPECT_NE(second.log().find("cannot listen"), std::string::npos) << second.log();
+  EXPECT_FALSE(fs::exists(second_dir / "port"));
+  first.signal(SIGTERM);
+  EXPECT_EQ(first.wait_exit(), 0) << first.log();
+  fs::remove_all(dir);
+}
+
 TEST(AnacaldProcess, BadPsfFailsBeforeListening) {
   const fs::path dir = make_temp_dir("badpsf");
   const fs::path psf = dir / "psf.fits";
@@ -338,7 +355,7 @@ TEST(AnacaldProcess, TlsWithBearerTokens) {
   if (!have_openssl()) GTEST_SKIP() << "openssl is not installed";
   const fs::path dir = make_temp_dir("tls");
   const std::string cmd = "cd " + dir.string() +
-                          " && openssl req -x509 -newkey rsa:2048 -nodes -keyout key.pem -out cert.pem -days 1 "
+                          " && openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout key.pem -out cert.pem -days 1 "
                           "-subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 > openssl.log 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "openssl.log");
   const fs::path tokens = dir / "tokens";
