@@ -391,6 +391,26 @@ TEST(AnacaldProcess, TlsWithBearerTokens) {
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();
 
+  // Mutual TLS: the self-signed certificate is also the client CA; a client without a certificate
+  // is refused, one presenting it gets through.
+  const fs::path port_file2 = dir / "port2";
+  Daemon m(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file2.string(), "--tls-cert", (dir / "cert.pem").string(),
+                 "--tls-key", (dir / "key.pem").string(), "--tls-client-ca", (dir / "cert.pem").string()});
+  const int port2 = m.wait_port(port_file2);
+  ASSERT_GT(port2, 0) << m.log();
+  const std::string target2 = "127.0.0.1:" + std::to_string(port2);
+  auto anonymous = grpc::CreateCustomChannel(target2, grpc::SslCredentials(ssl), args);
+  grpc::Status anonymous_status;
+  health(anonymous, "", &anonymous_status, 2s);
+  EXPECT_FALSE(anonymous_status.ok());
+  grpc::SslCredentialsOptions with_cert = ssl;
+  with_cert.pem_private_key = slurp(dir / "key.pem");
+  with_cert.pem_cert_chain = slurp(dir / "cert.pem");
+  auto authenticated = grpc::CreateCustomChannel(target2, grpc::SslCredentials(with_cert), args);
+  EXPECT_TRUE(server_info(authenticated, &info).ok());
+  m.signal(SIGTERM);
+  EXPECT_EQ(m.wait_exit(), 0) << m.log();
+
   // A token file others can read is refused at start.
   ::chmod(tokens.c_str(), 0644);
   Daemon e(dir, {"--listen", "127.0.0.1:0", "--tls-cert", (dir / "cert.pem").string(), "--tls-key",
