@@ -251,6 +251,29 @@ TEST(AnacaldProcess, HealthWatchSeesNotServingWhileDraining) {
   fs::remove_all(dir);
 }
 
+TEST(AnacaldProcess, SecondSignalStopsTheDrainAtOnce) {
+  const fs::path dir = make_temp_dir("second");
+  const fs::path port_file = dir / "port";
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--exit-timeout", "600"});
+  const int port = d.wait_port(port_file);
+  ASSERT_GT(port, 0) << d.log();
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
+  auto stub = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 20s);
+  auto watch = stub->Watch(&ctx, grpc::health::v1::HealthCheckRequest());
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(watch->Read(&resp));
+  d.signal(SIGTERM);
+  ASSERT_TRUE(watch->Read(&resp));  // NOT_SERVING: the drain has begun and waits for the watch
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();  // well before the 600 s exit timeout
+  EXPECT_NE(d.log().find("second SIGTERM"), std::string::npos) << d.log();
+  ctx.TryCancel();
+  fs::remove_all(dir);
+}
+
 TEST(AnacaldProcess, SigintAlsoExitsZeroAndJsonLogs) {
   const fs::path dir = make_temp_dir("sigint");
   const fs::path port_file = dir / "port";
