@@ -114,9 +114,17 @@ class DaemonTests(unittest.TestCase):
         t = self.client.measure(self.image, psf=PSF)
         assert_identical(self, t, self.local)
         self.assertEqual(t.meta["summary"]["detections"], len(self.local))
-        for key in ("PIXCONV", "SHEARCON", "CONFSHA"):
-            self.assertIn(key, t.meta)
-        self.assertEqual(t.meta["CONFSHA"], self.local.meta["CONFSHA"])
+        for key in ("CONFSHA", "PSFSHA", "IMAGESHA", "NOISEVAR", "PIXSCALE"):
+            self.assertEqual(t.meta[key], self.local.meta[key], key)
+
+    def test_schema_header_carries_the_fits_header_cards(self):
+        # service.md: the conventions are stated in every catalogue header, streamed or written.
+        t = self.client.measure(self.image, psf=PSF, server_path=True)
+        volatile = {"EXTNAME", "DATE", "CHECKSUM", "DATASUM", "COMMENT", "HISTORY", "comments", "LONGSTRN"}
+        missing = [k for k in self.local.meta if k not in volatile and k not in t.meta]
+        self.assertEqual(missing, [], "schema header cards missing from the stream")
+        for key in ("PIXCONV", "XAXIS", "YAXIS", "SHEARCON"):
+            self.assertEqual(t.meta[key], self.local.meta[key], key)
 
     def test_measure_server_path_is_identical_to_local(self):
         t = self.client.measure(self.image, psf=PSF, server_path=True)
@@ -125,6 +133,8 @@ class DaemonTests(unittest.TestCase):
     def test_measure_to_a_fits_file(self):
         out = os.path.join(self.tmp, "streamed_anacal.fits")
         summary = self.client.measure_to_file(self.image, out, psf=PSF)
+        streamed = self.client.measure(self.image, psf=PSF, output_format="ecsv")
+        assert_identical(self, streamed, self.local)  # the Table comes from the streamed ECSV
         self.assertEqual(summary["detections"], len(self.local))
         assert_identical(self, Table.read(out, hdu="CATALOG"), self.local)
         fitsverify = os.environ.get("FITSVERIFY")

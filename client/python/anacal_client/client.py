@@ -86,6 +86,16 @@ class SimulationResult:
         raise ValueError(f"simulation output '{name}' has no data")
 
 
+def _table_from_file(data: bytes, fmt: int):
+    import io
+
+    from astropy.table import Table
+
+    if fmt == common_pb2.OUTPUT_FORMAT_ECSV:
+        return Table.read(data.decode("utf-8"), format="ascii.ecsv")
+    return Table.read(io.BytesIO(data), format="fits", hdu="CATALOG")
+
+
 def _write_atomic(path: str, data: bytes, overwrite: bool) -> None:
     if os.path.exists(path) and not overwrite:
         raise FileExistsError(f"{path} exists (pass overwrite=True)")
@@ -420,12 +430,16 @@ class Client:
         if summary is None:
             raise AnacalError(grpc.StatusCode.DATA_LOSS, f"request {req.request_id}: stream ended "
                               "without a summary")
-        table = acc.table() if acc is not None else Table()
+        done = files.finish()
+        if done and (acc is None or acc.rows == 0):
+            # FITS/ECSV output: the file replaces the batches (the schema still comes first).
+            table = _table_from_file(next(iter(done.values())), req.output.format)
+        else:
+            table = acc.table() if acc is not None else Table()
         table.meta["summary"] = summary
         table.meta["request_id"] = req.request_id
         if log:
             table.meta["log"] = log
-        done = files.finish()
         if done:
             table.meta["files"] = done
         return table
