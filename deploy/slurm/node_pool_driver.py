@@ -55,6 +55,9 @@ def main(argv=None) -> int:
                         return
                     with lock:
                         failed.append(f"{image}: {err}")
+                except Exception as err:  # noqa: BLE001 - one bad image must not stop the worker
+                    with lock:
+                        failed.append(f"{image}: {type(err).__name__}: {err}")
 
     threads = [threading.Thread(target=worker, args=(t,)) for t in args.targets]
     for t in threads:

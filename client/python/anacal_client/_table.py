@@ -105,11 +105,11 @@ class CatalogAssembler:
             raise ValueError(f"catalogue column '{name}': {len(values)} values for {n} rows")
         return np.fromiter(values, dtype=dtype.newbyteorder("="), count=n)
 
-    def table(self):
+    def table(self, check_rows: bool = True):
         """The astropy Table (astropy is imported here: importing anacal_client stays fast)."""
         from astropy.table import Table
 
-        if self.schema.total_rows and self.schema.total_rows != self.rows:
+        if check_rows and self.schema.total_rows and self.schema.total_rows != self.rows:
             raise ValueError(f"catalogue '{self.schema.name}': {self.rows} rows received, "
                              f"schema announced {self.schema.total_rows}")
         t = Table()

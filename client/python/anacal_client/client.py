@@ -434,8 +434,12 @@ class Client:
         if done and (acc is None or acc.rows == 0):
             # FITS/ECSV output: the file replaces the batches (the schema still comes first).
             table = _table_from_file(next(iter(done.values())), req.output.format)
+        elif acc is not None:
+            # With server_output_path the rows went to the server's file, not into the stream.
+            written = bool(summary.get("server_output_path")) and acc.rows == 0
+            table = acc.table(check_rows=not written)
         else:
-            table = acc.table() if acc is not None else Table()
+            table = Table()
         table.meta["summary"] = summary
         table.meta["request_id"] = req.request_id
         if log:
