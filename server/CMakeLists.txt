@@ -56,3 +56,4 @@ add_library(anacal_server_measure STATIC services/measurement_service.cpp)
 target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
 target_link_libraries(anacal_server_measure PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
   anacal::config PRIVATE yaml-cpp)
+target_link_libraries(anacal_daemon PUBLIC anacal_server_measure)
