@@ -1,0 +1,226 @@
+// The constant-shear test on tiny configurations: noiseless m ~ 0, determinism, stored results and
+// resume, bad options.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "anacal/core/error.h"
+#include "anacal/validation/constant_shear.h"
+
+namespace anacal::validation {
+namespace {
+
+namespace fs = std::filesystem;
+
+ConstantShearConfig tiny_isolated() {
+  ConstantShearConfig c;
+  c.gammas = {0.02};
+  c.kappas = {0.0};
+  c.populations = {Population::kIsolated};
+  c.groups = 3;
+  c.isolated_cells = 4;  // 4 galaxies x 4 rotations per group
+  c.isolated_mag_max = 24.0;
+  c.seed = 7;
+  return c;
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("anacal_validation_" + std::to_string(::getpid()) + "_" +
+                                        std::to_string(reinterpret_cast<std::uintptr_t>(this)));
+    fs::remove_all(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+RunOptions with_threads(int threads) {
+  RunOptions r;
+  r.threads = threads;
+  return r;
+}
+
+core::ErrorCode code_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const core::Error& e) {
+    return e.code();
+  }
+  return core::ErrorCode::kOk;
+}
+
+TEST(ConstantShear, NoiselessIsolatedForcedHasNoBias) {
+  ConstantShearConfig c = tiny_isolated();
+  c.noise_sigma = 0;
+  c.gammas = {0.02, 0.08};
+  const ConstantShearSummary s = run_constant_shear(c, with_threads(1));
+  ASSERT_EQ(s.entries.size(), 2u);
+  for (const EntryResult& e : s.entries) {
+    SCOPED_TRACE("gamma " + std::to_string(e.key.gamma));
+    EXPECT_EQ(e.galaxies, 3 * 16);
+    EXPECT_EQ(e.forced.rows_plus, 48);
+    EXPECT_GT(e.forced.w_positive_plus, 20);
+    // Noiseless, forced at the true centres, 4 rotations: only the O(g^2) response term remains.
+    EXPECT_LT(std::fabs(e.forced.value.m), e.key.gamma < 0.05 ? 1.5e-3 : 1e-2);
+    EXPECT_LT(std::fabs(e.forced.value.c), 2e-4);
+    EXPECT_LT(std::fabs(e.forced.value.c2), 2e-4);
+    // Detection finds the weighted galaxies (its m is not tested here: a few double detections
+    // with |dw/dg| in the hundreds dominate so small a sample, fpfs.md pitfall 6).
+    EXPECT_GE(e.detect.w_positive_plus, e.forced.w_positive_plus * 9 / 10);
+  }
+  ASSERT_FALSE(s.fits.empty());
+  EXPECT_EQ(s.fits.front().points, 2);
+  EXPECT_TRUE(std::isfinite(s.fits.front().a_err));
+}
+
+TEST(ConstantShear, NoiselessAnacalGridForcedHasNoBias) {
+  ConstantShearConfig c = tiny_isolated();
+  c.noise_sigma = 0;
+  c.isolated_anacal_grid = true;
+  const ConstantShearSummary s = run_constant_shear(c, with_threads(2));
+  const EntryResult& e = s.entries.at(0);
+  EXPECT_LT(std::fabs(e.forced.value.m), 1.5e-3);
+  EXPECT_LT(std::fabs(e.forced.value.c), 2e-4);
+  EXPECT_GT(e.forced.w_positive_plus, 30);  // bright and large: most are weighted
+}
+
+TEST(ConstantShear, GroupsAreDeterministicAndThreadIndependent) {
+  const ConstantShearConfig c = tiny_isolated();
+  const GroupRunner runner(c);
+  const auto keys = entries_of(c);
+  const GroupResult a = runner.run(1, keys, 1), b = runner.run(1, keys, 2), other = runner.run(2, keys, 1);
+  ASSERT_EQ(a.entries.size(), 1u);
+  EXPECT_EQ(a.entries, b.entries);
+  EXPECT_NE(a.entries, other.entries);
+  EXPECT_EQ(a.fingerprint, fingerprint(c));
+}
+
+TEST(ConstantShear, GroupFileRoundTripsExactly) {
+  const ConstantShearConfig c = tiny_isolated();
+  const GroupRunner runner(c);
+  const GroupResult r = runner.run(0, entries_of(c), 1);
+  const GroupResult back = parse_group(format_group(r), "memory");
+  EXPECT_EQ(back.entries, r.entries);
+  EXPECT_EQ(back.group, r.group);
+  EXPECT_EQ(back.fingerprint, r.fingerprint);
+  EXPECT_EQ(back.seconds, r.seconds);
+  std::string text = format_group(r);
+  EXPECT_EQ(code_of([&] { parse_group(text.substr(0, text.size() / 2), "half.txt"); }), core::ErrorCode::kDataLoss);
+  EXPECT_EQ(code_of([&] { parse_group("hello\n", "junk.txt"); }), core::ErrorCode::kDataLoss);
+  text[text.find("forced ") + 7] = 'x';
+  EXPECT_EQ(code_of([&] { parse_group(text, "bad.txt"); }), core::ErrorCode::kDataLoss);
+}
+
+TEST(ConstantShear, ResumeFromStoredResultsGivesIdenticalNumbers) {
+  TempDir dir;
+  ConstantShearConfig c = tiny_isolated();
+  RunOptions ro;
+  ro.threads = 2;
+  ro.results_dir = dir.path.string();
+  const ConstantShearSummary first = run_constant_shear(c, ro);
+  EXPECT_EQ(first.groups_computed, 3);
+  for (int g = 0; g < 3; ++g) EXPECT_TRUE(fs::exists(dir.path / group_file_name(g)));
+
+  const ConstantShearSummary again = run_constant_shear(c, ro);
+  EXPECT_EQ(again.groups_resumed, 3);
+  EXPECT_EQ(again.groups_computed, 0);
+  // An interrupted run: one group lost, recomputed on resume.
+  fs::remove(dir.path / group_file_name(1));
+  const ConstantShearSummary resumed = run_constant_shear(c, ro);
+  EXPECT_EQ(resumed.groups_computed, 1);
+  for (const ConstantShearSummary* s : {&again, &resumed}) {
+    ASSERT_EQ(s->entries.size(), first.entries.size());
+    EXPECT_EQ(s->entries[0].forced.value.m, first.entries[0].forced.value.m);
+    EXPECT_EQ(s->entries[0].forced.m_err, first.entries[0].forced.m_err);
+    EXPECT_EQ(s->entries[0].detect.value.m, first.entries[0].detect.value.m);
+    EXPECT_EQ(s->entries[0].forced.value.c, first.entries[0].forced.value.c);
+  }
+  // More groups reuse the stored ones; a new entry is added to the stored groups.
+  c.groups = 4;
+  c.kappas = {0.0, 0.05};
+  const ConstantShearSummary extended = run_constant_shear(c, ro);
+  EXPECT_EQ(extended.groups_computed, 4);  // each group lacked the kappa 0.05 entry
+  EXPECT_EQ(extended.entries.size(), 2u);
+  const auto stored = read_group_file(ro.results_dir, 0);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->entries.size(), 2u);
+  // Results of another configuration are refused, naming the file.
+  c.seed = 8;
+  try {
+    run_constant_shear(c, ro);
+    ADD_FAILURE() << "expected a fingerprint mismatch";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kFailedPrecondition);
+    EXPECT_NE(std::string(e.what()).find("group-000000.txt"), std::string::npos);
+  }
+}
+
+TEST(ConstantShear, SummaryIsIndependentOfGroupOrder) {
+  const ConstantShearConfig c = tiny_isolated();
+  const GroupRunner runner(c);
+  std::vector<GroupResult> groups;
+  for (int g = 0; g < 3; ++g) groups.push_back(runner.run(g, entries_of(c), 1));
+  const ConstantShearSummary a = summarise(c, groups);
+  std::swap(groups[0], groups[2]);
+  const ConstantShearSummary b = summarise(c, groups);
+  EXPECT_EQ(a.entries[0].forced.value.m, b.entries[0].forced.value.m);
+  EXPECT_EQ(a.entries[0].forced.m_err, b.entries[0].forced.m_err);
+  EXPECT_EQ(a.entries[0].detect.c_err, b.entries[0].detect.c_err);
+  groups.push_back(groups[0]);
+  EXPECT_EQ(code_of([&] { summarise(c, groups); }), core::ErrorCode::kInvalidArgument);  // a group twice
+}
+
+TEST(ConstantShear, BlendedTinyFieldRuns) {
+  ConstantShearConfig c;
+  c.gammas = {0.02};
+  c.kappas = {0.05};
+  c.populations = {Population::kBlended};
+  c.groups = 2;
+  c.blended_size = 256;
+  c.noise_sigma = 0;
+  const ConstantShearSummary s = run_constant_shear(c, with_threads(2));
+  ASSERT_EQ(s.entries.size(), 1u);
+  const EntryResult& e = s.entries[0];
+  EXPECT_NEAR(e.g_true, 0.02 / 0.95, 1e-15);
+  EXPECT_GT(e.galaxies, 4 * 50);  // 238 per arcmin^2 over ~1 arcmin^2, 4 rotations
+  EXPECT_EQ(e.forced.rows_plus, e.galaxies);
+  EXPECT_GT(e.detect.rows_plus, 0);
+  EXPECT_TRUE(std::isfinite(e.forced.value.m));
+  EXPECT_LT(std::fabs(e.forced.value.m), 0.05);  // blended, noiseless: loose
+}
+
+TEST(ConstantShear, RejectsBadOptions) {
+  auto bad = [](auto edit) {
+    ConstantShearConfig c = tiny_isolated();
+    edit(c);
+    return code_of([&] { validate(c); });
+  };
+  EXPECT_EQ(bad([](ConstantShearConfig&) {}), core::ErrorCode::kOk);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.gammas.clear(); }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.gammas = {0.02, 0.02}; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.gammas = {0.0}; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.gammas = {0.6}; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.kappas = {-0.1}; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.groups = 0; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.isolated_cells = 5; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.cell_pixels = 32; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.noise_sigma = -1; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.populations.clear(); }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](ConstantShearConfig& c) { c.blended_size = 100; }), core::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(code_of([] { population_from_string("crowded"); }), core::ErrorCode::kInvalidArgument);
+  ConstantShearConfig one = tiny_isolated();
+  one.groups = 1;
+  EXPECT_EQ(code_of([&] { run_constant_shear(one, {}); }), core::ErrorCode::kInvalidArgument);
+  // The fingerprint ignores the entry lists and the group count, not the seed.
+  ConstantShearConfig a = tiny_isolated(), b = tiny_isolated();
+  b.groups = 9;
+  b.gammas = {0.02, 0.14};
+  EXPECT_EQ(fingerprint(a), fingerprint(b));
+  b.seed = 99;
+  EXPECT_NE(fingerprint(a), fingerprint(b));
+}
+
+}  // namespace
+}  // namespace anacal::validation
