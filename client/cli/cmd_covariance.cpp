@@ -6,14 +6,13 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "anacal/analysis/bins.h"
 #include "anacal/core/error.h"
 #include "anacal/cov/covariance_file.h"
+#include "anacal/cov/covariance_request.h"
 #include "anacal/cov/gaussian_covariance.h"
 #include "anacal/io/atomic_file.h"
 #include "commands.h"
@@ -41,27 +40,13 @@ void require_pair(const std::string& option, const std::vector<double>& v) {
   if (v.size() != 2) core::fail(core::ErrorCode::kInvalidArgument, option + " needs two comma-separated values (LO,HI)");
 }
 
-void write_json(const std::string& path, const cov::CovarianceResult& r, bool overwrite) {
-  nlohmann::ordered_json j;
-  for (const auto& [key, value] : cov::describe(r)) j["inputs"][key] = value;
-  j["n_clusters"] = r.n_clusters;
-  j["mean_bias"] = r.mean_bias;
-  j["f_sky"] = r.f_sky;
-  j["theta_edges_arcsec"] = r.edges_arcsec;
-  j["sigma"] = r.sigma();
-  for (std::size_t t = 0; t < cov::kNumTerms; ++t) {
-    std::vector<double> d(r.n);
-    for (std::size_t i = 0; i < r.n; ++i) d[i] = std::sqrt(r.terms[t][i * r.n + i]);
-    j["sigma_diag"][std::string(cov::term_name(static_cast<cov::Term>(t)))] = d;
-  }
-  std::vector<std::vector<double>> rows(r.n, std::vector<double>(r.n));
-  for (std::size_t i = 0; i < r.n; ++i)
-    for (std::size_t k = 0; k < r.n; ++k) rows[i][k] = r(i, k);
-  j["covariance"] = rows;
+// The whole text goes through io::AtomicOutput: the file appears complete or not at all.
+void write_text(const std::string& path, const std::string& text, bool overwrite) {
   io::AtomicOutput out(path, overwrite);
   {
     std::ofstream f(out.temp_path());
-    f << j.dump(1) << '\n';
+    if (!f) core::fail(core::ErrorCode::kPermissionDenied, path + ": cannot write the temporary file");
+    f << text;
     f.flush();
     if (!f) core::fail(core::ErrorCode::kDataLoss, path + ": write failed");
   }
@@ -72,29 +57,26 @@ void run_covariance(const CovarianceOptions& o, const GlobalOptions& global) {
   require_pair("--richness-bin", o.richness_bin);
   require_pair("--z-lens-range", o.z_lens_range);
   require_pair("--counts-z-range", o.counts_z_range);
-  cov::CovarianceConfig c;
-  c.lambda_lo = o.richness_bin[0], c.lambda_hi = o.richness_bin[1];
-  c.edges_arcsec = analysis::BinSpec::parse(o.bins).edges;  // kInvalidArgument naming the spec
-  c.z_halo_min = o.z_lens_range[0], c.z_halo_max = o.z_lens_range[1];
-  c.z_source = o.z_source;
-  c.variant = cov::parse_variant(o.variant);
-  if (std::isnan(o.n_clusters) != std::isnan(o.mean_bias))
-    core::fail(core::ErrorCode::kInvalidArgument, "--n-clusters and --mean-bias go together (or neither: counts from the mass function)");
-  if (!std::isnan(o.n_clusters)) c.n_clusters = o.n_clusters, c.mean_bias = o.mean_bias;
-  c.counts.z_min = o.counts_z_range[0], c.counts.z_max = o.counts_z_range[1];
-  c.counts.z_shells = o.counts_z_shells;
-  c.area_deg2 = o.area_deg2;
-  c.n_source_arcmin2 = o.n_source;
-  c.sigma_gamma = o.sigma_gamma;
-  c.threads = o.threads;
+  cov::CovarianceRequest q;
+  q.richness_lo = o.richness_bin[0], q.richness_hi = o.richness_bin[1];
+  q.bins = o.bins;
+  q.z_lens_min = o.z_lens_range[0], q.z_lens_max = o.z_lens_range[1];
+  q.z_source = o.z_source;
+  q.variant = o.variant;
+  if (!std::isnan(o.n_clusters)) q.n_clusters = o.n_clusters;
+  if (!std::isnan(o.mean_bias)) q.mean_bias = o.mean_bias;
+  q.counts_z_min = o.counts_z_range[0], q.counts_z_max = o.counts_z_range[1];
+  q.counts_z_shells = o.counts_z_shells;
+  q.area_deg2 = o.area_deg2;
+  q.n_source = o.n_source;
+  q.sigma_gamma = o.sigma_gamma;
+  q.threads = o.threads;
+  const cov::CovarianceConfig c = cov::covariance_config(q);
 
   const auto t0 = std::chrono::steady_clock::now();
   const cov::CovarianceResult r = cov::gaussian_covariance(c);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (o.format == "json")
-    write_json(o.output, r, o.overwrite);
-  else
-    cov::write_covariance_csv(o.output, r, o.overwrite);
+  write_text(o.output, o.format == "json" ? cov::covariance_json(r) : cov::covariance_csv(r), o.overwrite);
 
   std::ostringstream msg;
   msg.precision(6);

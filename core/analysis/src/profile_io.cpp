@@ -316,17 +316,25 @@ SumsFile read_sums_file(const std::string& path) {
   return out;
 }
 
-void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite) {
+std::string covariance_csv_text(const Covariance& cov, const Metadata& meta, const std::string& path) {
+  const std::string who = path.empty() ? "covariance" : path;
   if (cov.values.size() != cov.n * cov.n || cov.n == 0)
-    core::fail(ErrorCode::kInvalidArgument, path + ": covariance needs N*N values");
-  write_atomic(path, overwrite, [&](std::ostream& f) {
-    f << "# covariance of g_t, " << cov.n << " x " << cov.n << ", row = bin\n";
-    write_meta(f, meta);
-    for (std::size_t i = 0; i < cov.n; ++i) {
-      for (std::size_t j = 0; j < cov.n; ++j) f << (j ? "," : "") << num(cov(i, j));
-      f << '\n';
-    }
-  });
+    core::fail(ErrorCode::kInvalidArgument, who + ": a covariance needs N*N values (N >= 1)");
+  for (double v : cov.values)
+    if (!std::isfinite(v)) core::fail(ErrorCode::kInvalidArgument, who + ": the covariance has a non-finite value");
+  std::ostringstream f;
+  f << "# covariance of g_t, " << cov.n << " x " << cov.n << ", row = bin\n";
+  write_meta(f, meta);
+  for (std::size_t i = 0; i < cov.n; ++i) {
+    for (std::size_t j = 0; j < cov.n; ++j) f << (j ? "," : "") << num(cov(i, j));
+    f << '\n';
+  }
+  return f.str();
+}
+
+void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite) {
+  const std::string text = covariance_csv_text(cov, meta, path);
+  write_atomic(path, overwrite, [&](std::ostream& f) { f << text; });
 }
 
 Covariance read_covariance_csv(const std::string& path, std::size_t expected_n) {
@@ -337,25 +345,34 @@ Covariance read_covariance_csv(const std::string& path, std::size_t expected_n) 
   while (std::getline(f, line)) {
     ++n;
     const std::string s = trim(line);
-    if (s.empty() || s[0] == '#') continue;
+    if (s.empty()) continue;
+    if (s[0] == '#') {  // `# key: value` lines of the header; the title line has no colon
+      const auto colon = s.find(':');
+      if (colon != std::string::npos && rows == 0)
+        c.meta.emplace_back(trim(std::string_view(s).substr(1, colon - 1)), trim(std::string_view(s).substr(colon + 1)));
+      continue;
+    }
     const auto fields = split_commas(s);
     if (rows == 0) c.n = fields.size();
     if (fields.size() != c.n)
-      bad_line(path, n, std::to_string(fields.size()) + " values in a row of a " + std::to_string(c.n) + "-column covariance");
+      bad_line(path, n, std::to_string(fields.size()) + " values in a row of a " + std::to_string(c.n) +
+                            "-column covariance (the covariance must be square)");
     for (const auto& x : fields) {
       double v;
-      if (!parse_double(x, v) || !std::isfinite(v)) bad_line(path, n, "'" + x + "' is not a finite number");
+      if (!parse_double(x, v)) bad_line(path, n, "'" + x + "' is not a number");
+      if (!std::isfinite(v)) bad_line(path, n, "'" + x + "' is not finite");
       c.values.push_back(v);
     }
     ++rows;
   }
+  if (f.bad()) core::fail(ErrorCode::kDataLoss, path + ": read error");
   if (rows == 0) core::fail(ErrorCode::kInvalidArgument, path + ": no covariance rows");
   if (rows != c.n)
-    core::fail(ErrorCode::kInvalidArgument, path + ": covariance is " + std::to_string(rows) + " x " + std::to_string(c.n) +
-                                                ", not square");
+    core::fail(ErrorCode::kInvalidArgument, path + ": the covariance is " + std::to_string(rows) + " x " +
+                                                std::to_string(c.n) + ", not square");
   if (expected_n && c.n != expected_n)
-    core::fail(ErrorCode::kInvalidArgument, path + ": covariance is " + std::to_string(c.n) + " x " + std::to_string(c.n) +
-                                                " but the profile has " + std::to_string(expected_n) + " bins");
+    core::fail(ErrorCode::kInvalidArgument, path + ": the covariance has " + std::to_string(c.n) + " rows, the profile has " +
+                                                std::to_string(expected_n) + " bins");
   return c;
 }
 

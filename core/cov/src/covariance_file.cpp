@@ -2,13 +2,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
-
-#include "anacal/core/error.h"
-#include "anacal/io/atomic_file.h"
+#include <string>
+#include <vector>
 
 namespace anacal::cov {
 namespace {
@@ -27,16 +22,6 @@ std::string list(const std::vector<double>& v) {
     s += num(v[i]);
   }
   return s;
-}
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
-}
-
-[[noreturn]] void bad_line(const std::string& path, std::size_t line, const std::string& what) {
-  core::fail(core::ErrorCode::kInvalidArgument, path + ":" + std::to_string(line) + ": " + what);
 }
 
 }  // namespace
@@ -74,70 +59,8 @@ Metadata describe(const CovarianceResult& r) {
   return m;
 }
 
-void write_covariance_csv(const std::string& path, std::size_t n, const std::vector<double>& values, const Metadata& meta,
-                          bool overwrite) {
-  if (n == 0 || values.size() != n * n)
-    core::fail(core::ErrorCode::kInvalidArgument, path + ": a covariance needs N*N values (N >= 1)");
-  for (double v : values)
-    if (!std::isfinite(v)) core::fail(core::ErrorCode::kInvalidArgument, path + ": covariance has a non-finite value");
-  io::AtomicOutput out(path, overwrite);
-  {
-    std::ofstream f(out.temp_path());
-    if (!f) core::fail(core::ErrorCode::kPermissionDenied, path + ": cannot write the temporary file");
-    f << "# covariance of g_t, " << n << " x " << n << ", row = bin\n";
-    for (const auto& [key, value] : meta) f << "# " << key << ": " << value << '\n';
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j) f << (j ? "," : "") << num(values[i * n + j]);
-      f << '\n';
-    }
-    f.flush();
-    if (!f) core::fail(core::ErrorCode::kDataLoss, path + ": write failed");
-  }
-  out.commit();
-}
-
 void write_covariance_csv(const std::string& path, const CovarianceResult& r, bool overwrite) {
-  write_covariance_csv(path, r.n, r.total, describe(r), overwrite);
-}
-
-CovarianceMatrix read_covariance_csv(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) core::fail(core::ErrorCode::kNotFound, path + ": cannot open the covariance file");
-  CovarianceMatrix c;
-  std::string line;
-  std::size_t line_no = 0, rows = 0;
-  while (std::getline(f, line)) {
-    ++line_no;
-    const std::string s = trim(line);
-    if (s.empty()) continue;
-    if (s[0] == '#') {
-      const auto colon = s.find(':');
-      if (colon != std::string::npos && rows == 0)
-        c.meta.emplace_back(trim(s.substr(1, colon - 1)), trim(s.substr(colon + 1)));
-      continue;
-    }
-    std::vector<double> row;
-    std::stringstream ss(s);
-    std::string field;
-    while (std::getline(ss, field, ',')) {
-      const std::string t = trim(field);
-      char* end = nullptr;
-      const double v = std::strtod(t.c_str(), &end);
-      if (t.empty() || end != t.c_str() + t.size()) bad_line(path, line_no, "'" + t + "' is not a number");
-      if (!std::isfinite(v)) bad_line(path, line_no, "'" + t + "' is not finite");
-      row.push_back(v);
-    }
-    if (rows == 0) c.n = row.size();
-    if (row.size() != c.n)
-      bad_line(path, line_no, std::to_string(row.size()) + " values in a row of a " + std::to_string(c.n) + "-column covariance");
-    c.values.insert(c.values.end(), row.begin(), row.end());
-    ++rows;
-  }
-  if (rows == 0) core::fail(core::ErrorCode::kInvalidArgument, path + ": no covariance rows");
-  if (rows != c.n)
-    core::fail(core::ErrorCode::kInvalidArgument,
-               path + ": covariance has " + std::to_string(rows) + " rows of " + std::to_string(c.n) + " values, not square");
-  return c;
+  analysis::write_covariance_csv(path, {r.n, r.total, {}}, describe(r), overwrite);
 }
 
 }  // namespace anacal::cov

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "anacal/analysis/profile_io.h"
 #include "anacal/core/error.h"
 
 namespace anacal::fit {
@@ -107,30 +108,9 @@ ProfileData read_profile_csv(const std::string& path) {
 }
 
 std::vector<double> read_covariance_csv(const std::string& path, std::size_t expected) {
-  const auto lines = content_lines(path);
-  const std::size_t n = lines.size();
-  if (n == 0) invalid(path + ": the covariance file has no rows");
-  if (expected > 0 && n != expected)
-    invalid(path + ": the covariance has " + std::to_string(n) + " rows, the profile has " + std::to_string(expected) +
-            " bins");
-  std::vector<double> c;
-  c.reserve(n * n);
-  for (const auto& [number, text] : lines) {
-    const std::vector<std::string> cells = split(text);
-    if (cells.size() != n)
-      invalid(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) + " columns, expected " +
-              std::to_string(n) + " (the covariance must be square)");
-    for (std::size_t j = 0; j < n; ++j) c.push_back(parse_number(cells[j], path, number, std::to_string(j + 1)));
-  }
-  // The matrix checks (finite, symmetric, positive-definite) are validate_profile's.
-  ProfileData probe;
-  probe.source = path;
-  probe.theta_lo.assign(n, 0.0);
-  probe.theta_hi.assign(n, 1.0);
-  probe.g_t.assign(n, 0.0);
-  probe.covariance = c;
-  validate_profile(probe);
-  return c;
+  analysis::Covariance c = analysis::read_covariance_csv(path, expected);
+  validate_covariance(c.values, path);
+  return std::move(c.values);
 }
 
 BiasTable read_bias_csv(const std::string& path) {

@@ -6,8 +6,8 @@
 #include <numeric>
 #include <string>
 
+#include "anacal/analysis/model.h"
 #include "anacal/core/error.h"
-#include "anacal/cosmology/integrate.h"
 #include "nfw_shear_table.h"
 
 namespace anacal::fit {
@@ -65,23 +65,16 @@ AreaAverageNfwModel::AreaAverageNfwModel(NfwScaling scaling, std::vector<double>
   check_bins(lo_, hi_);
   if (!(max_half_width_ratio > 0 && max_half_width_ratio < 1))
     invalid("profile model: max_half_width_ratio must be in (0, 1)");
-  const cosmology::GaussLegendreRule& rule = cosmology::gauss_legendre(points_per_panel);
-  // A panel [a, b] with (b − a)/(b + a) = q has b/a = (1 + q)/(1 − q).
+  // The nodes are core/analysis' area-average grid (geometric sub-bins of edge ratio
+  // (1 + q)/(1 − q), i.e. half-width ≤ q × centre, Gauss–Legendre points each); only the NFW
+  // evaluation is the fit's own (the ~1e-14 table below instead of the ~1e-11 spline).
   const double max_ratio = (1 + max_half_width_ratio) / (1 - max_half_width_ratio);
+  const analysis::ProfileModel grid = analysis::ProfileModel::area_average(lo_, hi_, {points_per_panel, max_ratio});
   start_.push_back(0);
   for (std::size_t b = 0; b < lo_.size(); ++b) {
-    const double area = 0.5 * (hi_[b] * hi_[b] - lo_[b] * lo_[b]);  // ∫ θ dθ
-    // θ_lo = 0 (a disc): one first panel from 0, where the rule's nodes avoid the centre.
-    const int panels = lo_[b] > 0 ? std::max(1, static_cast<int>(std::ceil(std::log(hi_[b] / lo_[b]) / std::log(max_ratio) - 1e-12))) : 1;
-    for (int p = 0; p < panels; ++p) {
-      const double a0 = lo_[b] > 0 ? lo_[b] * std::pow(hi_[b] / lo_[b], static_cast<double>(p) / panels) : 0.0;
-      const double a1 = lo_[b] > 0 ? lo_[b] * std::pow(hi_[b] / lo_[b], static_cast<double>(p + 1) / panels) : hi_[b];
-      const double half = 0.5 * (a1 - a0), mid = 0.5 * (a1 + a0);
-      for (std::size_t i = 0; i < rule.nodes.size(); ++i) {
-        const double t = mid + half * rule.nodes[i];
-        log_theta_.push_back(std::log(t));
-        weight_.push_back(half * rule.weights[i] * t / area);
-      }
+    for (const analysis::ModelNode& node : grid.nodes(b)) {
+      log_theta_.push_back(std::log(node.theta));
+      weight_.push_back(node.weight);
     }
     start_.push_back(log_theta_.size());
   }

@@ -135,19 +135,26 @@ void validate_profile(const ProfileData& d) {
   if (d.covariance.size() != n * n)
     invalid(s + ": the covariance has " + std::to_string(d.covariance.size()) + " entries, expected " +
             std::to_string(n) + " x " + std::to_string(n) + " for " + std::to_string(n) + " bins");
+  validate_covariance(d.covariance, s);
+}
+
+void validate_covariance(const std::vector<double>& covariance, const std::string& s) {
+  const auto n = static_cast<std::size_t>(std::llround(std::sqrt(static_cast<double>(covariance.size()))));
+  if (n == 0 || n * n != covariance.size())
+    invalid(s + ": the covariance has " + std::to_string(covariance.size()) + " entries, not N x N");
   double scale = 0;
   for (std::size_t i = 0; i < n * n; ++i) {
-    if (!std::isfinite(d.covariance[i]))
+    if (!std::isfinite(covariance[i]))
       invalid(s + ": covariance entry (" + std::to_string(i / n) + ", " + std::to_string(i % n) + ") is not finite");
-    scale = std::max(scale, std::abs(d.covariance[i]));
+    scale = std::max(scale, std::abs(covariance[i]));
   }
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (std::abs(d.covariance[i * n + j] - d.covariance[j * n + i]) > 1e-8 * scale)
+      if (std::abs(covariance[i * n + j] - covariance[j * n + i]) > 1e-8 * scale)
         invalid(s + ": the covariance is not symmetric at (" + std::to_string(i) + ", " + std::to_string(j) + ")");
   Eigen::MatrixXd c(n, n);
   for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < n; ++j) c(i, j) = d.covariance[i * n + j];
+    for (std::size_t j = 0; j < n; ++j) c(i, j) = covariance[i * n + j];
   Eigen::LLT<Eigen::MatrixXd> llt(c);
   if (llt.info() != Eigen::Success) invalid(s + ": the covariance is not positive-definite");
 }

@@ -459,12 +459,13 @@ TEST(ProfileFiles, ProfileAndCovarianceRoundTrip) {
   EXPECT_EQ(code_of([&] { t.column("sigma_x"); }), ErrorCode::kInvalidArgument);
 
   const std::string cov = dir.file("cov.csv");
-  write_covariance_csv(cov, {15, p.cov_t}, {{"method", "jackknife"}});
+  write_covariance_csv(cov, {15, p.cov_t, {}}, {{"method", "jackknife"}});
   const Covariance c = read_covariance_csv(cov, 15);
   EXPECT_EQ(c.values, p.cov_t);
   std::string what;
   EXPECT_EQ(code_of([&] { read_covariance_csv(cov, 14); }, &what), ErrorCode::kInvalidArgument);
-  EXPECT_NE(what.find("15 x 15"), std::string::npos) << what;
+  EXPECT_NE(what.find("the covariance has 15 rows, the profile has 14 bins"), std::string::npos) << what;
+  EXPECT_EQ(c.meta.front(), (std::pair<std::string, std::string>("method", "jackknife")));
   {
     std::ofstream f(dir.file("ragged.csv"));
     f << "# a comment\n1,0\n0\n";

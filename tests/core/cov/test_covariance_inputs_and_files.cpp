@@ -109,7 +109,7 @@ TEST(CovarianceFile, RoundTripWithHeader) {
   const std::string path = temp_path("roundtrip.csv");
   std::filesystem::remove(path);
   write_covariance_csv(path, r);
-  const CovarianceMatrix m = read_covariance_csv(path);
+  const analysis::Covariance m = analysis::read_covariance_csv(path);
   ASSERT_EQ(m.n, r.n);
   for (std::size_t k = 0; k < r.total.size(); ++k) EXPECT_EQ(m.values[k], r.total[k]);  // shortest round-trip form
   auto meta = [&](const std::string& key) {
@@ -134,7 +134,7 @@ TEST(CovarianceFile, RoundTripWithHeader) {
     EXPECT_EQ(e.code(), core::ErrorCode::kAlreadyExists);
   }
   write_covariance_csv(path, r, true);
-  EXPECT_EQ(read_covariance_csv(path).n, r.n);
+  EXPECT_EQ(analysis::read_covariance_csv(path).n, r.n);
   std::filesystem::remove(path);
 }
 
@@ -163,16 +163,16 @@ TEST(CovarianceFile, BadFiles) {
                         Case{"1,2\n3,4\n5,6\n", "not square"}, Case{"# only comments\n", "no covariance rows"},
                         Case{"1,inf\n3,4\n", "not finite"}}) {
     const std::string p = write("bad.csv", c.text);
-    expect_invalid([&] { read_covariance_csv(p); }, c.needle);
+    expect_invalid([&] { analysis::read_covariance_csv(p); }, c.needle);
     std::filesystem::remove(p);
   }
   try {
-    read_covariance_csv(temp_path("missing.csv"));
+    analysis::read_covariance_csv(temp_path("missing.csv"));
     ADD_FAILURE();
   } catch (const core::Error& e) {
     EXPECT_EQ(e.code(), core::ErrorCode::kNotFound);
   }
-  expect_invalid([] { write_covariance_csv(temp_path("x.csv"), 2, {1, 2, 3}, {}); }, "N*N");
+  expect_invalid([] { analysis::write_covariance_csv(temp_path("x.csv"), {2, {1, 2, 3}, {}}, {}); }, "N*N");
 }
 
 }  // namespace

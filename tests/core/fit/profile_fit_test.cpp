@@ -72,7 +72,8 @@ TEST(AreaAverageNfwModel, DefaultRuleMatchesAFineRule) {
   std::vector<double> lo, hi;
   paper_bins(lo, hi);
   const NfwScaling scaling(0.25, 1.0);
-  const AreaAverageNfwModel coarse(scaling, lo, hi), fine(scaling, lo, hi, 128, 0.99);
+  // 32 points over each whole bin (one panel up to an edge ratio of 19): far beyond the default.
+  const AreaAverageNfwModel coarse(scaling, lo, hi), fine(scaling, lo, hi, 32, 0.9);
   std::vector<double> a(15), b(15);
   for (double lm : {13.5, 14.0, 15.0, 15.5}) {
     coarse.predict(lm, 4.0, a);

@@ -58,16 +58,24 @@ struct SumsFile {
 // kNotFound / kInvalidArgument (naming the line) for a missing or malformed file.
 SumsFile read_sums_file(const std::string& path);
 
-// Row-major N×N.
+// A covariance file, the one format of the project: `anacal-cli profile --covariance-out`,
+// `anacal-cli covariance` and the fits all use these two functions.
 struct Covariance {
   std::size_t n = 0;
-  std::vector<double> values;
+  std::vector<double> values;  // row-major N×N
+  Metadata meta;               // the `# key: value` lines before the first row, in order
   double operator()(std::size_t i, std::size_t j) const { return values[i * n + j]; }
 };
+// The title line `# covariance of g_t, N x N, row = bin`, `meta`, then the rows in the shortest
+// form that reads back to the same doubles. kInvalidArgument for a size other than N×N (N >= 1)
+// or a non-finite value; atomic, kAlreadyExists unless overwrite.
 void write_covariance_csv(const std::string& path, const Covariance& cov, const Metadata& meta, bool overwrite = false);
-// kInvalidArgument for a non-square matrix, a non-number or a non-finite value (naming the line);
-// expected_n > 0 also checks the size. Symmetry and positive definiteness are the user's concern
-// (the fit factorises it).
+// The same text as a string (what the file holds); `path` only names it in messages.
+std::string covariance_csv_text(const Covariance& cov, const Metadata& meta, const std::string& path = "");
+// kNotFound for a missing file; kInvalidArgument naming the file (and line) for a ragged row, a
+// non-number, a non-finite value, a non-square matrix or no rows; expected_n > 0 also checks the
+// size ("the covariance has N rows, the profile has M bins"). Symmetry and positive
+// definiteness are checked by the fit (fit::read_covariance_csv).
 Covariance read_covariance_csv(const std::string& path, std::size_t expected_n = 0);
 
 }  // namespace anacal::analysis

@@ -13,8 +13,9 @@ namespace anacal::fit {
 // other columns are ignored. Without an error column a covariance must be added before fitting.
 ProfileData read_profile_csv(const std::string& path);
 
-// An N × N comma-separated matrix; checked for size (against `expected_bins` when > 0), finite
-// values, symmetry and positive-definiteness, naming the file.
+// core/analysis' covariance file (analysis::read_covariance_csv: size against `expected_bins`
+// when > 0, square, finite) plus the fit's checks: symmetric and positive-definite
+// (validate_covariance), naming the file.
 std::vector<double> read_covariance_csv(const std::string& path, std::size_t expected_bins = 0);
 
 struct BiasTable {

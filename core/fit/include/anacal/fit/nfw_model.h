@@ -45,14 +45,15 @@ class NfwScaling {
 };
 
 // The area-weighted average of g_T over each annulus, ∫ θ g_T dθ / ∫ θ dθ (the model when no galaxy
-// list is given), by a composite Gauss–Legendre rule: each bin is cut into geometric panels with
-// half-width <= 0.25 × centre (the integrand's nearest singularities, θ = 0 and the critical curve
-// κ = 1, lie inside θ_lo), 8 points each. For the paper's bins this is 144 points and < 1e-10
-// relative up to 1e15 Msun, < 1e-8 at 3e15 (tested against 128 points per bin). g_T comes from an
+// list is given), by a composite Gauss–Legendre rule on core/analysis' area-average nodes: each bin
+// is cut into geometric panels with half-width <= 0.25 × centre (the integrand's nearest
+// singularities, θ = 0 and the critical curve κ = 1, lie inside θ_lo), 8 points each. For the paper's bins this is 144 points and < 1e-10
+// relative up to 1e15 Msun, < 1e-8 at 3e15 (tested against 32 points per bin). g_T comes from an
 // interpolated table of the NFW functions in ln x (src/nfw_shear_table.h, ~1e-14 relative).
 class AreaAverageNfwModel final : public BinnedModel {
  public:
-  // kInvalidArgument unless 0 <= lo < hi for every bin and the lists have equal length.
+  // kInvalidArgument unless 0 <= lo < hi for every bin and the lists have equal length, or for
+  // points_per_panel outside 1..32 (core/analysis' grid).
   AreaAverageNfwModel(NfwScaling scaling, std::vector<double> theta_lo, std::vector<double> theta_hi,
                       int points_per_panel = 8, double max_half_width_ratio = 0.25);
   std::size_t bins() const override { return lo_.size(); }

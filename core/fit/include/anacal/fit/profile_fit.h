@@ -26,6 +26,8 @@ struct ProfileData {
 // theta_lo >= theta_hi, σ <= 0, neither σ nor covariance; and for the covariance: wrong size,
 // non-finite, not symmetric (relative 1e-8), not positive-definite.
 void validate_profile(const ProfileData& data);
+// The covariance part of that: N × N, finite, symmetric (relative 1e-8), positive-definite.
+void validate_covariance(const std::vector<double>& covariance, const std::string& source);
 
 enum class ConcentrationMode { kFree, kFixed, kRelation };
 

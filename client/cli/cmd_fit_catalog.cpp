@@ -1,0 +1,243 @@
+// `anacal-cli fit catalog CAT.fits ... --center X,Y --z-lens ZL --z-source ZS`: profile, covariance
+// and NFW fit in one command, through the same core calls as `profile`, `covariance` and `fit
+// profile` (analysis::run_profile, cov::run_covariance, fit::run_profile_fit), so that the result
+// equals the three-step run bit for bit. The covariance is a file (--covariance), the Gaussian
+// one of a richness bin (--richness-bin), or else the profile's own jackknife/bootstrap
+// covariance (shape-noise sigma per bin when the profile has a single resampling unit).
+#include <charconv>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "anacal/analysis/profile_run.h"
+#include "anacal/core/error.h"
+#include "anacal/cov/covariance_request.h"
+#include "anacal/fit/fit_io.h"
+#include "anacal/fit/fit_report.h"
+#include "anacal/fit/fit_request.h"
+#include "cmd_fit_catalog.h"
+
+namespace anacal::cli {
+namespace {
+
+using core::ErrorCode;
+
+std::string shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+struct CatalogFitCliOptions {
+  // Profile.
+  std::vector<std::string> catalogues;
+  std::string center;
+  std::string bins = "linear:15:495:15";
+  std::string bins_unit = "arcsec";
+  double pixel_scale = 0;
+  std::string errors = "auto";
+  int group_size = 1, sectors = 1;
+  std::uint64_t errors_seed = 1;
+  int subbin_nodes = 8;
+  bool allow_outside_center = false;
+  // Covariance.
+  std::string covariance;
+  std::vector<double> richness_bin;
+  std::string variant = "paper";
+  // Fit.
+  double z_lens = 0, z_source = 0;
+  std::string concentration = "free", relation = "table";
+  std::string model = "galaxies";
+  double rmin_mpc = 0, rmin_arcsec = 0;
+  std::string constants = "lenstronomy", cosmology = "planck18";
+  int walkers = 32, steps = 10000, burn = 5000, thin = 1;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  bool optimize_only = false;
+  std::string format = "text";
+  // Outputs.
+  std::string output;
+  bool overwrite = false;
+};
+
+void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global) {
+  fit::ProfileFitRequest r;
+  r.z_lens = o.z_lens, r.z_source = o.z_source;
+  r.concentration = o.concentration;
+  r.relation = o.relation;
+  r.model = o.model;
+  r.rmin_mpc = o.rmin_mpc, r.rmin_arcsec = o.rmin_arcsec;
+  r.constants = o.constants, r.cosmology = o.cosmology;
+  r.walkers = o.walkers, r.steps = o.steps, r.burn = o.burn, r.thin = o.thin;
+  r.seed = o.seed;
+  r.threads = o.threads;
+  r.optimize_only = o.optimize_only;
+  fit::check_fit_settings(r);
+  if (!o.richness_bin.empty() && o.richness_bin.size() != 2)
+    core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
+
+  analysis::ProfileRequest q;
+  q.catalogues = o.catalogues;
+  q.center = analysis::parse_lens_center(o.center);
+  q.bins = o.bins;
+  q.bins_unit = o.bins_unit;
+  q.z_lens = o.z_lens;
+  q.cosmology = o.cosmology, q.constants = o.constants;
+  q.pixel_scale = o.pixel_scale;
+  q.errors = o.errors;
+  q.group_size = o.group_size, q.sectors = o.sectors;
+  q.seed = o.errors_seed;
+  q.subbin_nodes = o.subbin_nodes;
+  q.allow_outside_center = o.allow_outside_center;
+  analysis::ProfileRun run = analysis::prepare_profile(q);
+  analysis::ProfileOutputs out;
+  if (!o.output.empty()) {
+    out.profile = o.output;
+    out.model = o.output + ".model";
+    out.overwrite = o.overwrite;
+    analysis::check_profile_outputs(run, out);
+  }
+  analysis::compute_profile(run);
+
+  // The profile as `fit profile` reads it back from the file (the numbers round-trip exactly).
+  std::string cats;
+  for (const auto& c : o.catalogues) cats += (cats.empty() ? "" : ", ") + c;
+  r.profile_label = o.output.empty() ? "profile of " + cats : o.output;
+  r.data.source = r.profile_label;
+  for (const analysis::ProfileBin& b : run.profile.bins) {
+    r.data.theta_lo.push_back(b.theta_lo);
+    r.data.theta_hi.push_back(b.theta_hi);
+    r.data.g_t.push_back(b.g_t);
+    r.data.sigma.push_back(b.g_t_err);
+  }
+  const std::size_t nbins = r.data.g_t.size();
+  const bool resampled = run.errors.method == analysis::ErrorMethod::kJackknife ||
+                         run.errors.method == analysis::ErrorMethod::kBootstrap;
+  std::string covariance_source;
+  if (!o.covariance.empty()) {
+    r.data.covariance = fit::read_covariance_csv(o.covariance, nbins);
+    r.covariance_label = o.covariance;
+    covariance_source = "file " + o.covariance;
+  } else if (!o.richness_bin.empty()) {
+    cov::CovarianceRequest c;
+    c.richness_lo = o.richness_bin[0], c.richness_hi = o.richness_bin[1];
+    std::string edges;
+    for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + shortest(e);
+    c.bins = "edges:" + edges;  // the profile's bins in arcsec, exactly
+    c.z_source = o.z_source;
+    c.variant = o.variant;
+    c.threads = o.threads;
+    const cov::CovarianceResult cr = cov::run_covariance(c);
+    r.data.covariance = cr.total;
+    fit::validate_covariance(r.data.covariance, "the richness-bin covariance");
+    r.covariance_label = "richness bin " + shortest(c.richness_lo) + "," + shortest(c.richness_hi);
+    covariance_source = "Gaussian covariance of richness bin [" + shortest(c.richness_lo) + ", " +
+                        shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.z_source) +
+                        ", N_cl " + shortest(cr.n_clusters) + ")";
+  } else if (resampled) {
+    // K units give a covariance of rank <= K - 1: refuse it before the Cholesky does.
+    const fit::ProfileFitOptions fo = fit::profile_fit_options(r);
+    const double cut = fo.rmin_mpc > 0 ? fo.rmin_mpc * fo.arcsec_per_mpc : fo.rmin_arcsec;
+    const std::size_t used = fit::bins_after_scale_cut(r.data, cut).size();
+    if (run.parts.size() <= used)
+      core::fail(ErrorCode::kInvalidArgument,
+                 "the profile's " + analysis::to_string(run.errors.method) + " covariance over " +
+                     std::to_string(run.parts.size()) + " units has rank < " + std::to_string(used) +
+                     " (the bins fitted): use more catalogues or --sectors, or give --covariance or --richness-bin");
+    r.data.covariance = run.profile.cov_t;
+    r.data.source = r.profile_label + " (its " + analysis::to_string(run.errors.method) + " covariance over " +
+                    std::to_string(run.parts.size()) + " units)";
+    r.covariance_label = "profile " + analysis::to_string(run.errors.method);
+    covariance_source = "the profile's own " + analysis::to_string(run.errors.method) + " covariance (" +
+                        std::to_string(run.parts.size()) + " units)";
+  } else {
+    covariance_source = "none: the profile's " + analysis::to_string(run.errors.method) +
+                        " sigma per bin (one resampling unit; use --sectors or more catalogues for a jackknife)";
+  }
+  if (o.model == "galaxies") {
+    r.galaxy_model = analysis::galaxy_model(run);
+    r.galaxy_model_label = o.output.empty() ? "the catalogues' model" : out.model;
+  }
+  if (!o.output.empty()) analysis::write_profile_outputs(run, out);
+
+  note(global, "fit catalog: " + std::to_string(nbins) + " bins, " + std::to_string(run.binned) + " of " +
+                   std::to_string(run.rows) + " sources in bins, " + std::to_string(run.parts.size()) +
+                   " unit(s); covariance: " + covariance_source);
+  const fit::FitSummary s = fit::run_profile_fit(r);
+  const fit::ReportNotes notes = {{"covariance_source", covariance_source},
+                                  {"catalogues", cats},
+                                  {"center", o.center},
+                                  {"profile_errors", analysis::to_string(run.errors.method)}};
+  std::cout << (o.format == "json" ? fit::fit_summary_json(s, r, notes) : fit::fit_summary_text(s, notes));
+  if (!s.usable) note(global, "fit catalog: the fit is not usable: " + s.message);
+}
+
+}  // namespace
+
+void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
+  auto o = std::make_shared<CatalogFitCliOptions>();
+  CLI::App* cmd = fit.add_subcommand("catalog", "Profile + covariance + NFW fit of FPFS catalogues in one step");
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)")->required();
+  cmd->add_option("--z-lens", o->z_lens, "Lens redshift")->required();
+  cmd->add_option("--z-source", o->z_source, "Source redshift (> z-lens)")->required();
+  cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")->capture_default_str();
+  cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical at z-lens)")
+      ->check(CLI::IsMember({"arcsec", "mpc"}))
+      ->capture_default_str();
+  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel (default: the catalogue's PIXSCALE)");
+  cmd->add_option("--errors", o->errors,
+                  "Profile errors: auto (jackknife for >= 2 units, else shape), shape, jackknife or bootstrap:N")
+      ->capture_default_str();
+  cmd->add_option("--errors-seed", o->errors_seed, "Bootstrap seed of the profile errors")->capture_default_str();
+  cmd->add_option("--group-size", o->group_size, "Consecutive catalogues per jackknife unit (2 keeps 90-degree pairs)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--sectors", o->sectors, "Azimuthal sectors per unit (jackknife within one catalogue)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--subbin-nodes", o->subbin_nodes, "Forward-model nodes per sub-bin")
+      ->check(CLI::Range(1, 32))
+      ->capture_default_str();
+  cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
+  auto* cov_file = cmd->add_option("--covariance", o->covariance, "N x N covariance CSV of g_t")->check(CLI::ExistingFile);
+  auto* richness = cmd->add_option("--richness-bin", o->richness_bin,
+                                   "Use the Gaussian covariance of this richness bin (as `anacal-cli covariance`)")
+                       ->delimiter(',')
+                       ->type_name("LO,HI");
+  cov_file->excludes(richness);
+  cmd->add_option("--variant", o->variant, "Covariance variant for --richness-bin: paper or codelike")
+      ->check(CLI::IsMember({"paper", "codelike"}))
+      ->capture_default_str();
+  cmd->add_option("--concentration", o->concentration, "free, fixed:C or relation")->capture_default_str();
+  cmd->add_option("--relation", o->relation, "c(M) for --concentration relation: table (z = 0.25), ishiyama21, ishiyama21-physical")
+      ->check(CLI::IsMember({"table", "ishiyama21", "ishiyama21-physical"}))
+      ->capture_default_str();
+  cmd->add_option("--model", o->model, "Forward model: galaxies (response-weighted, from the catalogues) or area-average")
+      ->check(CLI::IsMember({"area-average", "galaxies"}))
+      ->capture_default_str();
+  auto* mpc = cmd->add_option("--rmin-mpc", o->rmin_mpc, "Scale cut: use bins with theta_lo >= R (physical Mpc at z-lens)");
+  auto* arcsec = cmd->add_option("--rmin-arcsec", o->rmin_arcsec, "Scale cut: use bins with theta_lo >= R arcsec");
+  mpc->excludes(arcsec);
+  cmd->add_option("--constants", o->constants, "Constants: lenstronomy or codata")
+      ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
+      ->capture_default_str();
+  cmd->add_option("--cosmology", o->cosmology, "Cosmology for distances")->capture_default_str();
+  cmd->add_option("--walkers", o->walkers, "Ensemble walkers (even)")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Steps per walker, burn-in included")->capture_default_str();
+  cmd->add_option("--burn", o->burn, "Burn-in steps dropped")->capture_default_str();
+  cmd->add_option("--thin", o->thin, "Keep every N-th step after burn-in")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Sampler seed")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
+  cmd->add_flag("--optimize-only", o->optimize_only, "Only the maximum-posterior optimiser (no MCMC)");
+  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "Also write the profile CSV (and PROFILE.model)");
+  cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
+  cmd->callback([o, &global] { run_fit_catalog(*o, global); });
+}
+
+}  // namespace anacal::cli
