@@ -125,10 +125,16 @@ class SignalWaiter {
     sigemptyset(&set);
     sigaddset(&set, SIGTERM);
     sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGHUP);
     const timespec poll{0, 200'000'000};
     while (!stop.stop_requested()) {
       const int sig = ::sigtimedwait(&set, nullptr, &poll);
       if (sig <= 0) continue;
+      if (sig == SIGHUP) {
+        // Reload is left out of v1 (service.md §7): it would have to swap settings atomically.
+        spdlog::warn("SIGHUP ignored: configuration reload is not supported; restart anacald to apply changes");
+        continue;
+      }
       std::lock_guard lock(mutex_);
       if (signal_ == 0) {
         signal_ = sig;
@@ -159,6 +165,7 @@ void block_shutdown_signals() {
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
 }

@@ -14,7 +14,7 @@ inline constexpr int kExitUsage = 2;          // flags, environment or YAML conf
 // SIGTERM, SIGINT must be blocked in every thread before this is called (main() does it first).
 int run_daemon(const DaemonConfig& config);
 
-// Blocks SIGTERM and SIGINT in the calling thread (and the threads it creates later).
+// Blocks SIGTERM, SIGINT and SIGHUP in the calling thread (and the threads it creates later).
 void block_shutdown_signals();
 
 }  // namespace anacal::server

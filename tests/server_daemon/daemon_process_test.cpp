@@ -213,6 +213,11 @@ TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
   EXPECT_EQ(info2.instance_id(), info.instance_id());
   EXPECT_GE(info2.requests_served(), 1);
 
+  // SIGHUP does not stop the server.
+  d.signal(SIGHUP);
+  for (int i = 0; i < 200 && d.log().find("SIGHUP ignored") == std::string::npos; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(health(tcp, ""), grpc::health::v1::HealthCheckResponse::SERVING) << d.log();
+
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();
   EXPECT_FALSE(fs::exists(port_file));
