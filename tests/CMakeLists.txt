@@ -53,6 +53,7 @@ foreach(test ${cli_tests})
     "ANACAL_CLI=$<TARGET_FILE:anacal-cli>;ANACAL_SHARED_DIR=${ANACAL_SHARED_DIR};FITSVERIFY=${FITSVERIFY}")
 endforeach()
 anacal_gtest(test_server_runtime server_runtime DEPS anacal_server_runtime)
+anacal_gtest(test_server_sim_fit_jobs server_sim_fit_jobs DEPS anacal_service_sim_fit_jobs)
 anacal_gtest(test_server_daemon server_daemon DEPS anacal_daemon anacal_health_proto)
 if(TARGET test_server_daemon)
   # The subprocess tests start the real binary.

@@ -287,7 +287,15 @@ void JobServiceImpl::run(Record& r) {
     execute(r, stop.token(), threads);
     if (const auto why = stop.stop_error()) throw *why;
   } catch (const core::Error& e) {
-    const auto why = stop.stop_error();
+    auto why = stop.stop_error();
+    bool shutting_down = false;
+    {
+      std::lock_guard lock(mutex_);
+      shutting_down = stopping_;
+    }
+    // shutdown() stops running jobs through their cancel source: report that as the server's doing.
+    if (why && shutting_down)
+      why = core::Error(ErrorCode::kUnavailable, "the server shut down and stopped the job; submit it again elsewhere");
     const core::Error& err = why ? *why : e;
     state = why ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED;
     code = to_grpc_status(err).error_code();
