@@ -366,6 +366,7 @@ int run_daemon(const DaemonConfig& c) {
   if (!owned_temp.empty()) fs::remove_all(owned_temp, ec);
   log->info("stopped; {} requests served", env.requests_served->load());
   log->flush();
+  release_grpc_log();
   return kExitOk;
 }
 

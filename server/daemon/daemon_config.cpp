@@ -71,7 +71,7 @@ std::int64_t parse_int64(const std::string& text) {
   throw std::invalid_argument("'" + text + "' is not an integer");
 }
 
-// "8388608", "8MiB", "2GiB", "1.5GB", "64k": binary multiples for K/M/G/KiB/MiB/GiB, decimal for kB/MB/GB.
+// "8388608", "8MiB", "2GiB", "1.5GB", "64K": binary multiples for K/M/G/KiB/MiB/GiB, decimal for kB/MB/GB.
 std::int64_t parse_bytes(const std::string& text) {
   const std::string t = trim(text);
   std::size_t i = 0;

@@ -67,6 +67,11 @@ std::string json_quote(const std::string& text) {
   return out + "\"";
 }
 
+void release_grpc_log() {
+  std::lock_guard lock(grpc_log_mutex);
+  grpc_log_target.reset();
+}
+
 std::shared_ptr<spdlog::logger> make_daemon_logger(const std::string& format, const std::string& level) {
   auto sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
   auto logger = std::make_shared<spdlog::logger>("anacald", sink);

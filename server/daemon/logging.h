@@ -12,6 +12,9 @@ namespace anacal::server {
 // as spdlog's default and routes gRPC's log into it (gRPC verbosity follows `level`).
 std::shared_ptr<spdlog::logger> make_daemon_logger(const std::string& format, const std::string& level);
 
+// gRPC's log goes back to plain stderr (at exit, when the logger is about to go away).
+void release_grpc_log();
+
 // One JSON string literal (quotes included), for the JSON pattern and structured messages.
 std::string json_quote(const std::string& text);
 

@@ -11,5 +11,10 @@ int main(int argc, char** argv) {
     (parsed.exit_code == 0 ? std::cout : std::cerr) << parsed.output;
     return parsed.exit_code == 0 ? 0 : anacal::server::kExitUsage;
   }
-  return anacal::server::run_daemon(*parsed.config);
+  try {
+    return anacal::server::run_daemon(*parsed.config);
+  } catch (const std::exception& e) {
+    std::cerr << "anacald: internal error: " << e.what() << "\n";
+    return anacal::server::kExitStartupFailed;
+  }
 }
