@@ -28,6 +28,7 @@ int run(int argc, char** argv) {
   app.add_flag("-q,--quiet", global.quiet, "Print only errors");
   app.add_flag("-v,--verbose", global.verbose, "Also print the effective configuration");
   remote::add_remote_options(app, global.remote);
+  app.fallthrough();  // global options (-q, --server, --progress, ...) also after the command
   app.footer("Exit codes: 0 ok, 1 failed, 2 usage, 3 bad input, 4 server unavailable, "
              "5 resource limit, 130 interrupted (docs/cli.md).");
   register_info(app, global);
