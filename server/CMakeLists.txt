@@ -50,6 +50,7 @@ add_library(anacal_service_sim_fit_jobs STATIC services/simulation_service.cpp s
 target_include_directories(anacal_service_sim_fit_jobs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
 target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_server_runtime anacal_proto anacal::pipeline
   anacal::fit anacal::cov anacal::io anacal::config)
+target_link_libraries(anacal_daemon PUBLIC anacal_service_sim_fit_jobs)
 
 # MeasurementService (server/services/measurement_service.*): uploads and the streamed measurement.
 add_library(anacal_server_measure STATIC services/measurement_service.cpp)

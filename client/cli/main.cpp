@@ -9,6 +9,7 @@
 #include "anacal/core/version.h"
 #include "commands.h"
 #include "exit_codes.h"
+#include "jobs_command.h"
 #include "remote/remote.h"
 
 namespace anacal::cli {
@@ -43,6 +44,7 @@ int run(int argc, char** argv) {
   register_covariance(app, global);
   register_simulate(app, global);
   register_simulate_fields(*app.get_subcommand("simulate"), global);
+  register_jobs(app, global);
   register_validate_cluster(validate_parent(app), global);
   try {
     app.parse(argc, argv);
