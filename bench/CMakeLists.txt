@@ -14,3 +14,6 @@ target_link_libraries(bench_fit PRIVATE anacal::fit benchmark::benchmark)
 
 add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE anacal::sim anacal::render anacal::lensing anacal::psf benchmark::benchmark)
+
+add_executable(bench_measure_stream bench_measure_stream.cpp)
+target_link_libraries(bench_measure_stream PRIVATE anacal_server_measure benchmark::benchmark)

@@ -303,9 +303,10 @@ void fill_column(const io::ColumnData& data, std::size_t first, std::size_t n, b
       data);
 }
 
-io::Table select_columns(const io::Table& table, const google::protobuf::RepeatedPtrField<std::string>& names) {
+// The requested subset of columns (a copy only when a subset is asked for).
+const io::Table& select_columns(const io::Table& table, const google::protobuf::RepeatedPtrField<std::string>& names,
+                                io::Table& out) {
   if (names.empty()) return table;
-  io::Table out;
   for (const auto& name : names) {
     const io::Column* c = table.find(name);
     if (!c) {
@@ -318,6 +319,7 @@ io::Table select_columns(const io::Table& table, const google::protobuf::Repeate
   out.header() = table.header();
   return out;
 }
+
 
 std::string file_base(const std::string& display) { return fs::path(display).filename().string(); }
 
@@ -627,7 +629,8 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     for (const auto& w : out.warnings) call.log(v1::LOG_LEVEL_WARNING, call.scrub(w));
 
     // ---- schema
-    const io::Table table = select_columns(out.catalogue, output.columns());
+    io::Table subset;
+    const io::Table& table = select_columns(out.catalogue, output.columns(), subset);
     const std::size_t rows = table.num_rows();
     {
       v1::MeasureEvent e = call.event();

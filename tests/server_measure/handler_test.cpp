@@ -459,6 +459,7 @@ TEST(MeasureHandler, FullQueueIsResourceExhausted) {
   auto reader = stub->MeasureImage(&ctx, path_request(img));
   v1::MeasureEvent e;
   ASSERT_TRUE(reader->Read(&e));
+  for (int i = 0; i < 500 && !running; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(running);
   EXPECT_EQ(measure(*stub, path_request(img)).status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   ctx.TryCancel();
