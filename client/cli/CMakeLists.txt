@@ -8,6 +8,7 @@ target_link_libraries(anacal-cli PRIVATE anacal::sim anacal::render)
 target_link_libraries(anacal-cli PRIVATE anacal::halo)
 target_link_libraries(anacal-cli PRIVATE anacal::fit)
 target_link_libraries(anacal-cli PRIVATE anacal::cov)
+target_link_libraries(anacal-cli PRIVATE anacal::validation)
 target_link_libraries(anacal-cli PRIVATE anacal::cluster_validation)
 install(TARGETS anacal-cli RUNTIME DESTINATION bin)
 

@@ -23,6 +23,7 @@ void register_shear(CLI::App& app, const GlobalOptions& global);
 void register_profile(CLI::App& app, const GlobalOptions& global);
 void register_fit(CLI::App& app, const GlobalOptions& global);
 void register_covariance(CLI::App& app, const GlobalOptions& global);
+void register_validate(CLI::App& app, const GlobalOptions& global);
 // Creates `simulate` with its `catalog` subcommand (cmd_simulate.cpp).
 void register_simulate(CLI::App& app, const GlobalOptions& global);
 // Adds `cluster` and `constant-shear` to the `simulate` command.

@@ -42,6 +42,7 @@ int run(int argc, char** argv) {
   register_profile(app, global);
   register_fit(app, global);
   register_covariance(app, global);
+  register_validate(app, global);
   register_simulate(app, global);
   register_simulate_fields(*app.get_subcommand("simulate"), global);
   register_jobs(app, global);

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Drives `anacal-cli validate constant-shear` on a tiny run: JSON keys, text output, the results
+# directory and resume, and bad options (usage 2, bad input 3, no --local 4).
+set -u
+source "$(dirname "$0")/cli_test_lib.sh"
+
+tiny=(validate constant-shear --local --population isolated --isolated-cells 4 --isolated-mag-max 24 --groups 3 --threads 2)
+
+check "json run" 0 "$cli" -q "${tiny[@]}" --g 0.02,0.08 --kappa 0 --format json --results-dir "$work/res"
+cp "$work/out" "$work/first.json"
+pycheck "json keys" "
+import json
+j = json.load(open('$work/first.json'))
+for k in ['m', 'm_err', 'c', 'c_err', 'm_detect', 'm_detect_err', 'a', 'a_err', 'b', 'b_err', 'entries', 'fits', 'galaxies']:
+    assert k in j, k
+assert len(j['entries']) == 2 and j['groups'] == 3 and j['groups_computed'] == 3
+assert all(e['galaxies'] == 48 for e in j['entries'])
+assert abs(j['m']) < 0.2 and j['m_err'] > 0
+"
+expect_ok "one file per group" test -f "$work/res/group-000002.txt"
+check "resume" 0 "$cli" -q "${tiny[@]}" --g 0.02,0.08 --kappa 0 --format json --results-dir "$work/res"
+pycheck "resumed numbers identical" "
+import json
+a, b = json.load(open('$work/first.json')), json.load(open('$work/out'))
+assert b['groups_resumed'] == 3 and b['groups_computed'] == 0
+for k in ['m', 'm_err', 'c', 'c_err', 'm_detect', 'm_detect_err', 'a', 'b']:
+    assert a[k] == b[k], k
+"
+check "text" 0 "$cli" -q "${tiny[@]}" --g 0.02 --noise-sigma 0
+expect_grep "text table" "isolated +0.0200 +0.0000" "$work/out"
+expect_grep "text has forced and detect" "detect" "$work/out"
+check "another seed into the same directory" 3 "$cli" -q "${tiny[@]}" --seed 5 --results-dir "$work/res"
+expect_grep "names the file" "group-000000.txt" "$work/err"
+check "without --local" 4 "$cli" validate constant-shear --quick
+expect_grep "says to use --local" "--local" "$work/err"
+check "bad population" 2 "$cli" "${tiny[@]}" --population crowded
+check "one group" 2 "$cli" "${tiny[@]}" --groups 1
+check "odd cells" 3 "$cli" validate constant-shear --local --isolated-cells 5 --groups 2
+check "gamma out of range" 3 "$cli" "${tiny[@]}" --g 0.7
+check "bad format" 2 "$cli" "${tiny[@]}" --format yaml
+expect_no_temp_files
+finish
