@@ -217,11 +217,13 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::Wa
       v1::JobEvent event;
       {
         std::unique_lock lock(mutex_);
+        // A draining server ends watches (they would otherwise hold the drain for a whole job).
+        const auto draining = [&] { return stopping_ || (env_.admission && env_.admission->draining()); };
         changed_.wait_for(lock, std::chrono::milliseconds(200),
-                          [&] { return first || r->version != seen || stopping_ || context->IsCancelled(); });
+                          [&] { return first || r->version != seen || draining() || context->IsCancelled(); });
         if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob cancelled by the client");
         if (!first && r->version == seen) {
-          if (stopping_) return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+          if (draining()) return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down; watch the job elsewhere or later");
           continue;
         }
         first = false;

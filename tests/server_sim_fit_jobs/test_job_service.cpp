@@ -225,6 +225,29 @@ TEST_F(JobServiceTest, TheQueueIsBoundedAndQueuedJobsCancelAtOnce) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
 }
 
+TEST_F(JobServiceTest, ADrainingServerEndsWatchesWithUnavailable) {
+  auto sim = std::make_shared<MockSimulationCore>();
+  EXPECT_CALL(*sim, simulate(_)).WillOnce(until_stopped);
+  JobCores cores;
+  cores.simulate = sim;
+  start(cores);
+  const v1::Job job = submit(tiny_simulation("long"));
+  ASSERT_EQ(wait_state(job.job_id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  std::thread drain([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    env->admission->begin_drain();
+  });
+  grpc::Status st;
+  const auto seen = watch(*stub, job.job_id(), &st);
+  drain.join();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().state(), v1::JOB_STATE_RUNNING);
+  grpc::Status submitted;
+  submit(tiny_simulation("after-drain"), &submitted);
+  EXPECT_EQ(submitted.error_code(), grpc::StatusCode::UNAVAILABLE);
+}
+
 TEST_F(JobServiceTest, FailedJobsCarryTheirStatus) {
   start({});
   auto r = tiny_simulation("bad");
