@@ -268,9 +268,11 @@ class Scripts(unittest.TestCase):
         self.assertEqual(out.returncode, 0, out.stderr)
 
     def test_python_driver_compiles(self):
-        out = subprocess.run([sys.executable, "-m", "py_compile", os.path.join(DEPLOY, "slurm", "node_pool_driver.py")],
-                             capture_output=True, text=True)
-        self.assertEqual(out.returncode, 0, out.stderr)
+        import py_compile
+
+        with tempfile.TemporaryDirectory() as tmp:  # never write __pycache__ into the source tree
+            py_compile.compile(os.path.join(DEPLOY, "slurm", "node_pool_driver.py"),
+                               cfile=os.path.join(tmp, "driver.pyc"), doraise=True)
 
 
 FAKE_CLI = r"""#!/usr/bin/env bash
