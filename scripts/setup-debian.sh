@@ -14,7 +14,11 @@ packages=(
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev fitsverify
   # Python client and tests (Debian's /usr/bin/python3)
-  python3 python3-numpy python3-astropy python3-grpcio python3-protobuf
+  python3 python3-numpy python3-astropy python3-grpcio python3-protobuf python3-yaml python3-matplotlib
+  # the offline wheel build of the Python client
+  python3-pip python3-setuptools python3-wheel
+  # certificates for the TLS tests
+  openssl
 )
 
 missing=()
