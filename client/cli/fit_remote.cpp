@@ -92,11 +92,18 @@ v1::CovarianceResponse covariance_remote(const cov::CovarianceRequest& request, 
   return response;
 }
 
-v1::FitProfileResponse fit_profile_remote(const fit::ProfileFitRequest& request, const GlobalOptions& global) {
+v1::FitProfileResponse fit_profile_remote(const fit::ProfileFitRequest& request, const GlobalOptions& global,
+                                          const fit::ReportNotes& notes) {
+  v1::FitProfileRequest q = to_proto(request);
+  for (const auto& [key, value] : notes) {
+    auto* n = q.add_notes();
+    n->set_key(key);
+    n->set_value(value);
+  }
   auto stub = v1::FitService::NewStub(remote::make_channel(global.remote));
   remote::Call call(global.remote, std::chrono::hours(2));
   v1::FitProfileResponse response;
-  remote::check(stub->FitProfile(&call.context(), to_proto(request), &response), "FitProfile", global.remote);
+  remote::check(stub->FitProfile(&call.context(), q, &response), "FitProfile", global.remote);
   return response;
 }
 

@@ -84,8 +84,10 @@ void run_fit_profile(FitCore& core, const ServiceEnv& env, const v1::FitProfileR
   const fit::FitSummary s = core.fit_profile(r);
   response.set_request_id(request.request_id());
   fill_fit_response(s, response);
-  response.set_json(fit::fit_summary_json(s, r));
-  response.set_text(fit::fit_summary_text(s));
+  fit::ReportNotes notes;
+  for (const auto& n : request.notes()) notes.emplace_back(n.key(), n.value());
+  response.set_json(fit::fit_summary_json(s, r, notes));
+  response.set_text(fit::fit_summary_text(s, notes));
 }
 
 grpc::Status FitServiceImpl::FitProfile(grpc::ServerContext* context, const v1::FitProfileRequest* request,

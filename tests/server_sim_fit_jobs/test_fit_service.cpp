@@ -121,6 +121,18 @@ TEST_F(FitServiceTest, ProfileFitGetsTheCliRequestAndReturnsTheCliReports) {
   EXPECT_EQ(resp.bins_used_size(), 3);
   EXPECT_EQ(resp.text(), fit::fit_summary_text(fake_summary()));
   EXPECT_EQ(resp.json(), fit::fit_summary_json(fake_summary(), seen));
+
+  // fit catalog's extra report lines come back in both reports.
+  EXPECT_CALL(*core, fit_profile(_)).WillOnce(::testing::Return(fake_summary()));
+  auto* note = req.add_notes();
+  note->set_key("catalog");
+  note->set_value("cat.fits");
+  grpc::ClientContext c2;
+  ASSERT_TRUE(stub->FitProfile(&c2, req, &resp).ok());
+  const fit::ReportNotes notes = {{"catalog", "cat.fits"}};
+  EXPECT_EQ(resp.text(), fit::fit_summary_text(fake_summary(), notes));
+  EXPECT_EQ(resp.json(), fit::fit_summary_json(fake_summary(), seen, notes));
+  EXPECT_THAT(resp.text(), ::testing::HasSubstr("cat.fits"));
 }
 
 TEST_F(FitServiceTest, InlineCovarianceIsCheckedAndLabelled) {
