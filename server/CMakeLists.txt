@@ -58,3 +58,12 @@ target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_
 target_link_libraries(anacal_server_measure PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
   anacal::config PRIVATE yaml-cpp)
 target_link_libraries(anacal_daemon PUBLIC anacal_server_measure)
+
+# ValidationService (server/services/validation_service.*): one validation unit per call; the
+# config <-> proto conversion (validation_convert.*) is shared with the CLI's remote driver.
+add_library(anacal_validation_convert STATIC services/validation_convert.cpp)
+target_include_directories(anacal_validation_convert PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_validation_convert PUBLIC anacal_proto anacal::validation anacal::cluster_validation)
+add_library(anacal_service_validation STATIC services/validation_service.cpp)
+target_link_libraries(anacal_service_validation PUBLIC anacal_validation_convert anacal_server_runtime)
+target_link_libraries(anacal_daemon PUBLIC anacal_service_validation)

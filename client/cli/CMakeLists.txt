@@ -36,3 +36,9 @@ target_include_directories(anacal_cli_remote PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(anacal_cli_remote PUBLIC anacal::proto anacal::common CLI11::CLI11 gRPC::grpc++
   PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(anacal-cli PRIVATE anacal_cli_remote)
+
+# The remote driver of `validate` (validate_remote.*): validation units sharded over anacald servers.
+add_library(anacal_cli_validate_remote STATIC validate_remote.cpp)
+target_link_libraries(anacal_cli_validate_remote PUBLIC anacal_cli_remote anacal_validation_convert anacal::validation
+  anacal::cluster_validation)
+target_link_libraries(anacal-cli PRIVATE anacal_cli_validate_remote)

@@ -5,6 +5,7 @@
 #include "job_service.h"
 #include "measurement_service.h"
 #include "simulation_service.h"
+#include "validation_service.h"
 
 namespace anacal::server {
 namespace {
@@ -24,6 +25,7 @@ void register_services(grpc::ServerBuilder& builder, const ServiceEnv& env,
   add<FitServiceImpl>(builder, env, keep);
   add<JobServiceImpl>(builder, env, keep);
   add<MeasurementServiceImpl>(builder, env, keep);
+  add<ValidationServiceImpl>(builder, env, keep);
 }
 
 }  // namespace anacal::server

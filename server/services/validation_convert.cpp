@@ -1,0 +1,203 @@
+#include "validation_convert.h"
+
+#include "anacal/core/error.h"
+
+namespace anacal::server {
+namespace {
+
+using core::ErrorCode;
+
+[[noreturn]] void unspecified(const std::string& field) {
+  core::fail(ErrorCode::kInvalidArgument, field + ": unspecified (0) or unknown enum value");
+}
+
+template <class T, class R>
+std::vector<T> vec(const R& repeated) {
+  return std::vector<T>(repeated.begin(), repeated.end());
+}
+
+}  // namespace
+
+v1::ValidationFpfsSettings to_proto(const config::FpfsSettings& s) {
+  v1::ValidationFpfsSettings p;
+  p.set_preset(s.preset);
+  p.set_npix(s.npix);
+  p.set_kmax_thres(s.kmax_thres);
+  p.set_bound(s.bound);
+  p.set_sigma_shapelets(s.sigma_shapelets);
+  p.set_sigma_shapelets1(s.sigma_shapelets1);
+  p.set_sigma_shapelets2(s.sigma_shapelets2);
+  p.set_pthres(s.pthres);
+  p.set_fthres(s.fthres);
+  p.set_omega_r2(s.omega_r2);
+  p.set_r2_min(s.r2_min);
+  p.set_omega_v(s.omega_v);
+  p.set_v_min(s.v_min);
+  p.set_snr_min(s.snr_min);
+  p.set_c0(s.c0);
+  if (s.m00_max) p.set_m00_max(*s.m00_max);
+  p.set_threshold_units(s.threshold_units == config::ThresholdUnits::kSigma ? v1::VALIDATION_THRESHOLD_UNITS_SIGMA
+                                                                             : v1::VALIDATION_THRESHOLD_UNITS_ABSOLUTE);
+  return p;
+}
+
+config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& p, const std::string& field) {
+  config::FpfsSettings s;
+  s.preset = p.preset();
+  s.npix = p.npix();
+  s.kmax_thres = p.kmax_thres();
+  s.bound = p.bound();
+  s.sigma_shapelets = p.sigma_shapelets();
+  s.sigma_shapelets1 = p.sigma_shapelets1();
+  s.sigma_shapelets2 = p.sigma_shapelets2();
+  s.pthres = p.pthres();
+  s.fthres = p.fthres();
+  s.omega_r2 = p.omega_r2();
+  s.r2_min = p.r2_min();
+  s.omega_v = p.omega_v();
+  s.v_min = p.v_min();
+  s.snr_min = p.snr_min();
+  s.c0 = p.c0();
+  s.m00_max = p.has_m00_max() ? std::optional<double>(p.m00_max()) : std::nullopt;
+  switch (p.threshold_units()) {
+    case v1::VALIDATION_THRESHOLD_UNITS_ABSOLUTE: s.threshold_units = config::ThresholdUnits::kAbsolute; break;
+    case v1::VALIDATION_THRESHOLD_UNITS_SIGMA: s.threshold_units = config::ThresholdUnits::kSigma; break;
+    default: unspecified(field + ".threshold_units");
+  }
+  return s;
+}
+
+v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig& c) {
+  v1::ConstantShearValidationConfig p;
+  for (double g : c.gammas) p.add_gammas(g);
+  for (double k : c.kappas) p.add_kappas(k);
+  for (validation::Population pop : c.populations)
+    p.add_populations(pop == validation::Population::kBlended ? v1::VALIDATION_POPULATION_BLENDED
+                                                              : v1::VALIDATION_POPULATION_ISOLATED);
+  p.set_groups(c.groups);
+  p.set_seed(c.seed);
+  p.set_pixel_scale(c.pixel_scale);
+  p.set_psf_fwhm(c.psf_fwhm);
+  p.set_psf_beta(c.psf_beta);
+  p.set_noise_sigma(c.noise_sigma);
+  p.set_renoise(c.renoise);
+  p.set_noiseless_threshold_variance(c.noiseless_threshold_variance);
+  *p.mutable_fpfs() = to_proto(c.fpfs);
+  p.set_isolated_cells(c.isolated_cells);
+  p.set_cell_pixels(c.cell_pixels);
+  p.set_isolated_mag_min(c.isolated_mag_min);
+  p.set_isolated_mag_max(c.isolated_mag_max);
+  p.set_isolated_hlr_min(c.isolated_hlr_min);
+  p.set_isolated_anacal_grid(c.isolated_anacal_grid);
+  p.set_blended_size(c.blended_size);
+  p.set_blended_density(c.blended_density);
+  p.set_margin_pixels(c.margin_pixels);
+  return p;
+}
+
+validation::ConstantShearConfig from_proto(const v1::ConstantShearValidationConfig& p) {
+  validation::ConstantShearConfig c;
+  c.gammas = vec<double>(p.gammas());
+  c.kappas = vec<double>(p.kappas());
+  c.populations.clear();
+  for (int i = 0; i < p.populations_size(); ++i) {
+    switch (p.populations(i)) {
+      case v1::VALIDATION_POPULATION_ISOLATED: c.populations.push_back(validation::Population::kIsolated); break;
+      case v1::VALIDATION_POPULATION_BLENDED: c.populations.push_back(validation::Population::kBlended); break;
+      default: unspecified("config.populations[" + std::to_string(i) + "]");
+    }
+  }
+  c.groups = p.groups();
+  c.seed = p.seed();
+  c.pixel_scale = p.pixel_scale();
+  c.psf_fwhm = p.psf_fwhm();
+  c.psf_beta = p.psf_beta();
+  c.noise_sigma = p.noise_sigma();
+  c.renoise = p.renoise();
+  c.noiseless_threshold_variance = p.noiseless_threshold_variance();
+  if (!p.has_fpfs()) core::fail(ErrorCode::kInvalidArgument, "config.fpfs: missing (the estimator settings are required)");
+  c.fpfs = from_proto(p.fpfs(), "config.fpfs");
+  c.isolated_cells = p.isolated_cells();
+  c.cell_pixels = p.cell_pixels();
+  c.isolated_mag_min = p.isolated_mag_min();
+  c.isolated_mag_max = p.isolated_mag_max();
+  c.isolated_hlr_min = p.isolated_hlr_min();
+  c.isolated_anacal_grid = p.isolated_anacal_grid();
+  c.blended_size = p.blended_size();
+  c.blended_density = p.blended_density();
+  c.margin_pixels = p.margin_pixels();
+  return c;
+}
+
+v1::ValidationLensMode to_proto(validation::ClusterLensMode mode) {
+  return mode == validation::ClusterLensMode::kNoKappa ? v1::VALIDATION_LENS_MODE_NO_KAPPA : v1::VALIDATION_LENS_MODE_EXACT;
+}
+
+validation::ClusterLensMode from_proto(v1::ValidationLensMode mode, const std::string& field) {
+  switch (mode) {
+    case v1::VALIDATION_LENS_MODE_EXACT: return validation::ClusterLensMode::kExact;
+    case v1::VALIDATION_LENS_MODE_NO_KAPPA: return validation::ClusterLensMode::kNoKappa;
+    default: unspecified(field);
+  }
+}
+
+v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& c) {
+  v1::ClusterValidationConfig p;
+  for (const lensing::TableHalo& h : c.haloes) {
+    v1::ValidationHalo* o = p.add_haloes();
+    o->set_m200c_msun(h.m200c_msun);
+    o->set_c200c(h.c200c);
+  }
+  p.set_realisations(c.realisations);
+  for (validation::ClusterLensMode m : c.modes) p.add_modes(to_proto(m));
+  p.set_seed(c.seed);
+  p.set_size(c.size);
+  p.set_pixel_scale(c.pixel_scale);
+  p.set_psf_fwhm(c.psf_fwhm);
+  p.set_psf_beta(c.psf_beta);
+  p.set_density_arcmin2(c.density_arcmin2);
+  p.set_noise_sigma(c.noise_sigma);
+  p.set_renoise(c.renoise);
+  p.set_noiseless_threshold_variance(c.noiseless_threshold_variance);
+  *p.mutable_fpfs() = to_proto(c.fpfs);
+  p.set_z_lens(c.z_lens);
+  p.set_z_source(c.z_source);
+  for (double e : c.bin_edges_arcsec) p.add_bin_edges_arcsec(e);
+  for (double e : c.kappa_edges) p.add_kappa_edges(e);
+  for (double r : c.rmin_mpc) p.add_rmin_mpc(r);
+  p.set_reference_rmin_mpc(c.reference_rmin_mpc);
+  p.set_mcmc_steps(c.mcmc_steps);
+  p.set_fit_seed(c.fit_seed);
+  return p;
+}
+
+validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig& p) {
+  validation::ClusterValidationConfig c;
+  c.haloes.clear();
+  for (const v1::ValidationHalo& h : p.haloes()) c.haloes.push_back({h.m200c_msun(), h.c200c()});
+  c.realisations = p.realisations();
+  c.modes.clear();
+  for (int i = 0; i < p.modes_size(); ++i) c.modes.push_back(from_proto(p.modes(i), "config.modes[" + std::to_string(i) + "]"));
+  c.seed = p.seed();
+  c.size = p.size();
+  c.pixel_scale = p.pixel_scale();
+  c.psf_fwhm = p.psf_fwhm();
+  c.psf_beta = p.psf_beta();
+  c.density_arcmin2 = p.density_arcmin2();
+  c.noise_sigma = p.noise_sigma();
+  c.renoise = p.renoise();
+  c.noiseless_threshold_variance = p.noiseless_threshold_variance();
+  if (!p.has_fpfs()) core::fail(ErrorCode::kInvalidArgument, "config.fpfs: missing (the estimator settings are required)");
+  c.fpfs = from_proto(p.fpfs(), "config.fpfs");
+  c.z_lens = p.z_lens();
+  c.z_source = p.z_source();
+  c.bin_edges_arcsec = vec<double>(p.bin_edges_arcsec());
+  c.kappa_edges = vec<double>(p.kappa_edges());
+  c.rmin_mpc = vec<double>(p.rmin_mpc());
+  c.reference_rmin_mpc = p.reference_rmin_mpc();
+  c.mcmc_steps = p.mcmc_steps();
+  c.fit_seed = p.fit_seed();
+  return c;
+}
+
+}  // namespace anacal::server
