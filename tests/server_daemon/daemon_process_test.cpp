@@ -186,6 +186,12 @@ TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
   auto tcp = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
   EXPECT_EQ(health(tcp, ""), grpc::health::v1::HealthCheckResponse::SERVING);
   EXPECT_EQ(health(tcp, "anacal.v1.InfoService"), grpc::health::v1::HealthCheckResponse::SERVING);
+  // Every anacal.v1 service the binary registers is SERVING under its own name.
+  for (const char* name : {"anacal.v1.MeasurementService", "anacal.v1.SimulationService", "anacal.v1.FitService",
+                           "anacal.v1.JobService"}) {
+    if (d.log().find(name) == std::string::npos) continue;  // not registered in this build
+    EXPECT_EQ(health(tcp, name), grpc::health::v1::HealthCheckResponse::SERVING) << name;
+  }
   grpc::Status unknown;
   health(tcp, "anacal.v1.NoSuchService", &unknown);
   EXPECT_EQ(unknown.error_code(), grpc::StatusCode::NOT_FOUND);

@@ -85,3 +85,28 @@ TEST(InfoService, ReportsTheEnvironment) {
 
 }  // namespace
 }  // namespace anacal::server
+
+#include "services.h"
+
+namespace anacal::server {
+namespace {
+
+TEST(ServiceCatalog, NamesComeFromTheRegisteredMethods) {
+  ServiceEnv env;
+  std::vector<std::unique_ptr<grpc::Service>> services;
+  services.push_back(std::make_unique<InfoServiceImpl>(env));
+  EXPECT_EQ(service_names(services), std::vector<std::string>{"anacal.v1.InfoService"});
+  const auto features = service_features(services, env);
+  EXPECT_NE(std::find(features.begin(), features.end(), "info"), features.end());
+  EXPECT_EQ(std::find(features.begin(), features.end(), "server_path"), features.end());  // no allowed roots
+  // The daemon's own list: every service it registers has a name.
+  grpc::ServerBuilder builder;
+  std::vector<std::unique_ptr<grpc::Service>> all;
+  register_services(builder, env, all);
+  const auto names = service_names(all);
+  EXPECT_EQ(names.size(), all.size());
+  EXPECT_EQ(names.front(), "anacal.v1.InfoService");
+}
+
+}  // namespace
+}  // namespace anacal::server
