@@ -118,10 +118,11 @@ std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& p
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read (" + ec.message() + ")");
+  // The call (and its Ctrl-C handling) starts before the checksum pass, which takes a while.
+  remote::Call call(global.remote, std::chrono::hours(1));
   const std::string sha = core::sha256_file_hex(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read");
-  remote::Call call(global.remote, std::chrono::hours(1));
   v1::UploadImageResponse response;
   auto writer = stub.UploadImage(&call.context(), &response);
   v1::UploadImageRequest msg;
@@ -171,9 +172,11 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   const OutputTarget target = output_target(o);
-  // Fail on an existing output before any upload; the temporary file sits beside it.
+  // Fail on an existing output before any upload; the temporary file (beside it) is created only
+  // once the measurement call, with its Ctrl-C handling, is under way.
+  if (target.path != "-" && !o.overwrite && std::filesystem::exists(target.path))
+    core::fail(core::ErrorCode::kAlreadyExists, target.path + ": output file exists (overwrite not requested; use --overwrite)");
   std::unique_ptr<io::AtomicOutput> atomic;
-  if (target.path != "-") atomic = std::make_unique<io::AtomicOutput>(target.path, o.overwrite);
 
   auto stub = v1::MeasurementService::NewStub(remote::make_channel(global.remote));
   remote::ProgressDisplay display(global.remote.progress, global.quiet);
@@ -221,6 +224,8 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   req.mutable_output()->set_format(target.format == "ecsv" ? v1::OUTPUT_FORMAT_ECSV : v1::OUTPUT_FORMAT_FITS);
   req.mutable_output()->set_overwrite(o.overwrite);
 
+  remote::Call call(global.remote, std::chrono::hours(24));
+  if (target.path != "-") atomic = std::make_unique<io::AtomicOutput>(target.path, o.overwrite);
   std::ofstream file;
   if (atomic) {
     file.open(atomic->temp_path(), std::ios::binary | std::ios::trunc);
@@ -232,7 +237,6 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   std::string expected_sha;
   v1::MeasureSummary summary;
   bool have_summary = false;
-  remote::Call call(global.remote, std::chrono::hours(24));
   auto reader = stub->MeasureImage(&call.context(), req);
   for (v1::MeasureEvent e; reader->Read(&e);) {
     switch (e.event_case()) {
