@@ -16,6 +16,7 @@
 #include "anacal/cov/gaussian_covariance.h"
 #include "anacal/io/atomic_file.h"
 #include "commands.h"
+#include "fit_remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -34,6 +35,7 @@ struct CovarianceOptions {
   std::string output;
   bool overwrite = false;
   std::string format = "csv";
+  bool local = false;
 };
 
 void require_pair(const std::string& option, const std::vector<double>& v) {
@@ -72,6 +74,19 @@ void run_covariance(const CovarianceOptions& o, const GlobalOptions& global) {
   q.sigma_gamma = o.sigma_gamma;
   q.threads = o.threads;
   const cov::CovarianceConfig c = cov::covariance_config(q);
+  if (!o.local) {  // anacald's FitService computes the same matrix and returns the same files
+    { const io::AtomicOutput refuse_existing(o.output, o.overwrite); }  // before the call, not after it
+    const v1::CovarianceResponse resp = covariance_remote(q, global);
+    write_text(o.output, o.format == "json" ? resp.json() : resp.csv(), o.overwrite);
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "covariance: richness [" << c.lambda_lo << ", " << c.lambda_hi << "), N_cl " << resp.n_clusters() << ", b "
+        << resp.mean_bias() << (resp.counts_from_halo() ? " (core/halo)" : " (given)") << ", " << resp.n() << " bins, "
+        << o.variant << ", sigma[0] " << (resp.matrix_size() > 0 ? std::sqrt(resp.matrix(0)) : 0.0) << ", "
+        << resp.seconds() << " s on anacald -> " << o.output;
+    note(global, msg.str());
+    return;
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   const cov::CovarianceResult r = cov::gaussian_covariance(c);
@@ -115,6 +130,7 @@ void register_covariance(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output");
   cmd->add_option("--format", o->format, "csv (the fit's covariance file) or json (inputs, matrix, sigma, terms)")
       ->check(CLI::IsMember({"csv", "json"}))->capture_default_str();
+  cmd->add_flag("--local", o->local, "Compute in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_covariance(*o, global); });
 }
 

@@ -18,6 +18,7 @@
 #include "anacal/fit/fit_request.h"
 #include "cmd_fit_catalog.h"
 #include "commands.h"
+#include "fit_remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -49,6 +50,7 @@ struct ProfileFitCliOptions {
   int threads = 0;
   bool optimize_only = false;
   std::string format = "text";
+  bool local = false;
 };
 
 void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global) {
@@ -86,6 +88,12 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
                      ", z " + full(o.z_lens) + " -> " + full(o.z_source) + ", " + o.cosmology + ", " +
                      std::string(cosmology::to_string(cosmology::parse_constant_set(o.constants, "--constants"))) +
                      " constants, model " + o.model + ", concentration " + o.concentration);
+  if (!o.local) {  // anacald's FitService runs the same core function and returns the same report
+    const v1::FitProfileResponse resp = fit_profile_remote(r, global);
+    std::cout << (o.format == "json" ? resp.json() : resp.text());
+    if (!resp.usable()) note(global, "fit profile: the fit is not usable: " + resp.message());
+    return;
+  }
   const fit::FitSummary s = fit::run_profile_fit(r);
   std::cout << (o.format == "json" ? fit::fit_summary_json(s, r) : fit::fit_summary_text(s));
   if (!s.usable) note(global, "fit profile: the fit is not usable: " + s.message);
@@ -124,6 +132,7 @@ void add_fit_profile(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
   cmd->add_flag("--optimize-only", o->optimize_only, "Only the maximum-posterior optimiser (no MCMC)");
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_fit_profile(*o, global); });
 }
 
@@ -133,23 +142,30 @@ struct BiasCliOptions {
   std::string table;
   bool relative_sigma = false;
   std::string format = "text";
+  bool local = false;
 };
 
-void run_fit_bias(const BiasCliOptions& o) {
+void run_fit_bias(const BiasCliOptions& o, const GlobalOptions& global) {
   const fit::BiasTable t = fit::read_bias_csv(o.table);
+  if (!o.local) {
+    const v1::FitBiasResponse resp = fit_bias_remote(t.g_true, t.m, t.sigma_m, o.relative_sigma, o.table, global);
+    std::cout << (o.format == "json" ? resp.json() : resp.text());
+    return;
+  }
   const fit::BiasFitSummary r = fit::fit_shear_bias(t.g_true, t.m, t.sigma_m, o.table);
   std::cout << (o.format == "json" ? fit::bias_fit_json(r, o.relative_sigma, o.table)
                                    : fit::bias_fit_text(r, o.relative_sigma));
 }
 
-void add_fit_bias(CLI::App& fit) {
+void add_fit_bias(CLI::App& fit, const GlobalOptions& global) {
   auto o = std::make_shared<BiasCliOptions>();
   CLI::App* cmd = fit.add_subcommand("bias", "Shear-bias fit m = a + b g_true^2 (weighted least squares)");
   cmd->add_option("--table", o->table, "CSV with columns g_true, m, sigma_m")->required()->check(CLI::ExistingFile);
   cmd->add_flag("--relative-sigma", o->relative_sigma,
                 "Scale the covariance by chi2/dof (curve_fit's absolute_sigma=False; default absolute)");
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-  cmd->callback([o] { run_fit_bias(*o); });
+  cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
+  cmd->callback([o, &global] { run_fit_bias(*o, global); });
 }
 
 }  // namespace
@@ -159,7 +175,7 @@ void register_fit(CLI::App& app, const GlobalOptions& global) {
   fit->require_subcommand(1);
   add_fit_profile(*fit, global);
   add_fit_catalog(*fit, global);
-  add_fit_bias(*fit);
+  add_fit_bias(*fit, global);
 }
 
 }  // namespace anacal::cli

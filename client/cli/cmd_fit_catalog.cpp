@@ -18,6 +18,7 @@
 #include "anacal/fit/fit_report.h"
 #include "anacal/fit/fit_request.h"
 #include "cmd_fit_catalog.h"
+#include "fit_remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -57,6 +58,7 @@ struct CatalogFitCliOptions {
   int threads = 0;
   bool optimize_only = false;
   std::string format = "text";
+  bool local = false;
   // Outputs.
   std::string output;
   bool overwrite = false;
@@ -129,13 +131,21 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     c.z_source = o.z_source;
     c.variant = o.variant;
     c.threads = o.threads;
-    const cov::CovarianceResult cr = cov::run_covariance(c);
-    r.data.covariance = cr.total;
+    double n_clusters = 0;
+    if (o.local) {
+      const cov::CovarianceResult cr = cov::run_covariance(c);
+      r.data.covariance = cr.total;
+      n_clusters = cr.n_clusters;
+    } else {
+      const v1::CovarianceResponse cr = covariance_remote(c, global);
+      r.data.covariance.assign(cr.matrix().begin(), cr.matrix().end());
+      n_clusters = cr.n_clusters();
+    }
     fit::validate_covariance(r.data.covariance, "the richness-bin covariance");
     r.covariance_label = "richness bin " + shortest(c.richness_lo) + "," + shortest(c.richness_hi);
     covariance_source = "Gaussian covariance of richness bin [" + shortest(c.richness_lo) + ", " +
                         shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.z_source) +
-                        ", N_cl " + shortest(cr.n_clusters) + ")";
+                        ", N_cl " + shortest(n_clusters) + ")";
   } else if (resampled) {
     // K units give a covariance of rank <= K - 1: refuse it before the Cholesky does.
     const fit::ProfileFitOptions fo = fit::profile_fit_options(r);
@@ -165,11 +175,17 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   note(global, "fit catalog: " + std::to_string(nbins) + " bins, " + std::to_string(run.binned) + " of " +
                    std::to_string(run.rows) + " sources in bins, " + std::to_string(run.parts.size()) +
                    " unit(s); covariance: " + covariance_source);
-  const fit::FitSummary s = fit::run_profile_fit(r);
   const fit::ReportNotes notes = {{"covariance_source", covariance_source},
                                   {"catalogues", cats},
                                   {"center", o.center},
                                   {"profile_errors", analysis::to_string(run.errors.method)}};
+  if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
+    const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
+    std::cout << (o.format == "json" ? resp.json() : resp.text());
+    if (!resp.usable()) note(global, "fit catalog: the fit is not usable: " + resp.message());
+    return;
+  }
+  const fit::FitSummary s = fit::run_profile_fit(r);
   std::cout << (o.format == "json" ? fit::fit_summary_json(s, r, notes) : fit::fit_summary_text(s, notes));
   if (!s.usable) note(global, "fit catalog: the fit is not usable: " + s.message);
 }
@@ -237,6 +253,7 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Also write the profile CSV (and PROFILE.model)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
+  cmd->add_flag("--local", o->local, "Fit in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_fit_catalog(*o, global); });
 }
 

@@ -37,7 +37,7 @@ PY
 
 quick=(--walkers 16 --steps 2000 --burn 500 --seed 3)
 base=(--z-lens 0.25 --z-source 1.0)
-check free-json 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 2 --format json
+check free-json 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 2 --format json
 for key in log10_mass concentration best_fit chi2 acceptance autocorr_time converged usable median p16 p84; do
   expect_grep "json-$key" "\"$key\": " "$work/out"
 done
@@ -48,49 +48,49 @@ assert abs(j['concentration']['median'] - 3.95) < 0.3, j['concentration']
 assert j['log10_mass']['p16'] < j['log10_mass']['median'] < j['log10_mass']['p84']
 assert 0.3 < j['acceptance'] < 0.9 and len(j['autocorr_time']) == 2 and j['dof'] == 13
 assert j['concentration_model'] == 'free' and j['constants'] == 'lenstronomy'"
-check same-seed 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 1 --format json
+check same-seed 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 1 --format json
 cp "$work/out" "$work/one.json"
-check same-seed-2 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 2 --format json
+check same-seed-2 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --threads 2 --format json
 pycheck identical-for-threads "
 import json; a = json.load(open('$work/one.json')); b = json.load(open('$work/out'))
 assert a['log10_mass'] == b['log10_mass'] and a['acceptance'] == b['acceptance']"
 
-check fixed-text 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --concentration fixed:3.95
+check fixed-text 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --concentration fixed:3.95
 expect_grep fixed-report 'concentration: best 3.95 \(fixed\)' "$work/out"
 expect_grep fixed-usable 'usable' "$work/out"
-check relation 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --concentration relation --format json
+check relation 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" "${quick[@]}" --concentration relation --format json
 expect_grep relation-name '"concentration_model": "table"' "$work/out"
-check cov 0 "$cli" fit profile --profile "$work/nosigma.csv" --covariance "$work/cov.csv" "${base[@]}" "${quick[@]}" --format json
+check cov 0 "$cli" fit profile --local --profile "$work/nosigma.csv" --covariance "$work/cov.csv" "${base[@]}" "${quick[@]}" --format json
 expect_grep cov-recorded '"covariance": ".*cov.csv"' "$work/out"
-check cut-mpc 0 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" --optimize-only --rmin-mpc 0.2 --format json
+check cut-mpc 0 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" --optimize-only --rmin-mpc 0.2 --format json
 pycheck cut-bins "
 import json; j = json.load(open('$work/out')); assert j['bins_used'][0] == 2 and len(j['bins_used']) == 13, j['bins_used']"
 
 # Bad inputs.
-check no-sigma 3 "$cli" fit profile --profile "$work/nosigma.csv" "${base[@]}" --optimize-only
+check no-sigma 3 "$cli" fit profile --local --profile "$work/nosigma.csv" "${base[@]}" --optimize-only
 expect_grep no-sigma-msg 'nosigma.csv: no g_t_err' "$work/err"
-check cov-size 3 "$cli" fit profile --profile "$work/profile.csv" --covariance "$work/cov_small.csv" "${base[@]}" --optimize-only
+check cov-size 3 "$cli" fit profile --local --profile "$work/profile.csv" --covariance "$work/cov_small.csv" "${base[@]}" --optimize-only
 expect_grep cov-size-msg 'cov_small.csv: the covariance has 2 rows, the profile has 15 bins' "$work/err"
-check cov-notpd 3 "$cli" fit profile --profile "$work/profile.csv" --covariance "$work/cov_notpd.csv" "${base[@]}" --optimize-only
+check cov-notpd 3 "$cli" fit profile --local --profile "$work/profile.csv" --covariance "$work/cov_notpd.csv" "${base[@]}" --optimize-only
 expect_grep cov-notpd-msg 'cov_notpd.csv: the covariance is not positive-definite' "$work/err"
-check bad-conc 3 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" --concentration fixed:-2
+check bad-conc 3 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" --concentration fixed:-2
 expect_grep bad-conc-msg '--concentration' "$work/err"
-check bad-walkers 3 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" --walkers 3
+check bad-walkers 3 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" --walkers 3
 expect_grep bad-walkers-msg 'walkers' "$work/err"
-check bad-z 3 "$cli" fit profile --profile "$work/profile.csv" --z-lens 0.25 --z-source 0.1
-check relation-z 3 "$cli" fit profile --profile "$work/profile.csv" --z-lens 0.3 --z-source 1 --concentration relation
+check bad-z 3 "$cli" fit profile --local --profile "$work/profile.csv" --z-lens 0.25 --z-source 0.1
+check relation-z 3 "$cli" fit profile --local --profile "$work/profile.csv" --z-lens 0.3 --z-source 1 --concentration relation
 expect_grep relation-z-msg 'z = 0.25' "$work/err"
-check both-cuts 2 "$cli" fit profile --profile "$work/profile.csv" "${base[@]}" --rmin-mpc 0.2 --rmin-arcsec 40
-check missing-profile 2 "$cli" fit profile --profile "$work/absent.csv" "${base[@]}"
+check both-cuts 2 "$cli" fit profile --local --profile "$work/profile.csv" "${base[@]}" --rmin-mpc 0.2 --rmin-arcsec 40
+check missing-profile 2 "$cli" fit profile --local --profile "$work/absent.csv" "${base[@]}"
 
-check bias-json 0 "$cli" fit bias --table "$work/bias.csv" --format json
+check bias-json 0 "$cli" fit bias --local --table "$work/bias.csv" --format json
 pycheck bias-values "
 import json; j = json.load(open('$work/out'))
 assert abs(j['a'] + 0.001) < 1e-12 and abs(j['b'] - 0.845) < 1e-9, j
 assert len(j['covariance']) == 2 and j['absolute_sigma'] is True and j['sigma_b'] > 0"
-check bias-text 0 "$cli" fit bias --table "$work/bias.csv"
+check bias-text 0 "$cli" fit bias --local --table "$work/bias.csv"
 expect_grep bias-text-b '^b 0\.84' "$work/out"
 echo "g_true,m" >"$work/badbias.csv"; echo "0.1,0.2" >>"$work/badbias.csv"
-check bias-bad 3 "$cli" fit bias --table "$work/badbias.csv"
+check bias-bad 3 "$cli" fit bias --local --table "$work/badbias.csv"
 expect_grep bias-bad-msg "badbias.csv: missing column 'sigma_m'" "$work/err"
 finish

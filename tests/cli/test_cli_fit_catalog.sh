@@ -20,7 +20,7 @@ prof=(--center 299.5,299.5 --bins linear:25:60:3 --group-size 2 --sectors 8)
 quick=(--walkers 16 --steps 1500 --burn 500 --seed 3 --threads 2 --concentration fixed:4)
 base=(--z-lens 0.25 --z-source 1.0)
 
-check catalog-json 0 "$cli" fit catalog "${cats[@]}" "${prof[@]}" "${base[@]}" "${quick[@]}" --format json -o "$work/p.csv"
+check catalog-json 0 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" "${quick[@]}" --format json -o "$work/p.csv"
 cp "$work/out" "$work/catalog.json"
 expect_grep catalog-note 'covariance: the profile.s own jackknife covariance \(8 units\)' "$work/err"
 pycheck catalog-values "
@@ -35,7 +35,7 @@ expect_ok profile-written test -s "$work/p.csv" -a -s "$work/p.csv.model"
 
 # The same three steps by hand: the numbers are identical.
 check profile 0 "$cli" profile "${cats[@]}" "${prof[@]}" --z-lens 0.25 --covariance-out "$work/cov.csv" -o "$work/p2.csv"
-check fit-profile 0 "$cli" fit profile --profile "$work/p2.csv" --covariance "$work/cov.csv" --model galaxies "${base[@]}" \
+check fit-profile 0 "$cli" fit profile --local --profile "$work/p2.csv" --covariance "$work/cov.csv" --model galaxies "${base[@]}" \
   "${quick[@]}" --format json
 pycheck three-steps-identical "
 import json; a = json.load(open('$work/catalog.json')); b = json.load(open('$work/out'))
@@ -46,34 +46,34 @@ strip = lambda f: [l for l in open(f) if not l.startswith('#')]
 assert strip('$work/p.csv') == strip('$work/p2.csv')"
 
 # Gaussian covariance of a richness bin on the profile's bins; text output says which covariance.
-check richness 0 "$cli" fit catalog "${cats[@]}" "${prof[@]}" "${base[@]}" --richness-bin 120,200 --optimize-only \
+check richness 0 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --richness-bin 120,200 --optimize-only \
   --concentration fixed:4 --threads 2
 expect_grep richness-source 'covariance_source: Gaussian covariance of richness bin \[120, 200\)' "$work/out"
 expect_grep richness-fixed 'concentration: best 4 \(fixed\)' "$work/out"
 # One catalogue, no sectors: one resampling unit, so sigma per bin (and said so).
-check single 0 "$cli" fit catalog "$work/cat0.fits" --center 299.5,299.5 --bins linear:30:60:3 "${base[@]}" --optimize-only \
+check single 0 "$cli" fit catalog --local "$work/cat0.fits" --center 299.5,299.5 --bins linear:30:60:3 "${base[@]}" --optimize-only \
   --model area-average --format json
 pycheck single-source "
 import json; j = json.load(open('$work/out'))
 assert j['covariance'] is None and j['covariance_source'].startswith('none: the profile') and j['model'] == 'area-average', j"
 
 # Bad inputs.
-check exists 2 "$cli" fit catalog "${cats[@]}" "${prof[@]}" "${base[@]}" --optimize-only -o "$work/p.csv"
+check exists 2 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --optimize-only -o "$work/p.csv"
 expect_grep exists-msg 'p.csv exists' "$work/err"
-check no-center 2 "$cli" fit catalog "${cats[@]}" "${base[@]}" --optimize-only
-check bad-center 3 "$cli" fit catalog "${cats[@]}" --center 1,x "${base[@]}" --optimize-only
+check no-center 2 "$cli" fit catalog --local "${cats[@]}" "${base[@]}" --optimize-only
+check bad-center 3 "$cli" fit catalog --local "${cats[@]}" --center 1,x "${base[@]}" --optimize-only
 expect_grep bad-center-msg "--center '1,x'" "$work/err"
-check bad-z 3 "$cli" fit catalog "${cats[@]}" "${prof[@]}" --z-lens 0.25 --z-source 0.2 --optimize-only
+check bad-z 3 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" --z-lens 0.25 --z-source 0.2 --optimize-only
 expect_grep bad-z-msg '--z-source must be' "$work/err"
-check both-covariances 2 "$cli" fit catalog "${cats[@]}" "${prof[@]}" "${base[@]}" --covariance "$work/cov.csv" \
+check both-covariances 2 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --covariance "$work/cov.csv" \
   --richness-bin 120,200
-check richness-one 3 "$cli" fit catalog "${cats[@]}" "${prof[@]}" "${base[@]}" --richness-bin 120 --optimize-only
+check richness-one 3 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --richness-bin 120 --optimize-only
 expect_grep richness-one-msg 'richness-bin needs two' "$work/err"
-check cov-size 3 "$cli" fit catalog "${cats[@]}" --center 299.5,299.5 --bins linear:25:60:2 --group-size 2 --sectors 8 \
+check cov-size 3 "$cli" fit catalog --local "${cats[@]}" --center 299.5,299.5 --bins linear:25:60:2 --group-size 2 --sectors 8 \
   "${base[@]}" --covariance "$work/cov.csv" --optimize-only
 expect_grep cov-size-msg 'cov.csv: the covariance has 3 rows, the profile has 2 bins' "$work/err"
 # 2 jackknife units for 3 bins: a rank-1 covariance, refused with a hint.
-check jackknife-rank 3 "$cli" fit catalog "${cats[@]}" --center 299.5,299.5 --bins linear:30:60:3 "${base[@]}" --optimize-only
+check jackknife-rank 3 "$cli" fit catalog --local "${cats[@]}" --center 299.5,299.5 --bins linear:30:60:3 "${base[@]}" --optimize-only
 expect_grep jackknife-rank-msg 'jackknife covariance over 2 units has rank < 3 .*--sectors' "$work/err"
 expect_no_temp_files
 finish
