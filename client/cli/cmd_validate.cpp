@@ -12,6 +12,7 @@
 #include "anacal/core/version.h"
 #include "anacal/validation/constant_shear.h"
 #include "commands.h"
+#include "validate_remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -37,6 +38,7 @@ struct ValidateOptions {
   std::string results_dir;
   std::string format = "text";
   bool local = false;
+  int per_server = 1;
   int isolated_cells = 0, blended_size = 0;
   double noise_sigma = -1;
   double isolated_mag_max = 0;
@@ -197,11 +199,27 @@ void print_text(const validation::ConstantShearConfig& c, const validation::Cons
 }
 
 void run_constant_shear(const ValidateOptions& o, const GlobalOptions& global) {
-  if (!o.local)
-    core::fail(ErrorCode::kUnavailable,
-               "validate constant-shear runs only in this process for now: add --local (running it through anacald "
-               "servers is not implemented yet)");
   const validation::ConstantShearConfig c = make_config(o);
+  if (!o.local) {
+    // Groups run on anacald servers (--server a,b,c): each stored group file is what a local run
+    // writes, so the summary below resumes from the files exactly as a local run would.
+    if (o.results_dir.empty())
+      core::fail(ErrorCode::kInvalidArgument, "validate constant-shear through servers needs --results-dir");
+    std::vector<int> missing;
+    for (int g = 0; g < c.groups; ++g) {
+      const auto r = validation::read_group_file(o.results_dir, g);
+      bool complete = r.has_value();
+      for (const auto& e : validation::entries_of(c)) complete = complete && r->find(e) != nullptr;
+      if (!complete) missing.push_back(g);
+    }
+    RemoteRunOptions rr;
+    rr.per_server = o.per_server;
+    rr.threads = o.threads;
+    const RemoteRunReport rep = run_constant_shear_groups_remote(
+        c, missing, remote_targets(global.remote.server, global.remote), o.results_dir, rr);
+    note(global, "validate constant-shear: " + std::to_string(rep.computed) + " groups computed on servers, " +
+                     std::to_string(c.groups - static_cast<int>(missing.size())) + " already stored");
+  }
   validation::RunOptions ro;
   ro.threads = o.threads;
   ro.results_dir = o.results_dir;
@@ -244,7 +262,8 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
   cs->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
   cs->add_option("--results-dir", o->results_dir, "Store one file per group here and resume from those already stored");
   cs->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
-  cs->add_flag("--local", o->local, "Run in this process (required for now)");
+  cs->add_flag("--local", o->local, "Run in this process (default: on the anacald servers of --server, needs --results-dir)");
+  cs->add_option("--per-server", o->per_server, "Groups in flight per server")->check(CLI::Range(1, 64));
   cs->add_option("--isolated-cells", o->isolated_cells, "Isolated grid cells per side per group (even; 4 rotations per galaxy)")
       ->check(CLI::Range(2, 4096));
   cs->add_option("--blended-size", o->blended_size, "Blended image side per group, pixels")->check(CLI::Range(64, 20000));

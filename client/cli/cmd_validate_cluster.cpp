@@ -11,6 +11,7 @@
 #include "anacal/lensing/paper_table.h"
 #include "anacal/validation/cluster_validation.h"
 #include "commands.h"
+#include "validate_remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -28,6 +29,7 @@ struct ValidateClusterOptions {
   int threads = 0;
   std::string format = "text";
   bool local = false;
+  int per_server = 1;
   std::string shard = "0/1";
   std::uint64_t seed = 0;
   double noise_sigma = -1;  // < 0: LSST i band
@@ -79,10 +81,6 @@ std::pair<int, int> parse_shard(const std::string& text) {
 }
 
 void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& global) {
-  if (!o.local && !o.analyse_only)
-    core::fail(ErrorCode::kUnavailable,
-               "validate cluster: running the realisations on anacald servers is not available yet; use --local "
-               "(and --shard I/N with one --results-dir per machine, merged by copying the files together)");
   validation::ClusterValidationConfig c;
   c.haloes = parse_masses(o.masses);
   c.realisations = o.realisations;
@@ -101,7 +99,29 @@ void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& 
   const auto [shard_index, shard_count] = parse_shard(o.shard);
 
   validation::ClusterRunReport report;
-  if (!o.analyse_only) {
+  if (!o.local && !o.analyse_only) {
+    // Realisations run on the anacald servers of --server (a,b,c): each stores the same file a
+    // local run stores, so the analysis below cannot tell the two apart.
+    const auto all = validation::cluster_units(c, shard_index, shard_count);
+    std::vector<validation::ClusterUnit> missing;
+    for (const auto& u : all) {
+      std::optional<validation::ClusterRealisationResult> r;
+      try {
+        r = validation::read_cluster_result(o.results_dir, c, u);
+      } catch (const core::Error& e) {
+        if (e.code() != ErrorCode::kDataLoss) throw;  // corrupt: recompute
+      }
+      if (!r) missing.push_back(u);
+    }
+    RemoteRunOptions rr;
+    rr.per_server = o.per_server;
+    rr.threads = o.threads;
+    const RemoteRunReport rep =
+        run_cluster_units_remote(c, missing, remote_targets(global.remote.server, global.remote), o.results_dir, rr);
+    report.computed = rep.computed;
+    report.resumed = static_cast<int>(all.size() - missing.size());
+    report.seconds = rep.seconds;
+  } else if (!o.analyse_only) {
     validation::ClusterRunOptions ro;
     ro.results_dir = o.results_dir;
     ro.shard_index = shard_index;
@@ -159,7 +179,8 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
   cmd->add_option("--format", o->format, "json or text")->check(CLI::IsMember({"json", "text"}));
-  cmd->add_flag("--local", o->local, "Run the realisations in this process");
+  cmd->add_flag("--local", o->local, "Run the realisations in this process (default: on the anacald servers of --server)");
+  cmd->add_option("--per-server", o->per_server, "Realisations in flight per server")->check(CLI::Range(1, 64));
   cmd->add_option("--shard", o->shard, "Compute only shard I of N (0-based) of the realisations");
   cmd->add_flag("--analyse-only", o->analyse_only, "Compute nothing; analyse the results already in --results-dir");
   cmd->callback([o, &global] { run_validate_cluster(*o, global); });

@@ -183,7 +183,8 @@ RemoteRunReport run_units(const std::vector<std::string>& labels, const char* rp
   if (done < total)
     throw remote::RemoteError(grpc::StatusCode::UNAVAILABLE,
                               std::string(rpc) + ": " + std::to_string(total - done) + " of " + std::to_string(total) +
-                                  " units not run: no server left (last: " + last_unavailable + ")");
+                                  " units not run: no server left (last: " + last_unavailable +
+                                  "); start anacald, name servers with --server, or run with --local");
   return report;
 }
 

@@ -5,6 +5,7 @@
 #include "anacal/v1/jobs.grpc.pb.h"
 #include "anacal/v1/measure.grpc.pb.h"
 #include "anacal/v1/simulate.grpc.pb.h"
+#include "anacal/v1/validate.grpc.pb.h"
 #include "services.h"
 
 #include <algorithm>
@@ -60,6 +61,7 @@ std::vector<std::string> service_features(const std::vector<std::unique_ptr<grpc
   if (has<v1::SimulationService::Service>(services)) f.push_back("simulate");
   if (has<v1::FitService::Service>(services)) f.push_back("fit");
   if (has<v1::JobService::Service>(services)) f.push_back("jobs");
+  if (has<v1::ValidationService::Service>(services)) f.push_back("validate");
   // Services this list does not know yet: their name ("anacal.v1.ValidationService" -> "validation").
   static const std::vector<std::string> known = {"InfoService", "MeasurementService", "SimulationService", "FitService",
                                                  "JobService"};

@@ -5,7 +5,7 @@ source "$(dirname "$0")/cli_test_lib.sh"
 
 common=(--masses 2e15:4 --realisations 3 --size 400 --bins 8,20,38 --rmin-mpc 0,0.05 --noise-sigma 0.1 --seed 7 --threads 2)
 
-check "usage: no --local" 4 "$cli" validate cluster "${common[@]}" --results-dir "$work/r"
+check "usage: no --local" 4 "$cli" --server 127.0.0.1:1 validate cluster "${common[@]}" --results-dir "$work/r"
 expect_grep "usage: no --local message" "--local" "$work/err"
 check "bad mass" 3 "$cli" validate cluster --local --masses 3e15 --results-dir "$work/r"
 expect_grep "bad mass message" "not in the paper's Table" "$work/err"

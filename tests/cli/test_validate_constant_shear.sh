@@ -31,7 +31,7 @@ expect_grep "text table" "isolated +0.0200 +0.0000" "$work/out"
 expect_grep "text has forced and detect" "detect" "$work/out"
 check "another seed into the same directory" 3 "$cli" -q "${tiny[@]}" --seed 5 --results-dir "$work/res"
 expect_grep "names the file" "group-000000.txt" "$work/err"
-check "without --local" 4 "$cli" validate constant-shear --quick
+check "no server" 4 "$cli" --server 127.0.0.1:1 validate constant-shear --quick --results-dir "$work/remote"
 expect_grep "says to use --local" "--local" "$work/err"
 check "bad population" 2 "$cli" "${tiny[@]}" --population crowded
 check "one group" 2 "$cli" "${tiny[@]}" --groups 1
