@@ -12,7 +12,7 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
       libspdlog-dev libfmt-dev \
       libgtest-dev libgmock-dev libbenchmark-dev fitsverify \
       python3 python3-numpy python3-astropy python3-grpcio python3-protobuf \
-      python3-pip python3-setuptools python3-wheel python3-yaml \
+      python3-pip python3-setuptools python3-wheel python3-yaml python3-matplotlib openssl \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .

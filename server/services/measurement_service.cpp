@@ -644,7 +644,11 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
         cs->set_unit(c.unit);
         cs->set_description(c.description);
       }
-      for (const auto& card : table.header().cards()) to_card(card, schema->add_header());
+      // The cards the FITS writer adds (ORIGIN, versions, PIXCONV, XAXIS, YAXIS, SHEARCON) belong
+      // to the catalogue's provenance too, so column clients see the same header as FITS readers.
+      io::Header header = table.header();
+      io::add_standard_cards(header);
+      for (const auto& card : header.cards()) to_card(card, schema->add_header());
       if (!call.write(e)) call.stopped();
     }
 
