@@ -19,6 +19,7 @@
 
 #include "anacal/core/sha256.h"
 #include "anacal/v1/info.grpc.pb.h"
+#include "daemon_process.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
 namespace {
@@ -40,75 +41,9 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-class Daemon {
+class Daemon : public anacal::testing::DaemonProcess {
  public:
-  Daemon(const fs::path& dir, std::vector<std::string> args) : dir_(dir), log_(dir / "anacald.log") {
-    std::vector<std::string> argv = {ANACALD_BINARY};
-    argv.insert(argv.end(), args.begin(), args.end());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      std::vector<char*> cargv;
-      for (auto& a : argv) cargv.push_back(a.data());
-      cargv.push_back(nullptr);
-      ::execv(cargv[0], cargv.data());
-      ::_exit(127);
-    }
-  }
-  ~Daemon() {
-    if (pid_ > 0 && !exited_) {
-      ::kill(pid_, SIGKILL);
-      int st = 0;
-      ::waitpid(pid_, &st, 0);
-    }
-  }
-
-  // The port from the port file once it appears; -1 if the process exits first or 20 s pass.
-  int wait_port(const fs::path& port_file) {
-    for (int i = 0; i < 2000; ++i) {
-      if (fs::exists(port_file)) return std::stoi(slurp(port_file));
-      if (poll_exit()) return -1;
-      std::this_thread::sleep_for(10ms);
-    }
-    return -1;
-  }
-  // Waits for an unix socket to accept (the daemon writes no port file for it).
-  bool wait_file(const fs::path& p) {
-    for (int i = 0; i < 2000; ++i) {
-      if (fs::exists(p)) return true;
-      if (poll_exit()) return false;
-      std::this_thread::sleep_for(10ms);
-    }
-    return false;
-  }
-  // Exit code (or 128 + signal); -1 if still running after 20 s.
-  int wait_exit() {
-    for (int i = 0; i < 2000; ++i) {
-      if (poll_exit()) return status_;
-      std::this_thread::sleep_for(10ms);
-    }
-    return -1;
-  }
-  void signal(int sig) { ::kill(pid_, sig); }
-  std::string log() const { return slurp(log_); }
-
- private:
-  bool poll_exit() {
-    if (exited_) return true;
-    int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      exited_ = true;
-      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      return true;
-    }
-    return false;
-  }
-  fs::path dir_, log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = -1;
+  Daemon(const fs::path& dir, std::vector<std::string> args) : DaemonProcess(ANACALD_BINARY, dir, std::move(args)) {}
 };
 
 grpc::health::v1::HealthCheckResponse::ServingStatus health(const std::shared_ptr<grpc::Channel>& channel,

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "anacal/core/error.h"
+#include "daemon_process.h"
 #include "remote/remote.h"
 #include "tiny_configs.h"
 #include "validate_remote.h"
@@ -30,45 +31,20 @@ fs::path fresh_dir(const std::string& tag) {
   return d;
 }
 
+// One anacald on 127.0.0.1:<kernel port>, one worker thread.
 class Daemon {
  public:
-  explicit Daemon(const fs::path& dir) : port_file_(dir / "port") {
-    fs::create_directories(dir);
-    std::vector<std::string> argv = {ANACALD_BINARY, "--listen", "127.0.0.1:0", "--port-file", port_file_.string(),
-                                     "--threads", "1", "--spool-dir", (dir / "spool").string(), "--results-dir",
-                                     (dir / "results").string()};
-    const std::string log = (dir / "anacald.log").string();
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      std::vector<char*> cargv;
-      for (auto& a : argv) cargv.push_back(a.data());
-      cargv.push_back(nullptr);
-      ::execv(cargv[0], cargv.data());
-      ::_exit(127);
-    }
-  }
-  ~Daemon() { kill(); }
-  std::string address() {
-    for (int i = 0; i < 2000 && !fs::exists(port_file_); ++i) std::this_thread::sleep_for(10ms);
-    std::ifstream in(port_file_);
-    int port = -1;
-    in >> port;
-    return "127.0.0.1:" + std::to_string(port);
-  }
-  void kill() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    int st = 0;
-    ::waitpid(pid_, &st, 0);
-    pid_ = -1;
-  }
+  explicit Daemon(const fs::path& dir)
+      : port_file_(dir / "port"),
+        process_(ANACALD_BINARY, dir,
+                 {"--listen", "127.0.0.1:0", "--port-file", port_file_.string(), "--threads", "1", "--spool-dir",
+                  (dir / "spool").string(), "--results-dir", (dir / "results").string()}) {}
+  std::string address() { return "127.0.0.1:" + std::to_string(process_.wait_port(port_file_)); }
+  void kill() { process_.kill(); }
 
  private:
   fs::path port_file_;
-  pid_t pid_ = -1;
+  anacal::testing::DaemonProcess process_;
 };
 
 cli::RemoteTargets two_servers(Daemon& a, Daemon& b) {
