@@ -1,5 +1,4 @@
-// Service names and features of the registered services, so that the daemon needs no list of its
-// own besides services.cpp.
+// Service names and features of the registered services (for health and GetServerInfo).
 #include "anacal/v1/fit.grpc.pb.h"
 #include "anacal/v1/info.grpc.pb.h"
 #include "anacal/v1/jobs.grpc.pb.h"
@@ -8,30 +7,12 @@
 #include "anacal/v1/validate.grpc.pb.h"
 #include "services.h"
 
-#include <algorithm>
-#include <cctype>
-
-#include <grpcpp/impl/rpc_service_method.h>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace anacal::server {
 namespace {
-
-// grpc::Service keeps its methods ("/anacal.v1.FitService/FitProfile", ...) private and has no
-// name accessor. An explicit instantiation may name a private member (C++20 [temp.spec]/6), which
-// reads the names without a hand-kept list, so services added to services.cpp get health entries.
-using MethodList = std::vector<std::unique_ptr<grpc::internal::RpcServiceMethod>>;
-const MethodList& methods_of(const grpc::Service& service);
-template <MethodList grpc::Service::*Member>
-struct MethodsAccess {
-  friend const MethodList& methods_of(const grpc::Service& service) { return service.*Member; }
-};
-template struct MethodsAccess<&grpc::Service::methods_>;
-
-std::string service_of_method(const char* method) {
-  const std::string m = method ? method : "";
-  const auto slash = m.find('/', 1);
-  return m.size() > 1 && m[0] == '/' && slash != std::string::npos ? m.substr(1, slash - 1) : "";
-}
 
 template <class Base>
 bool has(const std::vector<std::unique_ptr<grpc::Service>>& services) {
@@ -42,15 +23,21 @@ bool has(const std::vector<std::unique_ptr<grpc::Service>>& services) {
 
 }  // namespace
 
+// The generated classes name their service (service_full_name()); a registered grpc::Service is
+// matched to them by type, so every anacal.v1 service registered in services.cpp gets a health entry.
+template <class Generated>
+void add_name_if_present(const std::vector<std::unique_ptr<grpc::Service>>& services, std::vector<std::string>& names) {
+  if (has<typename Generated::Service>(services)) names.emplace_back(Generated::service_full_name());
+}
+
 std::vector<std::string> service_names(const std::vector<std::unique_ptr<grpc::Service>>& services) {
   std::vector<std::string> names;
-  for (const auto& s : services) {
-    for (const auto& m : methods_of(*s)) {
-      if (!m) continue;
-      const std::string name = service_of_method(m->name());
-      if (!name.empty() && std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
-    }
-  }
+  add_name_if_present<v1::InfoService>(services, names);
+  add_name_if_present<v1::MeasurementService>(services, names);
+  add_name_if_present<v1::SimulationService>(services, names);
+  add_name_if_present<v1::FitService>(services, names);
+  add_name_if_present<v1::JobService>(services, names);
+  add_name_if_present<v1::ValidationService>(services, names);
   return names;
 }
 
@@ -62,17 +49,6 @@ std::vector<std::string> service_features(const std::vector<std::unique_ptr<grpc
   if (has<v1::FitService::Service>(services)) f.push_back("fit");
   if (has<v1::JobService::Service>(services)) f.push_back("jobs");
   if (has<v1::ValidationService::Service>(services)) f.push_back("validate");
-  // Services this list does not know yet: their name ("anacal.v1.ValidationService" -> "validation").
-  static const std::vector<std::string> known = {"InfoService", "MeasurementService", "SimulationService", "FitService",
-                                                 "JobService"};
-  for (const auto& name : service_names(services)) {
-    if (name.rfind("anacal.", 0) != 0) continue;
-    std::string base = name.substr(name.rfind('.') + 1);
-    if (std::find(known.begin(), known.end(), base) != known.end()) continue;
-    if (base.size() > 7 && base.compare(base.size() - 7, 7, "Service") == 0) base.resize(base.size() - 7);
-    std::transform(base.begin(), base.end(), base.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (!base.empty()) f.push_back(base);
-  }
   if (env.paths.enabled()) f.push_back("server_path");
   return f;
 }

@@ -91,7 +91,7 @@ TEST(InfoService, ReportsTheEnvironment) {
 namespace anacal::server {
 namespace {
 
-TEST(ServiceCatalog, NamesComeFromTheRegisteredMethods) {
+TEST(ServiceCatalog, NamesOfTheRegisteredServices) {
   ServiceEnv env;
   std::vector<std::unique_ptr<grpc::Service>> services;
   services.push_back(std::make_unique<InfoServiceImpl>(env));
