@@ -6,6 +6,7 @@
 #include <thread>
 #include <vector>
 
+#include "anacal/core/detail/sha256_blocks.h"
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
 #include "anacal/core/sha256.h"
@@ -24,6 +25,34 @@ TEST(Sha256, MatchesFips180Vectors) {
   const std::string chunk(1000, 'a');
   for (int i = 0; i < 1000; ++i) million.update(chunk);
   EXPECT_EQ(million.hex_digest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+// Updates of odd sizes cross block boundaries in every way; the known-answer vectors above do not.
+TEST(Sha256, ChunkingDoesNotChangeTheDigest) {
+  std::string data(10'000, '\0');
+  std::uint32_t x = 12345;
+  for (auto& c : data) c = static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
+  const std::string whole = sha256_hex(data);
+  for (std::size_t step : {1u, 3u, 63u, 64u, 65u, 1000u}) {
+    Sha256 h;
+    for (std::size_t i = 0; i < data.size(); i += step) h.update(std::string_view(data).substr(i, step));
+    EXPECT_EQ(h.hex_digest(), whole) << "step " << step;
+  }
+}
+
+// The SHA-extension path must agree with the portable one block for block (skipped on CPUs without it).
+TEST(Sha256, HardwareBlocksMatchPortable) {
+  const auto hw = sha256_detail::hardware_compress();
+  if (!hw) GTEST_SKIP() << "no SHA extensions on this CPU";
+  std::vector<std::uint8_t> data(64 * 37);
+  std::uint32_t x = 99;
+  for (auto& b : data) b = static_cast<std::uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  for (std::size_t blocks : {1u, 2u, 37u}) {
+    sha256_detail::State a = {1, 2, 3, 4, 5, 6, 7, 0xffffffffu}, b = a;
+    sha256_detail::compress_portable(a, data.data(), blocks);
+    hw(b, data.data(), blocks);
+    EXPECT_EQ(a, b) << blocks << " blocks";
+  }
 }
 
 TEST(Sha256, MissingFileIsNotFound) {
