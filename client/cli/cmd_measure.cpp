@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/chunk_worker.h"
 #include "anacal/core/sha256.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
@@ -112,15 +113,14 @@ std::string read_text_file(const std::string& path) {
 
 constexpr std::size_t kUploadChunk = 1 << 20;  // the server's default chunk_bytes
 
-// Uploads one file (sha256 first, then 1 MiB chunks); returns the upload id.
+// Uploads one file: the header, 1 MiB chunks hashed as they go, and the SHA-256 in the trailer
+// (one pass over the file); returns the upload id.
 std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& path, const GlobalOptions& global,
                         remote::ProgressDisplay& display) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read (" + ec.message() + ")");
-  // The call (and its Ctrl-C handling) starts before the checksum pass, which takes a while.
   remote::Call call(global.remote, std::chrono::hours(1));
-  const std::string sha = core::sha256_file_hex(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read");
   v1::UploadImageResponse response;
@@ -129,20 +129,24 @@ std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& p
   auto* h = msg.mutable_header();
   h->set_file_name(std::filesystem::path(path).filename().string());
   h->set_total_bytes(static_cast<std::int64_t>(size));
-  h->set_sha256(sha);
   h->set_content_type("application/fits");
+  core::Sha256 sha;
+  core::ChunkWorker hasher([&](const std::string& c) { sha.update(c.data(), c.size()); });
   const auto t0 = std::chrono::steady_clock::now();
   bool open = writer->Write(msg);
-  std::string buf(kUploadChunk, '\0');
+  v1::UploadImageRequest chunk;
   std::int64_t sent = 0;
   auto last = t0;
   while (open && in) {
+    std::string& buf = *chunk.mutable_chunk();  // read straight into the message
+    buf = hasher.recycled();
+    buf.resize(kUploadChunk);
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     const std::size_t n = static_cast<std::size_t>(in.gcount());
     if (n == 0) break;
-    v1::UploadImageRequest chunk;
-    chunk.set_chunk(buf.data(), n);
+    buf.resize(n);
     open = writer->Write(chunk);
+    hasher.push(std::move(buf));  // serialised by now; hashed on a second thread
     sent += static_cast<std::int64_t>(n);
     const auto now = std::chrono::steady_clock::now();
     if (now - last >= std::chrono::milliseconds(250) || sent == static_cast<std::int64_t>(size)) {
@@ -157,7 +161,17 @@ std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& p
       last = now;
     }
   }
-  if (open) writer->WritesDone();
+  if (in.bad()) {
+    call.context().TryCancel();
+    (void)writer->Finish();
+    core::fail(core::ErrorCode::kDataLoss, path + ": read error during the upload");
+  }
+  hasher.finish();
+  if (open) {
+    v1::UploadImageRequest trailer;
+    trailer.mutable_trailer()->set_sha256(sha.hex_digest());
+    if (writer->Write(trailer)) writer->WritesDone();
+  }
   remote::check(writer->Finish(), "UploadImage " + path, global.remote);
   return response.upload_id();
 }

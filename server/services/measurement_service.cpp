@@ -17,6 +17,7 @@
 #include "anacal/io/table.h"
 #include "call_stop.h"
 #include "status_mapping.h"
+#include "upload_receiver.h"
 
 namespace anacal::server {
 namespace {
@@ -340,66 +341,19 @@ grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
   std::int64_t reserved = 0;
   fs::path part;
   try {
-    v1::UploadImageRequest msg;
-    if (!reader->Read(&msg)) fail(ErrorCode::kInvalidArgument, "UploadImage: empty stream (the first message must be the header)");
-    if (msg.part_case() != v1::UploadImageRequest::kHeader)
-      fail(ErrorCode::kInvalidArgument, "UploadImage: the first message must be the header, not a chunk");
-    const v1::UploadHeader header = msg.header();
-    const std::int64_t total = header.total_bytes();
-    const std::string name = header.file_name().empty() ? "upload.fits" : file_base(header.file_name());
-    if (total <= 0) fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": header.total_bytes must be > 0");
-    if (total > env_.limits.max_upload_bytes)
-      fail(ErrorCode::kResourceExhausted, "UploadImage " + name + ": " + std::to_string(total) +
-                                              " bytes exceed max_upload_bytes " + std::to_string(env_.limits.max_upload_bytes));
-    if (header.sha256().size() != 64)
-      fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": header.sha256 must be 64 hex digits");
-    if (!header.content_type().empty() && header.content_type() != "application/fits")
-      fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": content_type '" + header.content_type() +
-                                            "' (only application/fits)");
-    spool_.reserve(total);
-    reserved = total;
-
     const std::string id = random_id();
     part = env_.spool_dir / ("." + id + ".part");
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
-    if (!out) fail(ErrorCode::kInternal, "UploadImage: cannot create " + part.string() + " in the spool");
-    core::Sha256 sha;
-    std::int64_t received = 0;
-    std::string first_block;
-    while (reader->Read(&msg)) {
-      if (context->IsCancelled()) fail(ErrorCode::kCancelled, "UploadImage " + name + ": cancelled by the client");
-      if (msg.part_case() != v1::UploadImageRequest::kChunk)
-        fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": a second header after the first");
-      const std::string& chunk = msg.chunk();
-      if (static_cast<std::int64_t>(chunk.size()) > env_.limits.chunk_bytes)
-        fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": a chunk of " + std::to_string(chunk.size()) +
-                                              " bytes exceeds chunk_bytes " + std::to_string(env_.limits.chunk_bytes));
-      received += static_cast<std::int64_t>(chunk.size());
-      if (received > total)
-        fail(ErrorCode::kDataLoss, "UploadImage " + name + ": more bytes than header.total_bytes " + std::to_string(total));
-      if (first_block.size() < 80) first_block += chunk.substr(0, 80 - first_block.size());
-      if (first_block.size() >= 30 && first_block.rfind("SIMPLE  =", 0) != 0)
-        fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": not a FITS file (it does not start with SIMPLE  =)");
-      sha.update(chunk.data(), chunk.size());
-      out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-      if (!out) fail(ErrorCode::kResourceExhausted, "UploadImage " + name + ": writing the spool file failed (disk full?)");
-    }
-    out.close();
-    if (context->IsCancelled()) fail(ErrorCode::kCancelled, "UploadImage " + name + ": cancelled by the client");
-    if (received != total)
-      fail(ErrorCode::kDataLoss, "UploadImage " + name + ": received " + std::to_string(received) + " of " +
-                                     std::to_string(total) + " bytes (truncated upload)");
-    if (first_block.size() < 30 || first_block.rfind("SIMPLE  =", 0) != 0)
-      fail(ErrorCode::kInvalidArgument, "UploadImage " + name + ": not a FITS file (it does not start with SIMPLE  =)");
-    const std::string digest = sha.hex_digest();
-    std::string expected = header.sha256();
-    for (auto& c : expected) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (digest != expected)
-      fail(ErrorCode::kDataLoss, "UploadImage " + name + ": SHA-256 mismatch (received " + digest + ", header says " +
-                                     expected + ")");
-    if (total % 2880 != 0)
-      fail(ErrorCode::kDataLoss, "UploadImage " + name + ": " + std::to_string(total) +
-                                     " bytes is not a whole number of 2880-byte FITS blocks (truncated file)");
+    const UploadRules rules{env_.limits.max_upload_bytes, env_.limits.chunk_bytes};
+    const ReceivedUpload got = receive_upload(
+        [&](v1::UploadImageRequest& m) { return reader->Read(&m); }, [&] { return context->IsCancelled(); },
+        [&](std::int64_t total) {
+          spool_.reserve(total);
+          reserved = total;
+        },
+        rules, part);
+    const std::int64_t total = got.bytes;
+    const std::string& name = got.file_name;
+    const std::string& digest = got.sha256;
     const fs::path final_path = env_.spool_dir / (id + ".fits");
     fs::rename(part, final_path);
     part.clear();
@@ -532,6 +486,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     const Input image = call.resolve(request->image(), "image");
     pipeline::MeasureRequest req;
     req.image_path = image.path;
+    if (image.upload) req.image_sha256 = image.upload->sha256;  // verified on upload
     req.hdu = io::HduSelector::parse(request->image().hdu());
     std::vector<std::string> extra;
     const v1::PsfSpec& psf = request->psf();
@@ -564,6 +519,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
         const Input n = call.resolve(request->noise(), "noise");
         req.renoise = pipeline::RenoiseMode::kNoiseImage;
         req.noise_image_path = n.path;
+        if (n.upload) req.noise_image_sha256 = n.upload->sha256;
         break;
       }
       default: fail(ErrorCode::kInvalidArgument, "renoise: unknown value " + std::to_string(request->renoise()));

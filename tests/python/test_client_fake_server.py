@@ -36,21 +36,26 @@ class FakeMeasurement(measure_pb2_grpc.MeasurementServiceServicer):
     def UploadImage(self, request_iterator, context):
         self.metadata.append(dict(context.invocation_metadata()))
         header = None
+        trailer_sha = None
         data = bytearray()
         for part in request_iterator:
-            if part.WhichOneof("part") == "header":
+            kind = part.WhichOneof("part")
+            if kind == "header":
                 header = part.header
+            elif kind == "trailer":
+                trailer_sha = part.trailer.sha256
             else:
                 self.chunk_sizes.append(len(part.chunk))
                 data.extend(part.chunk)
+        claimed = trailer_sha or (header.sha256 if header else "")
         if header is None or header.total_bytes != len(data) or \
-                hashlib.sha256(data).hexdigest() != header.sha256:
+                hashlib.sha256(data).hexdigest() != claimed:
             context.abort(grpc.StatusCode.DATA_LOSS, "upload: size or SHA-256 mismatch")
         if not bytes(data).startswith(b"SIMPLE"):
             context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"upload {header.file_name}: not a FITS file")
         uid = f"u{len(self.uploads) + 1}"
         self.uploads[uid] = bytes(data)
-        return measure_pb2.UploadImageResponse(upload_id=uid, bytes=len(data), sha256=header.sha256)
+        return measure_pb2.UploadImageResponse(upload_id=uid, bytes=len(data), sha256=claimed)
 
     def DeleteUpload(self, request, context):
         self.deleted.append(request.upload_id)

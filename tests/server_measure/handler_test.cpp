@@ -1,6 +1,7 @@
 // MeasurementService handlers against a mocked core, through the in-process channel.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <thread>
 
@@ -267,6 +268,7 @@ TEST(Upload, StoresVerifiedFitsAndTheCatalogueNamesTheClientFile) {
   EXPECT_CALL(*core, measure(_)).WillOnce(Invoke([&](const pipeline::MeasureRequest& r) {
     seen_path = r.image_path;
     EXPECT_EQ(read_bytes(r.image_path), bytes);
+    EXPECT_EQ(r.image_sha256, core::sha256_hex(bytes));  // verified once, not hashed again
     return fake_outcome(4);
   }));
   v1::MeasureImageRequest req;
@@ -331,6 +333,31 @@ TEST(Upload, ChecksumSizeFormatAndLimitFailuresLeaveNothingBehind) {
   w->Write(c);
   w->WritesDone();
   EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+// Clients that hash while sending put the SHA-256 in a trailer; it is checked like the header's.
+TEST(Upload, TrailerCarriesTheChecksum) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core);
+  auto stub = ts.stub();
+  const std::string bytes = tiny_fits(ts.dir.path);
+  const std::string sha = core::sha256_hex(bytes);
+  const std::string upper = [&] {
+    std::string u = sha;
+    for (auto& ch : u) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    return u;
+  }();
+  EXPECT_TRUE(upload_with_trailer(*stub, bytes, "", sha).ok());
+  EXPECT_TRUE(upload_with_trailer(*stub, bytes, sha, upper).ok());  // both given, agreeing
+  EXPECT_EQ(upload_with_trailer(*stub, bytes, "", std::string(64, 'a')).error_code(), grpc::StatusCode::DATA_LOSS);
+  const grpc::Status none = upload_with_trailer(*stub, bytes, "", "");
+  EXPECT_EQ(none.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(none.error_message().find("no SHA-256"), std::string::npos) << none.error_message();
+  EXPECT_EQ(upload_with_trailer(*stub, bytes, sha, std::string(64, 'b')).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(upload_with_trailer(*stub, bytes, "", "xyz").error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(upload_with_trailer(*stub, bytes, "", sha, true).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(ts.service->spool().size(), 2u);
+  EXPECT_EQ(ts.service->spool().bytes_held(), 2 * static_cast<std::int64_t>(bytes.size()));
 }
 
 TEST(Upload, ExpiredUploadsAreGone) {

@@ -108,6 +108,32 @@ inline grpc::Status upload(v1::MeasurementService::Stub& stub, const std::string
   return writer->Finish();
 }
 
+// Uploads `bytes` with the checksum in the header and/or the trailer (empty = left out);
+// `after_trailer` sends one more chunk after the trailer.
+inline grpc::Status upload_with_trailer(v1::MeasurementService::Stub& stub, const std::string& bytes,
+                                        const std::string& header_sha, const std::string& trailer_sha,
+                                        bool after_trailer = false) {
+  grpc::ClientContext ctx;
+  v1::UploadImageResponse response;
+  auto writer = stub.UploadImage(&ctx, &response);
+  v1::UploadImageRequest msg;
+  msg.mutable_header()->set_file_name("t.fits");
+  msg.mutable_header()->set_total_bytes(static_cast<std::int64_t>(bytes.size()));
+  msg.mutable_header()->set_sha256(header_sha);
+  writer->Write(msg);
+  v1::UploadImageRequest c;
+  c.set_chunk(bytes);
+  writer->Write(c);
+  if (!trailer_sha.empty()) {
+    v1::UploadImageRequest t;
+    t.mutable_trailer()->set_sha256(trailer_sha);
+    writer->Write(t);
+  }
+  if (after_trailer) writer->Write(c);
+  writer->WritesDone();
+  return writer->Finish();
+}
+
 struct Events {
   std::vector<v1::MeasureEvent> all;
   grpc::Status status;

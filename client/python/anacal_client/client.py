@@ -254,27 +254,24 @@ class Client:
     @translated
     def upload(self, source: Union[PathLike, bytes], file_name: Optional[str] = None,
                progress: Optional[ProgressCallback] = None) -> str:
-        """Upload a FITS file (path or bytes) in <= 1 MiB chunks; returns the upload id."""
+        """Upload a FITS file (path or bytes) in <= 1 MiB chunks; returns the upload id.
+
+        The SHA-256 is computed while sending and goes in the trailer (one pass over the data)."""
         if isinstance(source, (bytes, bytearray, memoryview)):
-            data: Optional[bytes] = bytes(source)
+            data: Optional[memoryview] = memoryview(bytes(source))
             path = None
             total = len(data)
-            digest = hashlib.sha256(data).hexdigest()
             name = file_name or "array.fits"
         else:
             data = None
             path = os.fspath(source)
             total = os.path.getsize(path)
-            h = hashlib.sha256()
-            with open(path, "rb") as f:
-                for block in iter(lambda: f.read(CHUNK_BYTES), b""):
-                    h.update(block)
-            digest = h.hexdigest()
             name = file_name or os.path.basename(path)
 
         def requests():
             yield measure_pb2.UploadImageRequest(header=measure_pb2.UploadHeader(
-                file_name=name, total_bytes=total, sha256=digest, content_type="application/fits"))
+                file_name=name, total_bytes=total, content_type="application/fits"))
+            h = hashlib.sha256()
             sent = 0
             if data is not None:
                 blocks = (data[i:i + CHUNK_BYTES] for i in range(0, total, CHUNK_BYTES))
@@ -283,13 +280,15 @@ class Client:
                 blocks = iter(lambda: f.read(CHUNK_BYTES), b"")
             try:
                 for block in blocks:
-                    yield measure_pb2.UploadImageRequest(chunk=block)
+                    h.update(block)
+                    yield measure_pb2.UploadImageRequest(chunk=bytes(block))
                     sent += len(block)
                     if progress:
                         progress({"stage": "upload", "done": sent, "total": total})
             finally:
                 if data is None:
                     f.close()
+            yield measure_pb2.UploadImageRequest(trailer=measure_pb2.UploadTrailer(sha256=h.hexdigest()))
 
         if self.multi_address:
             raise ValueError(f"{self.target}: uploads are held by one server, so they need a "

@@ -89,10 +89,13 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   MeasureOutcome out;
   // File checksums for the provenance header run beside the FITS reads (they cost as much).
   const bool with_noise_image = req.renoise == RenoiseMode::kNoiseImage;
-  auto image_sha_task = std::async(std::launch::async, [&] { return core::sha256_file_hex(req.image_path); });
-  auto noise_sha_task = std::async(with_noise_image ? std::launch::async : std::launch::deferred, [&] {
-    return with_noise_image ? core::sha256_file_hex(req.noise_image_path) : std::string();
-  });
+  auto checksum = [](const std::string& path, const std::string& known, bool wanted) {
+    const bool needed = wanted && known.empty();
+    return std::async(needed ? std::launch::async : std::launch::deferred,
+                      [=] { return needed ? core::sha256_file_hex(path) : wanted ? known : std::string(); });
+  };
+  auto image_sha_task = checksum(req.image_path, req.image_sha256, true);
+  auto noise_sha_task = checksum(req.noise_image_path, req.noise_image_sha256, with_noise_image);
   io::ImageReadOptions read;
   read.hdu = req.hdu;
   read.max_pixels = req.max_pixels;

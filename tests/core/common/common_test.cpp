@@ -6,6 +6,7 @@
 #include <thread>
 #include <vector>
 
+#include "anacal/core/chunk_worker.h"
 #include "anacal/core/detail/sha256_blocks.h"
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
@@ -52,6 +53,37 @@ TEST(Sha256, HardwareBlocksMatchPortable) {
     sha256_detail::compress_portable(a, data.data(), blocks);
     hw(b, data.data(), blocks);
     EXPECT_EQ(a, b) << blocks << " blocks";
+  }
+}
+
+TEST(ChunkWorker, ConsumesInOrderAndRecyclesBuffers) {
+  std::string seen;
+  ChunkWorker worker([&](const std::string& c) { seen += c; }, 2);
+  std::string expected;
+  for (int i = 0; i < 200; ++i) {
+    std::string chunk = worker.recycled();
+    EXPECT_TRUE(chunk.empty());
+    chunk = std::to_string(i) + ",";
+    expected += chunk;
+    worker.push(std::move(chunk));
+  }
+  worker.finish();
+  EXPECT_EQ(seen, expected);
+  EXPECT_GE(worker.recycled().capacity(), 2u);
+}
+
+TEST(ChunkWorker, TheConsumersErrorReachesTheProducer) {
+  ChunkWorker worker([](const std::string& c) {
+    if (c == "bad") fail(ErrorCode::kResourceExhausted, "disk full");
+  });
+  worker.push("good");
+  worker.push("bad");
+  try {
+    for (int i = 0; i < 100; ++i) worker.push("more");  // the error surfaces here or in finish()
+    worker.finish();
+    FAIL() << "expected the consumer's error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kResourceExhausted);
   }
 }
 

@@ -24,6 +24,8 @@ struct MeasureRequest {
   config::Settings settings;  // estimator settings and observation (PSF model or file, overrides)
   RenoiseMode renoise = RenoiseMode::kSeed;
   std::string noise_image_path;  // kNoiseImage
+  // Digests the caller has already verified (anacald's uploads); empty = compute from the file.
+  std::string image_sha256, noise_image_sha256;
   std::uint64_t noise_seed = 0;  // kSeed
   int threads = 0;               // 0 = the CPUs this process may use
   std::int64_t max_pixels = io::kDefaultMaxPixels;
