@@ -559,12 +559,15 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     const int budget = slot ? slot.threads() : std::max(1, env_.cpus);
     req.threads = request->threads() > 0 ? std::min(request->threads(), budget) : budget;
     req.stop = stop.token();
+    core::Progress progress;
+    req.progress = &progress;
     call.progress("measure", 0, 0, 0);
     auto task = std::async(std::launch::async, [this, &req] { return core_->measure(req); });
     auto last = Clock::now();
     while (task.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
       if (Clock::now() - last >= std::chrono::milliseconds(500)) {
-        call.progress("measure", 0, 0, 0);
+        const core::Progress::Snapshot p = progress.snapshot();  // per patch / source batch
+        call.progress(p.stage.empty() ? "measure" : p.stage, p.done, p.total, 0);
         last = Clock::now();
       }
     }

@@ -133,6 +133,30 @@ TEST(MeasureHandler, StreamsSchemaThenBatchesThenSummaryWithinBatchBytes) {
   EXPECT_EQ(ids, std::get<std::vector<std::int64_t>>(outcome.catalogue.at("id").data));
 }
 
+// The core's per-stage counts reach the client as progress events while it works.
+TEST(MeasureHandler, CoreProgressBecomesProgressEvents) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core);
+  const fs::path img = ts.root() / "img.fits";
+  std::ofstream(img) << "x";
+  EXPECT_CALL(*core, measure(_)).WillOnce(Invoke([](const pipeline::MeasureRequest& r) {
+    EXPECT_NE(r.progress, nullptr);
+    if (r.progress) {
+      r.progress->begin("detection", 64);
+      r.progress->advance(16);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));  // the handler reports every 0.5 s
+    return fake_outcome(3);
+  }));
+  const Events ev = measure(*ts.stub(), path_request(img));
+  ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
+  bool seen = false;
+  for (const auto& e : ev.all)
+    if (e.has_progress() && e.progress().stage() == "detection")
+      seen = seen || (e.progress().done() == 16 && e.progress().total() == 64);
+  EXPECT_TRUE(seen);
+}
+
 TEST(MeasureHandler, RawColumnsAndColumnSubset) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);

@@ -250,14 +250,15 @@ std::vector<Position> Estimator::detect(const core::ImageD& image, const core::I
 }
 
 std::vector<Position> Estimator::detect_checked(const core::ImageD& image, const core::ImageD* noise, int threads,
-                                                const std::stop_token& stop, int& patches) const {
+                                                const std::stop_token& stop, int& patches,
+                                                core::Progress* progress) const {
   const PatchGrid grid = make_patch_grid(image.ny(), image.nx());
   patches = grid.count();
   std::vector<std::vector<Position>> found(grid.count());
   threads = std::min(threads, grid.count());
   std::vector<PatchDetector::Workspace> workspaces;
   for (int t = 0; t < threads; ++t) workspaces.push_back(detector_->make_workspace());
-  detail::parallel_for(grid.count(), threads, stop, "detection", [&](std::size_t item, int worker) {
+  detail::parallel_for(grid.count(), threads, stop, "detection", progress, [&](std::size_t item, int worker) {
     const int j = static_cast<int>(item) / grid.cols, i = static_cast<int>(item) % grid.cols;
     PatchDetector::Workspace& ws = workspaces[worker];
     detector_->smooth(image, noise, grid, j, i, ws);
@@ -317,7 +318,8 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
   for (int t = 0; t < threads; ++t) workspaces.push_back({fft.make_real(), fft.make_half(), {}});
 
   const SelectionCuts& cuts = summary_.cuts;
-  detail::parallel_for(batches, threads, options.stop, "measurement", [&](std::size_t batch, int worker) {
+  detail::parallel_for(batches, threads, options.stop, "measurement", options.progress,
+                       [&](std::size_t batch, int worker) {
     Workspace& ws = workspaces[worker];
     const std::size_t end = std::min(positions.size(), (batch + 1) * kBatch);
     for (std::size_t k = batch * kBatch; k < end; ++k) {
@@ -375,14 +377,15 @@ Result Estimator::process(const core::ImageD& image, const Renoising& renoising,
   if (renoising.kind() == Renoising::Kind::kSeed) {
     const auto tn = Clock::now();
     summary.seed = renoising.seed_value();
-    generated = generate_noise_image(image.ny(), image.nx(), options_.noise_variance, summary.seed, threads);
+    generated = generate_noise_image(image.ny(), image.nx(), options_.noise_variance, summary.seed, threads,
+                                     options.progress);
     noise = &generated;
     summary.noise_seconds = seconds_since(tn);
   }
 
   const auto td = Clock::now();
   std::vector<Position> detections;
-  if (!forced) detections = detect_checked(image, noise, threads, options.stop, summary.patches);
+  if (!forced) detections = detect_checked(image, noise, threads, options.stop, summary.patches, options.progress);
   summary.detection_seconds = seconds_since(td);
 
   const auto tm = Clock::now();

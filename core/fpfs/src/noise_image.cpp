@@ -22,7 +22,8 @@ double standard_normal(std::uint64_t seed, std::uint64_t index) {
   return index % 2 == 0 ? z0 : z1;
 }
 
-core::ImageD generate_noise_image(std::int64_t ny, std::int64_t nx, double variance, std::uint64_t seed, int threads) {
+core::ImageD generate_noise_image(std::int64_t ny, std::int64_t nx, double variance, std::uint64_t seed, int threads,
+                                  core::Progress* progress) {
   if (ny <= 0 || nx <= 0) {
     core::fail(core::ErrorCode::kInvalidArgument,
                "noise image size must be positive, got " + std::to_string(nx) + "x" + std::to_string(ny));
@@ -38,7 +39,7 @@ core::ImageD generate_noise_image(std::int64_t ny, std::int64_t nx, double varia
   const auto total = static_cast<std::uint64_t>(nx * ny);
   constexpr std::uint64_t kRowsPerItem = 64;
   const auto items = (static_cast<std::uint64_t>(ny) + kRowsPerItem - 1) / kRowsPerItem;
-  detail::parallel_for(items, core::resolve_threads(threads), std::stop_token{}, "noise generation",
+  detail::parallel_for(items, core::resolve_threads(threads), std::stop_token{}, "noise generation", progress,
                        [&](std::size_t item, int) {
                          const std::uint64_t begin = item * kRowsPerItem * nx;
                          const std::uint64_t end = std::min(total, (item + 1) * kRowsPerItem * nx);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/core/progress.h"
 
 namespace anacal::fpfs::detail {
 
@@ -18,9 +19,11 @@ namespace anacal::fpfs::detail {
 // increasing order. Each item must write only its own output slot, so results do not depend on the
 // number of workers. `stop` is checked before every item: a requested stop ends the loop and
 // throws core::Error(kCancelled) naming `stage`. The first exception thrown by fn stops the other
-// workers and is rethrown here.
+// workers and is rethrown here. `progress` (optional) begins `stage` and counts finished items.
 template <typename Fn>
-void parallel_for(std::size_t count, int workers, const std::stop_token& stop, const std::string& stage, Fn&& fn) {
+void parallel_for(std::size_t count, int workers, const std::stop_token& stop, const std::string& stage,
+                  core::Progress* progress, Fn&& fn) {
+  if (progress) progress->begin(stage, static_cast<std::int64_t>(count));
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -32,6 +35,7 @@ void parallel_for(std::size_t count, int workers, const std::stop_token& stop, c
       if (item >= count) return;
       try {
         fn(item, worker);
+        if (progress) progress->advance();
       } catch (...) {
         std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -49,6 +53,11 @@ void parallel_for(std::size_t count, int workers, const std::stop_token& stop, c
   }  // joins
   if (error) std::rethrow_exception(error);
   if (stop.stop_requested()) core::fail(core::ErrorCode::kCancelled, "FPFS " + stage + " cancelled");
+}
+
+template <typename Fn>
+void parallel_for(std::size_t count, int workers, const std::stop_token& stop, const std::string& stage, Fn&& fn) {
+  parallel_for(count, workers, stop, stage, nullptr, std::forward<Fn>(fn));
 }
 
 }  // namespace anacal::fpfs::detail

@@ -87,6 +87,7 @@ std::string default_catalogue_path(const std::string& image_path, const std::str
 MeasureOutcome measure_image(const MeasureRequest& req) {
   const auto t0 = Clock::now();
   MeasureOutcome out;
+  if (req.progress) req.progress->begin("read", 0);
   // File checksums for the provenance header run beside the FITS reads (they cost as much).
   const bool with_noise_image = req.renoise == RenoiseMode::kNoiseImage;
   auto checksum = [](const std::string& path, const std::string& known, bool wanted) {
@@ -146,7 +147,9 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   fpfs::ProcessOptions po;
   po.threads = req.threads;
   po.stop = req.stop;
+  po.progress = req.progress;
   const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
+  if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
   out.shear = fpfs::estimate_shear(result.rows);
   out.catalogue = fpfs::make_table(result.rows, result.extra);

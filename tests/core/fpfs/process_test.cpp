@@ -69,6 +69,23 @@ TEST(Rotation, NinetyDegreesFlipsEllipticities) {
   EXPECT_NEAR(b.w, a.w, 1e-12);
 }
 
+// Every stage reports its items and ends complete; reporting changes no result.
+TEST_F(ReferenceImage, ProgressCountsEveryPatchAndBatch) {
+  const Estimator est(testing::reference_options(*psf_));
+  core::Progress progress;
+  ProcessOptions po;
+  po.threads = 2;
+  po.progress = &progress;
+  const Result with = est.process(*image_, Renoising::seed(7), nullptr, po);
+  const core::Progress::Snapshot last = progress.snapshot();
+  EXPECT_EQ(last.stages_begun, 3);  // noise generation, detection, measurement
+  EXPECT_EQ(last.stage, "measurement");
+  EXPECT_EQ(last.done, last.total);
+  EXPECT_EQ(last.total, static_cast<std::int64_t>((with.rows.size() + 31) / 32));
+  po.progress = nullptr;
+  EXPECT_TRUE(same_bits(with.rows, est.process(*image_, Renoising::seed(7), nullptr, po).rows));
+}
+
 TEST_F(ReferenceImage, ForcedPositionsReproduceTheDetectionRun) {
   const Estimator est(testing::reference_options(*psf_));
   const Result detected = est.process(*image_, Renoising::image(*noise_));

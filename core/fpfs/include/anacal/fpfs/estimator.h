@@ -18,6 +18,8 @@
 #include <cstdint>
 #include <optional>
 #include <stop_token>
+
+#include "anacal/core/progress.h"
 #include <string>
 #include <vector>
 
@@ -105,6 +107,7 @@ struct ProcessOptions {
   int threads = 0;            // 0 = core::available_cpus()
   std::stop_token stop{};     // checked between patches and between source batches
   bool keep_modes = false;    // also return the raw modes (x, and y when renoising)
+  core::Progress* progress = nullptr;  // stages "noise generation", "detection", "measurement"
 };
 
 struct ProcessSummary {
@@ -167,7 +170,8 @@ class Estimator {
   };
   void check_image(const core::ImageD& image, const core::ImageD* noise) const;
   std::vector<Position> detect_checked(const core::ImageD& image, const core::ImageD* noise, int threads,
-                                       const std::stop_token& stop, int& patches) const;
+                                       const std::stop_token& stop, int& patches,
+                                       core::Progress* progress = nullptr) const;
   Result measure_checked(const core::ImageD& image, const core::ImageD* noise, const std::vector<Position>& positions,
                          int threads, const ProcessOptions& options) const;
 

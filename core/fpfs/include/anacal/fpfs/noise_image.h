@@ -15,14 +15,16 @@
 #include <cstdint>
 
 #include "anacal/core/image.h"
+#include "anacal/core/progress.h"
 
 namespace anacal::fpfs {
 
 double standard_normal(std::uint64_t seed, std::uint64_t index);
 
 // Rows are filled on `threads` workers (0 = all available CPUs); the result does not depend on it.
-// kInvalidArgument for non-positive sizes or a non-positive / non-finite variance.
+// kInvalidArgument for non-positive sizes or a non-positive / non-finite variance. `progress`
+// (optional) begins the stage "noise generation" and counts blocks of 64 rows.
 core::ImageD generate_noise_image(std::int64_t ny, std::int64_t nx, double variance, std::uint64_t seed,
-                                  int threads = 1);
+                                  int threads = 1, core::Progress* progress = nullptr);
 
 }  // namespace anacal::fpfs

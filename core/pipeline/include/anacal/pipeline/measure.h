@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "anacal/core/progress.h"
 #include "anacal/config/settings.h"
 #include "anacal/fpfs/estimator.h"
 #include "anacal/io/fits_image.h"
@@ -30,6 +31,9 @@ struct MeasureRequest {
   int threads = 0;               // 0 = the CPUs this process may use
   std::int64_t max_pixels = io::kDefaultMaxPixels;
   std::stop_token stop{};
+  // Optional: stages "read", then the estimator's ("noise generation", "detection",
+  // "measurement"), then "catalogue", with item counts, for progress reports from another thread.
+  core::Progress* progress = nullptr;
 };
 
 struct MeasureOutcome {
