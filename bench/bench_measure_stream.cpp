@@ -27,6 +27,7 @@ class PreparedCore final : public server::MeasurementCore {
     outcome_.catalogue.add("id", std::move(id));
   }
   pipeline::MeasureOutcome measure(const pipeline::MeasureRequest&) override { return outcome_; }
+  pipeline::MemoryEstimate estimate(const pipeline::MeasureRequest&) override { return {}; }
 
  private:
   pipeline::MeasureOutcome outcome_;

@@ -75,6 +75,7 @@ void run_info_remote(const InfoOptions& options, const GlobalOptions& global) {
       {"psf", info.psf_description()},
       {"shear_convention", info.shear_convention_text()},
       {"max_pixels", std::to_string(l.max_pixels())},
+      {"max_request_bytes", std::to_string(l.max_request_bytes())},
       {"max_upload_bytes", std::to_string(l.max_upload_bytes())},
       {"max_message_bytes", std::to_string(l.max_message_bytes())},
       {"chunk_bytes", std::to_string(l.chunk_bytes())},

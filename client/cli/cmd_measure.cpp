@@ -10,11 +10,13 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <iomanip>
 #include <sstream>
 
 #include "anacal/core/error.h"
 #include "anacal/core/chunk_worker.h"
 #include "anacal/core/sha256.h"
+#include "anacal/core/threads.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/measure.h"
@@ -45,7 +47,14 @@ struct MeasureOptions {
   bool overwrite = false;
   int threads = 0;
   bool server_path = false;
+  bool dry_run = false;
 };
+
+std::string megabytes(std::int64_t bytes) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << static_cast<double>(bytes) / 1e6 << " MB";
+  return s.str();
+}
 
 std::string num(double v) {
   std::ostringstream s;
@@ -188,7 +197,7 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   const OutputTarget target = output_target(o);
   // Fail on an existing output before any upload; the temporary file (beside it) is created only
   // once the measurement call, with its Ctrl-C handling, is under way.
-  if (target.path != "-" && !o.overwrite && std::filesystem::exists(target.path))
+  if (!o.dry_run && target.path != "-" && !o.overwrite && std::filesystem::exists(target.path))
     core::fail(core::ErrorCode::kAlreadyExists, target.path + ": output file exists (overwrite not requested; use --overwrite)");
   std::unique_ptr<io::AtomicOutput> atomic;
 
@@ -237,9 +246,10 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   req.set_threads(o.threads);
   req.mutable_output()->set_format(target.format == "ecsv" ? v1::OUTPUT_FORMAT_ECSV : v1::OUTPUT_FORMAT_FITS);
   req.mutable_output()->set_overwrite(o.overwrite);
+  req.set_dry_run(o.dry_run);
 
   remote::Call call(global.remote, std::chrono::hours(24));
-  if (target.path != "-") atomic = std::make_unique<io::AtomicOutput>(target.path, o.overwrite);
+  if (target.path != "-" && !o.dry_run) atomic = std::make_unique<io::AtomicOutput>(target.path, o.overwrite);
   std::ofstream file;
   if (atomic) {
     file.open(atomic->temp_path(), std::ios::binary | std::ios::trunc);
@@ -277,6 +287,13 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   const grpc::Status status = reader->Finish();
   display.finish();
   remote::check(status, "MeasureImage " + o.image, global.remote);
+  if (o.dry_run) {
+    if (!have_summary) core::fail(core::ErrorCode::kDataLoss, "MeasureImage: the dry run ended without a summary");
+    std::cout << o.image << ": " << summary.nx() << "x" << summary.ny() << ", dry run on "
+              << remote::target(global.remote).display << ": inputs and settings valid, " << summary.threads()
+              << " threads, estimated peak memory " << megabytes(summary.memory_estimate_bytes()) << "; nothing measured\n";
+    return;
+  }
   sink.flush();
   if (!sink) core::fail(core::ErrorCode::kResourceExhausted, target.path + ": writing the catalogue failed (disk full?)");
   if (!have_summary || expected_sha.empty())
@@ -334,6 +351,13 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   const std::string& format = target.format;
   const std::string& output = target.path;
 
+  if (o.dry_run) {
+    const pipeline::MemoryEstimate m = pipeline::estimate_measure_memory(req);
+    std::cout << o.image << ": " << m.nx << "x" << m.ny << ", dry run: settings valid, "
+              << core::resolve_threads(req.threads) << " threads, estimated peak memory " << pipeline::describe(m)
+              << "; nothing measured\n";
+    return;
+  }
   const pipeline::MeasureOutcome out = pipeline::measure_image(req);
   for (const auto& w : out.warnings) note(global, "warning: " + w);
   if (format == "ecsv") {
@@ -385,6 +409,8 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--format", o->format, "fits, ecsv, or auto (from the output name)")
       ->check(CLI::IsMember({"auto", "fits", "ecsv"}));
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing catalogue");
+  cmd->add_flag("--dry-run", o->dry_run,
+                "Check inputs, settings and limits and print the estimated peak memory; measure nothing");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")
       ->check(CLI::Range(0, 1024));
   o->settings.add_to(*cmd);

@@ -199,6 +199,10 @@ int run_daemon(const DaemonConfig& c) {
     const int threads = c.threads > 0 ? c.threads : core::available_cpus();
     env.limits = c.limits();
     env.limits.max_concurrent_jobs = threads;
+    if (env.limits.max_request_bytes == 0) {
+      const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+      if (pages > 0 && page > 0) env.limits.max_request_bytes = static_cast<std::int64_t>(pages) * page / threads;
+    }
     env.default_settings = defaults.settings;
     env.default_settings_sha256 = defaults.sha256;
     env.psf_description = defaults.psf_description;

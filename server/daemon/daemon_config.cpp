@@ -187,6 +187,8 @@ const std::vector<Field>& fields() {
       int64_field("max_upload_bytes", &DaemonConfig::max_upload_bytes, true, "Largest single upload (e.g. 2GiB)"),
       int64_field("max_spool_bytes", &DaemonConfig::max_spool_bytes, true, "All uploads held at once (e.g. 8GiB)"),
       int64_field("max_message_bytes", &DaemonConfig::max_message_bytes, true, "gRPC receive and send message limit"),
+      int64_field("max_request_bytes", &DaemonConfig::max_request_bytes, true,
+                  "Largest estimated peak memory of one measurement (0 = physical memory / worker slots)"),
       seconds_field("upload_ttl", &DaemonConfig::upload_ttl, "Seconds an unused upload is kept"),
       seconds_field("result_ttl", &DaemonConfig::result_ttl, "Seconds a finished job's results are kept"),
       seconds_field("exit_timeout", &DaemonConfig::exit_timeout, "Drain time after SIGTERM/SIGINT before work is stopped"),
@@ -290,6 +292,7 @@ ServerLimits DaemonConfig::limits() const {
   l.max_pixels = max_pixels;
   l.max_upload_bytes = max_upload_bytes;
   l.max_spool_bytes = max_spool_bytes;
+  l.max_request_bytes = max_request_bytes;
   l.max_concurrent_jobs = threads;
   l.max_queued_jobs = max_queued;
   l.max_message_bytes = static_cast<int>(max_message_bytes);
@@ -371,6 +374,7 @@ void validate(const DaemonConfig& c) {
   check(c.max_pixels > 0, "max_pixels", "must be > 0");
   check(c.max_upload_bytes > 0, "max_upload_bytes", "must be > 0");
   check(c.max_spool_bytes >= c.max_upload_bytes, "max_spool_bytes", "must be >= max_upload_bytes");
+  check(c.max_request_bytes >= 0, "max_request_bytes", "must be >= 0 (0 = physical memory / worker slots)");
   // Chunks and batches are 1 MiB: the message limit must leave room for them.
   check(c.max_message_bytes >= (2 << 20) && c.max_message_bytes <= INT_MAX, "max_message_bytes",
         "must be in [2 MiB, 2 GiB), got " + std::to_string(c.max_message_bytes));

@@ -13,6 +13,8 @@ struct ServerLimits {
   int max_queued_jobs = 64;                            // waiting for a slot
   int max_message_bytes = 8 << 20;                     // gRPC receive and send
   int chunk_bytes = 1 << 20;                           // upload chunks and output batches
+  std::int64_t max_request_bytes = 0;                  // a measurement's estimated peak memory;
+                                                       // 0 = physical memory / worker slots (at start)
   double upload_ttl_s = 3600;
   double result_ttl_s = 86400;
   double exit_timeout_s = 60;                          // drain after SIGTERM

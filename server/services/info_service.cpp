@@ -157,6 +157,7 @@ grpc::Status InfoServiceImpl::GetServerInfo(grpc::ServerContext*, const anacal::
     r->set_shear_convention_text(core::kShearConvention);
     auto* l = r->mutable_limits();
     l->set_max_pixels(env_.limits.max_pixels);
+    l->set_max_request_bytes(env_.limits.max_request_bytes);
     l->set_max_upload_bytes(env_.limits.max_upload_bytes);
     l->set_max_spool_bytes(env_.limits.max_spool_bytes);
     l->set_max_concurrent_jobs(env_.admission ? env_.admission->slots() : env_.limits.max_concurrent_jobs);

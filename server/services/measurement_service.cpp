@@ -219,6 +219,9 @@ class RealCore final : public MeasurementCore {
   pipeline::MeasureOutcome measure(const pipeline::MeasureRequest& request) override {
     return pipeline::measure_image(request);
   }
+  pipeline::MemoryEstimate estimate(const pipeline::MeasureRequest& request) override {
+    return pipeline::estimate_measure_memory(request);
+  }
 };
 
 // A resolved input file: its path on this machine and the name the user knows it by.
@@ -542,11 +545,22 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
       if (!output.overwrite() && fs::exists(server_output))
         fail(ErrorCode::kAlreadyExists, "output.server_output_path " + server_output + " exists (set output.overwrite)");
     }
+    req.threads = request->threads() > 0 ? std::min(request->threads(), std::max(1, env_.cpus)) : std::max(1, env_.cpus);
+    const pipeline::MemoryEstimate memory = core_->estimate(req);
+    if (env_.limits.max_request_bytes > 0 && memory.total() > env_.limits.max_request_bytes)
+      fail(ErrorCode::kResourceExhausted, "MeasureImage " + image.display_name + ": estimated peak memory " +
+                                              pipeline::describe(memory) + " exceeds max_request_bytes " +
+                                              std::to_string(env_.limits.max_request_bytes) +
+                                              " (use a smaller image, renoise none, or a server with a larger budget)");
     if (request->dry_run()) {
       // Inputs, settings and limits are valid; report what would run.
       v1::MeasureEvent e = call.event();
       auto* s = e.mutable_summary();
       s->set_request_id(request->request_id());
+      s->set_nx(memory.nx);
+      s->set_ny(memory.ny);
+      s->set_threads(req.threads);
+      s->set_memory_estimate_bytes(memory.total());
       s->set_settings_sha256(config::settings_sha256(req.settings));
       s->mutable_timings()->set_total_s(since(call.t0));
       call.write(e);
@@ -726,7 +740,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     t->set_write_s(write_s);
     t->set_total_s(since(call.t0));
     (void)compute_done;
-    s->set_memory_estimate_bytes(out.nx * out.ny * 8 * (req.renoise == pipeline::RenoiseMode::kNone ? 2 : 4));
+    s->set_memory_estimate_bytes(memory.total());
     s->set_server_output_path(server_output);
     for (const auto& w : out.warnings) s->add_warnings(call.scrub(w));
     if (!call.write(e)) call.stopped();

@@ -23,6 +23,8 @@ class MeasurementCore {
  public:
   virtual ~MeasurementCore() = default;
   virtual pipeline::MeasureOutcome measure(const pipeline::MeasureRequest& request) = 0;
+  // Before any work: the peak memory (pipeline::estimate_measure_memory reads only the header).
+  virtual pipeline::MemoryEstimate estimate(const pipeline::MeasureRequest& request) = 0;
 };
 
 // pipeline::measure_image(): what `anacal-cli measure --local` runs.

@@ -45,6 +45,12 @@ for line in open('$work/err'):
     if line.startswith('{'):
         json.loads(line); n += 1
 assert n >= 1, n"
+# Dry runs check and estimate without measuring or writing, locally and on the server.
+check dry-local 0 "$cli" measure "$work/root/field.fits" --local "${opts[@]}" --dry-run -o "$work/here/dry.fits"
+expect_grep dry-local-line '1024x1024, dry run: settings valid, 2 threads, estimated peak memory .* MB \(image 8\.4' "$work/out"
+check dry-remote 0 "$cli" measure "$work/root/field.fits" --server-path "${opts[@]}" --dry-run -o "$work/here/dry.fits"
+expect_grep dry-remote-line '1024x1024, dry run on 127\.0\.0\.1:[0-9]+: inputs and settings valid' "$work/out"
+[[ ! -e $work/here/dry.fits ]] && pass || fail "dry run wrote $work/here/dry.fits"
 # The default name beside the image and the overwrite rule, as with --local.
 cp "$work/root/field.fits" "$work/here/img.fits"
 check remote-default-name 0 "$cli" measure "$work/here/img.fits" "${opts[@]}"

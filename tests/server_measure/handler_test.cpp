@@ -157,6 +157,31 @@ TEST(MeasureHandler, CoreProgressBecomesProgressEvents) {
   EXPECT_TRUE(seen);
 }
 
+// The memory estimate is checked before any work (service.md §4) and is what a dry run reports.
+TEST(MeasureHandler, MemoryBudgetAndDryRun) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core, [](ServiceEnv& env) { env.limits.max_request_bytes = 1000; });
+  const fs::path img = ts.root() / "img.fits";
+  std::ofstream(img) << "x";
+  core->next_estimate.nx = 40;
+  core->next_estimate.ny = 30;
+  core->next_estimate.image = 600;
+  core->next_estimate.noise = 300;
+  EXPECT_CALL(*core, measure(_)).Times(0);
+  auto req = path_request(img);
+  req.set_dry_run(true);
+  const Events dry = measure(*ts.stub(), req);
+  ASSERT_TRUE(dry.status.ok()) << dry.status.error_message();
+  ASSERT_NE(dry.summary(), nullptr);
+  EXPECT_EQ(dry.summary()->memory_estimate_bytes(), 900);
+  EXPECT_EQ(dry.summary()->nx(), 40);
+  EXPECT_EQ(dry.summary()->ny(), 30);
+  core->next_estimate.catalogue = 200;  // 1100 > 1000
+  const Events over = measure(*ts.stub(), path_request(img));
+  EXPECT_EQ(over.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(over.status.error_message().find("max_request_bytes 1000"), std::string::npos) << over.status.error_message();
+}
+
 TEST(MeasureHandler, RawColumnsAndColumnSubset) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);

@@ -21,6 +21,8 @@ namespace anacal::server::testing {
 class MockCore : public MeasurementCore {
  public:
   MOCK_METHOD(pipeline::MeasureOutcome, measure, (const pipeline::MeasureRequest&), (override));
+  pipeline::MemoryEstimate estimate(const pipeline::MeasureRequest&) override { return next_estimate; }
+  pipeline::MemoryEstimate next_estimate;  // what the handler sees before the work
 };
 
 struct TempDir {

@@ -124,6 +124,13 @@ Header read_header(const std::string& path, const HduSelector& hdu) {
   return h;
 }
 
+ImageShape read_image_shape(const std::string& path, const HduSelector& hdu) {
+  FitsFile file = FitsFile::open_read(path);
+  const HduInfo info = select_hdu(file, hdu, /*need_image=*/true);
+  file.close();
+  return {info.naxes[0], info.naxes[1], info.index};
+}
+
 std::optional<double> pixel_scale_arcsec(const Header& header) {
   auto check = [](double scale, const std::string& source) {
     if (!(scale > 0) || !std::isfinite(scale))

@@ -4,10 +4,14 @@
 #include <cmath>
 #include <filesystem>
 #include <future>
+#include <iomanip>
+#include <sstream>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
+#include "anacal/core/threads.h"
+#include "anacal/fpfs/detect.h"
 #include "anacal/psf/psf_factory.h"
 
 namespace anacal::pipeline {
@@ -156,6 +160,39 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
   out.total_seconds = since(t0);
   return out;
+}
+
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads) {
+  MemoryEstimate m;
+  m.nx = nx;
+  m.ny = ny;
+  const std::int64_t pixels = nx * ny;
+  m.image = 8 * pixels;
+  m.noise = renoise == RenoiseMode::kNone ? 0 : 8 * pixels;
+  constexpr std::int64_t kPatchPixels = std::int64_t{fpfs::PatchGrid::kPatch} * fpfs::PatchGrid::kPatch;
+  m.workspaces = std::max(1, core::resolve_threads(threads)) * (8 + 2 * 16) * kPatchPixels;  // real + 2 half spectra
+  const std::int64_t rows = pixels / 256 + 1;
+  m.catalogue = rows * 2 * static_cast<std::int64_t>(sizeof(fpfs::FpfsRow));
+  return m;
+}
+
+MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
+  const io::ImageShape shape = io::read_image_shape(req.image_path, req.hdu);
+  if (req.max_pixels >= 0 && shape.nx > req.max_pixels / std::max<std::int64_t>(shape.ny, 1))
+    core::fail(core::ErrorCode::kResourceExhausted,
+               req.image_path + ": image " + std::to_string(shape.nx) + "x" + std::to_string(shape.ny) +
+                   " has more pixels than the limit of " + std::to_string(req.max_pixels));
+  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads);
+}
+
+std::string describe(const MemoryEstimate& m) {
+  auto mb = [](std::int64_t b) {
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(1) << static_cast<double>(b) / 1e6;
+    return s.str();
+  };
+  return mb(m.total()) + " MB (image " + mb(m.image) + ", noise " + mb(m.noise) + ", workspaces " + mb(m.workspaces) +
+         ", catalogue " + mb(m.catalogue) + ")";
 }
 
 }  // namespace anacal::pipeline

@@ -58,6 +58,13 @@ struct FitsImage {
 FitsImage read_image(const std::string& path, const ImageReadOptions& options = {});
 Header read_header(const std::string& path, const HduSelector& hdu = HduSelector::first_image());
 
+// The size of the selected 2-D image without reading its pixels (compressed images included).
+struct ImageShape {
+  std::int64_t nx = 0, ny = 0;
+  int hdu_index = 0;
+};
+ImageShape read_image_shape(const std::string& path, const HduSelector& hdu = HduSelector::first_image());
+
 // Pixel scale in arcsec: PIXSCALE (arcsec) if present, else the CD matrix (CD1_1, CD1_2, CD2_1,
 // CD2_2, degrees; sqrt|det|), else CDELT1/CDELT2 (degrees). nullopt if none is present;
 // kInvalidArgument if the pixels are not square to 1e-6 or the scale is not positive.

@@ -51,6 +51,22 @@ struct MeasureOutcome {
 
 MeasureOutcome measure_image(const MeasureRequest& request);
 
+// Peak memory of measure_image(), before reading any pixels (service.md §4: checked against the
+// server's budget, reported by dry runs). Conservative: the catalogue is sized for one detection
+// per 256 pixels (the LSST-depth density is one per ~400); the libraries' own ~20 MB are left out.
+struct MemoryEstimate {
+  std::int64_t nx = 0, ny = 0;
+  std::int64_t image = 0;       // the pixels as float64
+  std::int64_t noise = 0;       // the renoising noise image, read or generated
+  std::int64_t workspaces = 0;  // per-thread detection patches and measurement stamps
+  std::int64_t catalogue = 0;   // rows, then the table built from them
+  std::int64_t total() const { return image + noise + workspaces + catalogue; }
+};
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads);
+// Reads only the selected HDU's size; kResourceExhausted beyond max_pixels, as measure_image().
+MemoryEstimate estimate_measure_memory(const MeasureRequest& request);
+std::string describe(const MemoryEstimate& estimate);  // "1.2 GB (image 0.5, noise 0.5, ...)"
+
 // The default output name: IMAGE.fits -> IMAGE_anacal.fits (or .ecsv) beside the input.
 std::string default_catalogue_path(const std::string& image_path, const std::string& extension = ".fits");
 
