@@ -197,6 +197,47 @@ analysis::ProfileModel model_of(const analysis::ProfileSums& sums) {
 
 }  // namespace
 
+std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& haloes) {
+  std::vector<AcrossMasses> result;
+  // Each fit kind over the masses (exact mode; every halo has the same list of fit kinds).
+  const ClusterHaloSummary* first = nullptr;
+  for (const ClusterHaloSummary& h : haloes)
+    if (h.mode == ClusterLensMode::kExact && !first) first = &h;
+  if (first) {
+    for (std::size_t k = 0; k < first->fits.size(); ++k) {
+      AcrossMasses am;
+      am.response = first->fits[k].response;
+      am.concentration = first->fits[k].concentration;
+      am.rmin_mpc = first->fits[k].rmin_mpc;
+      std::vector<double> bias, real_mean;
+      for (const ClusterHaloSummary& h : haloes) {
+        if (h.mode != ClusterLensMode::kExact || k >= h.fits.size()) continue;
+        const MassFit& f = h.fits[k];
+        if (f.stack_usable && std::isfinite(f.stack_mass_bias)) bias.push_back(f.stack_mass_bias);
+        if (f.realisations_fitted > 0 && std::isfinite(f.mean_mass_bias)) real_mean.push_back(f.mean_mass_bias);
+      }
+      am.masses = static_cast<int>(bias.size());
+      auto mean = [](const std::vector<double>& x) {
+        double s = 0;
+        for (double v : x) s += v;
+        return x.empty() ? kNaN : s / static_cast<double>(x.size());
+      };
+      am.mean_bias = mean(bias);
+      am.mean_of_realisations = mean(real_mean);
+      am.bias_scatter = kNaN;
+      am.mean_bias_err = kNaN;
+      if (bias.size() >= 2) {
+        double ss = 0;
+        for (double v : bias) ss += (v - am.mean_bias) * (v - am.mean_bias);
+        am.bias_scatter = std::sqrt(ss / static_cast<double>(bias.size() - 1));
+        am.mean_bias_err = am.bias_scatter / std::sqrt(static_cast<double>(bias.size()));
+      }
+      result.push_back(am);
+    }
+  }
+  return result;
+}
+
 ClusterValidationSummary summarise_cluster_validation(const ClusterValidationConfig& config,
                                                       const std::vector<ClusterRealisationResult>& results) {
   validate_config(config);
@@ -424,6 +465,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       out.bias_usable = false;
     }
   }
+  out.across_masses = across_masses(out.haloes);
   out.seconds_per_image =
       out.realisations_used > 0 ? (out.simulate_seconds + out.measure_seconds) / (2.0 * out.realisations_used) : 0.0;
   out.analysis_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -92,6 +92,16 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"simulate_seconds", h.simulate_seconds},
                       {"measure_seconds", h.measure_seconds}});
   }
+  json across = json::array();
+  for (const AcrossMasses& a : s.across_masses)
+    across.push_back({{"response", a.response},
+                      {"concentration", a.concentration},
+                      {"rmin_mpc", a.rmin_mpc},
+                      {"masses", a.masses},
+                      {"mean_mass_bias", a.mean_bias},
+                      {"mean_mass_bias_err", a.mean_bias_err},
+                      {"mass_bias_scatter", a.bias_scatter},
+                      {"mean_of_realisation_means", a.mean_of_realisations}});
   json j = {{"command", "validate cluster"},
             {"fingerprint", s.fingerprint},
             {"size", c.size},
@@ -108,6 +118,7 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
             {"reference_rmin_mpc", c.reference_rmin_mpc},
             {"mcmc_steps", c.mcmc_steps},
             {"haloes", haloes},
+            {"across_masses", across},
             {"shear_bias",
              {{"a", s.bias_a}, {"a_err", s.bias_a_err}, {"b", s.bias_b}, {"b_err", s.bias_b_err},
               {"chi2", s.bias_chi2}, {"points", s.bias_points}, {"usable", s.bias_usable}}},
@@ -152,6 +163,10 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
         << num(100 * f.mean_mass_bias_err, 3) << "% (scatter " << num(100 * f.mass_bias_scatter, 3) << "%, "
         << f.realisations_fitted << " fits)\n";
   }
+  for (const AcrossMasses& a : s.across_masses)
+    o << "all masses: " << a.response << " response, c " << a.concentration << ", rmin " << num(a.rmin_mpc)
+      << " Mpc: mean mass bias " << num(100 * a.mean_bias, 3) << " +- " << num(100 * a.mean_bias_err, 3)
+      << "%, scatter between masses " << num(100 * a.bias_scatter, 3) << "% (" << a.masses << " masses)\n";
   o << "all masses: m = a + b g^2: a " << num(s.bias_a) << " +- " << num(s.bias_a_err) << ", b " << num(s.bias_b)
     << " +- " << num(s.bias_b_err) << " (" << s.bias_points << " bins)\n";
   return o.str();

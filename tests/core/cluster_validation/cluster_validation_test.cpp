@@ -221,6 +221,36 @@ TEST_F(ClusterValidationTest, AnotherConfigurationIsRefused) {
   }
 }
 
+TEST(ClusterValidationUnits, AcrossMassesIsMeanScatterAndErrorOfTheMassBiases) {
+  auto halo = [](double mass, ClusterLensMode mode, double bias, bool usable) {
+    ClusterHaloSummary h;
+    h.mass = mass;
+    h.mode = mode;
+    MassFit f;
+    f.response = "per-bin";
+    f.concentration = "fixed";
+    f.rmin_mpc = 0.2;
+    f.stack_usable = usable;
+    f.stack_mass_bias = bias;
+    f.realisations_fitted = 3;
+    f.mean_mass_bias = 2 * bias;
+    h.fits.push_back(f);
+    return h;
+  };
+  const std::vector<ClusterHaloSummary> haloes = {
+      halo(1e14, ClusterLensMode::kExact, 0.01, true), halo(1e14, ClusterLensMode::kNoKappa, 0.5, true),
+      halo(5e14, ClusterLensMode::kExact, 0.03, true), halo(1e15, ClusterLensMode::kExact, 0.05, true),
+      halo(2e15, ClusterLensMode::kExact, 9.0, false)};  // not usable: left out of the stack statistics
+  const std::vector<AcrossMasses> a = across_masses(haloes);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].response, "per-bin");
+  EXPECT_EQ(a[0].masses, 3);
+  EXPECT_NEAR(a[0].mean_bias, 0.03, 1e-15);
+  EXPECT_NEAR(a[0].bias_scatter, 0.02, 1e-15);
+  EXPECT_NEAR(a[0].mean_bias_err, 0.02 / std::sqrt(3.0), 1e-15);
+  EXPECT_NEAR(a[0].mean_of_realisations, (0.02 + 0.06 + 0.10 + 18.0) / 4, 1e-12);
+}
+
 TEST(ClusterValidationUnits, ShardsPartitionTheUnits) {
   ClusterValidationConfig c = tiny_config();
   c.haloes = {{1e15, 3.95}, {5e14, 3.88}};

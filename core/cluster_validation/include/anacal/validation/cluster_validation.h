@@ -214,9 +214,21 @@ struct ClusterHaloSummary {
   double simulate_seconds = 0, measure_seconds = 0;
 };
 
+// One fit kind (response, concentration, inner cut) over the masses of the run: the paper's "mean
+// mass bias 0.24 +- 0.26 % ... scatter 0.8 %" reads as the mean over its 9 masses of each mass's
+// bias, that mean's error (scatter / sqrt(9) = 0.27 %), and the scatter between the masses.
+struct AcrossMasses {
+  std::string response, concentration;
+  double rmin_mpc = 0;
+  int masses = 0;                        // with a usable stack fit
+  double mean_bias = 0, bias_scatter = 0, mean_bias_err = 0;  // of the stack fits' M/M_true - 1
+  double mean_of_realisations = 0;       // the same mean over the per-realisation means
+};
+
 struct ClusterValidationSummary {
   std::string fingerprint;
   std::vector<ClusterHaloSummary> haloes;  // config order, modes inside; absent ones skipped
+  std::vector<AcrossMasses> across_masses;  // one per fit kind, exact mode
   // m = a + b g^2 over every exact-mode bin of every halo.
   double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;
   int bias_points = 0;
@@ -226,6 +238,9 @@ struct ClusterValidationSummary {
   double seconds_per_image = 0;
   double analysis_seconds = 0;
 };
+
+// AcrossMasses for every fit kind of the exact-mode haloes (the first one's list of kinds).
+std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& haloes);
 
 ClusterValidationSummary summarise_cluster_validation(const ClusterValidationConfig& config,
                                                       const std::vector<ClusterRealisationResult>& results);
