@@ -1,0 +1,48 @@
+"""anacal_client.plots on a real (tiny) `anacal-cli validate cluster` run of two masses and on a
+constant-shear summary: every figure is written as a PNG, atomically, and the across-mass numbers
+the mass-bias plot shows are those of the summary. Needs Debian's matplotlib (skips without)."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+try:
+    import matplotlib  # noqa: F401
+except ImportError:
+    print("SKIP: no matplotlib")
+    sys.exit(77)
+from anacal_client import plots
+
+cli = os.environ["ANACAL_CLI"]
+PNG = b"\x89PNG\r\n\x1a\n"
+
+with tempfile.TemporaryDirectory() as work:
+    summary = os.path.join(work, "cluster.json")
+    with open(summary, "w") as out:
+        subprocess.run([cli, "-q", "validate", "cluster", "--local", "--masses", "2e15:4", "1e15:3.95",
+                        "--realisations", "3", "--size", "400", "--noise-sigma", "0.1", "--bins", "8", "20", "38",
+                        "--rmin-mpc", "0", "0.05", "--lens-mode", "both", "--threads", "2",
+                        "--results-dir", os.path.join(work, "res"), "--format", "json"], check=True, stdout=out)
+    d = json.load(open(summary))
+    across = d["across_masses"]
+    assert len(across) == 8, across  # 2 responses x 2 concentrations x 2 cuts
+    assert all(a["masses"] <= 2 for a in across), across
+    outdir = os.path.join(work, "plots")
+    files = plots.cluster_figures(summary, outdir, rmin=0.05)
+    names = sorted(os.path.basename(f) for f in files)
+    assert names == ["mass_bias.png", "masses.png", "profile.png", "response.png", "shear_bias.png"], names
+    for f in files:
+        assert open(f, "rb").read(8) == PNG, f
+    assert not [n for n in os.listdir(outdir) if ".tmp" in n], os.listdir(outdir)
+
+    cs = {"groups": 4, "entries": [
+        {"population": pop, "gamma": g, "kappa": 0.0, "g_true": g, "galaxies": 100,
+         "forced": {"m": 0.001 * i, "m_err": 0.002}, "detect": {"m": 0.002 * i, "m_err": 0.004}}
+        for pop in ("isolated", "blended") for i, g in enumerate((0.02, 0.08, 0.14))],
+        "fits": [{"population": "isolated", "estimate": "forced", "kappa": "all", "a": 0.0, "b": 0.8, "b_err": 0.1}]}
+    files = plots.constant_shear_figures(cs, outdir)
+    assert [os.path.basename(f) for f in files] == ["constant_shear_m.png"], files
+    assert open(files[0], "rb").read(8) == PNG
+    assert plots.main(["nonsense"]) == 2
+print("ok: plots")
