@@ -18,6 +18,7 @@
 #include "anacal/fit/fit_request.h"
 #include "cmd_fit_catalog.h"
 #include "commands.h"
+#include "fit_options.h"
 #include "fit_remote.h"
 
 namespace anacal::cli {
@@ -37,18 +38,8 @@ std::string full(double v) {
 
 struct ProfileFitCliOptions {
   std::string profile, covariance;
-  double z_lens = 0, z_source = 0;
-  std::string concentration = "free";
-  std::string relation = "table";
-  int walkers = 32, steps = 10000, burn = 5000, thin = 1;
-  std::uint64_t seed = 1;
-  std::string model = "area-average";
+  FitModelOptions fit{"area-average"};
   std::string model_file;
-  double rmin_mpc = 0, rmin_arcsec = 0;
-  std::string constants = "lenstronomy";
-  std::string cosmology = "planck18";
-  int threads = 0;
-  bool optimize_only = false;
   std::string format = "text";
   bool local = false;
 };
@@ -57,17 +48,7 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
   fit::ProfileFitRequest r;
   r.profile_label = o.profile;
   r.covariance_label = o.covariance;
-  r.z_lens = o.z_lens, r.z_source = o.z_source;
-  r.concentration = o.concentration;
-  r.relation = o.relation;
-  r.model = o.model;
-  r.rmin_mpc = o.rmin_mpc, r.rmin_arcsec = o.rmin_arcsec;
-  r.constants = o.constants;
-  r.cosmology = o.cosmology;
-  r.walkers = o.walkers, r.steps = o.steps, r.burn = o.burn, r.thin = o.thin;
-  r.seed = o.seed;
-  r.threads = o.threads;
-  r.optimize_only = o.optimize_only;
+  o.fit.apply(r);
   fit::check_fit_settings(r);  // before reading any file
 
   r.data = fit::read_profile_csv(o.profile);
@@ -77,7 +58,7 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
   } else if (r.data.sigma.empty()) {
     bad(o.profile + ": no g_t_err (or sigma) column; give --covariance");
   }
-  if (o.model == "galaxies") {
+  if (o.fit.model == "galaxies") {
     // The forward-model node file written by `anacal-cli profile` (PROFILE.csv.model).
     r.galaxy_model_label = o.model_file.empty() ? o.profile + ".model" : o.model_file;
     r.galaxy_model = analysis::read_model_csv(r.galaxy_model_label);
@@ -85,9 +66,9 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
 
   if (global.verbose)
     note(global, "fit profile: " + o.profile + (o.covariance.empty() ? " (sigma per bin)" : " with " + o.covariance) +
-                     ", z " + full(o.z_lens) + " -> " + full(o.z_source) + ", " + o.cosmology + ", " +
-                     std::string(cosmology::to_string(cosmology::parse_constant_set(o.constants, "--constants"))) +
-                     " constants, model " + o.model + ", concentration " + o.concentration);
+                     ", z " + full(o.fit.z_lens) + " -> " + full(o.fit.z_source) + ", " + o.fit.cosmology + ", " +
+                     std::string(cosmology::to_string(cosmology::parse_constant_set(o.fit.constants, "--constants"))) +
+                     " constants, model " + o.fit.model + ", concentration " + o.fit.concentration);
   if (!o.local) {  // anacald's FitService runs the same core function and returns the same report
     const v1::FitProfileResponse resp = fit_profile_remote(r, global);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
@@ -106,31 +87,14 @@ void add_fit_profile(CLI::App& fit, const GlobalOptions& global) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--covariance", o->covariance, "N x N covariance CSV of g_t (replaces g_t_err)")->check(CLI::ExistingFile);
-  cmd->add_option("--z-lens", o->z_lens, "Lens redshift")->required();
-  cmd->add_option("--z-source", o->z_source, "Source redshift (> z-lens)")->required();
-  cmd->add_option("--concentration", o->concentration, "free, fixed:C or relation")->capture_default_str();
-  cmd->add_option("--relation", o->relation, "c(M) for --concentration relation: table (z = 0.25), ishiyama21, ishiyama21-physical")
-      ->check(CLI::IsMember({"table", "ishiyama21", "ishiyama21-physical"}))
-      ->capture_default_str();
-  cmd->add_option("--walkers", o->walkers, "Ensemble walkers (even)")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Steps per walker, burn-in included")->capture_default_str();
-  cmd->add_option("--burn", o->burn, "Burn-in steps dropped")->capture_default_str();
-  cmd->add_option("--thin", o->thin, "Keep every N-th step after burn-in")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Sampler seed")->capture_default_str();
-  cmd->add_option("--model", o->model, "Forward model: area-average, or galaxies (the profile's .model node file)")
-      ->check(CLI::IsMember({"area-average", "galaxies"}))
-      ->capture_default_str();
+  o->fit.add_redshifts(*cmd);
+  o->fit.add_concentration(*cmd);
+  o->fit.add_sampler(*cmd);
+  o->fit.add_model(*cmd, "Forward model: area-average, or galaxies (the profile's .model node file)");
   cmd->add_option("--model-file", o->model_file, "Node file for --model galaxies (default PROFILE.model)")
       ->check(CLI::ExistingFile);
-  auto* mpc = cmd->add_option("--rmin-mpc", o->rmin_mpc, "Scale cut: use bins with theta_lo >= R (physical Mpc at z-lens)");
-  auto* arcsec = cmd->add_option("--rmin-arcsec", o->rmin_arcsec, "Scale cut: use bins with theta_lo >= R arcsec");
-  mpc->excludes(arcsec);
-  cmd->add_option("--constants", o->constants, "Constants: lenstronomy or codata")
-      ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
-      ->capture_default_str();
-  cmd->add_option("--cosmology", o->cosmology, "Cosmology for distances")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
-  cmd->add_flag("--optimize-only", o->optimize_only, "Only the maximum-posterior optimiser (no MCMC)");
+  o->fit.add_scale_cut(*cmd);
+  o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_fit_profile(*o, global); });

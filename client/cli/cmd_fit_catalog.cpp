@@ -18,6 +18,7 @@
 #include "anacal/fit/fit_report.h"
 #include "anacal/fit/fit_request.h"
 #include "cmd_fit_catalog.h"
+#include "fit_options.h"
 #include "fit_remote.h"
 
 namespace anacal::cli {
@@ -48,15 +49,7 @@ struct CatalogFitCliOptions {
   std::vector<double> richness_bin;
   std::string variant = "paper";
   // Fit.
-  double z_lens = 0, z_source = 0;
-  std::string concentration = "free", relation = "table";
-  std::string model = "galaxies";
-  double rmin_mpc = 0, rmin_arcsec = 0;
-  std::string constants = "lenstronomy", cosmology = "planck18";
-  int walkers = 32, steps = 10000, burn = 5000, thin = 1;
-  std::uint64_t seed = 1;
-  int threads = 0;
-  bool optimize_only = false;
+  FitModelOptions fit{"galaxies"};
   std::string format = "text";
   bool local = false;
   // Outputs.
@@ -66,16 +59,7 @@ struct CatalogFitCliOptions {
 
 void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global) {
   fit::ProfileFitRequest r;
-  r.z_lens = o.z_lens, r.z_source = o.z_source;
-  r.concentration = o.concentration;
-  r.relation = o.relation;
-  r.model = o.model;
-  r.rmin_mpc = o.rmin_mpc, r.rmin_arcsec = o.rmin_arcsec;
-  r.constants = o.constants, r.cosmology = o.cosmology;
-  r.walkers = o.walkers, r.steps = o.steps, r.burn = o.burn, r.thin = o.thin;
-  r.seed = o.seed;
-  r.threads = o.threads;
-  r.optimize_only = o.optimize_only;
+  o.fit.apply(r);
   fit::check_fit_settings(r);
   if (!o.richness_bin.empty() && o.richness_bin.size() != 2)
     core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
@@ -85,8 +69,8 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   q.center = analysis::parse_lens_center(o.center);
   q.bins = o.bins;
   q.bins_unit = o.bins_unit;
-  q.z_lens = o.z_lens;
-  q.cosmology = o.cosmology, q.constants = o.constants;
+  q.z_lens = o.fit.z_lens;
+  q.cosmology = o.fit.cosmology, q.constants = o.fit.constants;
   q.pixel_scale = o.pixel_scale;
   q.errors = o.errors;
   q.group_size = o.group_size, q.sectors = o.sectors;
@@ -128,9 +112,9 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     std::string edges;
     for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + shortest(e);
     c.bins = "edges:" + edges;  // the profile's bins in arcsec, exactly
-    c.z_source = o.z_source;
+    c.z_source = o.fit.z_source;
     c.variant = o.variant;
-    c.threads = o.threads;
+    c.threads = o.fit.threads;
     double n_clusters = 0;
     if (o.local) {
       const cov::CovarianceResult cr = cov::run_covariance(c);
@@ -144,7 +128,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     fit::validate_covariance(r.data.covariance, "the richness-bin covariance");
     r.covariance_label = "richness bin " + shortest(c.richness_lo) + "," + shortest(c.richness_hi);
     covariance_source = "Gaussian covariance of richness bin [" + shortest(c.richness_lo) + ", " +
-                        shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.z_source) +
+                        shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.fit.z_source) +
                         ", N_cl " + shortest(n_clusters) + ")";
   } else if (resampled) {
     // K units give a covariance of rank <= K - 1: refuse it before the Cholesky does.
@@ -166,7 +150,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     covariance_source = "none: the profile's " + analysis::to_string(run.errors.method) +
                         " sigma per bin (one resampling unit; use --sectors or more catalogues for a jackknife)";
   }
-  if (o.model == "galaxies") {
+  if (o.fit.model == "galaxies") {
     r.galaxy_model = analysis::galaxy_model(run);
     r.galaxy_model_label = o.output.empty() ? "the catalogues' model" : out.model;
   }
@@ -199,8 +183,7 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)")->required();
-  cmd->add_option("--z-lens", o->z_lens, "Lens redshift")->required();
-  cmd->add_option("--z-source", o->z_source, "Source redshift (> z-lens)")->required();
+  o->fit.add_redshifts(*cmd);
   cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")->capture_default_str();
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical at z-lens)")
       ->check(CLI::IsMember({"arcsec", "mpc"}))
@@ -229,27 +212,11 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--variant", o->variant, "Covariance variant for --richness-bin: paper or codelike")
       ->check(CLI::IsMember({"paper", "codelike"}))
       ->capture_default_str();
-  cmd->add_option("--concentration", o->concentration, "free, fixed:C or relation")->capture_default_str();
-  cmd->add_option("--relation", o->relation, "c(M) for --concentration relation: table (z = 0.25), ishiyama21, ishiyama21-physical")
-      ->check(CLI::IsMember({"table", "ishiyama21", "ishiyama21-physical"}))
-      ->capture_default_str();
-  cmd->add_option("--model", o->model, "Forward model: galaxies (response-weighted, from the catalogues) or area-average")
-      ->check(CLI::IsMember({"area-average", "galaxies"}))
-      ->capture_default_str();
-  auto* mpc = cmd->add_option("--rmin-mpc", o->rmin_mpc, "Scale cut: use bins with theta_lo >= R (physical Mpc at z-lens)");
-  auto* arcsec = cmd->add_option("--rmin-arcsec", o->rmin_arcsec, "Scale cut: use bins with theta_lo >= R arcsec");
-  mpc->excludes(arcsec);
-  cmd->add_option("--constants", o->constants, "Constants: lenstronomy or codata")
-      ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
-      ->capture_default_str();
-  cmd->add_option("--cosmology", o->cosmology, "Cosmology for distances")->capture_default_str();
-  cmd->add_option("--walkers", o->walkers, "Ensemble walkers (even)")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Steps per walker, burn-in included")->capture_default_str();
-  cmd->add_option("--burn", o->burn, "Burn-in steps dropped")->capture_default_str();
-  cmd->add_option("--thin", o->thin, "Keep every N-th step after burn-in")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Sampler seed")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
-  cmd->add_flag("--optimize-only", o->optimize_only, "Only the maximum-posterior optimiser (no MCMC)");
+  o->fit.add_concentration(*cmd);
+  o->fit.add_model(*cmd, "Forward model: galaxies (response-weighted, from the catalogues) or area-average");
+  o->fit.add_scale_cut(*cmd);
+  o->fit.add_sampler(*cmd);
+  o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Also write the profile CSV (and PROFILE.model)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
