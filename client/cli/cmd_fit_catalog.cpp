@@ -20,6 +20,7 @@
 #include "cmd_fit_catalog.h"
 #include "fit_options.h"
 #include "fit_remote.h"
+#include "proto_repeated.h"
 
 namespace anacal::cli {
 namespace {
@@ -122,7 +123,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
       n_clusters = cr.n_clusters;
     } else {
       const v1::CovarianceResponse cr = covariance_remote(c, global);
-      r.data.covariance.assign(cr.matrix().begin(), cr.matrix().end());
+      r.data.covariance = repeated::to_vector(cr.matrix());
       n_clusters = cr.n_clusters();
     }
     fit::validate_covariance(r.data.covariance, "the richness-bin covariance");

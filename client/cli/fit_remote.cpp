@@ -4,6 +4,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/v1/fit.grpc.pb.h"
+#include "proto_repeated.h"
 #include "remote/remote.h"
 
 namespace anacal::cli {
@@ -33,13 +34,12 @@ v1::FitProfileRequest to_proto(const fit::ProfileFitRequest& r) {
   v1::FitProfileRequest q;
   auto* p = q.mutable_profile();
   p->set_source(r.profile_label);
-  for (double v : r.data.theta_lo) p->add_theta_lo(v);
-  for (double v : r.data.theta_hi) p->add_theta_hi(v);
-  for (double v : r.data.g_t) p->add_g_t(v);
-  if (r.data.covariance.empty())
-    for (double v : r.data.sigma) p->add_sigma(v);
+  repeated::assign(p->mutable_theta_lo(), r.data.theta_lo);
+  repeated::assign(p->mutable_theta_hi(), r.data.theta_hi);
+  repeated::assign(p->mutable_g_t(), r.data.g_t);
+  if (r.data.covariance.empty()) repeated::assign(p->mutable_sigma(), r.data.sigma);
   if (!r.data.covariance.empty()) {
-    for (double v : r.data.covariance) q.mutable_covariance()->add_values(v);
+    repeated::assign(q.mutable_covariance()->mutable_values(), r.data.covariance);
     q.set_covariance_label(r.covariance_label);
   }
   q.set_z_lens(r.z_lens);
@@ -111,9 +111,9 @@ v1::FitBiasResponse fit_bias_remote(std::span<const double> g_true, std::span<co
                                     std::span<const double> sigma_m, bool relative_sigma, const std::string& source,
                                     const GlobalOptions& global) {
   v1::FitBiasRequest q;
-  for (double v : g_true) q.add_g_true(v);
-  for (double v : m) q.add_m(v);
-  for (double v : sigma_m) q.add_sigma_m(v);
+  repeated::assign(q.mutable_g_true(), g_true);
+  repeated::assign(q.mutable_m(), m);
+  repeated::assign(q.mutable_sigma_m(), sigma_m);
   q.set_relative_sigma(relative_sigma);
   q.set_source(source);
   auto stub = v1::FitService::NewStub(remote::make_channel(global.remote));

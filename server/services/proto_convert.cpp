@@ -5,6 +5,7 @@
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/fit/fit_io.h"
+#include "proto_repeated.h"
 
 namespace anacal::server {
 namespace {
@@ -142,10 +143,10 @@ fit::ProfileFitRequest profile_fit_request(const v1::FitProfileRequest& in, cons
   fit::ProfileFitRequest r;
   const auto& p = in.profile();
   r.profile_label = p.source().empty() ? "profile" : p.source();
-  r.data.theta_lo.assign(p.theta_lo().begin(), p.theta_lo().end());
-  r.data.theta_hi.assign(p.theta_hi().begin(), p.theta_hi().end());
-  r.data.g_t.assign(p.g_t().begin(), p.g_t().end());
-  r.data.sigma.assign(p.sigma().begin(), p.sigma().end());
+  r.data.theta_lo = repeated::to_vector(p.theta_lo());
+  r.data.theta_hi = repeated::to_vector(p.theta_hi());
+  r.data.g_t = repeated::to_vector(p.g_t());
+  r.data.sigma = repeated::to_vector(p.sigma());
   r.data.source = r.profile_label;
   const std::size_t n = r.data.g_t.size();
   if (n == 0) bad("profile: no bins");
@@ -156,7 +157,7 @@ fit::ProfileFitRequest profile_fit_request(const v1::FitProfileRequest& in, cons
   switch (in.covariance_source_case()) {
     case v1::FitProfileRequest::kCovariance:
       r.covariance_label = in.covariance_label().empty() ? "covariance" : in.covariance_label();
-      r.data.covariance.assign(in.covariance().values().begin(), in.covariance().values().end());
+      r.data.covariance = repeated::to_vector(in.covariance().values());
       if (r.data.covariance.size() != n * n)
         bad("covariance: " + std::to_string(r.data.covariance.size()) + " values for " + std::to_string(n) + " bins (need n x n)");
       break;
@@ -187,8 +188,8 @@ fit::ProfileFitRequest profile_fit_request(const v1::FitProfileRequest& in, cons
     if (nodes.bin_size() != nodes.theta_size() || nodes.bin_size() != nodes.weight_size())
       bad("nodes: bin, theta and weight have different lengths");
     if (nodes.bin_size() == 0) bad("nodes: model galaxies needs the node table");
-    std::vector<double> lo(nodes.theta_lo().begin(), nodes.theta_lo().end());
-    std::vector<double> hi(nodes.theta_hi().begin(), nodes.theta_hi().end());
+    std::vector<double> lo = repeated::to_vector(nodes.theta_lo());
+    std::vector<double> hi = repeated::to_vector(nodes.theta_hi());
     if (lo.empty()) lo = r.data.theta_lo, hi = r.data.theta_hi;
     if (lo.size() != hi.size()) bad("nodes: theta_lo and theta_hi have different lengths");
     std::vector<std::vector<analysis::ModelNode>> per_bin(lo.size());
@@ -238,10 +239,10 @@ void fill_fit_response(const fit::FitSummary& s, v1::FitProfileResponse& out) {
   out.set_chi2(s.chi2);
   out.set_dof(s.dof);
   out.set_chi2_per_dof(s.chi2_per_dof);
-  for (int b : s.bins_used) out.add_bins_used(b);
+  repeated::assign(out.mutable_bins_used(), s.bins_used);
   out.set_scale_cut_arcsec(s.scale_cut_arcsec);
   out.set_mean_acceptance(s.mean_acceptance);
-  for (double t : s.autocorr_time) out.add_autocorr_time(t);
+  repeated::assign(out.mutable_autocorr_time(), s.autocorr_time);
   out.set_effective_samples(s.effective_samples);
   out.set_samples(static_cast<std::int64_t>(s.samples));
   out.set_walkers(s.walkers);

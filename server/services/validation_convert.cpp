@@ -1,6 +1,7 @@
 #include "validation_convert.h"
 
 #include "anacal/core/error.h"
+#include "proto_repeated.h"
 
 namespace anacal::server {
 namespace {
@@ -9,11 +10,6 @@ using core::ErrorCode;
 
 [[noreturn]] void unspecified(const std::string& field) {
   core::fail(ErrorCode::kInvalidArgument, field + ": unspecified (0) or unknown enum value");
-}
-
-template <class T, class R>
-std::vector<T> vec(const R& repeated) {
-  return std::vector<T>(repeated.begin(), repeated.end());
 }
 
 }  // namespace
@@ -69,8 +65,8 @@ config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& p, const std::
 
 v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig& c) {
   v1::ConstantShearValidationConfig p;
-  for (double g : c.gammas) p.add_gammas(g);
-  for (double k : c.kappas) p.add_kappas(k);
+  repeated::assign(p.mutable_gammas(), c.gammas);
+  repeated::assign(p.mutable_kappas(), c.kappas);
   for (validation::Population pop : c.populations)
     p.add_populations(pop == validation::Population::kBlended ? v1::VALIDATION_POPULATION_BLENDED
                                                               : v1::VALIDATION_POPULATION_ISOLATED);
@@ -97,8 +93,8 @@ v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig
 
 validation::ConstantShearConfig from_proto(const v1::ConstantShearValidationConfig& p) {
   validation::ConstantShearConfig c;
-  c.gammas = vec<double>(p.gammas());
-  c.kappas = vec<double>(p.kappas());
+  c.gammas = repeated::to_vector(p.gammas());
+  c.kappas = repeated::to_vector(p.kappas());
   c.populations.clear();
   for (int i = 0; i < p.populations_size(); ++i) {
     switch (p.populations(i)) {
@@ -162,9 +158,9 @@ v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& 
   *p.mutable_fpfs() = to_proto(c.fpfs);
   p.set_z_lens(c.z_lens);
   p.set_z_source(c.z_source);
-  for (double e : c.bin_edges_arcsec) p.add_bin_edges_arcsec(e);
-  for (double e : c.kappa_edges) p.add_kappa_edges(e);
-  for (double r : c.rmin_mpc) p.add_rmin_mpc(r);
+  repeated::assign(p.mutable_bin_edges_arcsec(), c.bin_edges_arcsec);
+  repeated::assign(p.mutable_kappa_edges(), c.kappa_edges);
+  repeated::assign(p.mutable_rmin_mpc(), c.rmin_mpc);
   p.set_reference_rmin_mpc(c.reference_rmin_mpc);
   p.set_mcmc_steps(c.mcmc_steps);
   p.set_fit_seed(c.fit_seed);
@@ -191,9 +187,9 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
   c.fpfs = from_proto(p.fpfs(), "config.fpfs");
   c.z_lens = p.z_lens();
   c.z_source = p.z_source();
-  c.bin_edges_arcsec = vec<double>(p.bin_edges_arcsec());
-  c.kappa_edges = vec<double>(p.kappa_edges());
-  c.rmin_mpc = vec<double>(p.rmin_mpc());
+  c.bin_edges_arcsec = repeated::to_vector(p.bin_edges_arcsec());
+  c.kappa_edges = repeated::to_vector(p.kappa_edges());
+  c.rmin_mpc = repeated::to_vector(p.rmin_mpc());
   c.reference_rmin_mpc = p.reference_rmin_mpc();
   c.mcmc_steps = p.mcmc_steps();
   c.fit_seed = p.fit_seed();
