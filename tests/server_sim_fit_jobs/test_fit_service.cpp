@@ -10,7 +10,7 @@
 #include "anacal/fit/fit_report.h"
 #include "fit_service.h"
 #include "proto_convert.h"
-#include "test_env.h"
+#include "service_fixture.h"
 
 namespace anacal::server {
 namespace {
@@ -75,26 +75,15 @@ fit::FitSummary fake_summary() {
   return s;
 }
 
-class FitServiceTest : public ::testing::Test {
+class FitServiceTest : public ServiceFixture<FitServiceImpl, v1::FitService> {
  protected:
   void SetUp() override {
-    base = fresh_dir("fit");
-    env = make_env(base);
+    make_test_env("fit");
     core = std::make_shared<MockFitCore>();
-    service = std::make_unique<FitServiceImpl>(*env, core);
-    server = start_server({service.get()});
-    stub = v1::FitService::NewStub(server->in_process());
+    serve(std::make_unique<FitServiceImpl>(*env, core));
+    connect_in_process();
   }
-  void TearDown() override {
-    server.reset();
-    fs::remove_all(base);
-  }
-  fs::path base;
-  std::unique_ptr<ServiceEnv> env;
   std::shared_ptr<MockFitCore> core;
-  std::unique_ptr<FitServiceImpl> service;
-  std::unique_ptr<TestServer> server;
-  std::unique_ptr<v1::FitService::Stub> stub;
 };
 
 TEST_F(FitServiceTest, ProfileFitGetsTheCliRequestAndReturnsTheCliReports) {
@@ -204,24 +193,13 @@ TEST_F(FitServiceTest, BiasFitReportsAsTheCli) {
 
 // ---- the real core over loopback ---------------------------------------------------------------
 
-class FitLoopback : public ::testing::Test {
+class FitLoopback : public ServiceFixture<FitServiceImpl, v1::FitService> {
  protected:
   void SetUp() override {
-    base = fresh_dir("fitloop");
-    env = make_env(base);
-    service = std::make_unique<FitServiceImpl>(*env);
-    server = start_server({service.get()});
-    stub = v1::FitService::NewStub(server->loopback());
+    make_test_env("fitloop");
+    serve(std::make_unique<FitServiceImpl>(*env));
+    connect_loopback();
   }
-  void TearDown() override {
-    server.reset();
-    fs::remove_all(base);
-  }
-  fs::path base;
-  std::unique_ptr<ServiceEnv> env;
-  std::unique_ptr<FitServiceImpl> service;
-  std::unique_ptr<TestServer> server;
-  std::unique_ptr<v1::FitService::Stub> stub;
 };
 
 TEST_F(FitLoopback, ProfileFitEqualsTheCoreFit) {

@@ -9,7 +9,7 @@
 #include "anacal/core/error.h"
 #include "anacal/io/table.h"
 #include "job_service.h"
-#include "test_env.h"
+#include "service_fixture.h"
 
 namespace anacal::server {
 namespace {
@@ -63,20 +63,13 @@ std::vector<v1::Job> watch(v1::JobService::Stub& stub, const std::string& id, gr
   return seen;
 }
 
-class JobServiceTest : public ::testing::Test {
+class JobServiceTest : public ServiceFixture<JobServiceImpl, v1::JobService> {
  protected:
   void start(JobCores cores, int slots = 2, int max_queued = 4) {
-    base = fresh_dir("jobs");
-    env = make_env(base, slots, 8);
+    make_test_env("jobs", slots, 8);
     env->limits.max_queued_jobs = max_queued;
-    service = std::make_unique<JobServiceImpl>(*env, std::move(cores));
-    server = start_server({service.get()});
-    stub = v1::JobService::NewStub(server->loopback());
-  }
-  void TearDown() override {
-    server.reset();
-    service.reset();
-    fs::remove_all(base);
+    serve(std::make_unique<JobServiceImpl>(*env, std::move(cores)));
+    connect_loopback();
   }
   v1::Job submit(const v1::SubmitJobRequest& r, grpc::Status* st = nullptr) {
     grpc::ClientContext ctx;
@@ -104,11 +97,6 @@ class JobServiceTest : public ::testing::Test {
     }
     return j;
   }
-  fs::path base;
-  std::unique_ptr<ServiceEnv> env;
-  std::unique_ptr<JobServiceImpl> service;
-  std::unique_ptr<TestServer> server;
-  std::unique_ptr<v1::JobService::Stub> stub;
 };
 
 TEST_F(JobServiceTest, SimulationJobRunsToSucceededWithItsFilesInTheResultsDirectory) {

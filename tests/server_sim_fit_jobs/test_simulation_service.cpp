@@ -9,7 +9,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
 #include "simulation_service.h"
-#include "test_env.h"
+#include "service_fixture.h"
 
 namespace anacal::server {
 namespace {
@@ -66,25 +66,16 @@ Streamed simulate(const std::shared_ptr<grpc::Channel>& channel, const v1::Simul
   return out;
 }
 
-class SimulationServiceTest : public ::testing::Test {
+// Its `simulate` calls make their own stubs (the in-process or the loopback channel).
+class SimulationServiceTest : public ServiceFixture<SimulationServiceImpl, v1::SimulationService> {
  protected:
   void SetUp() override {
-    base = fresh_dir("sim");
-    env = make_env(base);
+    make_test_env("sim");
     env->limits.chunk_bytes = 4096;
     core = std::make_shared<MockSimulationCore>();
-    service = std::make_unique<SimulationServiceImpl>(*env, core);
-    server = start_server({service.get()});
+    serve(std::make_unique<SimulationServiceImpl>(*env, core));
   }
-  void TearDown() override {
-    server.reset();
-    fs::remove_all(base);
-  }
-  fs::path base;
-  std::unique_ptr<ServiceEnv> env;
   std::shared_ptr<MockSimulationCore> core;
-  std::unique_ptr<SimulationServiceImpl> service;
-  std::unique_ptr<TestServer> server;
 };
 
 v1::SimulateFieldRequest small_cluster(std::int64_t size) {
