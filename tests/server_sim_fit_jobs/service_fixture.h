@@ -2,16 +2,23 @@
 // The fixture the service tests share: a fresh directory with its ServiceEnv (make_test_env; adjust
 // env before serve()), one service on a TestServer (serve) and a client stub over the in-process
 // or the loopback channel (connect_*). TearDown stops the server, then the service, and removes
-// the directory.
+// the directory. Also the mocked simulation core of the JobService and SimulationService tests.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <string>
 #include <utility>
 
+#include "service_cores.h"
 #include "test_env.h"
 
 namespace anacal::server::testing {
+
+class MockSimulationCore : public SimulationCore {
+ public:
+  MOCK_METHOD(pipeline::SimulationResult, simulate, (const pipeline::SimulationRequest&), (override));
+};
 
 // Impl: the service implementation (e.g. FitServiceImpl); Api: its generated service class (e.g.
 // v1::FitService), whose Stub `stub` is.

@@ -17,11 +17,6 @@ namespace {
 using namespace anacal::server::testing;
 using ::testing::_;
 
-class MockSimulationCore : public SimulationCore {
- public:
-  MOCK_METHOD(pipeline::SimulationResult, simulate, (const pipeline::SimulationRequest&), (override));
-};
-
 // A simulation that runs until its stop token trips (or 10 s pass).
 pipeline::SimulationResult until_stopped(const pipeline::SimulationRequest& r) {
   for (int i = 0; i < 1000 && !r.stop.stop_requested(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -17,11 +17,6 @@ namespace {
 using namespace anacal::server::testing;
 using ::testing::_;
 
-class MockSimulationCore : public SimulationCore {
- public:
-  MOCK_METHOD(pipeline::SimulationResult, simulate, (const pipeline::SimulationRequest&), (override));
-};
-
 pipeline::SimulationResult fake_result(std::int64_t n) {
   pipeline::SimulationResult r;
   r.image = core::ImageD(n, n);
