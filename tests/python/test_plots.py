@@ -28,6 +28,8 @@ with tempfile.TemporaryDirectory() as work:
     across = d["across_masses"]
     assert len(across) == 8, across  # 2 responses x 2 concentrations x 2 cuts
     assert all(a["masses"] <= 2 for a in across), across
+    resp = d["response_across_haloes"]
+    assert resp["exact"]["haloes"] <= 2 and resp["no-kappa"]["haloes"] <= 2, resp
     outdir = os.path.join(work, "plots")
     files = plots.cluster_figures(summary, outdir, rmin=0.05)
     names = sorted(os.path.basename(f) for f in files)

@@ -466,6 +466,32 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
     }
   }
   out.across_masses = across_masses(out.haloes);
+  for (int m = 0; m < 2; ++m) {
+    const ClusterLensMode mode = m == 0 ? ClusterLensMode::kExact : ClusterLensMode::kNoKappa;
+    double wr = 0, wr_x = 0, wk = 0, wk_x = 0;
+    int n = 0;
+    for (const ClusterHaloSummary& h : out.haloes) {
+      if (h.mode != mode) continue;
+      if (!h.response_radius.bins.empty()) {
+        const ResponseBin& b = h.response_radius.bins.front();
+        if (std::isfinite(b.ratio_to_last) && std::isfinite(b.ratio_to_last_err) && b.ratio_to_last_err > 0) {
+          const double w = 1 / (b.ratio_to_last_err * b.ratio_to_last_err);
+          wr += w, wr_x += w * b.ratio_to_last;
+          ++n;
+        }
+      }
+      const ResponseTrend& t = h.response_kappa;
+      if (std::isfinite(t.slope) && std::isfinite(t.slope_err) && t.slope_err > 0) {
+        const double w = 1 / (t.slope_err * t.slope_err);
+        wk += w, wk_x += w * t.slope;
+      }
+    }
+    out.response_haloes[m] = n;
+    out.response_ratio_mean[m] = wr > 0 ? wr_x / wr : kNaN;
+    out.response_ratio_err[m] = wr > 0 ? 1 / std::sqrt(wr) : kNaN;
+    out.dr_dkappa_mean[m] = wk > 0 ? wk_x / wk : kNaN;
+    out.dr_dkappa_err[m] = wk > 0 ? 1 / std::sqrt(wk) : kNaN;
+  }
   out.seconds_per_image =
       out.realisations_used > 0 ? (out.simulate_seconds + out.measure_seconds) / (2.0 * out.realisations_used) : 0.0;
   out.analysis_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

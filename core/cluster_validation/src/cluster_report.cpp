@@ -119,6 +119,15 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
             {"mcmc_steps", c.mcmc_steps},
             {"haloes", haloes},
             {"across_masses", across},
+            {"response_across_haloes",
+             {{"exact",
+               {{"haloes", s.response_haloes[0]}, {"inner_outer_ratio", s.response_ratio_mean[0]},
+                {"inner_outer_ratio_err", s.response_ratio_err[0]}, {"dr_dkappa", s.dr_dkappa_mean[0]},
+                {"dr_dkappa_err", s.dr_dkappa_err[0]}}},
+              {"no-kappa",
+               {{"haloes", s.response_haloes[1]}, {"inner_outer_ratio", s.response_ratio_mean[1]},
+                {"inner_outer_ratio_err", s.response_ratio_err[1]}, {"dr_dkappa", s.dr_dkappa_mean[1]},
+                {"dr_dkappa_err", s.dr_dkappa_err[1]}}}}},
             {"shear_bias",
              {{"a", s.bias_a}, {"a_err", s.bias_a_err}, {"b", s.bias_b}, {"b_err", s.bias_b_err},
               {"chi2", s.bias_chi2}, {"points", s.bias_points}, {"usable", s.bias_usable}}},
@@ -167,6 +176,12 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
     o << "all masses: " << a.response << " response, c " << a.concentration << ", rmin " << num(a.rmin_mpc)
       << " Mpc: mean mass bias " << num(100 * a.mean_bias, 3) << " +- " << num(100 * a.mean_bias_err, 3)
       << "%, scatter between masses " << num(100 * a.bias_scatter, 3) << "% (" << a.masses << " masses)\n";
+  for (int m = 0; m < 2; ++m)
+    if (s.response_haloes[m] > 0)
+      o << "all haloes [" << (m == 0 ? "exact" : "no-kappa") << "]: response inner/outer bin "
+        << num(s.response_ratio_mean[m]) << " +- " << num(s.response_ratio_err[m]) << ", dR/dkappa "
+        << num(s.dr_dkappa_mean[m]) << " +- " << num(s.dr_dkappa_err[m]) << " (" << s.response_haloes[m]
+        << " haloes, inverse-variance mean)\n";
   o << "all masses: m = a + b g^2: a " << num(s.bias_a) << " +- " << num(s.bias_a_err) << ", b " << num(s.bias_b)
     << " +- " << num(s.bias_b_err) << " (" << s.bias_points << " bins)\n";
   return o.str();

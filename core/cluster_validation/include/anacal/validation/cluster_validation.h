@@ -229,6 +229,11 @@ struct ClusterValidationSummary {
   std::string fingerprint;
   std::vector<ClusterHaloSummary> haloes;  // config order, modes inside; absent ones skipped
   std::vector<AcrossMasses> across_masses;  // one per fit kind, exact mode
+  // Inverse-variance means over the haloes of each mode (index: 0 exact, 1 no-kappa) of the
+  // innermost-to-outermost response ratio and of dR/dkappa (NaN when no halo has an error).
+  double response_ratio_mean[2] = {0, 0}, response_ratio_err[2] = {0, 0};
+  double dr_dkappa_mean[2] = {0, 0}, dr_dkappa_err[2] = {0, 0};
+  int response_haloes[2] = {0, 0};
   // m = a + b g^2 over every exact-mode bin of every halo.
   double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;
   int bias_points = 0;
