@@ -102,6 +102,11 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"mean_mass_bias_err", a.mean_bias_err},
                       {"mass_bias_scatter", a.bias_scatter},
                       {"mean_of_realisation_means", a.mean_of_realisations}});
+  auto response_json = [&s](int m) -> json {
+    return {{"haloes", s.response_haloes[m]},           {"inner_outer_ratio", s.response_ratio_mean[m]},
+            {"inner_outer_ratio_err", s.response_ratio_err[m]}, {"dr_dkappa", s.dr_dkappa_mean[m]},
+            {"dr_dkappa_err", s.dr_dkappa_err[m]}};
+  };
   json j = {{"command", "validate cluster"},
             {"fingerprint", s.fingerprint},
             {"size", c.size},
@@ -119,15 +124,7 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
             {"mcmc_steps", c.mcmc_steps},
             {"haloes", haloes},
             {"across_masses", across},
-            {"response_across_haloes",
-             {{"exact",
-               {{"haloes", s.response_haloes[0]}, {"inner_outer_ratio", s.response_ratio_mean[0]},
-                {"inner_outer_ratio_err", s.response_ratio_err[0]}, {"dr_dkappa", s.dr_dkappa_mean[0]},
-                {"dr_dkappa_err", s.dr_dkappa_err[0]}}},
-              {"no-kappa",
-               {{"haloes", s.response_haloes[1]}, {"inner_outer_ratio", s.response_ratio_mean[1]},
-                {"inner_outer_ratio_err", s.response_ratio_err[1]}, {"dr_dkappa", s.dr_dkappa_mean[1]},
-                {"dr_dkappa_err", s.dr_dkappa_err[1]}}}}},
+            {"response_across_haloes", {{"exact", response_json(0)}, {"no-kappa", response_json(1)}}},
             {"shear_bias",
              {{"a", s.bias_a}, {"a_err", s.bias_a_err}, {"b", s.bias_b}, {"b_err", s.bias_b_err},
               {"chi2", s.bias_chi2}, {"points", s.bias_points}, {"usable", s.bias_usable}}},
