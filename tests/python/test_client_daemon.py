@@ -144,6 +144,18 @@ class DaemonTests(unittest.TestCase):
         with self.assertRaises(FileExistsError):
             self.client.measure_to_file(self.image, out, psf=PSF)
 
+    def test_dry_run_reports_the_memory_estimate_and_measures_nothing(self):
+        s = self.client.dry_run(self.image, psf=PSF, server_path=True)
+        self.assertEqual((int(s["nx"]), int(s["ny"])), (256, 256))
+        # image + generated noise image (float64) at least
+        self.assertGreaterEqual(int(s["memory_estimate_bytes"]), 2 * 8 * 256 * 256)
+        self.assertEqual(int(s.get("detections", 0)), 0)
+        uploaded = self.client.dry_run(self.image, psf=PSF, no_renoise=True)
+        self.assertLess(int(uploaded["memory_estimate_bytes"]), int(s["memory_estimate_bytes"]))
+        with self.assertRaises(AnacalError) as e:
+            self.client.dry_run(self.image, psf=PSF, server_path=True, overrides=["no_such_key=3"])
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+
     def test_measure_typed_columns_equal_raw_columns(self):
         raw = self.client.measure(self.image, psf=PSF, server_path=True)
         typed = self.client.measure(self.image, psf=PSF, server_path=True, raw_columns=False)

@@ -387,6 +387,31 @@ class Client:
 
         return self._retrying(attempt)
 
+    def dry_run(self, image: Any, psf: Any = None, noise_image: Any = None, server_path: bool = False, *,
+                timeout: Optional[float] = None, **options) -> Dict[str, Any]:
+        """Check a measurement without running it: the server validates the inputs, settings and
+        limits and returns the summary with nx, ny, threads and memory_estimate_bytes (its
+        estimated peak memory). Same arguments as `measure`."""
+        uploads: List[str] = []
+
+        def attempt():
+            try:
+                req = self.measure_request(image, psf, noise_image, server_path=server_path, uploads=uploads,
+                                           **options)
+                req.dry_run = True
+                summary = None
+                for ev in self._measure.MeasureImage(req, **self._kw(timeout)):
+                    if ev.WhichOneof("event") == "summary":
+                        summary = message_to_dict(ev.summary)
+                if summary is None:
+                    raise AnacalError(grpc.StatusCode.DATA_LOSS, f"request {req.request_id}: the dry run "
+                                      "ended without a summary")
+                return summary
+            finally:
+                self._forget(uploads)
+
+        return self._retrying(attempt)
+
     def measure_to_file(self, image: Any, path: PathLike, output_format: str = "fits", *,
                         overwrite: bool = False, **kwargs) -> Dict[str, Any]:
         """Measure and write the catalogue file the server streams (FITS or ECSV: the bytes
