@@ -19,7 +19,8 @@ foreach(proto ${ANACAL_PROTOS})
 endforeach()
 add_library(anacal_proto STATIC ${generated})
 add_library(anacal::proto ALIAS anacal_proto)
-target_include_directories(anacal_proto PUBLIC "${gen}")
+# Hand-written helpers for the generated types (proto/include) beside the generated headers.
+target_include_directories(anacal_proto PUBLIC "${gen}" "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(anacal_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to keep warning-free.
 target_compile_options(anacal_proto PRIVATE -w)

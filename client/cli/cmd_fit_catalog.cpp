@@ -20,7 +20,7 @@
 #include "cmd_fit_catalog.h"
 #include "fit_options.h"
 #include "fit_remote.h"
-#include "proto_repeated.h"
+#include "anacal/proto_repeated.h"
 
 namespace anacal::cli {
 namespace {

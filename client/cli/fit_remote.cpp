@@ -4,7 +4,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/v1/fit.grpc.pb.h"
-#include "proto_repeated.h"
+#include "anacal/proto_repeated.h"
 #include "remote/remote.h"
 
 namespace anacal::cli {

@@ -5,7 +5,7 @@
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/fit/fit_io.h"
-#include "proto_repeated.h"
+#include "anacal/proto_repeated.h"
 
 namespace anacal::server {
 namespace {

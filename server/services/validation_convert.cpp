@@ -1,7 +1,7 @@
 #include "validation_convert.h"
 
 #include "anacal/core/error.h"
-#include "proto_repeated.h"
+#include "anacal/proto_repeated.h"
 
 namespace anacal::server {
 namespace {

@@ -1,6 +1,6 @@
 #pragma once
 // Repeated proto fields to and from std::vector, for the proto <-> core conversions of the
-// server (server/services/*_convert.cpp) and of the CLI's remote paths (client/cli/fit_remote.cpp).
+// server (server/services/*_convert.cpp) and of the CLI's remote paths; part of anacal_proto.
 #include <google/protobuf/repeated_field.h>
 
 #include <iterator>
