@@ -1,4 +1,5 @@
 #include "call_stop.h"
+#include "status_mapping.h"
 
 namespace anacal::server {
 using core::ErrorCode;
@@ -47,6 +48,20 @@ std::optional<core::Error> CallStop::stop_error() const {
       return core::Error(ErrorCode::kUnavailable, "the server is shutting down and stopped the work at its exit timeout");
   }
   return std::nullopt;
+}
+
+grpc::Status status_of_current_exception(const std::shared_ptr<spdlog::logger>& logger, const CallStop& stop,
+                                         const std::string& log_what, const std::string& status_what) {
+  try {
+    throw;
+  } catch (const core::Error& e) {
+    const auto why = stop.stop_error();
+    if (logger) logger->warn("{}: {}", log_what, why ? why->what() : e.what());
+    return to_grpc_status(why ? *why : e);
+  } catch (const std::exception& e) {
+    if (logger) logger->error("{}: internal error: {}", log_what, e.what());
+    return to_grpc_status(core::Error(core::ErrorCode::kInternal, status_what + ": " + e.what()));
+  }
 }
 
 }  // namespace anacal::server

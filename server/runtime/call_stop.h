@@ -12,6 +12,7 @@
 #include <thread>
 
 #include <grpcpp/server_context.h>
+#include <spdlog/logger.h>
 
 #include "anacal/core/error.h"
 
@@ -47,5 +48,12 @@ class CallStop {
   std::optional<std::stop_callback<std::function<void()>>> server_callback_;
   std::jthread watcher_;
 };
+
+// For a handler's catch block: the status of the exception in flight, the call's stop reason
+// first (cancel, deadline, shutdown explain the error they caused). A core::Error is logged as a
+// warning "LOG_WHAT: message"; anything else as an internal error, answered INTERNAL with
+// "STATUS_WHAT: message". `logger` may be null.
+grpc::Status status_of_current_exception(const std::shared_ptr<spdlog::logger>& logger, const CallStop& stop,
+                                         const std::string& log_what, const std::string& status_what);
 
 }  // namespace anacal::server

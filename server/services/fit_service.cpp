@@ -30,13 +30,8 @@ grpc::Status admitted(const ServiceEnv& env, grpc::ServerContext* context, const
     work(threads);
     if (const auto why = stop.stop_error()) return to_grpc_status(*why);
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    const auto why = stop.stop_error();
-    if (env.logger) env.logger->warn("{}: {}", what, why ? why->what() : e.what());
-    return to_grpc_status(why ? *why : e);
-  } catch (const std::exception& e) {
-    if (env.logger) env.logger->error("{}: internal error: {}", what, e.what());
-    return to_grpc_status(core::Error(ErrorCode::kInternal, std::string(what) + ": " + e.what()));
+  } catch (...) {
+    return status_of_current_exception(env.logger, stop, what, what);
   }
 }
 

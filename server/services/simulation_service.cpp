@@ -176,13 +176,8 @@ grpc::Status SimulationServiceImpl::SimulateField(grpc::ServerContext* context, 
     if (env_.logger)
       env_.logger->info("SimulateField {}: {} sources, {:.2f} s", request->request_id(), result.sources, elapsed());
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    const auto why = stop.stop_error();
-    if (env_.logger) env_.logger->warn("SimulateField {}: {}", request->request_id(), why ? why->what() : e.what());
-    return to_grpc_status(why ? *why : e);
-  } catch (const std::exception& e) {
-    if (env_.logger) env_.logger->error("SimulateField {}: internal error: {}", request->request_id(), e.what());
-    return to_grpc_status(core::Error(ErrorCode::kInternal, std::string("SimulateField: ") + e.what()));
+  } catch (...) {
+    return status_of_current_exception(env_.logger, stop, "SimulateField " + request->request_id(), "SimulateField");
   }
 }
 

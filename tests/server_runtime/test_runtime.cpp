@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -126,6 +128,30 @@ TEST(CallStop, WriteFailureIsCancelled) {
   stop.write_failed();
   EXPECT_TRUE(stop.stopped());
   EXPECT_EQ(stop.stop_error()->code(), ErrorCode::kCancelled);
+}
+
+// A handler's catch block: core errors keep their code, the stop reason wins, anything else is INTERNAL.
+TEST(CallStop, StatusOfTheCurrentException) {
+  auto status_of = [](const CallStop& stop, auto&& thrower) {
+    try {
+      thrower();
+    } catch (...) {
+      return status_of_current_exception(nullptr, stop, "Fit x", "Fit");
+    }
+    return grpc::Status::OK;
+  };
+  CallStop running(nullptr, {});
+  const grpc::Status nf = status_of(running, [] { throw core::Error(ErrorCode::kNotFound, "no such file"); });
+  EXPECT_EQ(nf.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(nf.error_message(), "no such file");
+  const grpc::Status internal = status_of(running, [] { throw std::runtime_error("boom"); });
+  EXPECT_EQ(internal.error_code(), grpc::StatusCode::INTERNAL);
+  EXPECT_EQ(internal.error_message(), "Fit: boom");
+  CallStop stopped(nullptr, {});
+  stopped.cancel();
+  const grpc::Status why = status_of(stopped, [] { throw core::Error(ErrorCode::kCancelled, "core cancelled"); });
+  EXPECT_EQ(why.error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_NE(why.error_message(), "core cancelled");
 }
 
 }  // namespace
