@@ -545,7 +545,11 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
       if (!output.overwrite() && fs::exists(server_output))
         fail(ErrorCode::kAlreadyExists, "output.server_output_path " + server_output + " exists (set output.overwrite)");
     }
-    req.threads = request->threads() > 0 ? std::min(request->threads(), std::max(1, env_.cpus)) : std::max(1, env_.cpus);
+    // The request's threads within a budget: the CPUs for the estimate, the slot's share to run.
+    const auto threads_within = [&](int budget) {
+      return request->threads() > 0 ? std::min(request->threads(), budget) : budget;
+    };
+    req.threads = threads_within(std::max(1, env_.cpus));
     const pipeline::MemoryEstimate memory = core_->estimate(req);
     if (env_.limits.max_request_bytes > 0 && memory.total() > env_.limits.max_request_bytes)
       fail(ErrorCode::kResourceExhausted, "MeasureImage " + image.display_name + ": estimated peak memory " +
@@ -571,7 +575,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     Admission::Slot slot;
     if (env_.admission) slot = env_.admission->acquire(stop.token(), context->deadline());
     const int budget = slot ? slot.threads() : std::max(1, env_.cpus);
-    req.threads = request->threads() > 0 ? std::min(request->threads(), budget) : budget;
+    req.threads = threads_within(budget);
     req.stop = stop.token();
     core::Progress progress;
     req.progress = &progress;
