@@ -4,7 +4,8 @@ target_include_directories(anacal_server_status PUBLIC "${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(anacal_server_status PUBLIC anacal::common gRPC::grpc++)
 
 # What every service shares: limits, path policy, admission control, the call -> stop-token bridge.
-add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp)
+add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp
+  runtime/stream_guard.cpp)
 target_include_directories(anacal_server_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/runtime")
 target_link_libraries(anacal_server_runtime PUBLIC anacal_server_status anacal::config spdlog::spdlog gRPC::grpc++)
 
@@ -43,20 +44,26 @@ target_include_directories(anacal_health_proto PUBLIC "${health_gen}")
 target_link_libraries(anacal_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_compile_options(anacal_health_proto PRIVATE -w)
 
+# The one v1::MeasureImageRequest -> pipeline::MeasureRequest conversion (MeasureImage and jobs).
+add_library(anacal_measure_request STATIC services/measure_request.cpp)
+target_include_directories(anacal_measure_request PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_measure_request PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
+  anacal::config PRIVATE yaml-cpp)
+
 # SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
 # with the proto <-> core conversions and the mockable core interfaces they share.
 add_library(anacal_service_sim_fit_jobs STATIC services/simulation_service.cpp services/fit_service.cpp
   services/job_service.cpp services/proto_convert.cpp services/file_stream.cpp services/service_cores.cpp)
 target_include_directories(anacal_service_sim_fit_jobs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_server_runtime anacal_proto anacal::pipeline
+target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_measure_request anacal_server_runtime anacal_proto anacal::pipeline
   anacal::fit anacal::cov anacal::io anacal::config)
 target_link_libraries(anacal_daemon PUBLIC anacal_service_sim_fit_jobs)
 
 # MeasurementService (server/services/measurement_service.*): uploads and the streamed measurement.
 add_library(anacal_server_measure STATIC services/measurement_service.cpp services/upload_receiver.cpp)
 target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_server_measure PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
-  anacal::config PRIVATE yaml-cpp)
+target_link_libraries(anacal_server_measure PUBLIC anacal_measure_request anacal_server_runtime anacal_proto
+  anacal::pipeline anacal::io anacal::config)
 target_link_libraries(anacal_daemon PUBLIC anacal_server_measure)
 
 # ValidationService (server/services/validation_service.*): one validation unit per call; the

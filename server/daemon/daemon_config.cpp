@@ -190,6 +190,8 @@ const std::vector<Field>& fields() {
       int64_field("max_request_bytes", &DaemonConfig::max_request_bytes, true,
                   "Largest estimated peak memory of one measurement (0 = physical memory / worker slots)"),
       seconds_field("upload_ttl", &DaemonConfig::upload_ttl, "Seconds an unused upload is kept"),
+      seconds_field("stream_stall", &DaemonConfig::stream_stall,
+                    "Seconds a streamed reply may wait for a client that stopped reading before it is cancelled (0 = never)"),
       seconds_field("result_ttl", &DaemonConfig::result_ttl, "Seconds a finished job's results are kept"),
       seconds_field("exit_timeout", &DaemonConfig::exit_timeout, "Drain time after SIGTERM/SIGINT before work is stopped"),
       string_field("estimator_config", &DaemonConfig::estimator_config,
@@ -297,6 +299,7 @@ ServerLimits DaemonConfig::limits() const {
   l.max_queued_jobs = max_queued;
   l.max_message_bytes = static_cast<int>(max_message_bytes);
   l.upload_ttl_s = upload_ttl;
+  l.stream_stall_s = stream_stall;
   l.result_ttl_s = result_ttl;
   l.exit_timeout_s = exit_timeout;
   return l;
@@ -379,6 +382,7 @@ void validate(const DaemonConfig& c) {
   check(c.max_message_bytes >= (2 << 20) && c.max_message_bytes <= INT_MAX, "max_message_bytes",
         "must be in [2 MiB, 2 GiB), got " + std::to_string(c.max_message_bytes));
   check(c.upload_ttl > 0, "upload_ttl", "must be > 0 seconds");
+  check(c.stream_stall >= 0, "stream_stall", "must be >= 0 seconds (0 = never)");
   check(c.result_ttl > 0, "result_ttl", "must be > 0 seconds");
   check(c.exit_timeout >= 0, "exit_timeout", "must be >= 0 seconds");
   check(c.log_format == "plain" || c.log_format == "json", "log_format", "must be plain or json, got '" + c.log_format + "'");

@@ -29,6 +29,7 @@ struct DaemonConfig {
   std::int64_t max_message_bytes = 8 << 20;
   std::int64_t max_request_bytes = 0;  // 0 = physical memory / worker slots
   double upload_ttl = 3600;   // s
+  double stream_stall = 60;   // s; 0 = never
   double result_ttl = 86400;  // s
   double exit_timeout = 60;   // s
   std::string estimator_config;

@@ -18,6 +18,8 @@ struct ServerLimits {
   double upload_ttl_s = 3600;
   double result_ttl_s = 86400;
   double exit_timeout_s = 60;                          // drain after SIGTERM
+  double stream_stall_s = 60;                          // a streamed reply whose client stops reading
+                                                       // this long is cancelled (0 = never)
 };
 
 }  // namespace anacal::server

@@ -165,6 +165,7 @@ grpc::Status InfoServiceImpl::GetServerInfo(grpc::ServerContext*, const anacal::
     l->set_max_message_bytes(env_.limits.max_message_bytes);
     l->set_chunk_bytes(env_.limits.chunk_bytes);
     l->set_upload_ttl_s(env_.limits.upload_ttl_s);
+    l->set_stream_stall_s(env_.limits.stream_stall_s);
     l->set_result_ttl_s(env_.limits.result_ttl_s);
     for (const auto& f : env_.features) r->add_features(f);
     r->set_threads(env_.cpus);

@@ -10,6 +10,7 @@
 #include "anacal/io/table.h"
 #include "call_stop.h"
 #include "fit_service.h"
+#include "measure_request.h"
 #include "proto_convert.h"
 #include "simulation_service.h"
 #include "status_mapping.h"
@@ -328,41 +329,25 @@ void JobServiceImpl::execute(Record& r, std::stop_token stop, int threads) {
   v1::Job result;  // the fields a successful job adds
   if (r.request.has_measure()) {
     const auto& m = r.request.measure();
-    pipeline::MeasureRequest req = measure_request(m, env_);
+    PreparedMeasure prepared = prepare_measure(m, env_, server_path_resolver(env_));  // as MeasureImage
+    pipeline::MeasureRequest& req = prepared.request;
     req.stop = stop;
     if (req.threads <= 0 || (threads > 0 && req.threads > threads)) req.threads = threads;
     const pipeline::MeasureOutcome out = cores_.measure->measure(req);
     if (stop.stop_requested()) core::fail(ErrorCode::kCancelled, "stopped");
-    std::string path;
-    if (!m.output().server_output_path().empty()) {
-      path = env_.paths.output(m.output().server_output_path()).string();
-    } else {
+    std::string path = prepared.server_output;
+    if (path.empty()) {
       fs::create_directories(dir);
-      path = (dir / fs::path(pipeline::default_catalogue_path(req.image_path)).filename()).string();
+      path = (dir / fs::path(pipeline::default_catalogue_path(req.image_path, prepared.ecsv ? ".ecsv" : ".fits")).filename())
+                 .string();
     }
-    io::TableWriteOptions tw;
-    tw.overwrite = m.output().overwrite();
-    io::write_fits_table(path, out.catalogue, tw);
+    io::Table subset;
+    write_catalogue(path, select_columns(out.catalogue, m.output().columns(), subset), prepared.ecsv, m.output().overwrite());
     result.add_result_location(path);
     auto* s = result.mutable_measure_summary();
+    fill_measure_summary(out, req, *s);
     s->set_request_id(m.request_id());
-    s->set_nx(out.nx);
-    s->set_ny(out.ny);
-    s->set_detections(static_cast<std::int64_t>(out.catalogue.num_rows()));
-    s->set_w_positive(static_cast<std::int64_t>(out.shear.w_positive));
-    s->set_g1(out.shear.g1);
-    s->set_g2(out.shear.g2);
-    s->set_sum_w(out.shear.sum_w);
-    s->set_sum_we1(out.shear.sum_we1);
-    s->set_sum_we2(out.shear.sum_we2);
-    s->set_sum_r11(out.shear.sum_r11);
-    s->set_sum_r22(out.shear.sum_r22);
-    s->set_psf_description(out.psf_description);
-    s->set_threads(req.threads);
     s->set_server_output_path(path);
-    for (const auto& w : out.warnings) s->add_warnings(w);
-    s->mutable_timings()->set_read_s(out.read_seconds);
-    s->mutable_timings()->set_setup_s(out.setup_seconds);
     s->mutable_timings()->set_total_s(out.total_seconds);
   } else if (r.request.has_simulate()) {
     const auto& q = r.request.simulate();

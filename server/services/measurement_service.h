@@ -1,9 +1,10 @@
 #pragma once
 // anacal.v1.MeasurementService: chunked uploads into the spool and the FPFS measurement streamed
-// back (daemon contract "Catalogue streaming"). The handler is thin: it resolves inputs (uploads,
-// server paths under the allowed roots), layers the estimator settings over the daemon's defaults
-// exactly as anacal-cli layers its options, takes an admission slot, runs the MeasurementCore
-// with the call's stop token, and encodes the catalogue. Errors go through to_grpc_status().
+// back (daemon contract "Catalogue streaming"). The request becomes a core request through
+// prepare_measure() (measure_request.h, shared with measure jobs: uploads or confined server
+// paths, typed settings); the handler takes an admission slot, runs the MeasurementCore with the
+// call's stop token, gives the slot back, and streams the catalogue (a client that stops reading
+// for limits.stream_stall_s is cancelled). Errors go through to_grpc_status().
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -14,6 +15,7 @@
 
 #include "anacal/pipeline/measure.h"
 #include "anacal/v1/measure.grpc.pb.h"
+#include "measure_request.h"
 #include "service_env.h"
 
 namespace anacal::server {
@@ -87,12 +89,5 @@ class MeasurementServiceImpl final : public v1::MeasurementService::Service {
   std::shared_ptr<MeasurementCore> core_;
   UploadSpool spool_;
 };
-
-// The estimator settings of a request: env defaults < EstimatorConfig.yaml (in order) <
-// .overrides (in order) < the typed fields < `extra` (PSF and other resolved inputs), the same
-// precedence anacal-cli gives --config < --set < dedicated options. A preset anywhere in the
-// request resets the fpfs block of the defaults (as a preset does in ConfigBuilder).
-config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& estimator,
-                                  const std::vector<std::string>& extra);
 
 }  // namespace anacal::server

@@ -2,7 +2,6 @@
 
 #include <charconv>
 
-#include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/fit/fit_io.h"
 #include "anacal/proto_repeated.h"
@@ -252,52 +251,6 @@ void fill_fit_response(const fit::FitSummary& s, v1::FitProfileResponse& out) {
   out.set_threads(s.threads);
   out.set_seed(s.seed);
   out.set_total_s(s.total_seconds);
-}
-
-pipeline::MeasureRequest measure_request(const v1::MeasureImageRequest& in, const ServiceEnv& env) {
-  pipeline::MeasureRequest r;
-  r.image_path = input_path(in.image(), env, "image");
-  r.hdu = io::HduSelector::parse(in.image().hdu());
-  config::ConfigBuilder builder;
-  builder.add_yaml_text(config::dump_yaml(env.default_settings, false), "server defaults");
-  const auto& e = in.estimator();
-  if (e.preset() == v1::ESTIMATOR_PRESET_ANACAL_071) builder.add_override("preset=anacal071");
-  if (e.preset() == v1::ESTIMATOR_PRESET_PAPER_TABLE1) builder.add_override("preset=paper_table1");
-  for (int i = 0; i < e.yaml_size(); ++i) builder.add_yaml_text(e.yaml(i), "estimator.yaml[" + std::to_string(i) + "]");
-  for (const auto& o : e.overrides()) builder.add_override(o);
-  auto num = [](const char* key, double v) { return std::string(key) + "=" + shortest(v); };
-  if (e.has_npix()) builder.add_override("fpfs.npix=" + std::to_string(e.npix()));
-  if (e.has_sigma_shapelets()) builder.add_override(num("fpfs.sigma_shapelets", e.sigma_shapelets()));
-  if (e.has_snr_min()) builder.add_override(num("fpfs.snr_min", e.snr_min()));
-  if (e.has_noise_variance()) builder.add_override(num("observation.noise_variance", e.noise_variance()));
-  if (e.has_pixel_scale()) builder.add_override(num("observation.pixel_scale", e.pixel_scale()));
-  const auto& psf = in.psf();
-  switch (psf.model()) {
-    case v1::PSF_MODEL_UNSPECIFIED: break;
-    case v1::PSF_MODEL_MOFFAT:
-    case v1::PSF_MODEL_GAUSSIAN:
-      builder.add_override(std::string("observation.psf.model=") + (psf.model() == v1::PSF_MODEL_MOFFAT ? "moffat" : "gaussian"));
-      if (psf.fwhm() != 0) builder.add_override(num("observation.psf.fwhm", psf.fwhm()));
-      if (psf.beta() != 0) builder.add_override(num("observation.psf.beta", psf.beta()));
-      break;
-    case v1::PSF_MODEL_IMAGE:
-      builder.add_override("observation.psf.model=image");
-      builder.add_override("observation.psf.file='" + input_path(psf.image(), env, "psf.image") + "'");
-      break;
-    default: bad("psf.model: unknown value " + std::to_string(psf.model()));
-  }
-  r.settings = builder.build();
-  switch (in.renoise()) {
-    case v1::RENOISE_MODE_NOISE_IMAGE:
-      r.renoise = pipeline::RenoiseMode::kNoiseImage;
-      r.noise_image_path = input_path(in.noise(), env, "noise");
-      break;
-    case v1::RENOISE_MODE_NONE: r.renoise = pipeline::RenoiseMode::kNone; break;
-    default: r.renoise = pipeline::RenoiseMode::kSeed; r.noise_seed = in.noise_seed();
-  }
-  r.threads = in.threads();
-  r.max_pixels = env.limits.max_pixels;
-  return r;
 }
 
 }  // namespace anacal::server

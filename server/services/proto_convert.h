@@ -22,7 +22,4 @@ fit::ProfileFitRequest profile_fit_request(const v1::FitProfileRequest& request,
 
 void fill_fit_response(const fit::FitSummary& summary, v1::FitProfileResponse& response);
 
-// A measurement of a server-side image (uploads belong to MeasurementService's spool).
-pipeline::MeasureRequest measure_request(const v1::MeasureImageRequest& request, const ServiceEnv& env);
-
 }  // namespace anacal::server
