@@ -53,7 +53,8 @@ target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_server_runtime a
 target_link_libraries(anacal_daemon PUBLIC anacal_service_sim_fit_jobs)
 
 # MeasurementService (server/services/measurement_service.*): uploads and the streamed measurement.
-add_library(anacal_server_measure STATIC services/measurement_service.cpp services/upload_receiver.cpp)
+add_library(anacal_server_measure STATIC services/measurement_service.cpp services/upload_receiver.cpp
+  services/upload_spool.cpp)
 target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
 target_link_libraries(anacal_server_measure PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
   anacal::config PRIVATE yaml-cpp)
