@@ -46,7 +46,7 @@ target_compile_options(anacal_health_proto PRIVATE -w)
 # SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
 # with the proto <-> core conversions and the mockable core interfaces they share.
 add_library(anacal_service_sim_fit_jobs STATIC services/simulation_service.cpp services/fit_service.cpp
-  services/job_service.cpp services/proto_convert.cpp services/file_stream.cpp services/service_cores.cpp)
+  services/job_service.cpp services/job_journal.cpp services/proto_convert.cpp services/file_stream.cpp services/service_cores.cpp)
 target_include_directories(anacal_service_sim_fit_jobs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
 target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_server_runtime anacal_proto anacal::pipeline
   anacal::fit anacal::cov anacal::io anacal::config)

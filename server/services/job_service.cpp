@@ -1,5 +1,8 @@
 #include "job_service.h"
 
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <random>
@@ -43,6 +46,13 @@ void set_progress(v1::Job& job, const std::string& stage, double started) {
   p->set_eta_s(-1);
 }
 
+// Wall-clock time of a directory's last change (0 if it cannot be read: expires at once).
+double modified_unix_s(const fs::path& dir) {
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0) return 0;
+  return static_cast<double>(st.st_mtim.tv_sec) + 1e-9 * static_cast<double>(st.st_mtim.tv_nsec);
+}
+
 }  // namespace
 
 struct JobServiceImpl::Record {
@@ -51,29 +61,105 @@ struct JobServiceImpl::Record {
   std::string fingerprint;      // the serialised request, for idempotent resubmission
   std::stop_source cancel;      // CancelJob
   std::uint64_t version = 0;    // bumped on every change; WatchJob waits on it
-  std::chrono::steady_clock::time_point finished{};
 };
 
 JobServiceImpl::JobServiceImpl(const ServiceEnv& env, JobCores cores) : env_(env), cores_(std::move(cores)) {
+  if (!env_.results_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(env_.results_dir, ec);
+    lock_ = std::make_unique<ResultsDirLock>(env_.results_dir);
+    load_journal();
+  }
   const int workers = env_.admission ? std::max(1, env_.admission->slots()) : 1;
   for (int i = 0; i < workers; ++i) workers_.emplace_back([this](std::stop_token st) { worker_loop(st); });
 }
 
 JobServiceImpl::~JobServiceImpl() { shutdown(); }
 
+void JobServiceImpl::load_journal() {
+  const double now = unix_now();
+  const double ttl = env_.limits.result_ttl_s;
+  LoadedJournal journal = load_job_journal(env_.results_dir);
+  for (const auto& w : journal.warnings)
+    if (env_.logger) env_.logger->warn("jobs journal: {}", w);
+  std::sort(journal.jobs.begin(), journal.jobs.end(), [](const JobEntry& a, const JobEntry& b) {
+    return a.job.created_unix_s() != b.job.created_unix_s() ? a.job.created_unix_s() < b.job.created_unix_s()
+                                                            : a.job.job_id() < b.job.job_id();
+  });
+  int finished = 0, requeued = 0, interrupted = 0, expired = 0;
+  std::lock_guard lock(mutex_);
+  for (auto& e : journal.jobs) {
+    auto r = std::make_shared<Record>();
+    r->job = std::move(e.job);
+    r->request = std::move(e.request);
+    r->fingerprint = std::move(e.fingerprint);
+    const std::string id = r->job.job_id();
+    if (r->job.state() == v1::JOB_STATE_RUNNING) {
+      // Its work was cut off (crash, SIGKILL, power loss): outputs may be partial, so it is not run again.
+      r->job.set_state(v1::JOB_STATE_FAILED);
+      r->job.mutable_error()->set_code(grpc::StatusCode::UNAVAILABLE);
+      r->job.mutable_error()->set_message("the server stopped while the job was running (crash or kill); submit it again");
+      r->job.set_finished_unix_s(now);
+      set_progress(r->job, "stopped", r->job.started_unix_s());
+      persist_locked(*r);
+      ++interrupted;
+    } else if (terminal(r->job.state())) {
+      if (now - r->job.finished_unix_s() > ttl) {
+        std::error_code ec;
+        fs::remove_all(env_.results_dir / id, ec);
+        ++expired;
+        continue;
+      }
+      ++finished;
+    } else {
+      // QUEUED: it never started, so running it now is what its client asked for.
+      queue_.push_back(r);
+      ++requeued;
+    }
+    if (!r->job.request_id().empty() && !by_request_id_.count(r->job.request_id()))
+      by_request_id_[r->job.request_id()] = id;
+    jobs_[id] = std::move(r);
+  }
+  int orphans_removed = 0;
+  for (const auto& dir : journal.orphans) {
+    const double expires = modified_unix_s(dir) + ttl;
+    if (expires < now) {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+      ++orphans_removed;
+    } else {
+      orphans_.push_back({dir, expires});
+    }
+  }
+  if (env_.logger && (finished || requeued || interrupted || expired || !journal.orphans.empty()))
+    env_.logger->info("jobs journal {}: {} finished job(s) kept, {} queued again, {} interrupted (now FAILED), {} expired "
+                      "and removed, {} director(ies) without a record ({} removed, the rest at their TTL)",
+                      env_.results_dir.string(), finished, requeued, interrupted, expired, journal.orphans.size(),
+                      orphans_removed);
+}
+
+bool JobServiceImpl::persist_locked(const Record& r) {
+  if (!lock_) return true;
+  try {
+    write_job_entry(env_.results_dir, JobEntry{r.job, r.request, r.fingerprint});
+    return true;
+  } catch (const core::Error& e) {
+    if (env_.logger) env_.logger->error("job {}: its record was not written, a restart will not see this change: {}",
+                                        r.job.job_id(), e.what());
+    return false;
+  }
+}
+
+bool JobServiceImpl::draining() const { return env_.admission && env_.admission->draining(); }
+
 void JobServiceImpl::shutdown() {
   {
     std::lock_guard lock(mutex_);
     if (stopping_ && workers_.empty()) return;
     stopping_ = true;
-    for (auto& r : queue_) {
-      r->job.set_state(v1::JOB_STATE_CANCELLED);
-      r->job.mutable_error()->set_code(grpc::StatusCode::UNAVAILABLE);
-      r->job.mutable_error()->set_message("the server shut down before the job started");
-      r->job.set_finished_unix_s(unix_now());
-      ++r->version;
-    }
-    queue_.clear();
+    // Queued jobs stay QUEUED in the journal: the next start on this results directory runs them.
+    if (!queue_.empty() && env_.logger)
+      env_.logger->info("{} queued job(s) kept in {} for the next start", queue_.size(), env_.results_dir.string());
     for (auto& [id, r] : jobs_)
       if (r->job.state() == v1::JOB_STATE_RUNNING) r->cancel.request_stop();
   }
@@ -90,19 +176,26 @@ std::shared_ptr<JobServiceImpl::Record> JobServiceImpl::find_locked(const std::s
 }
 
 void JobServiceImpl::purge_expired_locked() {
-  const auto now = std::chrono::steady_clock::now();
-  const auto ttl = std::chrono::duration<double>(env_.limits.result_ttl_s);
+  const double now = unix_now();
+  const double ttl = env_.limits.result_ttl_s;
   for (auto it = jobs_.begin(); it != jobs_.end();) {
     const auto& r = *it->second;
-    if (terminal(r.job.state()) && now - r.finished > ttl) {
+    if (terminal(r.job.state()) && now - r.job.finished_unix_s() > ttl) {
       std::error_code ec;
-      fs::remove_all(env_.results_dir / it->first, ec);
-      if (!r.job.request_id().empty()) by_request_id_.erase(r.job.request_id());
+      if (lock_) fs::remove_all(env_.results_dir / it->first, ec);
+      const auto rid = by_request_id_.find(r.job.request_id());
+      if (rid != by_request_id_.end() && rid->second == it->first) by_request_id_.erase(rid);
       it = jobs_.erase(it);
     } else {
       ++it;
     }
   }
+  std::erase_if(orphans_, [&](const Orphan& o) {
+    if (o.expires_unix_s >= now) return false;
+    std::error_code ec;
+    fs::remove_all(o.dir, ec);
+    return true;
+  });
 }
 
 grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request, v1::Job* response) {
@@ -117,7 +210,7 @@ grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJob
     std::string fingerprint;
     request->SerializeToString(&fingerprint);
     std::lock_guard lock(mutex_);
-    if (stopping_ || (env_.admission && env_.admission->draining()))
+    if (stopping_ || draining())
       core::fail(ErrorCode::kUnavailable, "the server is shutting down; submit the job elsewhere");
     purge_expired_locked();
     if (!request->request_id().empty()) {
@@ -137,12 +230,18 @@ grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJob
     auto r = std::make_shared<Record>();
     r->request = *request;
     r->fingerprint = std::move(fingerprint);
-    r->job.set_job_id(new_job_id());
+    std::string id;
+    do {
+      id = new_job_id();
+    } while (jobs_.count(id) || (lock_ && fs::exists(env_.results_dir / id)));
+    r->job.set_job_id(id);
     r->job.set_request_id(request->request_id());
     r->job.set_kind(kind);
     r->job.set_state(v1::JOB_STATE_QUEUED);
     r->job.set_created_unix_s(unix_now());
     set_progress(r->job, "queued", 0);
+    // Accepted only once its record is on disk: a job the client was told about survives a restart.
+    if (lock_) write_job_entry(env_.results_dir, JobEntry{r->job, r->request, r->fingerprint});
     jobs_[r->job.job_id()] = r;
     if (!request->request_id().empty()) by_request_id_[request->request_id()] = r->job.job_id();
     queue_.push_back(r);
@@ -189,8 +288,8 @@ grpc::Status JobServiceImpl::CancelJob(grpc::ServerContext*, const v1::CancelJob
         r->job.mutable_error()->set_code(grpc::StatusCode::CANCELLED);
         r->job.mutable_error()->set_message("cancelled before it started");
         r->job.set_finished_unix_s(unix_now());
-        r->finished = std::chrono::steady_clock::now();
         ++r->version;
+        persist_locked(*r);
       } else if (r->job.state() == v1::JOB_STATE_RUNNING) {
         r->cancel.request_stop();  // the worker records CANCELLED when the core has stopped
       }
@@ -218,12 +317,12 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::Wa
       {
         std::unique_lock lock(mutex_);
         // A draining server ends watches (they would otherwise hold the drain for a whole job).
-        const auto draining = [&] { return stopping_ || (env_.admission && env_.admission->draining()); };
+        const auto ending = [&] { return stopping_ || draining(); };
         changed_.wait_for(lock, std::chrono::milliseconds(200),
-                          [&] { return first || r->version != seen || draining() || context->IsCancelled(); });
+                          [&] { return first || r->version != seen || ending() || context->IsCancelled(); });
         if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob cancelled by the client");
         if (!first && r->version == seen) {
-          if (draining()) return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down; watch the job elsewhere or later");
+          if (ending()) return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down; watch the job elsewhere or later");
           continue;
         }
         first = false;
@@ -238,55 +337,57 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::Wa
   }
 }
 
+// A worker takes an Admission slot first and only then a job, so a job is RUNNING only while it
+// holds a slot (the daemon's drain waits for busy slots) and a draining server starts no job: the
+// queued ones stay QUEUED for the next start. At most one worker waits for a slot per queued job.
 void JobServiceImpl::worker_loop(std::stop_token stop) {
   while (true) {
-    std::shared_ptr<Record> r;
     {
       std::unique_lock lock(mutex_);
-      changed_.wait(lock, stop, [&] { return !queue_.empty() || stopping_; });
+      changed_.wait(lock, stop, [&] { return stopping_ || (!draining() && queue_.size() > acquiring_); });
       if (stop.stop_requested() || stopping_) return;
-      r = queue_.front();
-      queue_.pop_front();
-      r->job.set_state(v1::JOB_STATE_RUNNING);
-      r->job.set_started_unix_s(unix_now());
-      set_progress(r->job, "waiting for a slot", r->job.started_unix_s());
-      ++r->version;
+      ++acquiring_;
+    }
+    Admission::Slot slot;
+    bool admitted = true;
+    if (env_.admission) {
+      try {
+        slot = env_.admission->acquire(stop);
+      } catch (const core::Error& e) {
+        admitted = false;
+        // A full admission queue means "try again shortly"; draining or stopping: the wait above decides.
+        if (e.code() == ErrorCode::kResourceExhausted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    }
+    std::shared_ptr<Record> r;
+    {
+      std::lock_guard lock(mutex_);
+      --acquiring_;
+      if (admitted && !stopping_ && !draining() && !queue_.empty()) {
+        r = queue_.front();
+        queue_.pop_front();
+        r->job.set_state(v1::JOB_STATE_RUNNING);
+        r->job.set_started_unix_s(unix_now());
+        set_progress(r->job, "running", r->job.started_unix_s());
+        ++r->version;
+        persist_locked(*r);
+      }
     }
     changed_.notify_all();
-    run(*r);
+    if (!r) continue;  // the slot, if any, goes back
+    run(*r, std::move(slot));
     changed_.notify_all();
   }
 }
 
-void JobServiceImpl::run(Record& r) {
+void JobServiceImpl::run(Record& r, Admission::Slot slot) {
   CallStop stop(nullptr, env_.shutdown);
   std::stop_callback on_cancel(r.cancel.get_token(), [&stop] { stop.cancel(); });
   v1::JobState state = v1::JOB_STATE_SUCCEEDED;
   int code = 0;
   std::string message;
   try {
-    Admission::Slot slot;
-    int threads = 0;
-    if (env_.admission) {
-      // The job waits here like any caller; a full admission queue means "try again shortly".
-      while (true) {
-        try {
-          slot = env_.admission->acquire(stop.token());
-          break;
-        } catch (const core::Error& e) {
-          if (e.code() != ErrorCode::kResourceExhausted || stop.stopped()) throw;
-          std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        }
-      }
-      threads = slot.threads();
-    }
-    {
-      std::lock_guard lock(mutex_);
-      set_progress(r.job, "running", r.job.started_unix_s());
-      ++r.version;
-    }
-    changed_.notify_all();
-    execute(r, stop.token(), threads);
+    execute(r, stop.token(), slot ? slot.threads() : 0);
     if (const auto why = stop.stop_error()) throw *why;
   } catch (const core::Error& e) {
     auto why = stop.stop_error();
@@ -295,9 +396,9 @@ void JobServiceImpl::run(Record& r) {
       std::lock_guard lock(mutex_);
       shutting_down = stopping_;
     }
-    // shutdown() stops running jobs through their cancel source: report that as the server's doing.
-    if (why && shutting_down)
-      why = core::Error(ErrorCode::kUnavailable, "the server shut down and stopped the job; submit it again elsewhere");
+    // The daemon's exit timeout (env.shutdown) or shutdown() stopped it: report that as the server's doing.
+    if (why && (shutting_down || stop.reason() == CallStop::Reason::kServerShutdown))
+      why = core::Error(ErrorCode::kUnavailable, "the server shut down and stopped the job before it finished; submit it again");
     const core::Error& err = why ? *why : e;
     state = why ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED;
     code = to_grpc_status(err).error_code();
@@ -307,6 +408,7 @@ void JobServiceImpl::run(Record& r) {
     code = grpc::StatusCode::INTERNAL;
     message = std::string("internal error: ") + e.what();
   }
+  // Journaled before the slot goes back, so a drained daemon exits only after the record is on disk.
   std::lock_guard lock(mutex_);
   r.job.set_state(state);
   if (state != v1::JOB_STATE_SUCCEEDED) {
@@ -315,8 +417,8 @@ void JobServiceImpl::run(Record& r) {
   }
   r.job.set_finished_unix_s(unix_now());
   set_progress(r.job, state == v1::JOB_STATE_SUCCEEDED ? "done" : "stopped", r.job.started_unix_s());
-  r.finished = std::chrono::steady_clock::now();
   ++r.version;
+  persist_locked(r);
   if (env_.logger)
     env_.logger->info("job {} ({}): {}{}", r.job.job_id(), r.job.kind(), v1::JobState_Name(state),
                       message.empty() ? "" : ": " + message);
