@@ -152,6 +152,22 @@ class SignalWaiter {
   std::jthread thread_;
 };
 
+// The default $TMPDIR/anacald-<pid> at exit: the spool goes; the results stay when a job is in
+// them (its record and outputs: `--results-dir` that directory serves them again after a restart).
+void remove_default_dirs(const fs::path& temp, spdlog::logger& log) {
+  std::error_code ec;
+  fs::remove_all(temp / "spool", ec);
+  const fs::path results = temp / "results";
+  bool jobs = false;
+  for (fs::directory_iterator it(results, ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().filename() != ".anacald.lock") jobs = true;
+  if (jobs)
+    log.info("job results kept in {}: start anacald with --results-dir {} to serve them again", results.string(),
+             results.string());
+  else
+    fs::remove_all(temp, ec);
+}
+
 std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
@@ -183,7 +199,7 @@ int run_daemon(const DaemonConfig& c) {
   ServiceEnv env;
   std::stop_source shutdown;
   std::vector<ListenAddress> addresses;
-  fs::path owned_temp;  // the default $TMPDIR/anacald-<pid>, removed at exit
+  fs::path owned_temp;  // the default $TMPDIR/anacald-<pid> (remove_default_dirs at exit)
   std::shared_ptr<grpc::ServerCredentials> tls, local_tcp, local_unix;
   try {
     for (const auto& l : c.listen) addresses.push_back(parse_listen_address(l));
@@ -214,6 +230,7 @@ int run_daemon(const DaemonConfig& c) {
     env.results_dir = c.results_dir.empty() ? temp / "results" : fs::path(c.results_dir);
     make_directory(env.spool_dir, "spool_dir");
     make_directory(env.results_dir, "results_dir");
+    if (c.results_dir.empty()) log->info("job results in {} (default; kept at exit if it holds jobs)", env.results_dir.string());
     env.admission = std::make_shared<Admission>(threads, c.max_queued, threads);
     env.shutdown = shutdown.get_token();
     env.logger = log;
@@ -349,12 +366,16 @@ int run_daemon(const DaemonConfig& c) {
   // client connections to go away, holding every exit for the whole timeout.
   const auto deadline = std::chrono::steady_clock::now() + drain;
   const auto stop_requested = shutdown.get_token();
-  while (in_flight->load() > 0 && std::chrono::steady_clock::now() < deadline && !stop_requested.stop_requested())
+  // Running jobs hold admission slots without a call in flight: the drain waits for them too
+  // (queued jobs do not start; they stay in the jobs journal for the next start).
+  const auto busy = [&] { return in_flight->load() > 0 || env.admission->running() > 0; };
+  while (busy() && std::chrono::steady_clock::now() < deadline && !stop_requested.stop_requested())
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   const int left = in_flight->load();
-  if (left > 0) {
-    log->warn("{}: stopping the {} call(s) still running", stop_requested.stop_requested() ? "forced" : "exit timeout reached",
-              left);
+  const int slots_busy = env.admission->running();
+  if (left > 0 || slots_busy > 0) {
+    log->warn("{}: stopping the {} call(s) and {} busy worker slot(s) still running",
+              stop_requested.stop_requested() ? "forced" : "exit timeout reached", left, slots_busy);
     shutdown.request_stop();
   }
   // A short grace lets stopped handlers send their own status before the calls are cancelled.
@@ -367,7 +388,7 @@ int run_daemon(const DaemonConfig& c) {
   if (port_file_written) fs::remove(c.port_file, ec);
   for (const auto& a : addresses)
     if (a.unix_socket && fs::is_socket(a.path, ec)) fs::remove(a.path, ec);
-  if (!owned_temp.empty()) fs::remove_all(owned_temp, ec);
+  if (!owned_temp.empty()) remove_default_dirs(owned_temp, *log);
   log->info("stopped; {} requests served", env.requests_served->load());
   log->flush();
   release_grpc_log();

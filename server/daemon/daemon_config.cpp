@@ -182,7 +182,7 @@ const std::vector<Field>& fields() {
       list_field("allowed_root", &DaemonConfig::allowed_roots,
                  "Repeatable: server-side paths only below these directories (none = server paths refused)"),
       string_field("spool_dir", &DaemonConfig::spool_dir, "Upload spool (default $TMPDIR/anacald-<pid>/spool)"),
-      string_field("results_dir", &DaemonConfig::results_dir, "Job results (default $TMPDIR/anacald-<pid>/results)"),
+      string_field("results_dir", &DaemonConfig::results_dir, "Job results and their journal (default $TMPDIR/anacald-<pid>/results, kept at exit if it holds jobs)"),
       int64_field("max_pixels", &DaemonConfig::max_pixels, false, "Largest image (pixels) a request may use"),
       int64_field("max_upload_bytes", &DaemonConfig::max_upload_bytes, true, "Largest single upload (e.g. 2GiB)"),
       int64_field("max_spool_bytes", &DaemonConfig::max_spool_bytes, true, "All uploads held at once (e.g. 8GiB)"),

@@ -22,7 +22,7 @@ struct DaemonConfig {
   int max_queued = 64;
   std::vector<std::string> allowed_roots;
   std::string spool_dir;    // "" = $TMPDIR/anacald-<pid>/spool
-  std::string results_dir;  // "" = $TMPDIR/anacald-<pid>/results
+  std::string results_dir;  // "" = $TMPDIR/anacald-<pid>/results (kept at exit if it holds jobs)
   std::int64_t max_pixels = 100'000'000;
   std::int64_t max_upload_bytes = 2LL << 30;
   std::int64_t max_spool_bytes = 8LL << 30;

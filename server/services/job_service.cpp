@@ -241,7 +241,15 @@ grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJob
     r->job.set_created_unix_s(unix_now());
     set_progress(r->job, "queued", 0);
     // Accepted only once its record is on disk: a job the client was told about survives a restart.
-    if (lock_) write_job_entry(env_.results_dir, JobEntry{r->job, r->request, r->fingerprint});
+    if (lock_) {
+      try {
+        write_job_entry(env_.results_dir, JobEntry{r->job, r->request, r->fingerprint});
+      } catch (const core::Error&) {
+        std::error_code ec;
+        fs::remove_all(env_.results_dir / id, ec);
+        throw;
+      }
+    }
     jobs_[r->job.job_id()] = r;
     if (!request->request_id().empty()) by_request_id_[request->request_id()] = r->job.job_id();
     queue_.push_back(r);
