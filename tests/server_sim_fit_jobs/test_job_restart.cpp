@@ -27,12 +27,18 @@ using ::testing::HasSubstr;
 
 using JobRestartTest = JobServiceFixture;
 
+// The job as WatchJob last saw it (a default Job with state UNSPECIFIED when nothing came).
+v1::Job watch_to_end(v1::JobService::Stub& stub, const std::string& id, grpc::Status* status) {
+  const auto seen = watch(stub, id, status);
+  return seen.empty() ? v1::Job() : seen.back();
+}
+
 // Protects: a finished job, its result files and its request_id outlive the service.
 TEST_F(JobRestartTest, AFinishedJobIsServedAfterARestartWithItsResultFiles) {
   start({});
   const v1::Job job = submit(tiny_simulation("kept"));
   grpc::Status st;
-  const v1::Job done = watch(*stub, job.job_id(), &st).back();
+  const v1::Job done = watch_to_end(*stub, job.job_id(), &st);
   ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error().message();
   ASSERT_EQ(done.result_location_size(), 4);
 
@@ -58,7 +64,7 @@ TEST_F(JobRestartTest, AnExpiredJobIsPurgedWithItsFilesAtStart) {
   start({});
   const v1::Job job = submit(tiny_simulation("old"));
   grpc::Status st;
-  ASSERT_EQ(watch(*stub, job.job_id(), &st).back().state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(watch_to_end(*stub, job.job_id(), &st).state(), v1::JOB_STATE_SUCCEEDED);
   ASSERT_TRUE(fs::exists(env->results_dir / job.job_id() / "tiny.fits"));
   std::this_thread::sleep_for(std::chrono::milliseconds(5));  // finished well over the 1 ms TTL ago
 
@@ -103,7 +109,7 @@ TEST_F(JobRestartTest, AQueuedJobSurvivesTheDrainAndRunsAfterTheRestart) {
 
   restart();  // the daemon's exit, then a new start (default cores)
   EXPECT_EQ(get(running.job_id()).state(), v1::JOB_STATE_SUCCEEDED);
-  const v1::Job after = watch(*stub, queued.job_id(), &st).back();
+  const v1::Job after = watch_to_end(*stub, queued.job_id(), &st);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(after.state(), v1::JOB_STATE_SUCCEEDED) << after.error().message();
   EXPECT_TRUE(fs::exists(env->results_dir / queued.job_id() / "tiny.fits"));
@@ -159,7 +165,7 @@ TEST_F(JobRestartTest, CorruptAndForeignRecordsAreSkippedWithAWarning) {
   start({});
   const v1::Job good = submit(tiny_simulation("good"));
   grpc::Status st;
-  ASSERT_EQ(watch(*stub, good.job_id(), &st).back().state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(watch_to_end(*stub, good.job_id(), &st).state(), v1::JOB_STATE_SUCCEEDED);
   const fs::path results = env->results_dir;
   const std::string record = read_file(results / good.job_id() / kJobRecordName);
   ASSERT_FALSE(record.empty());
