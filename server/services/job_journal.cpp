@@ -185,6 +185,13 @@ LoadedJournal load_job_journal(const fs::path& results_dir) {
       out.orphans.push_back(it->path());
       continue;
     }
+    const auto size = fs::file_size(record, ec);
+    if (ec || size > kMaxField * 3) {
+      out.warnings.push_back(record.string() + ": skipped: " + (ec ? "cannot be read (" + ec.message() + ")" : "too large for a job record"));
+      out.orphans.push_back(it->path());
+      ec.clear();
+      continue;
+    }
     std::ifstream in(record, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::string why;

@@ -1,7 +1,7 @@
 // The real anacald and its jobs across SIGTERM and a restart on the same --results-dir (issue 12):
 // the drain lets a running job finish (it was cancelled at once before), a queued job stays in
-// the journal and runs after the restart, and the default results directory is kept at exit
-// when it holds jobs (it was deleted).
+// the journal and runs after the restart, a job cut off by SIGKILL is FAILED after the restart,
+// and the default results directory is kept at exit when it holds jobs (it was deleted).
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
@@ -130,6 +130,36 @@ TEST(AnacaldJobs, TheDrainLetsARunningJobFinishAndAQueuedJobRunsAfterTheRestart)
   const v1::Job ran = jobs.wait_state(queued.job_id(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(ran.state(), v1::JOB_STATE_SUCCEEDED) << ran.error().message() << "\n" << e.log();
   EXPECT_GT(ran.started_unix_s(), sigterm_at);
+  e.signal(SIGTERM);
+  EXPECT_EQ(e.wait_exit(), 0) << e.log();
+  fs::remove_all(dir);
+}
+
+// Protects: a job cut off by SIGKILL is FAILED after the restart, saying why, and the killed
+// daemon's lock on the results directory does not block the new one (before: NOT_FOUND).
+TEST(AnacaldJobs, AJobRunningWhenTheDaemonIsKilledIsFailedAfterTheRestart) {
+  const fs::path dir = make_temp_dir("killed");
+  const fs::path results = dir / "results";
+  v1::Job job;
+  {
+    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", results));
+    const int port = d.wait_port(dir / "port1");
+    ASSERT_GT(port, 0) << d.log();
+    Jobs jobs(port);
+    ASSERT_TRUE(jobs.submit(simulation("killed", 1600), &job).ok());
+    ASSERT_EQ(jobs.wait_state(job.job_id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING) << d.log();
+    d.kill();
+  }
+  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
+  const int port = e.wait_port(dir / "port2");
+  ASSERT_GT(port, 0) << e.log();
+  grpc::Status st;
+  const v1::Job after = Jobs(port).get(job.job_id(), &st);
+  ASSERT_TRUE(st.ok()) << st.error_message() << "\n" << e.log();
+  EXPECT_EQ(after.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(after.error().code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_NE(after.error().message().find("stopped while the job was running"), std::string::npos) << after.error().message();
+  EXPECT_NE(e.log().find("1 interrupted"), std::string::npos) << e.log();
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
   fs::remove_all(dir);
