@@ -84,9 +84,10 @@ class Jobs {
   std::unique_ptr<v1::JobService::Stub> stub_;
 };
 
-std::vector<std::string> daemon_args(const fs::path& port_file, const fs::path& results) {
+std::vector<std::string> daemon_args(const fs::path& port_file, const fs::path& results,
+                                     const std::string& exit_timeout = "60") {
   std::vector<std::string> a = {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--threads", "1",
-                                "--exit-timeout", "60"};
+                                "--exit-timeout", exit_timeout};
   if (!results.empty()) {
     a.push_back("--results-dir");
     a.push_back(results.string());
@@ -130,6 +131,38 @@ TEST(AnacaldJobs, TheDrainLetsARunningJobFinishAndAQueuedJobRunsAfterTheRestart)
   const v1::Job ran = jobs.wait_state(queued.job_id(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(ran.state(), v1::JOB_STATE_SUCCEEDED) << ran.error().message() << "\n" << e.log();
   EXPECT_GT(ran.started_unix_s(), sigterm_at);
+  e.signal(SIGTERM);
+  EXPECT_EQ(e.wait_exit(), 0) << e.log();
+  fs::remove_all(dir);
+}
+
+// Protects: a job still running at the exit timeout is stopped and journaled as stopped by the
+// shutdown (CANCELLED, UNAVAILABLE), so the restart reports it (before: NOT_FOUND).
+TEST(AnacaldJobs, AJobStoppedAtTheExitTimeoutIsReportedAfterTheRestart) {
+  const fs::path dir = make_temp_dir("timeout");
+  const fs::path results = dir / "results";
+  v1::Job job;
+  {
+    // An exit timeout well under the job's run time.
+    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", results, "0.1"));
+    const int port = d.wait_port(dir / "port1");
+    ASSERT_GT(port, 0) << d.log();
+    Jobs jobs(port);
+    ASSERT_TRUE(jobs.submit(simulation("cut", 1600), &job).ok());
+    ASSERT_EQ(jobs.wait_state(job.job_id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING) << d.log();
+    d.signal(SIGTERM);
+    EXPECT_EQ(d.wait_exit(), 0) << d.log();
+    EXPECT_NE(d.log().find("exit timeout reached"), std::string::npos) << d.log();
+  }
+  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
+  const int port = e.wait_port(dir / "port2");
+  ASSERT_GT(port, 0) << e.log();
+  grpc::Status st;
+  const v1::Job after = Jobs(port).get(job.job_id(), &st);
+  ASSERT_TRUE(st.ok()) << st.error_message() << "\n" << e.log();
+  EXPECT_EQ(after.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(after.error().code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_NE(after.error().message().find("shut down"), std::string::npos) << after.error().message();
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
   fs::remove_all(dir);
