@@ -17,6 +17,7 @@
 #include "anacal/fit/fit_io.h"
 #include "anacal/fit/fit_report.h"
 #include "anacal/fit/fit_request.h"
+#include "anacal/io/atomic_file.h"
 #include "cmd_fit_catalog.h"
 #include "fit_options.h"
 #include "fit_remote.h"
@@ -84,6 +85,8 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     out.profile = o.output;
     out.model = o.output + ".model";
     out.overwrite = o.overwrite;
+    // Neither output may replace a catalogue it is computed from.
+    for (const auto& path : {out.profile, out.model}) io::check_output_not_input(path, o.catalogues);
     analysis::check_profile_outputs(run, out);
   }
   analysis::compute_profile(run);

@@ -5,6 +5,7 @@
 // and the catalogue file the server streams back is written here atomically.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,7 +14,9 @@
 #include <iomanip>
 #include <sstream>
 
+#include "anacal/config/numbers.h"
 #include "anacal/core/error.h"
+#include "anacal/core/input_file.h"
 #include "anacal/core/chunk_worker.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
@@ -33,16 +36,21 @@ struct MeasureOptions {
   std::string image;
   bool local = false;
   std::string psf_file;
+  // Numbers with a *_given flag: 0 is a value (refused where a positive one is needed), not "unset".
   double psf_fwhm = 0, psf_beta = 0;
+  bool psf_fwhm_given = false, psf_beta_given = false;
   double noise_variance = 0;
+  bool noise_variance_given = false;
   std::string noise_image;
   std::int64_t noise_seed = -1;
   bool no_renoise = false;
   double pixel_scale = 0;
+  bool pixel_scale_given = false;
   double mag_zero = 0;
   bool mag_zero_given = false;
   std::string hdu;
   std::string output;
+  bool output_given = false;  // -o '' is refused, not taken as "the default name"
   std::string format = "auto";
   bool overwrite = false;
   int threads = 0;
@@ -66,6 +74,13 @@ std::string num(double v) {
 // The dedicated options as --set overrides, applied after the user's --set (so they win), except
 // the PSF file, which the caller handles (a local path, an upload or a server path).
 std::vector<std::string> dedicated_overrides(const MeasureOptions& o, bool with_psf_file) {
+  // The shared number rule (config/numbers.h), naming the option: 0, negative, NaN, Inf, subnormal.
+  using config::NumberRule;
+  if (o.psf_fwhm_given) config::require_number("--psf-fwhm", o.psf_fwhm, NumberRule::kPositive);
+  if (o.psf_beta_given) config::require_number("--psf-beta", o.psf_beta, NumberRule::kFinite);
+  if (o.noise_variance_given) config::require_number("--noise-variance", o.noise_variance, NumberRule::kPositive);
+  if (o.pixel_scale_given) config::require_number("--pixel-scale", o.pixel_scale, NumberRule::kPositive);
+  if (o.mag_zero_given) config::require_number("--mag-zero", o.mag_zero, NumberRule::kFinite);
   std::vector<std::string> out;
   auto add = [&](const std::string& key, const std::string& value) { out.push_back(key + "=" + value); };
   if (!o.psf_file.empty()) {
@@ -73,13 +88,13 @@ std::vector<std::string> dedicated_overrides(const MeasureOptions& o, bool with_
       add("observation.psf.model", "image");
       add("observation.psf.file", "'" + o.psf_file + "'");
     }
-  } else if (o.psf_fwhm != 0 || o.psf_beta != 0) {
+  } else if (o.psf_fwhm_given || o.psf_beta_given) {
     add("observation.psf.model", "moffat");
-    if (o.psf_fwhm != 0) add("observation.psf.fwhm", num(o.psf_fwhm));
-    if (o.psf_beta != 0) add("observation.psf.beta", num(o.psf_beta));
+    if (o.psf_fwhm_given) add("observation.psf.fwhm", num(o.psf_fwhm));
+    if (o.psf_beta_given) add("observation.psf.beta", num(o.psf_beta));
   }
-  if (o.noise_variance != 0) add("observation.noise_variance", num(o.noise_variance));
-  if (o.pixel_scale != 0) add("observation.pixel_scale", num(o.pixel_scale));
+  if (o.noise_variance_given) add("observation.noise_variance", num(o.noise_variance));
+  if (o.pixel_scale_given) add("observation.pixel_scale", num(o.pixel_scale));
   if (o.mag_zero_given) add("observation.mag_zero", num(o.mag_zero));
   return out;
 }
@@ -90,6 +105,8 @@ struct OutputTarget {
 };
 
 OutputTarget output_target(const MeasureOptions& o) {
+  if (o.output_given && o.output.empty())
+    core::fail(core::ErrorCode::kInvalidArgument, "-o/--output: empty path (give a file name, or - for stdout)");
   OutputTarget t{o.format, o.output};
   if (t.format == "auto") t.format = t.path.size() > 5 && t.path.substr(t.path.size() - 5) == ".ecsv" ? "ecsv" : "fits";
   if (t.path == "-" && o.format == "auto") t.format = "ecsv";
@@ -104,8 +121,13 @@ std::string summary_line(const std::string& image, std::int64_t nx, std::int64_t
                          int threads, double seconds, const std::string& output) {
   std::ostringstream msg;
   msg.precision(4);
-  msg << image << ": " << nx << "x" << ny << ", " << detections << " detections, " << w_positive << " with w > 0, g1 = " << g1
-      << ", g2 = " << g2 << ", sigma0 = " << sigma0 << ", renoise " << renoise << ", " << threads << " threads, " << seconds
+  msg << image << ": " << nx << "x" << ny << ", " << detections << " detections, ";
+  // Without a row of w > 0 there is no estimate: say so rather than print g1 = nan.
+  if (w_positive > 0 && std::isfinite(g1) && std::isfinite(g2))
+    msg << w_positive << " with w > 0, g1 = " << g1 << ", g2 = " << g2;
+  else
+    msg << "no usable detections (none with w > 0), no shear estimate";
+  msg << ", sigma0 = " << sigma0 << ", renoise " << renoise << ", " << threads << " threads, " << seconds
       << " s -> " << output;
   return msg.str();
 }
@@ -118,6 +140,15 @@ std::string read_text_file(const std::string& path) {
   return s.str();
 }
 
+// Before any upload or measurement: the output must not be one of the local inputs (with
+// --overwrite it would be replaced by the catalogue), and its directory must exist and be writable.
+void check_output_before_work(const MeasureOptions& o, const OutputTarget& target, std::vector<std::string> inputs) {
+  if (o.dry_run || target.path == "-") return;
+  for (const auto& file : o.settings.config_files) inputs.push_back(file);
+  io::check_output_not_input(target.path, inputs);
+  io::check_output_path(target.path, o.overwrite);
+}
+
 // ---- remote -------------------------------------------------------------------------------------
 
 constexpr std::size_t kUploadChunk = 1 << 20;  // the server's default chunk_bytes
@@ -126,12 +157,11 @@ constexpr std::size_t kUploadChunk = 1 << 20;  // the server's default chunk_byt
 // (one pass over the file); returns the upload id.
 std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& path, const GlobalOptions& global,
                         remote::ProgressDisplay& display) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read (" + ec.message() + ")");
+  // A regular file (checked on the descriptor), read up to its size at open: a FIFO or a device
+  // would block or never end.
+  core::InputFile in(path);
+  const std::int64_t size = in.size();
   remote::Call call(global.remote, std::chrono::hours(1));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot be read");
   v1::UploadImageResponse response;
   auto writer = stub.UploadImage(&call.context(), &response);
   v1::UploadImageRequest msg;
@@ -146,34 +176,34 @@ std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& p
   v1::UploadImageRequest chunk;
   std::int64_t sent = 0;
   auto last = t0;
-  while (open && in) {
-    std::string& buf = *chunk.mutable_chunk();  // read straight into the message
-    buf = hasher.recycled();
-    buf.resize(kUploadChunk);
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    const std::size_t n = static_cast<std::size_t>(in.gcount());
-    if (n == 0) break;
-    buf.resize(n);
-    open = writer->Write(chunk);
-    hasher.push(std::move(buf));  // serialised by now; hashed on a second thread
-    sent += static_cast<std::int64_t>(n);
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last >= std::chrono::milliseconds(250) || sent == static_cast<std::int64_t>(size)) {
-      v1::Progress p;
-      p.set_stage("upload");
-      p.set_done(sent);
-      p.set_total(static_cast<std::int64_t>(size));
-      const double el = std::chrono::duration<double>(now - t0).count();
-      p.set_elapsed_s(el);
-      p.set_eta_s(sent > 0 ? el * (static_cast<double>(size) - sent) / sent : -1);
-      display.progress(p);
-      last = now;
+  try {
+    while (open) {
+      std::string& buf = *chunk.mutable_chunk();  // read straight into the message
+      buf = hasher.recycled();
+      buf.resize(kUploadChunk);
+      const std::size_t n = in.read(buf.data(), buf.size());
+      if (n == 0) break;
+      buf.resize(n);
+      open = writer->Write(chunk);
+      hasher.push(std::move(buf));  // serialised by now; hashed on a second thread
+      sent += static_cast<std::int64_t>(n);
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last >= std::chrono::milliseconds(250) || sent == size) {
+        v1::Progress p;
+        p.set_stage("upload");
+        p.set_done(sent);
+        p.set_total(size);
+        const double el = std::chrono::duration<double>(now - t0).count();
+        p.set_elapsed_s(el);
+        p.set_eta_s(sent > 0 ? el * (static_cast<double>(size) - sent) / sent : -1);
+        display.progress(p);
+        last = now;
+      }
     }
-  }
-  if (in.bad()) {
+  } catch (const core::Error&) {  // a read error or a file truncated during the upload
     call.context().TryCancel();
     (void)writer->Finish();
-    core::fail(core::ErrorCode::kDataLoss, path + ": read error during the upload");
+    throw;
   }
   hasher.finish();
   if (open) {
@@ -195,10 +225,17 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   const OutputTarget target = output_target(o);
-  // Fail on an existing output before any upload; the temporary file (beside it) is created only
-  // once the measurement call, with its Ctrl-C handling, is under way.
-  if (!o.dry_run && target.path != "-" && !o.overwrite && std::filesystem::exists(target.path))
-    core::fail(core::ErrorCode::kAlreadyExists, target.path + ": output file exists (overwrite not requested; use --overwrite)");
+  // Fail on a bad output before any upload; the temporary file (beside it) is created only once
+  // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
+  // the server's files (the server checks its own output against them).
+  check_output_before_work(o, target, o.server_path ? std::vector<std::string>{}
+                                                    : std::vector<std::string>{o.image, o.psf_file, o.noise_image});
+  const std::vector<std::string> overrides = dedicated_overrides(o, /*with_psf_file=*/false);  // checked before uploads
+  if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
+    pipeline::check_fits_input(o.image, "image");
+    if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
+    if (!o.noise_image.empty()) pipeline::check_fits_input(o.noise_image, "noise image");
+  }
   std::unique_ptr<io::AtomicOutput> atomic;
 
   auto stub = v1::MeasurementService::NewStub(remote::make_channel(global.remote));
@@ -227,7 +264,7 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
   for (const auto& s : o.settings.overrides) est->add_overrides(s);
-  for (const auto& s : dedicated_overrides(o, /*with_psf_file=*/false)) est->add_overrides(s);
+  for (const auto& s : overrides) est->add_overrides(s);
   if (!o.psf_file.empty()) {
     req.mutable_psf()->set_model(v1::PSF_MODEL_IMAGE);
     source(o.psf_file, req.mutable_psf()->mutable_image());
@@ -343,13 +380,16 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
     if (o.noise_seed < 0)
       note(global, "renoising with a generated noise image (seed 0); give --noise-image, --noise-seed or --no-renoise");
   }
-  if (req.settings.observation.psf.model != "image" && o.psf_fwhm == 0 && o.psf_beta == 0)
+  if (req.settings.observation.psf.model != "image" && !o.psf_fwhm_given && !o.psf_beta_given)
     note(global, "PSF: the configured model (" + req.settings.observation.psf.model +
                      " fwhm=" + num(req.settings.observation.psf.fwhm) + "); give --psf or --psf-fwhm/--psf-beta for your data");
 
   const OutputTarget target = output_target(o);
   const std::string& format = target.format;
   const std::string& output = target.path;
+  check_output_before_work(o, target, {o.image, o.noise_image, req.settings.observation.psf.model == "image"
+                                                                   ? req.settings.observation.psf.file
+                                                                   : std::string()});
 
   if (o.dry_run) {
     const pipeline::MemoryEstimate m = pipeline::estimate_measure_memory(req);
@@ -391,21 +431,28 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--server-path", o->server_path,
                 "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
-  cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")->excludes(psf);
-  cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta")->excludes(psf);
+  cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")->excludes(psf)->each([o](const std::string&) {
+    o->psf_fwhm_given = true;
+  });
+  cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta")->excludes(psf)->each([o](const std::string&) {
+    o->psf_beta_given = true;
+  });
   cmd->add_option("--noise-variance", o->noise_variance,
-                  "Per-pixel noise variance (default: header NOISEVAR/VARIANCE, else estimated)");
+                  "Per-pixel noise variance, > 0 (default: header NOISEVAR/VARIANCE, else estimated)")
+      ->each([o](const std::string&) { o->noise_variance_given = true; });
   auto* ni = cmd->add_option("--noise-image", o->noise_image, "Pure-noise image for renoising (same shape)");
   auto* ns = cmd->add_option("--noise-seed", o->noise_seed, "Renoise with a generated noise image from this seed")
                  ->check(CLI::NonNegativeNumber)
                  ->excludes(ni);
   cmd->add_flag("--no-renoise", o->no_renoise, "No renoising (no noise-bias correction)")->excludes(ni)->excludes(ns);
-  cmd->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec (default: from the header)");
+  cmd->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec, > 0 (default: from the header)")
+      ->each([o](const std::string&) { o->pixel_scale_given = true; });
   cmd->add_option("--mag-zero", o->mag_zero, "Magnitude zero point (default 30)")->each([o](const std::string&) {
     o->mag_zero_given = true;
   });
   cmd->add_option("--hdu", o->hdu, "HDU index (0 = primary) or EXTNAME (default: the first 2-D image)");
-  cmd->add_option("-o,--output", o->output, "Catalogue file (default IMAGE_anacal.fits beside the image; - = stdout)");
+  cmd->add_option("-o,--output", o->output, "Catalogue file (default IMAGE_anacal.fits beside the image; - = stdout)")
+      ->each([o](const std::string&) { o->output_given = true; });
   cmd->add_option("--format", o->format, "fits, ecsv, or auto (from the output name)")
       ->check(CLI::IsMember({"auto", "fits", "ecsv"}));
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing catalogue");

@@ -8,6 +8,8 @@
 
 #include "anacal/analysis/profile_run.h"
 #include "anacal/core/error.h"
+#include "anacal/pipeline/measure.h"
+#include "anacal/io/atomic_file.h"
 #include "commands.h"
 
 namespace anacal::cli {
@@ -40,6 +42,7 @@ struct ProfileOptions {
 };
 
 void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
+  for (const auto& path : o.catalogues) pipeline::check_fits_input(path, "catalogue");  // no FIFO, not truncated
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
   if (!o.center.empty()) q.center = analysis::parse_lens_center(o.center);
@@ -64,7 +67,13 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   out.covariance = o.covariance_out;
   out.sums = o.sums_out;
   out.overwrite = o.overwrite;
-  analysis::check_profile_outputs(run, out);  // before any catalogue is read
+  // Before any catalogue is read: no output may replace an input or another output.
+  std::vector<std::string> inputs = o.catalogues;
+  inputs.insert(inputs.end(), o.sums_in.begin(), o.sums_in.end());
+  const std::vector<std::string> outputs = {out.profile, out.model, out.covariance, out.sums};
+  for (const auto& path : outputs) io::check_output_not_input(path, inputs);
+  io::check_outputs_distinct(outputs);
+  analysis::check_profile_outputs(run, out);
   analysis::compute_profile(run);
   analysis::write_profile_outputs(run, out);
   note(global, "profile: " + std::to_string(run.bins.size()) + " bins, " + std::to_string(run.binned) + " of " +
@@ -114,7 +123,9 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(1, 32))
       ->capture_default_str();
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
-  cmd->add_option("-o,--output", o->output, "Profile CSV")->required();
+  cmd->add_option("-o,--output", o->output, "Profile CSV")->required()->each([](const std::string& v) {
+    if (v.empty()) core::fail(core::ErrorCode::kInvalidArgument, "-o/--output: empty path (give a file name)");
+  });
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
   cmd->callback([o, &global, bins] {
     o->bins_given = bins->count() > 0;

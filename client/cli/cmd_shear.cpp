@@ -1,10 +1,12 @@
 // `anacal-cli shear CAT.fits [CAT2.fits ...]`: the FPFS shear estimate per component,
 // Σ w e / Σ (dw/dg e + w de/dg), with a jackknife error over spatial groups of rows.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "anacal/io/table.h"
+#include "anacal/pipeline/measure.h"
 #include "anacal/pipeline/shear.h"
 #include "commands.h"
 
@@ -17,11 +19,15 @@ struct ShearOptions {
   std::string format = "text";
 };
 
-void run_shear(const ShearOptions& o) {
+void run_shear(const ShearOptions& o, const GlobalOptions& global) {
   std::vector<pipeline::ShearColumns> columns;
+  for (const auto& path : o.catalogues) pipeline::check_fits_input(path, "catalogue");  // no FIFO, not truncated
   for (const auto& path : o.catalogues)
     columns.push_back(pipeline::ShearColumns::from_table(io::read_fits_table(path), path));
   const pipeline::ShearSummary s = pipeline::estimate_shear(columns, o.groups);
+  // No row with w > 0 (or no response): there is no estimate, which is said, not printed as NaN.
+  const bool usable = s.w_positive > 0 && std::isfinite(s.g1.g) && std::isfinite(s.g2.g);
+  if (!usable) note(global, "warning: no usable detections (no row with fpfs_w > 0): no shear estimate");
   if (o.format == "json") {
     nlohmann::ordered_json j;
     j["catalogues"] = o.catalogues.size();
@@ -29,6 +35,7 @@ void run_shear(const ShearOptions& o) {
     j["w_positive"] = s.w_positive;
     j["jackknife_groups"] = s.groups;
     j["sum_w"] = s.sum_w;
+    j["usable"] = usable;
     j["g1"] = s.g1.g;
     j["g1_err"] = s.g1.g_err;
     j["sum_we1"] = s.g1.sum_we;
@@ -37,24 +44,30 @@ void run_shear(const ShearOptions& o) {
     j["g2_err"] = s.g2.g_err;
     j["sum_we2"] = s.g2.sum_we;
     j["sum_r22"] = s.g2.sum_r;
+    if (!usable)
+      for (const char* k : {"g1", "g1_err", "g2", "g2_err"}) j[k] = nullptr;
     std::cout << j.dump(2) << '\n';
     return;
   }
   std::printf("rows %zu (w > 0: %zu) in %zu catalogue(s), %zu jackknife groups\n", s.rows, s.w_positive,
               o.catalogues.size(), s.groups);
+  if (!usable) {
+    std::printf("no usable detections (no row with w > 0): no shear estimate\n");
+    return;
+  }
   std::printf("g1 = %.6e +- %.2e   (sum w e1 = %.9g, sum R11 = %.9g)\n", s.g1.g, s.g1.g_err, s.g1.sum_we, s.g1.sum_r);
   std::printf("g2 = %.6e +- %.2e   (sum w e2 = %.9g, sum R22 = %.9g)\n", s.g2.g, s.g2.g_err, s.g2.sum_we, s.g2.sum_r);
 }
 
 }  // namespace
 
-void register_shear(CLI::App& app, const GlobalOptions&) {
+void register_shear(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<ShearOptions>();
   CLI::App* cmd = app.add_subcommand("shear", "Shear estimate of FPFS catalogues with a jackknife error");
   cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--jackknife-groups", o->groups, "Spatial jackknife groups per catalogue")->check(CLI::Range(2, 100000));
   cmd->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
-  cmd->callback([o] { run_shear(*o); });
+  cmd->callback([o, &global] { run_shear(*o, global); });
 }
 
 }  // namespace anacal::cli

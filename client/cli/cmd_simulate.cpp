@@ -10,6 +10,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
+#include "anacal/io/atomic_file.h"
 #include "anacal/io/fits_image.h"
 #include "anacal/psf/moffat.h"
 #include "anacal/render/catalog.h"
@@ -51,9 +52,13 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   if (!o.local) {
     core::fail(ErrorCode::kUnavailable, "simulating through anacald is not available in this build yet; run with --local");
   }
-  if (!o.overwrite && std::filesystem::exists(o.output)) {
+  // Before any work: the image must not replace its own catalogue or PSF file.
+  io::check_output_not_input(o.output, {o.catalog, o.psf_file});
+  std::error_code ec;  // a bad name (too long) is check_output_path's to report, with its code
+  if (!o.overwrite && std::filesystem::exists(o.output, ec)) {
     core::fail(ErrorCode::kAlreadyExists, o.output + ": exists (use --overwrite to replace it)");
   }
+  io::check_output_path(o.output, o.overwrite);
   if (static_cast<std::int64_t>(o.nx) * o.ny > io::kDefaultMaxPixels) {
     core::fail(ErrorCode::kResourceExhausted, "--nx x --ny = " + std::to_string(static_cast<std::int64_t>(o.nx) * o.ny) +
                                                   " pixels exceeds the limit of " + std::to_string(io::kDefaultMaxPixels));

@@ -7,6 +7,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/version.h"
+#include "anacal/io/atomic_file.h"
 #include "commands.h"
 #include "exit_codes.h"
 #include "jobs_command.h"
@@ -63,6 +64,9 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   using namespace anacal;
+  // A SIGINT/SIGTERM/SIGHUP while an output is being written removes its temporary file before the
+  // signal ends the process (a remote call's Ctrl-C handling takes SIGINT over while it lives).
+  io::remove_temp_outputs_on_signals();
   try {
     return cli::run(argc, argv);
   } catch (const cli::remote::RemoteError& e) {

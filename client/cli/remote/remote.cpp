@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "anacal/io/atomic_file.h"
 #include "anacal/v1/common.pb.h"
 
 namespace anacal::cli::remote {
@@ -264,6 +265,7 @@ Call::Call(const RemoteOptions& options, std::chrono::seconds default_deadline) 
       std::fputs("anacal-cli: interrupted; cancelling the call on the server (up to 5 s)\n", stderr);
       if (!w->cv.wait_for(lock, std::chrono::seconds(5), [w] { return w->done; })) {
         std::fputs("anacal-cli: the call did not end within 5 s after cancelling; exiting\n", stderr);
+        io::remove_temp_outputs();  // _Exit runs no destructors: no half-written output may stay
         std::_Exit(130);
       }
     }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/core/input_file.h"
 #include "anacal/core/detail/sha256_blocks.h"
 
 namespace anacal::core {
@@ -122,18 +123,8 @@ std::string sha256_hex(std::string_view text) {
 }
 
 std::string sha256_file_hex(const std::string& path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!file) {
-    const int err = errno;
-    fail(err == ENOENT ? ErrorCode::kNotFound : ErrorCode::kPermissionDenied,
-         path + ": cannot open for checksum: " + std::strerror(err));
-  }
-  Sha256 h;
-  std::vector<char> buf(1 << 20);
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), file.get())) > 0) h.update(buf.data(), n);
-  if (std::ferror(file.get())) fail(ErrorCode::kDataLoss, path + ": read error while computing checksum");
-  return h.hex_digest();
+  InputFile file(path);  // regular files only, read up to their size at open
+  return sha256_hex(file);
 }
 
 }  // namespace anacal::core

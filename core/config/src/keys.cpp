@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "anacal/config/numbers.h"
 #include "anacal/core/error.h"
 
 namespace anacal::config::detail {
@@ -19,7 +20,7 @@ struct Interval {
   bool hi_closed = false;
 
   bool contains(double x) const {
-    if (!std::isfinite(x)) return false;
+    if (!number_problem(x, NumberRule::kFinite).empty()) return false;  // the shared rule: finite, not subnormal
     if (x < lo || (x == lo && !lo_closed)) return false;
     if (x > hi || (x == hi && !hi_closed)) return false;
     return true;

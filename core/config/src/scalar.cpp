@@ -1,9 +1,12 @@
 #include "scalar.h"
 
+#include "anacal/config/numbers.h"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <system_error>
 
 namespace anacal::config::detail {
@@ -73,11 +76,18 @@ double parse_finite(const ScalarValue& value, bool or_null) {
   std::string_view text = strip_plus(value.text);
   double result = 0.0;
   auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), result);
-  if (ec == std::errc::result_out_of_range)
+  if (ec == std::errc::result_out_of_range) {
+    // Too small (an underflow to a subnormal or 0) falls under the shared rule; too large is not finite.
+    const std::string copy(text);
+    if (std::fabs(std::strtod(copy.c_str(), nullptr)) < 1.0)
+      throw ValueError("must be a normal number (not subnormal), got " + value.text);
     throw ValueError("number " + value.text + " is not representable as a finite double");
+  }
   if (ec != std::errc() || end != text.data() + text.size())
     throw ValueError(std::string("expects a number") + (or_null ? " or null / none" : "") + ", got " + describe(value));
-  if (!std::isfinite(result)) throw ValueError("must be a finite number, got " + value.text);
+  // The shared rule (numbers.h): finite and not subnormal; the key's range is checked later.
+  if (const std::string problem = number_problem(result, NumberRule::kFinite); !problem.empty())
+    throw ValueError(problem.substr(0, problem.find(", got ")) + ", got " + value.text);
   return result;
 }
 

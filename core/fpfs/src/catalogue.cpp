@@ -181,6 +181,22 @@ const ShapeColumnSpec kShapeColumns[] = {
 
 }  // namespace
 
+bool flag_non_finite(FpfsRow& row, const std::vector<FpfsShape*>& extra) {
+  bool finite = true;
+  for (const ColumnSpec& c : kRowColumns) finite &= std::isfinite(row.*c.field);
+  for (const FpfsShape* s : extra)
+    for (const ShapeColumnSpec& c : kShapeColumns) finite &= std::isfinite(s->*c.field);
+  if (finite) return false;
+  for (const ColumnSpec& c : kRowColumns)
+    if (!std::isfinite(row.*c.field)) row.*c.field = 0.0;
+  for (FpfsShape* s : extra)
+    for (const ShapeColumnSpec& c : kShapeColumns)
+      if (!std::isfinite(s->*c.field)) s->*c.field = 0.0;
+  row.w = row.dw_dg1 = row.dw_dg2 = 0.0;
+  row.flag |= kFlagNonFinite;
+  return true;
+}
+
 io::Table make_table(const std::vector<FpfsRow>& rows, const std::vector<ExtraShapes>& extra) {
   io::Table table;
   for (const ColumnSpec& c : kRowColumns) {
@@ -188,6 +204,10 @@ io::Table make_table(const std::vector<FpfsRow>& rows, const std::vector<ExtraSh
     for (std::size_t k = 0; k < rows.size(); ++k) values[k] = rows[k].*c.field;
     table.add(c.name, std::move(values), c.unit, c.description);
   }
+  std::vector<std::int32_t> flags(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) flags[k] = rows[k].flag;
+  table.add("fpfs_flag", std::move(flags), "",
+            "0 = measured; 1 = non-finite moments (extreme pixels): zero weight, non-finite values written as 0");
   for (const ExtraShapes& e : extra) {
     for (const ShapeColumnSpec& c : kShapeColumns) {
       std::vector<double> values(e.shapes.size());  // a length other than rows.size() is an add() error
@@ -210,8 +230,8 @@ ShearEstimate estimate_shear(const std::vector<FpfsRow>& rows) {
     s.sum_we2 += r.w * r.e2;
     s.sum_r22 += r.dw_dg2 * r.e2 + r.w * r.de2_dg2;
   }
-  s.g1 = s.sum_we1 / s.sum_r11;
-  s.g2 = s.sum_we2 / s.sum_r22;
+  s.g1 = s.usable() ? s.sum_we1 / s.sum_r11 : std::nan("");
+  s.g2 = s.usable() ? s.sum_we2 / s.sum_r22 : std::nan("");
   return s;
 }
 

@@ -134,6 +134,7 @@ void add_header_cards(io::Header& h, const EstimatorSummary& e, const ProcessSum
   h.set("FPFORCED", run->forced, "forced positions (no detection)");
   h.set("FPNDET", static_cast<std::int64_t>(run->detections), "rows");
   h.set("FPNWPOS", static_cast<std::int64_t>(run->w_positive), "rows with fpfs_w > 0");
+  h.set("FPNFLAG", static_cast<std::int64_t>(run->flagged), "rows flagged: non-finite moments, zero weight");
 }
 
 Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
@@ -345,15 +346,22 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
           for (int z = 0; z < kNumShapeletModes; ++z) extra_x[e][z] += extra_y[e][z];
       }
       result.rows[k] = make_row(pos, x, noise ? &y : nullptr, cuts, summary_.kernel.sigma_arcsec, summary_.sigmas.sigma0);
-      for (std::size_t e = 0; e < extra_.size(); ++e)
+      std::vector<FpfsShape*> extra_shapes;
+      for (std::size_t e = 0; e < extra_.size(); ++e) {
         result.extra[e].shapes[k] = make_shape(extra_x[e], noise ? &extra_y[e] : nullptr, cuts.c0);
+        extra_shapes.push_back(&result.extra[e].shapes[k]);
+      }
+      flag_non_finite(result.rows[k], extra_shapes);
       if (options.keep_modes) {
         result.modes[k] = x;
         if (noise) result.noise_modes[k] = y;
       }
     }
   });
-  for (const FpfsRow& r : result.rows) result.summary.w_positive += r.w > 0;
+  for (const FpfsRow& r : result.rows) {
+    result.summary.w_positive += r.w > 0;
+    result.summary.flagged += r.flag != 0;
+  }
   result.summary.detections = result.rows.size();
   result.summary.threads = threads;
   result.summary.estimator = summary_;
@@ -393,6 +401,7 @@ Result Estimator::process(const core::ImageD& image, const Renoising& renoising,
   summary.measurement_seconds = seconds_since(tm);
   summary.detections = result.summary.detections;
   summary.w_positive = result.summary.w_positive;
+  summary.flagged = result.summary.flagged;
   summary.threads = threads;
   summary.estimator = summary_;
   summary.total_seconds = seconds_since(t0);

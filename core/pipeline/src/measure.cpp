@@ -3,12 +3,14 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <future>
+#include <optional>
+#include <thread>
 #include <iomanip>
 #include <sstream>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
+#include "anacal/core/input_file.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/fpfs/detect.h"
@@ -19,6 +21,34 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The SHA-256 of an opened input on its own thread, or `known` (a digest the caller verified).
+// Destroyed before get(), it stops the hashing at the next chunk and joins (std::jthread).
+class BackgroundChecksum {
+ public:
+  BackgroundChecksum(core::InputFile file, std::string known) : hex_(std::move(known)) {
+    if (!hex_.empty()) return;
+    thread_ = std::jthread([this, f = std::move(file)](std::stop_token stop) mutable {
+      try {
+        hex_ = core::sha256_hex(f, stop);
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+    });
+  }
+  BackgroundChecksum(const BackgroundChecksum&) = delete;
+  BackgroundChecksum& operator=(const BackgroundChecksum&) = delete;
+  std::string get() {
+    if (thread_.joinable()) thread_.join();
+    if (error_) std::rethrow_exception(error_);
+    return hex_;
+  }
+
+ private:
+  std::string hex_;
+  std::exception_ptr error_;
+  std::jthread thread_;  // last: joined before the results above are destroyed
+};
 
 std::string basename(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
@@ -75,6 +105,16 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
 
 }  // namespace
 
+static void check_fits_blocks(const core::InputFile& file, const std::string& what) {
+  if (file.size() % 2880 != 0)
+    core::fail(core::ErrorCode::kDataLoss, what + " " + file.path() + ": " + std::to_string(file.size()) +
+                                               " bytes is not a whole number of 2880-byte FITS blocks (truncated file)");
+}
+
+void check_fits_input(const std::string& path, const std::string& what) {
+  check_fits_blocks(core::InputFile(path, what), what);
+}
+
 std::string default_catalogue_path(const std::string& image_path, const std::string& extension) {
   std::filesystem::path p(image_path);
   std::string stem = p.filename().string();
@@ -92,15 +132,26 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   const auto t0 = Clock::now();
   MeasureOutcome out;
   if (req.progress) req.progress->begin("read", 0);
-  // File checksums for the provenance header run beside the FITS reads (they cost as much).
+  // Every input file is opened and checked to be a regular file (on the descriptor) before any
+  // read: a FIFO or a device such as /dev/zero would block or never end.
   const bool with_noise_image = req.renoise == RenoiseMode::kNoiseImage;
-  auto checksum = [](const std::string& path, const std::string& known, bool wanted) {
-    const bool needed = wanted && known.empty();
-    return std::async(needed ? std::launch::async : std::launch::deferred,
-                      [=] { return needed ? core::sha256_file_hex(path) : wanted ? known : std::string(); });
-  };
-  auto image_sha_task = checksum(req.image_path, req.image_sha256, true);
-  auto noise_sha_task = checksum(req.noise_image_path, req.noise_image_sha256, with_noise_image);
+  if (with_noise_image && req.noise_image_path.empty())
+    core::fail(core::ErrorCode::kInvalidArgument, "renoising from an image needs a noise image path");
+  // FITS files are whole 2880-byte blocks: one cut anywhere else is truncated, even where the HDU
+  // read happens to be complete (anacald refuses such uploads the same way).
+  core::InputFile image_file(req.image_path, "image");
+  check_fits_blocks(image_file, "image");
+  std::optional<core::InputFile> noise_file;
+  if (with_noise_image) {
+    noise_file.emplace(req.noise_image_path, "noise image");
+    check_fits_blocks(*noise_file, "noise image");
+  }
+  if (req.settings.observation.psf.model == "image") check_fits_input(req.settings.observation.psf.file, "PSF");
+  // File checksums for the provenance header run beside the FITS reads (they cost as much); an
+  // error on the way out stops them at the next chunk instead of waiting for the whole file.
+  BackgroundChecksum image_sha_task(std::move(image_file), req.image_sha256);
+  std::optional<BackgroundChecksum> noise_sha_task;
+  if (noise_file) noise_sha_task.emplace(std::move(*noise_file), req.noise_image_sha256);
   io::ImageReadOptions read;
   read.hdu = req.hdu;
   read.max_pixels = req.max_pixels;
@@ -112,7 +163,6 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   io::FitsImage noise;
   std::string noise_sha;
   if (req.renoise == RenoiseMode::kNoiseImage) {
-    if (req.noise_image_path.empty()) core::fail(core::ErrorCode::kInvalidArgument, "renoising from an image needs a noise image path");
     io::ImageReadOptions nread;
     nread.max_pixels = req.max_pixels;
     noise = io::read_image(req.noise_image_path, nread);
@@ -123,7 +173,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
                      std::to_string(out.ny));
   }
   const std::string image_sha = image_sha_task.get();
-  noise_sha = noise_sha_task.get();
+  if (noise_sha_task) noise_sha = noise_sha_task->get();
   out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
   out.warnings = out.observation.warnings;
   out.read_seconds = since(t0);
@@ -156,6 +206,12 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
   out.shear = fpfs::estimate_shear(result.rows);
+  if (out.process.flagged > 0)
+    out.warnings.push_back(std::to_string(out.process.flagged) + " of " + std::to_string(out.process.detections) +
+                           " detections have non-finite moments (pixel values near the limits of double precision?); "
+                           "they are flagged (fpfs_flag = 1) with zero weight");
+  if (!out.shear.usable())
+    out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
   out.total_seconds = since(t0);
@@ -177,6 +233,9 @@ MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, Renoise
 }
 
 MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
+  check_fits_input(req.image_path, "image");  // a regular file (a FIFO would block the read), not truncated
+  if (req.renoise == RenoiseMode::kNoiseImage) check_fits_input(req.noise_image_path, "noise image");
+  if (req.settings.observation.psf.model == "image") check_fits_input(req.settings.observation.psf.file, "PSF");
   const io::ImageShape shape = io::read_image_shape(req.image_path, req.hdu);
   if (req.max_pixels >= 0 && shape.nx > req.max_pixels / std::max<std::int64_t>(shape.ny, 1))
     core::fail(core::ErrorCode::kResourceExhausted,

@@ -39,6 +39,14 @@ ShearSummary estimate_shear(const std::vector<ShearColumns>& catalogues, int gro
     const double wx = (*xmax - *xmin) / side + 1e-9, wy = (*ymax - *ymin) / side + 1e-9;
     std::map<int, Sums> cells;
     for (std::size_t i = 0; i < c.x.size(); ++i) {
+      // A row with a non-finite value (catalogues written before rows were flagged) has no usable
+      // weight; it would turn every sum into NaN.
+      if (!(std::isfinite(c.w[i]) && std::isfinite(c.e1[i]) && std::isfinite(c.e2[i]) && std::isfinite(c.de1_dg1[i]) &&
+            std::isfinite(c.de2_dg2[i]) && std::isfinite(c.dw_dg1[i]) && std::isfinite(c.dw_dg2[i]) &&
+            std::isfinite(c.x[i]) && std::isfinite(c.y[i]))) {
+        ++out.non_finite_rows;
+        continue;
+      }
       const int gx = std::min(side - 1, static_cast<int>((c.x[i] - *xmin) / wx));
       const int gy = std::min(side - 1, static_cast<int>((c.y[i] - *ymin) / wy));
       Sums& s = cells[gy * side + gx];
@@ -60,10 +68,11 @@ ShearSummary estimate_shear(const std::vector<ShearColumns>& catalogues, int gro
     total.r2 += s.r2;
   }
   out.groups = groups.size();
-  out.g1 = {total.we1, total.r1, total.r1 != 0 ? total.we1 / total.r1 : NAN, NAN};
-  out.g2 = {total.we2, total.r2, total.r2 != 0 ? total.we2 / total.r2 : NAN, NAN};
+  const bool usable = out.w_positive > 0;  // else no estimate: NaN, reported as such by the callers
+  out.g1 = {total.we1, total.r1, usable && total.r1 != 0 ? total.we1 / total.r1 : NAN, NAN};
+  out.g2 = {total.we2, total.r2, usable && total.r2 != 0 ? total.we2 / total.r2 : NAN, NAN};
   const std::size_t n = groups.size();
-  if (n >= 2) {
+  if (usable && n >= 2) {
     std::vector<double> j1(n), j2(n);
     for (std::size_t k = 0; k < n; ++k) {
       j1[k] = (total.we1 - groups[k].we1) / (total.r1 - groups[k].r1);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/io/atomic_file.h"
 #include "anacal/lensing/nfw.h"
 #include "anacal/lensing/paper_table.h"
 #include "anacal/psf/draw.h"
@@ -224,10 +225,14 @@ std::vector<std::string> SimulationPaths::all() const {
 
 void check_simulation_outputs(const SimulationPaths& paths) {
   if (paths.image.empty()) core::fail(ErrorCode::kInvalidArgument, "the image output path is empty");
-  if (paths.overwrite) return;
-  for (const auto& p : paths.all())
-    if (std::filesystem::exists(p))
+  // Two outputs naming one file (e.g. --truth-out = -o) would leave only the last one written.
+  io::check_outputs_distinct(paths.all());
+  for (const auto& p : paths.all()) {
+    std::error_code ec;  // a name too long is check_output_path's to report, not an exception here
+    if (!paths.overwrite && std::filesystem::exists(p, ec))  // the message the CLI documents
       core::fail(ErrorCode::kAlreadyExists, p + ": exists (use --overwrite to replace it)");
+    io::check_output_path(p, paths.overwrite);
+  }
 }
 
 std::vector<std::string> write_simulation(const SimulationResult& r, const SimulationPaths& paths) {

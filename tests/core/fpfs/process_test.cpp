@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <stop_token>
 
@@ -259,10 +260,15 @@ TEST_F(ReferenceImage, TableHasAnaCalColumnsThenAdditions) {
   const std::vector<std::string> expected = {
       "y", "x", "fpfs_e1", "fpfs_de1_dg1", "fpfs_e2", "fpfs_de2_dg2", "fpfs_q1", "fpfs_dq1_dg1", "fpfs_q2",
       "fpfs_dq2_dg2", "fpfs_w", "fpfs_dw_dg1", "fpfs_dw_dg2", "fpfs_m00", "fpfs_dm00_dg1", "fpfs_dm00_dg2",
-      "fpfs_m20", "fpfs_dm20_dg1", "fpfs_dm20_dg2", "fpfs_flux", "fpfs_snr"};
+      "fpfs_m20", "fpfs_dm20_dg1", "fpfs_dm20_dg2", "fpfs_flux", "fpfs_snr", "fpfs_flag"};
   ASSERT_EQ(t.columns().size(), expected.size());
   for (std::size_t k = 0; k < expected.size(); ++k) {
     EXPECT_EQ(t.columns()[k].name, expected[k]);
+    if (expected[k] == "fpfs_flag") {
+      ASSERT_TRUE(std::holds_alternative<std::vector<std::int32_t>>(t.columns()[k].data));
+      for (std::int32_t f : std::get<std::vector<std::int32_t>>(t.columns()[k].data)) EXPECT_EQ(f, 0);
+      continue;
+    }
     EXPECT_TRUE(std::holds_alternative<std::vector<double>>(t.columns()[k].data)) << expected[k];
   }
   EXPECT_EQ(t.num_rows(), r.rows.size());
@@ -322,6 +328,68 @@ TEST(Detection, FindsGalaxiesOnAnOddNonSquareImage) {
   EXPECT_EQ(h.get_string("FPRENOIS"), "seed");
   EXPECT_EQ(h.get_string("FPSEED"), "3");
   EXPECT_EQ(h.get_int("FPNDET"), static_cast<std::int64_t>(r.rows.size()));
+}
+
+}  // namespace
+}  // namespace anacal::fpfs
+
+namespace anacal::fpfs {
+namespace {
+
+// Finite but extreme pixels (±1e306) overflow a stamp's FFT: those rows used to carry NaN moments
+// with w > 0 and made g1 = g2 = NaN. Now such a row is flagged and zero-weighted with finite
+// values, counted in the summary, and rows elsewhere are bit-identical to a run without it.
+TEST(ExtremePixels, RowsWithNonFiniteMomentsAreFlaggedAndZeroWeighted) {
+  EstimatorOptions opt;
+  opt.psf = testing::gaussian_psf(64, 1.5);
+  opt.pixel_scale = 0.2;
+  opt.noise_variance = 0.04;
+  const Estimator est(opt);
+  core::ImageD clean = generate_noise_image(301, 517, opt.noise_variance, 11);
+  testing::add_gaussian(clean, 150.0, 100.0, 5.0, 5.0, 0.0, 400);
+  core::ImageD image = clean;
+  image(150, 400) = 1e306;
+  image(150, 401) = -1e306;
+  const std::vector<Position> forced = {{150.0, 100.0}, {150.0, 400.0}};
+  const Result r = est.process(image, Renoising::none(), &forced);
+  const Result reference = est.process(clean, Renoising::none(), &forced);
+  ASSERT_EQ(r.rows.size(), 2u);
+  EXPECT_EQ(r.rows[0].flag, 0);
+  EXPECT_EQ(std::memcmp(&r.rows[0], &reference.rows[0], offsetof(FpfsRow, flag)), 0) << "the normal row changed";
+  const FpfsRow& bad = r.rows[1];
+  EXPECT_EQ(bad.flag, kFlagNonFinite);
+  EXPECT_EQ(bad.w, 0.0);
+  EXPECT_EQ(bad.dw_dg1, 0.0);
+  EXPECT_EQ(bad.dw_dg2, 0.0);
+  for (double v : {bad.e1, bad.de1_dg1, bad.e2, bad.de2_dg2, bad.m00, bad.m20, bad.flux, bad.snr})
+    EXPECT_TRUE(std::isfinite(v));
+  EXPECT_EQ(r.summary.flagged, 1u);
+  EXPECT_EQ(reference.summary.flagged, 0u);
+  const ShearEstimate s = estimate_shear(r.rows);
+  const ShearEstimate s_ref = estimate_shear(reference.rows);
+  EXPECT_EQ(s.g1, s_ref.g1);
+  EXPECT_EQ(s.g2, s_ref.g2);
+
+  // With detection: every row is finite, and every flagged row has zero weight.
+  const Result detected = est.process(image, Renoising::none());
+  for (const FpfsRow& row : detected.rows) {
+    EXPECT_TRUE(std::isfinite(row.w) && std::isfinite(row.e1) && std::isfinite(row.m00));
+    if (row.flag) EXPECT_EQ(row.w, 0.0);
+  }
+  const io::Table t = make_table(r.rows);
+  EXPECT_EQ(std::get<std::vector<std::int32_t>>(t.at("fpfs_flag").data), (std::vector<std::int32_t>{0, 1}));
+}
+
+TEST(ExtremePixels, NoUsableRowMeansNoEstimate) {
+  const ShearEstimate none = estimate_shear({});
+  EXPECT_FALSE(none.usable());
+  EXPECT_TRUE(std::isnan(none.g1));
+  FpfsRow zero{};
+  zero.e1 = 0.3;
+  zero.de1_dg1 = 1.0;
+  const ShearEstimate zero_weight = estimate_shear({zero});
+  EXPECT_FALSE(zero_weight.usable());
+  EXPECT_EQ(zero_weight.rows, 1u);
 }
 
 }  // namespace

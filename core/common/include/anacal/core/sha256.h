@@ -24,7 +24,8 @@ class Sha256 {
 };
 
 std::string sha256_hex(std::string_view text);
-// Streams the file; throws core::Error (kNotFound / kPermissionDenied / kDataLoss) naming it.
+// Streams the file (a regular file only, at most its size at open: input_file.h); throws
+// core::Error (kNotFound / kPermissionDenied / kInvalidArgument / kDataLoss) naming it.
 std::string sha256_file_hex(const std::string& path);
 
 }  // namespace anacal::core

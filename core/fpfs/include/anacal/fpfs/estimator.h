@@ -114,6 +114,7 @@ struct ProcessSummary {
   EstimatorSummary estimator;  // sigma0, sigma_v, kmax/klim, effective thresholds (a copy)
   std::size_t detections = 0;  // rows
   std::size_t w_positive = 0;
+  std::size_t flagged = 0;     // rows with non-finite moments, zero-weighted (FpfsRow::flag)
   bool forced = false;
   int patches = 0;             // 0 with forced positions
   int threads = 0;

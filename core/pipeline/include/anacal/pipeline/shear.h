@@ -16,6 +16,7 @@ struct ShearComponent {
 
 struct ShearSummary {
   std::size_t rows = 0, w_positive = 0, groups = 0;
+  std::size_t non_finite_rows = 0;  // skipped: a non-finite value in a column the estimate uses
   double sum_w = 0;
   ShearComponent g1, g2;
 };
@@ -26,6 +27,7 @@ struct ShearColumns {
   static ShearColumns from_table(const io::Table& table, const std::string& name);
 };
 
+// Without a row of w > 0 there is no estimate: g and g_err are NaN.
 // Groups: the rows of each catalogue are binned on a grid of about `groups_per_catalogue` cells
 // over their (x, y) extent; each non-empty cell of each catalogue is one jackknife group.
 ShearSummary estimate_shear(const std::vector<ShearColumns>& catalogues, int groups_per_catalogue = 64);

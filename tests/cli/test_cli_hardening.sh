@@ -1,0 +1,134 @@
+#!/usr/bin/env bash
+# Bad inputs found by a tester (issue 12), each refused with a clear message and the documented exit
+# code, never a hang, a destroyed input or a silent NaN:
+#   * a FIFO or /dev/zero as the image or noise image (hung for ever): exit 3 at once
+#   * -o naming the image, PSF or noise image (also via a symlink / hard link) with --overwrite
+#     (replaced the input with the catalogue, exit 0): exit 3, input intact; simulate outputs that
+#     collide, profile outputs naming a catalogue
+#   * extreme finite pixels (NaN moments with w > 0, g = NaN): rows flagged and zero-weighted
+#   * no usable detection (printed "g1 = -nan"): "no usable detections", exit 0, valid catalogue
+#   * --noise-variance 0 / --pixel-scale 0 (silently replaced by header values), NaN, 1e-320,
+#     -o '', an over-long path (was INTERNAL, exit 1): exit 3 naming the option or path
+#   * a missing output directory: found before measuring
+# Every command runs under `timeout 20`, so a regression to a hang fails instead of blocking.
+set -u
+source "$(dirname "$0")/cli_test_lib.sh"
+ref=${ANACAL_SHARED_DIR:?}/reference/fpfs/isolated_exp
+t="timeout 20"
+
+cp "$ref/image.fits" "$work/field.fits"
+cp "$ref/psf.fits" "$work/psf.fits"
+cp "$ref/noise.fits" "$work/noise.fits"
+opts=(--local --psf "$work/psf.fits" --threads 2)
+
+# --- FIFOs and devices ----------------------------------------------------------------------------
+mkfifo "$work/fifo.fits"
+check fifo-image 3 $t "$cli" measure "$work/fifo.fits" "${opts[@]}" --no-renoise -o "$work/x.fits"
+expect_grep fifo-image-msg 'fifo\.fits.*FIFO.*regular files' "$work/err"
+check zero-image 3 $t "$cli" measure /dev/zero "${opts[@]}" --no-renoise -o "$work/x.fits"
+expect_grep zero-image-msg '/dev/zero.*character device' "$work/err"
+check fifo-noise 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --noise-image "$work/fifo.fits" -o "$work/x.fits"
+expect_grep fifo-noise-msg 'noise image .*fifo\.fits.*FIFO' "$work/err"
+check zero-noise 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --noise-image /dev/zero -o "$work/x.fits"
+check fifo-psf 3 $t "$cli" measure "$work/field.fits" --local --psf "$work/fifo.fits" --no-renoise -o "$work/x.fits"
+check zero-dry-run 3 $t "$cli" measure /dev/zero "${opts[@]}" --no-renoise --dry-run
+
+# --- outputs that are inputs ----------------------------------------------------------------------
+sum_before=$(sha256sum "$work/field.fits" "$work/psf.fits" "$work/noise.fits")
+check out-is-image 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/field.fits" --overwrite
+expect_grep out-is-image-msg 'field\.fits: the output is the input .*field\.fits' "$work/err"
+check out-is-psf 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/psf.fits" --overwrite
+check out-is-noise 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --noise-image "$work/noise.fits" \
+  -o "$work/noise.fits" --overwrite
+ln -s "$work/field.fits" "$work/link.fits"
+check out-symlink 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/link.fits" --overwrite
+ln "$work/field.fits" "$work/hard.fits"
+check out-hardlink 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/hard.fits" --overwrite
+check out-is-image-ecsv 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/field.fits" \
+  --format ecsv --overwrite
+[[ $(sha256sum "$work/field.fits" "$work/psf.fits" "$work/noise.fits") == "$sum_before" ]] && pass ||
+  fail "an input was modified by a refused measurement"
+
+check sim-truth-is-image 3 $t "$cli" simulate cluster --local --mass 5e14 --size 200 --seed 4 -o "$work/s.fits" \
+  --truth-out "$work/./s.fits"
+expect_grep sim-collide-msg 'same file as the output' "$work/err"
+check sim-noise-is-psf 3 $t "$cli" simulate cluster --local --mass 5e14 --size 200 --seed 4 -o "$work/s.fits" \
+  --noise-image-out "$work/n.fits" --psf-out "$work/n.fits"
+[[ ! -e $work/s.fits ]] && pass || fail "sim-collide: an image was written"
+
+# A catalogue to feed profile / shear below.
+check measure-ok 0 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/cat.fits"
+cat_sum=$(sha256sum <"$work/cat.fits")
+check profile-out-is-cat 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 \
+  -o "$work/cat.fits" --overwrite --errors none
+check profile-model-is-cat 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 \
+  -o "$work/p.csv" --model-out "$work/cat.fits" --overwrite --errors none
+[[ $(sha256sum <"$work/cat.fits") == "$cat_sum" ]] && pass || fail "profile replaced its catalogue"
+
+# --- numbers and paths ----------------------------------------------------------------------------
+for bad in "--noise-variance 0" "--noise-variance nan" "--noise-variance 1e-320" "--noise-variance -1" \
+           "--pixel-scale 0" "--pixel-scale inf" "--psf-fwhm 0"; do
+  read -r option value <<<"$bad"
+  check "number $bad" 3 $t "$cli" measure "$work/field.fits" --local --no-renoise $bad -o "$work/x.fits"
+  expect_grep "number $bad msg" "${option}: must be" "$work/err"
+done
+check set-subnormal 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise \
+  --set observation.noise_variance=1e-320 -o "$work/x.fits"
+expect_grep set-subnormal-msg 'observation\.noise_variance.*subnormal' "$work/err"
+check empty-output 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o ''
+expect_grep empty-output-msg 'output: empty path' "$work/err"
+long=$work/$(printf 'd%.0s' {1..300})/x.fits
+check long-image 3 $t "$cli" measure "$long" "${opts[@]}" --no-renoise -o "$work/x.fits"
+check long-output 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$long"
+expect_grep long-output-msg 'bad output path' "$work/err"
+deep=$work; while (( ${#deep} < 5000 )); do deep+=/$(printf 'e%.0s' {1..200}); done
+check deep-output 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$deep/x.fits"
+check deep-sim-output 3 $t "$cli" simulate cluster --local --mass 5e14 --size 200 -o "$deep/x.fits"
+check missing-dir 3 $t "$cli" -v measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/no/such/x.fits"
+expect_grep missing-dir-msg "output directory .* does not exist" "$work/err"
+if grep -q 'timings' "$work/err"; then fail "missing-dir: measured before refusing"; else pass; fi
+
+# --- extreme pixels and no usable detection -------------------------------------------------------
+"$py" - "$work" <<'PY'
+import sys, numpy as np
+from astropy.io import fits
+d = sys.argv[1]
+with fits.open(f'{d}/field.fits') as f:
+    data = f[0].data.astype(np.float64)
+    hdr = f[0].header
+data = data[:256, :256].copy()
+data[100:103, 100:103] = 1e306
+data[103, 100:103] = -1e306
+fits.PrimaryHDU(data, hdr).writeto(f'{d}/extreme.fits')
+blank = np.zeros((256, 256))
+fits.PrimaryHDU(blank, hdr).writeto(f'{d}/blank.fits')
+PY
+check extreme 0 $t "$cli" measure "$work/extreme.fits" "${opts[@]}" --no-renoise -o "$work/extreme_cat.fits"
+expect_grep extreme-warning 'non-finite moments.*flagged' "$work/err"
+if grep -qi 'nan' "$work/err"; then fail "extreme: NaN in the summary"; sed 's/^/  /' "$work/err"; else pass; fi
+pycheck extreme-rows "
+import numpy as np
+from astropy.table import Table
+t = Table.read('$work/extreme_cat.fits')
+flag = np.asarray(t['fpfs_flag'])
+assert flag.sum() >= 1, flag
+for c in t.colnames:
+    assert np.all(np.isfinite(np.asarray(t[c], float))), c
+assert np.all(np.asarray(t['fpfs_w'])[flag == 1] == 0)
+assert np.all(np.asarray(t['fpfs_dw_dg1'])[flag == 1] == 0)"
+check extreme-shear 0 $t "$cli" shear "$work/extreme_cat.fits" --format json
+if grep -qi 'nan' "$work/out"; then fail "extreme-shear: NaN"; else pass; fi
+
+check blank 0 $t "$cli" measure "$work/blank.fits" "${opts[@]}" --no-renoise --noise-variance 0.1 -o "$work/blank_cat.fits"
+expect_grep blank-summary 'no usable detections' "$work/err"
+if grep -qi 'nan' "$work/err"; then fail "blank: NaN printed"; else pass; fi
+pycheck blank-catalogue "
+from astropy.table import Table
+t = Table.read('$work/blank_cat.fits')
+assert len(t) == 0 and 'fpfs_w' in t.colnames, t"
+check blank-shear 0 $t "$cli" shear "$work/blank_cat.fits"
+expect_grep blank-shear-msg 'no usable detections' "$work/out"
+if grep -qi 'nan' "$work/out"; then fail "blank-shear: NaN printed"; else pass; fi
+
+expect_no_temp_files
+finish
