@@ -48,6 +48,7 @@ check out-is-image-ecsv 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no
   --format ecsv --overwrite
 [[ $(sha256sum "$work/field.fits" "$work/psf.fits" "$work/noise.fits") == "$sum_before" ]] && pass ||
   fail "an input was modified by a refused measurement"
+cp "$ref/image.fits" "$work/field.fits"; cp "$ref/psf.fits" "$work/psf.fits"; cp "$ref/noise.fits" "$work/noise.fits"
 
 check sim-truth-is-image 3 $t "$cli" simulate cluster --local --mass 5e14 --size 200 --seed 4 -o "$work/s.fits" \
   --truth-out "$work/./s.fits"
@@ -84,9 +85,10 @@ expect_grep long-output-msg 'bad output path' "$work/err"
 deep=$work; while (( ${#deep} < 5000 )); do deep+=/$(printf 'e%.0s' {1..200}); done
 check deep-output 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$deep/x.fits"
 check deep-sim-output 3 $t "$cli" simulate cluster --local --mass 5e14 --size 200 -o "$deep/x.fits"
-check missing-dir 3 $t "$cli" -v measure "$work/field.fits" "${opts[@]}" --no-renoise -o "$work/no/such/x.fits"
+# The output directory is checked before the image is read (here: an image that is not FITS).
+echo "not a FITS file" >"$work/text.fits"
+check missing-dir 3 $t "$cli" measure "$work/text.fits" "${opts[@]}" --no-renoise -o "$work/no/such/x.fits"
 expect_grep missing-dir-msg "output directory .* does not exist" "$work/err"
-if grep -q 'timings' "$work/err"; then fail "missing-dir: measured before refusing"; else pass; fi
 
 # --- extreme pixels and no usable detection -------------------------------------------------------
 "$py" - "$work" <<'PY'

@@ -79,6 +79,19 @@ InputFile& InputFile::operator=(InputFile&& o) noexcept {
   return *this;
 }
 
+bool InputFile::starts_with(const std::string& prefix) const {
+  if (static_cast<std::int64_t>(prefix.size()) > size_) return false;
+  std::string head(prefix.size(), '\0');
+  std::size_t got = 0;
+  while (got < head.size()) {
+    const ssize_t n = ::pread(fd_, head.data() + got, head.size() - got, static_cast<off_t>(got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    got += static_cast<std::size_t>(n);
+  }
+  return head == prefix;
+}
+
 std::size_t InputFile::read(void* buffer, std::size_t max) {
   const std::int64_t left = size_ - offset_;
   if (left <= 0 || max == 0) return 0;

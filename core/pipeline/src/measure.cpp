@@ -105,8 +105,9 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
 
 }  // namespace
 
+// Only for FITS files: for other bytes the reader's "not a FITS file" is the better message.
 static void check_fits_blocks(const core::InputFile& file, const std::string& what) {
-  if (file.size() % 2880 != 0)
+  if (file.size() % 2880 != 0 && file.starts_with("SIMPLE  ="))
     core::fail(core::ErrorCode::kDataLoss, what + " " + file.path() + ": " + std::to_string(file.size()) +
                                                " bytes is not a whole number of 2880-byte FITS blocks (truncated file)");
 }

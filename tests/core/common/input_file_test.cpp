@@ -79,6 +79,17 @@ TEST(InputFile, ReadsStopAtTheSizeAtOpenAndATruncationIsDataLoss) {
   expect_error([&] { (void)sha256_hex(g); }, ErrorCode::kDataLoss, "truncated");
 }
 
+TEST(InputFile, StartsWithPeeksWithoutMovingThePosition) {
+  TempDir dir;
+  const std::string path = dir.file("a.fits");
+  write_file(path, "SIMPLE  = T");
+  InputFile f(path);
+  EXPECT_TRUE(f.starts_with("SIMPLE  ="));
+  EXPECT_FALSE(f.starts_with("XTENSION"));
+  EXPECT_FALSE(f.starts_with(std::string(40, 'S')));
+  EXPECT_EQ(sha256_hex(f), sha256_hex(std::string_view("SIMPLE  = T")));
+}
+
 TEST(InputFile, ARequestedStopCancelsTheChecksum) {
   TempDir dir;
   const std::string path = dir.file("data.bin");

@@ -18,8 +18,12 @@ namespace {
 
 using testing::read_reference_image;
 
+// Every value bit for bit (the doubles, then the flag; not the struct's padding after it).
 bool same_bits(const std::vector<FpfsRow>& a, const std::vector<FpfsRow>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(FpfsRow)) == 0;
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (std::memcmp(&a[k], &b[k], offsetof(FpfsRow, flag)) != 0 || a[k].flag != b[k].flag) return false;
+  return true;
 }
 
 class ReferenceImage : public ::testing::Test {
@@ -196,7 +200,7 @@ TEST_F(ReferenceImage, ExtraKernelsUseTheirOwnKmax) {
   const Estimator base(testing::reference_options(*psf_));
   EXPECT_TRUE(same_bits(r.rows, base.process(*image_, Renoising::image(*noise_)).rows));
   const io::Table t = make_table(r.rows, r.extra);
-  EXPECT_EQ(t.columns().size(), 21u + 2 * 18u);
+  EXPECT_EQ(t.columns().size(), 22u + 2 * 18u);  // 21 row columns + fpfs_flag
   EXPECT_NE(t.find("fpfs1_dm22s_dg2"), nullptr);
   EXPECT_EQ(t.at("fpfs2_m00").unit, "arcsec-2");
   // Only the second extra kernel: still named fpfs2_.

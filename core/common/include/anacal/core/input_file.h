@@ -27,6 +27,9 @@ class InputFile {
   std::uint64_t device() const { return device_; }
   std::uint64_t inode() const { return inode_; }
 
+  // Whether the file's first bytes are `prefix` (read without moving the position).
+  bool starts_with(const std::string& prefix) const;
+
   // Reads up to `max` bytes at the current position, never past size(); returns 0 at the end.
   // kDataLoss if the file ends (was truncated) before size() bytes.
   std::size_t read(void* buffer, std::size_t max);

@@ -68,8 +68,8 @@ MemoryEstimate estimate_measure_memory(const MeasureRequest& request);
 std::string describe(const MemoryEstimate& estimate);  // "1.2 GB (image 0.5, noise 0.5, ...)"
 
 // A FITS input checked before any read: a regular file (core::InputFile: kNotFound,
-// kPermissionDenied, kInvalidArgument for FIFOs, devices, directories, over-long names) of a whole
-// number of 2880-byte blocks (kDataLoss: truncated). `what` ("image", "catalogue") starts the message.
+// kPermissionDenied, kInvalidArgument for FIFOs, devices, directories, over-long names) and, if it
+// starts as FITS does, of a whole number of 2880-byte blocks (kDataLoss: truncated). `what` ("image", "catalogue") starts the message.
 void check_fits_input(const std::string& path, const std::string& what);
 
 // The default output name: IMAGE.fits -> IMAGE_anacal.fits (or .ecsv) beside the input.
