@@ -33,6 +33,7 @@ check remote-out-is-psf 3 $t "$cli" measure "$work/here/field.fits" --psf "$work
 ln -s "$work/here/field.fits" "$work/here/link.fits"
 check remote-out-symlink 3 $t "$cli" measure "$work/here/field.fits" "${opts[@]}" -o "$work/here/link.fits" --overwrite
 [[ $(sha256sum "$work/here/field.fits" "$work/here/psf.fits") == "$sums" ]] && pass || fail "an input was replaced"
+cp "$ref/image.fits" "$work/here/field.fits"; cp "$ref/psf.fits" "$work/here/psf.fits"
 
 check remote-missing-dir 3 $t "$cli" measure "$work/here/field.fits" "${opts[@]}" -o "$work/here/no/such/x.fits"
 expect_grep remote-missing-dir-msg 'output directory .* does not exist' "$work/err"
@@ -56,9 +57,9 @@ hdus.writeto(f'{d}/two.fits')
 raw = open(f'{d}/two.fits', 'rb').read()
 open(f'{d}/cut.fits', 'wb').write(raw[:len(raw) - 2880 - 1000])
 PY
-check truncated-local 3 $t "$cli" measure "$work/here/cut.fits" --local "${opts[@]}" -o "$work/here/x.fits"
+check truncated-local 3 $t "$cli" measure "$work/here/cut.fits" --local "${opts[@]}" -o "$work/here/cut_local.fits"
 expect_grep truncated-local-msg 'truncated' "$work/err"
-check truncated-remote 3 $t "$cli" measure "$work/here/cut.fits" "${opts[@]}" -o "$work/here/x.fits"
-[[ ! -e $work/here/x.fits ]] && pass || fail "a refused measurement wrote x.fits"
+check truncated-remote 3 $t "$cli" measure "$work/here/cut.fits" "${opts[@]}" -o "$work/here/cut_remote.fits"
+for f in x cut_local cut_remote; do [[ ! -e $work/here/$f.fits ]] && pass || fail "a refused measurement wrote $f.fits"; done
 if ls -a "$work/here" | grep -q '\.tmp'; then fail "temporary files left in here/"; else pass; fi
 finish
