@@ -14,10 +14,9 @@
 #include <iomanip>
 #include <sstream>
 
-#include "anacal/config/numbers.h"
 #include "anacal/core/error.h"
-#include "anacal/core/input_file.h"
 #include "anacal/core/chunk_worker.h"
+#include "anacal/core/input_file.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/io/atomic_file.h"
@@ -36,7 +35,8 @@ struct MeasureOptions {
   std::string image;
   bool local = false;
   std::string psf_file;
-  // Numbers with a *_given flag: 0 is a value (refused where a positive one is needed), not "unset".
+  // Numbers with a *_given flag: 0 is a value (refused where a positive one is needed by
+  // number_rule(), at parse time), not "unset".
   double psf_fwhm = 0, psf_beta = 0;
   bool psf_fwhm_given = false, psf_beta_given = false;
   double noise_variance = 0;
@@ -74,13 +74,6 @@ std::string num(double v) {
 // The dedicated options as --set overrides, applied after the user's --set (so they win), except
 // the PSF file, which the caller handles (a local path, an upload or a server path).
 std::vector<std::string> dedicated_overrides(const MeasureOptions& o, bool with_psf_file) {
-  // The shared number rule (config/numbers.h), naming the option: 0, negative, NaN, Inf, subnormal.
-  using config::NumberRule;
-  if (o.psf_fwhm_given) config::require_number("--psf-fwhm", o.psf_fwhm, NumberRule::kPositive);
-  if (o.psf_beta_given) config::require_number("--psf-beta", o.psf_beta, NumberRule::kFinite);
-  if (o.noise_variance_given) config::require_number("--noise-variance", o.noise_variance, NumberRule::kPositive);
-  if (o.pixel_scale_given) config::require_number("--pixel-scale", o.pixel_scale, NumberRule::kPositive);
-  if (o.mag_zero_given) config::require_number("--mag-zero", o.mag_zero, NumberRule::kFinite);
   std::vector<std::string> out;
   auto add = [&](const std::string& key, const std::string& value) { out.push_back(key + "=" + value); };
   if (!o.psf_file.empty()) {
@@ -431,14 +424,18 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--server-path", o->server_path,
                 "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
-  cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")->excludes(psf)->each([o](const std::string&) {
-    o->psf_fwhm_given = true;
-  });
-  cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta")->excludes(psf)->each([o](const std::string&) {
-    o->psf_beta_given = true;
-  });
+  using config::NumberRule;
+  cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")
+      ->excludes(psf)
+      ->check(number_rule("--psf-fwhm", NumberRule::kPositive))
+      ->each([o](const std::string&) { o->psf_fwhm_given = true; });
+  cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta")
+      ->excludes(psf)
+      ->check(number_rule("--psf-beta", NumberRule::kFinite))
+      ->each([o](const std::string&) { o->psf_beta_given = true; });
   cmd->add_option("--noise-variance", o->noise_variance,
                   "Per-pixel noise variance, > 0 (default: header NOISEVAR/VARIANCE, else estimated)")
+      ->check(number_rule("--noise-variance", NumberRule::kPositive))
       ->each([o](const std::string&) { o->noise_variance_given = true; });
   auto* ni = cmd->add_option("--noise-image", o->noise_image, "Pure-noise image for renoising (same shape)");
   auto* ns = cmd->add_option("--noise-seed", o->noise_seed, "Renoise with a generated noise image from this seed")
@@ -446,10 +443,11 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
                  ->excludes(ni);
   cmd->add_flag("--no-renoise", o->no_renoise, "No renoising (no noise-bias correction)")->excludes(ni)->excludes(ns);
   cmd->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec, > 0 (default: from the header)")
+      ->check(number_rule("--pixel-scale", NumberRule::kPositive))
       ->each([o](const std::string&) { o->pixel_scale_given = true; });
-  cmd->add_option("--mag-zero", o->mag_zero, "Magnitude zero point (default 30)")->each([o](const std::string&) {
-    o->mag_zero_given = true;
-  });
+  cmd->add_option("--mag-zero", o->mag_zero, "Magnitude zero point (default 30)")
+      ->check(number_rule("--mag-zero", NumberRule::kFinite))
+      ->each([o](const std::string&) { o->mag_zero_given = true; });
   cmd->add_option("--hdu", o->hdu, "HDU index (0 = primary) or EXTNAME (default: the first 2-D image)");
   cmd->add_option("-o,--output", o->output, "Catalogue file (default IMAGE_anacal.fits beside the image; - = stdout)")
       ->each([o](const std::string&) { o->output_given = true; });

@@ -8,9 +8,10 @@
 
 #include "anacal/analysis/profile_run.h"
 #include "anacal/core/error.h"
-#include "anacal/pipeline/measure.h"
 #include "anacal/io/atomic_file.h"
+#include "anacal/pipeline/measure.h"
 #include "commands.h"
+#include "settings_options.h"
 
 namespace anacal::cli {
 namespace {
@@ -103,7 +104,9 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--constants", o->constants, "Constants for Mpc bins: lenstronomy or codata")
       ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
       ->capture_default_str();
-  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel (default: the catalogue's PIXSCALE)");
+  // Not given = the catalogue's PIXSCALE; a given 0 is an error (number_rule), not "the header".
+  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel, > 0 (default: the catalogue's PIXSCALE)")
+      ->check(number_rule("--pixel-scale", config::NumberRule::kPositive));
   cmd->add_option("--errors", o->errors,
                   "auto (jackknife for >= 2 catalogues, else shape), none, shape, jackknife or bootstrap:N")
       ->capture_default_str();

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/input_file.h"
 #include "anacal/core/sha256.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/fits_image.h"
@@ -52,7 +53,10 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   if (!o.local) {
     core::fail(ErrorCode::kUnavailable, "simulating through anacald is not available in this build yet; run with --local");
   }
-  // Before any work: the image must not replace its own catalogue or PSF file.
+  // Before any work: inputs are regular files (a FIFO would block the read), and the image must
+  // not replace its own catalogue or PSF file.
+  (void)core::InputFile(o.catalog, "catalogue");
+  if (!o.psf_file.empty()) (void)core::InputFile(o.psf_file, "PSF");
   io::check_output_not_input(o.output, {o.catalog, o.psf_file});
   std::error_code ec;  // a bad name (too long) is check_output_path's to report, with its code
   if (!o.overwrite && std::filesystem::exists(o.output, ec)) {

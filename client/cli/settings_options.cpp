@@ -1,8 +1,22 @@
 #include "settings_options.h"
 
+#include <cstdlib>
+
 #include "anacal/config/config_builder.h"
 
 namespace anacal::cli {
+
+CLI::Validator number_rule(const std::string& option, config::NumberRule rule) {
+  return CLI::Validator(
+      [option, rule](std::string& text) {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size()) return std::string();  // CLI11's conversion error
+        config::require_number(option, value, rule);
+        return std::string();
+      },
+      config::rule_text(rule));
+}
 
 void SettingsOptions::add_to(CLI::App& command) {
   command.add_option("--config", config_files, "YAML settings file (repeatable; later files win)")

@@ -65,6 +65,9 @@ check profile-out-is-cat 3 $t "$cli" profile "$work/cat.fits" --center 512,512 -
 check profile-model-is-cat 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 \
   -o "$work/p.csv" --model-out "$work/cat.fits" --overwrite --errors none
 [[ $(sha256sum <"$work/cat.fits") == "$cat_sum" ]] && pass || fail "profile replaced its catalogue"
+check profile-scale-0 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 --pixel-scale 0 \
+  -o "$work/p0.csv" --errors none
+expect_grep profile-scale-0-msg '--pixel-scale: must be > 0' "$work/err"
 
 # --- numbers and paths ----------------------------------------------------------------------------
 for bad in "--noise-variance 0" "--noise-variance nan" "--noise-variance 1e-320" "--noise-variance -1" \

@@ -3,10 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <optional>
-#include <thread>
 #include <iomanip>
+#include <optional>
 #include <sstream>
+#include <thread>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
@@ -103,14 +103,14 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
 }
 
-}  // namespace
-
 // Only for FITS files: for other bytes the reader's "not a FITS file" is the better message.
-static void check_fits_blocks(const core::InputFile& file, const std::string& what) {
+void check_fits_blocks(const core::InputFile& file, const std::string& what) {
   if (file.size() % 2880 != 0 && file.starts_with("SIMPLE  ="))
     core::fail(core::ErrorCode::kDataLoss, what + " " + file.path() + ": " + std::to_string(file.size()) +
                                                " bytes is not a whole number of 2880-byte FITS blocks (truncated file)");
 }
+
+}  // namespace
 
 void check_fits_input(const std::string& path, const std::string& what) {
   check_fits_blocks(core::InputFile(path, what), what);
