@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "anacal/io/atomic_file.h"
 #include "anacal/pipeline/simulate.h"
 #include "anacal/sim/noise.h"
 #include "commands.h"
@@ -149,6 +150,7 @@ struct ConstantShearCliOptions {
 void run_field(const FieldCommon& common, const pipeline::SimulationRequest& request, const GlobalOptions& global) {
   const pipeline::SimulationPaths paths = common.paths();
   pipeline::check_simulation_outputs(paths);
+  for (const auto& p : paths.all()) io::check_output_path(p, paths.overwrite);  // directory, name: before any work
   if (!common.local) {
     run_simulate_remote(request, paths, global);
     return;

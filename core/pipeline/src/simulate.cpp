@@ -228,10 +228,9 @@ void check_simulation_outputs(const SimulationPaths& paths) {
   // Two outputs naming one file (e.g. --truth-out = -o) would leave only the last one written.
   io::check_outputs_distinct(paths.all());
   for (const auto& p : paths.all()) {
-    std::error_code ec;  // a name too long is check_output_path's to report, not an exception here
-    if (!paths.overwrite && std::filesystem::exists(p, ec))  // the message the CLI documents
+    std::error_code ec;  // a bad name (too long) is the writer's, or io::check_output_path's, to report
+    if (!paths.overwrite && std::filesystem::exists(p, ec))
       core::fail(ErrorCode::kAlreadyExists, p + ": exists (use --overwrite to replace it)");
-    io::check_output_path(p, paths.overwrite);
   }
 }
 

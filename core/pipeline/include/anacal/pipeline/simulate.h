@@ -82,7 +82,9 @@ struct SimulationPaths {
   std::vector<std::string> all() const;    // the non-empty paths
 };
 
-// kAlreadyExists for an existing output without `overwrite` (checked before any work).
+// kAlreadyExists for an existing output without `overwrite`, kInvalidArgument for two outputs
+// naming one file (checked before any work). The directories are not checked: anacald's jobs
+// create theirs afterwards; the CLI checks them with io::check_output_path.
 void check_simulation_outputs(const SimulationPaths& paths);
 
 // Writes the files; returns the paths written. Each file is written atomically.
