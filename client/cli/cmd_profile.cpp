@@ -8,7 +8,10 @@
 
 #include "anacal/analysis/profile_run.h"
 #include "anacal/core/error.h"
+#include "anacal/io/atomic_file.h"
+#include "anacal/pipeline/measure.h"
 #include "commands.h"
+#include "settings_options.h"
 
 namespace anacal::cli {
 namespace {
@@ -40,6 +43,7 @@ struct ProfileOptions {
 };
 
 void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
+  for (const auto& path : o.catalogues) pipeline::check_fits_input(path, "catalogue");  // no FIFO, not truncated
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
   if (!o.center.empty()) q.center = analysis::parse_lens_center(o.center);
@@ -64,7 +68,13 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   out.covariance = o.covariance_out;
   out.sums = o.sums_out;
   out.overwrite = o.overwrite;
-  analysis::check_profile_outputs(run, out);  // before any catalogue is read
+  // Before any catalogue is read: no output may replace an input or another output.
+  std::vector<std::string> inputs = o.catalogues;
+  inputs.insert(inputs.end(), o.sums_in.begin(), o.sums_in.end());
+  const std::vector<std::string> outputs = {out.profile, out.model, out.covariance, out.sums};
+  for (const auto& path : outputs) io::check_output_not_input(path, inputs);
+  io::check_outputs_distinct(outputs);
+  analysis::check_profile_outputs(run, out);
   analysis::compute_profile(run);
   analysis::write_profile_outputs(run, out);
   note(global, "profile: " + std::to_string(run.bins.size()) + " bins, " + std::to_string(run.binned) + " of " +
@@ -94,7 +104,9 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--constants", o->constants, "Constants for Mpc bins: lenstronomy or codata")
       ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
       ->capture_default_str();
-  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel (default: the catalogue's PIXSCALE)");
+  // Not given = the catalogue's PIXSCALE; a given 0 is an error (number_rule), not "the header".
+  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel, > 0 (default: the catalogue's PIXSCALE)")
+      ->check(number_rule("--pixel-scale", config::NumberRule::kPositive));
   cmd->add_option("--errors", o->errors,
                   "auto (jackknife for >= 2 catalogues, else shape), none, shape, jackknife or bootstrap:N")
       ->capture_default_str();
@@ -114,7 +126,9 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(1, 32))
       ->capture_default_str();
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
-  cmd->add_option("-o,--output", o->output, "Profile CSV")->required();
+  cmd->add_option("-o,--output", o->output, "Profile CSV")->required()->each([](const std::string& v) {
+    if (v.empty()) core::fail(core::ErrorCode::kInvalidArgument, "-o/--output: empty path (give a file name)");
+  });
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
   cmd->callback([o, &global, bins] {
     o->bins_given = bins->count() > 0;
