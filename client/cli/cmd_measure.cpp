@@ -14,6 +14,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/core/chunk_worker.h"
 #include "anacal/core/input_file.h"
@@ -72,16 +73,12 @@ std::string num(double v) {
 }
 
 // The dedicated options as --set overrides, applied after the user's --set (so they win), except
-// the PSF file, which the caller handles (a local path, an upload or a server path).
-std::vector<std::string> dedicated_overrides(const MeasureOptions& o, bool with_psf_file) {
+// the PSF file, which the caller sets on the typed settings (a file name is never re-quoted into
+// settings text) or sends as an upload or a server path.
+std::vector<std::string> dedicated_overrides(const MeasureOptions& o) {
   std::vector<std::string> out;
   auto add = [&](const std::string& key, const std::string& value) { out.push_back(key + "=" + value); };
-  if (!o.psf_file.empty()) {
-    if (with_psf_file) {
-      add("observation.psf.model", "image");
-      add("observation.psf.file", "'" + o.psf_file + "'");
-    }
-  } else if (o.psf_fwhm_given || o.psf_beta_given) {
+  if (o.psf_file.empty() && (o.psf_fwhm_given || o.psf_beta_given)) {
     add("observation.psf.model", "moffat");
     if (o.psf_fwhm_given) add("observation.psf.fwhm", num(o.psf_fwhm));
     if (o.psf_beta_given) add("observation.psf.beta", num(o.psf_beta));
@@ -223,7 +220,7 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // the server's files (the server checks its own output against them).
   check_output_before_work(o, target, o.server_path ? std::vector<std::string>{}
                                                     : std::vector<std::string>{o.image, o.psf_file, o.noise_image});
-  const std::vector<std::string> overrides = dedicated_overrides(o, /*with_psf_file=*/false);  // checked before uploads
+  const std::vector<std::string> overrides = dedicated_overrides(o);  // checked before uploads
   if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
     pipeline::check_fits_input(o.image, "image");
     if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
@@ -355,12 +352,17 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   if (o.server_path) core::fail(core::ErrorCode::kInvalidArgument, "--server-path names files on the server; drop --local");
   SettingsOptions layered = o.settings;
   // Dedicated options are --set overrides applied last, so they win over --config files and --set.
-  for (const auto& s : dedicated_overrides(o, /*with_psf_file=*/true)) layered.overrides.push_back(s);
+  for (const auto& s : dedicated_overrides(o)) layered.overrides.push_back(s);
 
   pipeline::MeasureRequest req;
   req.image_path = o.image;
   req.hdu = io::HduSelector::parse(o.hdu);
   req.settings = layered.build();
+  if (!o.psf_file.empty()) {
+    req.settings.observation.psf.model = "image";
+    req.settings.observation.psf.file = o.psf_file;
+    config::validate(req.settings);
+  }
   req.threads = o.threads;
   if (!o.noise_image.empty()) {
     req.renoise = pipeline::RenoiseMode::kNoiseImage;

@@ -2,8 +2,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <sys/stat.h>
-
 #include <cmath>
 #include <sstream>
 
@@ -58,18 +56,6 @@ std::string dump_without_fpfs(const config::Settings& s) {
     out += line + "\n";
   }
   return out;
-}
-
-// The output must not be one of the files read (by device and inode: links and symlinks too).
-// TODO(merge): the core's check from the CLI side replaces this.
-void check_output_not_input(const std::string& output, const std::vector<std::string>& inputs, const std::string& field) {
-  struct stat out {};
-  if (::stat(output.c_str(), &out) != 0) return;  // a new file cannot be an input
-  for (const auto& in : inputs) {
-    struct stat st {};
-    if (::stat(in.c_str(), &st) == 0 && st.st_dev == out.st_dev && st.st_ino == out.st_ino)
-      fail(ErrorCode::kInvalidArgument, field + " " + output + " is the input " + in + "; choose another output");
-  }
 }
 
 bool ends_with(const std::string& s, const std::string& suffix) {
@@ -227,7 +213,8 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     for (const auto& in : p.inputs) read.push_back(in.path);
     if (!req.settings.observation.psf.file.empty() && req.settings.observation.psf.model == "image")
       read.push_back(req.settings.observation.psf.file);
-    check_output_not_input(p.server_output, read, "output.server_output_path");
+    io::check_output_not_input(p.server_output, read);
+    io::check_output_path(p.server_output, output.overwrite());
   }
   p.ecsv = format == v1::OUTPUT_FORMAT_ECSV || (format != v1::OUTPUT_FORMAT_FITS && ends_with(p.server_output, ".ecsv"));
   return p;

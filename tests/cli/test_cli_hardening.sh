@@ -135,5 +135,18 @@ check blank-shear 0 $t "$cli" shear "$work/blank_cat.fits"
 expect_grep blank-shear-msg 'no usable detections' "$work/out"
 if grep -qi 'nan' "$work/out"; then fail "blank-shear: NaN printed"; else pass; fi
 
+# A PSF file name with a quote and a newline is used as given (it was cut at the quote when the
+# name travelled as quoted settings text).
+odd="$work/it's a
+psf.fits"
+cp "$ref/psf.fits" "$odd"
+check psf-quote 0 $t "$cli" measure "$ref/image.fits" --local --no-renoise --psf "$odd" -o "$work/quote_cat.fits"
+check psf-plain 0 $t "$cli" measure "$ref/image.fits" --local --no-renoise --psf "$ref/psf.fits" -o "$work/plain_cat.fits"
+pycheck psf-quote-same "
+from astropy.io import fits
+import numpy as np
+a = fits.getdata('$work/quote_cat.fits', 1); b = fits.getdata('$work/plain_cat.fits', 1)
+assert len(a) == len(b) > 100 and np.array_equal(a['fpfs_e1'], b['fpfs_e1'])"
+
 expect_no_temp_files
 finish
