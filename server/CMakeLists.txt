@@ -4,7 +4,8 @@ target_include_directories(anacal_server_status PUBLIC "${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(anacal_server_status PUBLIC anacal::common gRPC::grpc++)
 
 # What every service shares: limits, path policy, admission control, the call -> stop-token bridge.
-add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp)
+add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp
+  runtime/client_identity.cpp runtime/memory_budget.cpp)
 target_include_directories(anacal_server_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/runtime")
 target_link_libraries(anacal_server_runtime PUBLIC anacal_server_status anacal::config spdlog::spdlog gRPC::grpc++)
 
@@ -21,7 +22,7 @@ add_library(anacal_daemon STATIC daemon/daemon_config.cpp daemon/auth.cpp daemon
 target_include_directories(anacal_daemon PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/daemon")
 target_link_libraries(anacal_daemon PUBLIC anacal_server_runtime anacal_proto anacal_service_info anacal::config
   anacal::psf anacal::fpfs anacal::io gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog CLI11::CLI11
-  PRIVATE yaml-cpp)
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 add_executable(anacald daemon/main.cpp)
 target_link_libraries(anacald PRIVATE anacal_daemon)
 install(TARGETS anacald RUNTIME DESTINATION bin)

@@ -54,7 +54,7 @@ foreach(test ${cli_tests})
 endforeach()
 anacal_gtest(test_server_runtime server_runtime DEPS anacal_server_runtime)
 anacal_gtest(test_server_sim_fit_jobs server_sim_fit_jobs DEPS anacal_service_sim_fit_jobs)
-anacal_gtest(test_server_daemon server_daemon DEPS anacal_daemon anacal_health_proto)
+anacal_gtest(test_server_daemon server_daemon DEPS anacal_daemon anacal_health_proto nlohmann_json::nlohmann_json)
 if(TARGET test_server_daemon)
   # The subprocess tests start the real binary.
   add_dependencies(test_server_daemon anacald)
@@ -66,4 +66,14 @@ anacal_gtest(test_server_validation server_validation DEPS anacal_service_valida
 if(TARGET test_server_validation)
   add_dependencies(test_server_validation anacald)
   target_compile_definitions(test_server_validation PRIVATE ANACALD_BINARY="$<TARGET_FILE:anacald>")
+endif()
+
+# A bounded load run against the real daemon (tests/tools/anacald_load.cpp): a few clients in
+# CTest; 40 and 100 by hand (docs/anacald.md, "Load").
+if(TARGET anacald)
+  add_executable(anacald_load tools/anacald_load.cpp)
+  target_link_libraries(anacald_load PRIVATE anacal_proto anacal_health_proto anacal::io gRPC::grpc++)
+  target_include_directories(anacald_load PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/support")
+  add_test(NAME server_load.small COMMAND anacald_load $<TARGET_FILE:anacald> "${ANACAL_SHARED_DIR}" 6 2)
+  set_tests_properties(server_load.small PROPERTIES LABELS server_load)
 endif()

@@ -25,6 +25,7 @@
 #include "anacal/psf/psf_factory.h"
 #include "auth.h"
 #include "logging.h"
+#include "memory_budget.h"
 #include "request_log.h"
 #include "services.h"
 
@@ -136,12 +137,21 @@ class SignalWaiter {
         continue;
       }
       std::lock_guard lock(mutex_);
+      const char* name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
       if (signal_ == 0) {
         signal_ = sig;
         cv_.notify_all();
-      } else {
-        spdlog::warn("second {}: stopping the running work now", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+      } else if (!forced_) {
+        // What the shutdown token does (run_daemon): the drain wait ends, the calls and jobs still
+        // running are told to stop (they end UNAVAILABLE), open calls are cancelled after a 0.5 s
+        // grace, then the daemon exits 0 as after a drain.
+        forced_ = true;
+        spdlog::warn("{} during the drain: drain cut short; the calls and jobs still running are told to stop "
+                     "(UNAVAILABLE), calls still open after 0.5 s are cancelled, then anacald exits",
+                     name);
         force_.request_stop();
+      } else {
+        spdlog::warn("{} again: already stopping; anacald exits once the stopped work has ended", name);
       }
     }
   }
@@ -149,6 +159,7 @@ class SignalWaiter {
   std::mutex mutex_;
   std::condition_variable cv_;
   int signal_ = 0;
+  bool forced_ = false;  // a second signal came
   std::jthread thread_;
 };
 
@@ -200,8 +211,13 @@ int run_daemon(const DaemonConfig& c) {
     env.limits = c.limits();
     env.limits.max_concurrent_jobs = threads;
     if (env.limits.max_request_bytes == 0) {
-      const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-      if (pages > 0 && page > 0) env.limits.max_request_bytes = static_cast<std::int64_t>(pages) * page / threads;
+      // The cgroup's limit when lower: a container's OOM killer acts on it, not on physical RAM.
+      const MemoryBudget memory = memory_budget(physical_memory_bytes());
+      if (memory.bytes > 0) {
+        env.limits.max_request_bytes = memory.bytes / threads;
+        log->info("max_request_bytes {} = {} bytes ({}) / {} worker slots", env.limits.max_request_bytes, memory.bytes,
+                  memory.source, threads);
+      }
     }
     env.default_settings = defaults.settings;
     env.default_settings_sha256 = defaults.sha256;
@@ -353,7 +369,7 @@ int run_daemon(const DaemonConfig& c) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   const int left = in_flight->load();
   if (left > 0) {
-    log->warn("{}: stopping the {} call(s) still running", stop_requested.stop_requested() ? "forced" : "exit timeout reached",
+    log->warn("{}: stopping the {} call(s) still running", stop_requested.stop_requested() ? "second signal" : "exit timeout reached",
               left);
     shutdown.request_stop();
   }

@@ -16,6 +16,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
+#include "anacal/core/threads.h"
 #include "anacal/core/version.h"
 #include "anacal/io/fits_image.h"
 
@@ -177,7 +178,8 @@ const std::vector<Field>& fields() {
                  "Listen address, repeatable: HOST:PORT (port 0 = kernel-picked) or unix:/path.sock"),
       string_field("port_file", &DaemonConfig::port_file,
                    "Once serving, write the bound port of the first TCP listener here (atomically)"),
-      int_field("threads", &DaemonConfig::threads, "Worker slots and CPU budget (0 = CPUs of sched_getaffinity)"),
+      int_field("threads", &DaemonConfig::threads,
+                "Worker slots and CPU budget (0 = CPUs of sched_getaffinity; at most 4 x those CPUs)"),
       int_field("max_queued", &DaemonConfig::max_queued, "Requests waiting for a worker; beyond: RESOURCE_EXHAUSTED"),
       list_field("allowed_root", &DaemonConfig::allowed_roots,
                  "Repeatable: server-side paths only below these directories (none = server paths refused)"),
@@ -186,9 +188,13 @@ const std::vector<Field>& fields() {
       int64_field("max_pixels", &DaemonConfig::max_pixels, false, "Largest image (pixels) a request may use"),
       int64_field("max_upload_bytes", &DaemonConfig::max_upload_bytes, true, "Largest single upload (e.g. 2GiB)"),
       int64_field("max_spool_bytes", &DaemonConfig::max_spool_bytes, true, "All uploads held at once (e.g. 8GiB)"),
+      int64_field("max_spool_bytes_per_client", &DaemonConfig::max_spool_bytes_per_client, true,
+                  "Uploads one client (bearer token, else peer address) holds at once "
+                  "(0 = max_spool_bytes / 2, at least max_upload_bytes)"),
       int64_field("max_message_bytes", &DaemonConfig::max_message_bytes, true, "gRPC receive and send message limit"),
       int64_field("max_request_bytes", &DaemonConfig::max_request_bytes, true,
-                  "Largest estimated peak memory of one measurement (0 = physical memory / worker slots)"),
+                  "Largest estimated peak memory of one measurement (0 = memory / worker slots; memory = "
+                  "physical memory or the cgroup's limit if lower)"),
       seconds_field("upload_ttl", &DaemonConfig::upload_ttl, "Seconds an unused upload is kept"),
       seconds_field("result_ttl", &DaemonConfig::result_ttl, "Seconds a finished job's results are kept"),
       seconds_field("exit_timeout", &DaemonConfig::exit_timeout, "Drain time after SIGTERM/SIGINT before work is stopped"),
@@ -292,6 +298,7 @@ ServerLimits DaemonConfig::limits() const {
   l.max_pixels = max_pixels;
   l.max_upload_bytes = max_upload_bytes;
   l.max_spool_bytes = max_spool_bytes;
+  l.max_spool_bytes_per_client = spool_bytes_per_client();
   l.max_request_bytes = max_request_bytes;
   l.max_concurrent_jobs = threads;
   l.max_queued_jobs = max_queued;
@@ -301,6 +308,13 @@ ServerLimits DaemonConfig::limits() const {
   l.exit_timeout_s = exit_timeout;
   return l;
 }
+
+std::int64_t DaemonConfig::spool_bytes_per_client() const {
+  if (max_spool_bytes_per_client > 0) return max_spool_bytes_per_client;
+  return std::min(max_spool_bytes, std::max(max_spool_bytes / 2, max_upload_bytes));
+}
+
+int max_threads() { return 4 * std::max(1, core::available_cpus()); }
 
 std::string version_text() {
   const int pv = GOOGLE_PROTOBUF_VERSION;
@@ -370,11 +384,21 @@ void validate(const DaemonConfig& c) {
     }
   }
   check(c.threads >= 0, "threads", "must be >= 0 (0 = all CPUs the process may use), got " + std::to_string(c.threads));
+  check(c.threads <= max_threads(), "threads",
+        std::to_string(c.threads) + " is above the cap of " + std::to_string(max_threads()) + " (4 x the " +
+            std::to_string(core::available_cpus()) + " CPUs this process may use); give at most " +
+            std::to_string(max_threads()) + ", or 0 for one slot per CPU");
   check(c.max_queued >= 0, "max_queued", "must be >= 0, got " + std::to_string(c.max_queued));
   check(c.max_pixels > 0, "max_pixels", "must be > 0");
   check(c.max_upload_bytes > 0, "max_upload_bytes", "must be > 0");
   check(c.max_spool_bytes >= c.max_upload_bytes, "max_spool_bytes", "must be >= max_upload_bytes");
-  check(c.max_request_bytes >= 0, "max_request_bytes", "must be >= 0 (0 = physical memory / worker slots)");
+  check(c.max_spool_bytes_per_client == 0 ||
+            (c.max_spool_bytes_per_client >= c.max_upload_bytes && c.max_spool_bytes_per_client <= c.max_spool_bytes),
+        "max_spool_bytes_per_client",
+        "must be 0 (max_spool_bytes / 2) or within [max_upload_bytes " + std::to_string(c.max_upload_bytes) +
+            ", max_spool_bytes " + std::to_string(c.max_spool_bytes) + "], got " +
+            std::to_string(c.max_spool_bytes_per_client));
+  check(c.max_request_bytes >= 0, "max_request_bytes", "must be >= 0 (0 = memory / worker slots)");
   // Chunks and batches are 1 MiB: the message limit must leave room for them.
   check(c.max_message_bytes >= (2 << 20) && c.max_message_bytes <= INT_MAX, "max_message_bytes",
         "must be in [2 MiB, 2 GiB), got " + std::to_string(c.max_message_bytes));

@@ -18,7 +18,7 @@ struct DaemonConfig {
   std::string config_file;  // --config: where the YAML layer came from ("" = none)
   std::vector<std::string> listen = {"127.0.0.1:50051"};
   std::string port_file;
-  int threads = 0;  // 0 = CPUs of sched_getaffinity
+  int threads = 0;  // 0 = CPUs of sched_getaffinity; at most max_threads()
   int max_queued = 64;
   std::vector<std::string> allowed_roots;
   std::string spool_dir;    // "" = $TMPDIR/anacald-<pid>/spool
@@ -26,6 +26,7 @@ struct DaemonConfig {
   std::int64_t max_pixels = 100'000'000;
   std::int64_t max_upload_bytes = 2LL << 30;
   std::int64_t max_spool_bytes = 8LL << 30;
+  std::int64_t max_spool_bytes_per_client = 0;  // 0 = max_spool_bytes / 2, at least max_upload_bytes
   std::int64_t max_message_bytes = 8 << 20;
   std::int64_t max_request_bytes = 0;  // 0 = physical memory / worker slots
   double upload_ttl = 3600;   // s
@@ -43,6 +44,8 @@ struct DaemonConfig {
   std::map<std::string, std::string> origin;
 
   bool tls() const { return !tls_cert.empty(); }
+  // max_spool_bytes_per_client with its default resolved.
+  std::int64_t spool_bytes_per_client() const;
   ServerLimits limits() const;  // max_concurrent_jobs left 0: resolved from threads at start
 };
 
@@ -62,6 +65,10 @@ EnvironmentLookup process_environment();
 // Bad values or unknown YAML keys give exit_code 2 and a message naming the key and its origin.
 ParsedCommandLine parse_command_line(int argc, const char* const* argv,
                                      const EnvironmentLookup& environment = process_environment());
+
+// The largest --threads: 4 x the CPUs the process may use (core::available_cpus()). More worker
+// slots than that only add threads and shrink each request's memory budget.
+int max_threads();
 
 // Throws core::Error(kInvalidArgument) naming the key and its origin.
 void validate(const DaemonConfig& config);

@@ -5,6 +5,8 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 #include <mutex>
 
@@ -46,25 +48,28 @@ class JsonMessageFlag final : public spdlog::custom_flag_formatter {
 }  // namespace
 
 std::string json_quote(const std::string& text) {
-  std::string out = "\"";
-  for (unsigned char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);
-        }
+  // nlohmann's encoder escapes '"', '\\' and U+0000..U+001F and, with `replace`, writes U+FFFD for
+  // each byte that is not part of valid UTF-8 (file names and FITS header bytes in messages).
+  std::string out = nlohmann::json(text).dump(-1, ' ', /*ensure_ascii=*/false, nlohmann::json::error_handler_t::replace);
+  // DEL and the C1 controls (U+0080..U+009F, UTF-8 C2 80..C2 9F) are valid JSON but move
+  // terminals; escape them too.
+  std::string escaped;
+  escaped.reserve(out.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto c = static_cast<unsigned char>(out[i]);
+    const auto next = i + 1 < out.size() ? static_cast<unsigned char>(out[i + 1]) : 0;
+    char buf[8];
+    if (c == 0x7f) {
+      escaped += "\\u007f";
+    } else if (c == 0xc2 && next >= 0x80 && next <= 0x9f) {
+      std::snprintf(buf, sizeof buf, "\\u%04x", next);
+      escaped += buf;
+      ++i;
+    } else {
+      escaped += static_cast<char>(c);
     }
   }
-  return out + "\"";
+  return escaped;
 }
 
 void release_grpc_log() {

@@ -9,6 +9,7 @@ struct ServerLimits {
   std::int64_t max_pixels = 100'000'000;               // 4 x 5000^2
   std::int64_t max_upload_bytes = 2LL << 30;           // one upload
   std::int64_t max_spool_bytes = 8LL << 30;            // all uploads held at once
+  std::int64_t max_spool_bytes_per_client = 4LL << 30; // one client's uploads (client_identity())
   int max_concurrent_jobs = 0;                         // worker slots; 0 = CPUs (resolved at start)
   int max_queued_jobs = 64;                            // waiting for a slot
   int max_message_bytes = 8 << 20;                     // gRPC receive and send

@@ -160,6 +160,7 @@ grpc::Status InfoServiceImpl::GetServerInfo(grpc::ServerContext*, const anacal::
     l->set_max_request_bytes(env_.limits.max_request_bytes);
     l->set_max_upload_bytes(env_.limits.max_upload_bytes);
     l->set_max_spool_bytes(env_.limits.max_spool_bytes);
+    l->set_max_spool_bytes_per_client(env_.limits.max_spool_bytes_per_client);
     l->set_max_concurrent_jobs(env_.admission ? env_.admission->slots() : env_.limits.max_concurrent_jobs);
     l->set_max_queued_jobs(env_.admission ? env_.admission->max_queued() : env_.limits.max_queued_jobs);
     l->set_max_message_bytes(env_.limits.max_message_bytes);

@@ -16,6 +16,7 @@
 #include "anacal/core/sha256.h"
 #include "anacal/io/table.h"
 #include "call_stop.h"
+#include "client_identity.h"
 #include "status_mapping.h"
 #include "upload_receiver.h"
 
@@ -256,8 +257,15 @@ std::string file_base(const std::string& display) { return fs::path(display).fil
 std::shared_ptr<MeasurementCore> real_measurement_core() { return std::make_shared<RealCore>(); }
 
 MeasurementServiceImpl::MeasurementServiceImpl(const ServiceEnv& env, std::shared_ptr<MeasurementCore> core)
-    : env_(env), core_(std::move(core)), spool_(env.spool_dir, env.limits.max_spool_bytes, env.limits.upload_ttl_s) {
+    : env_(env),
+      core_(std::move(core)),
+      spool_(env.spool_dir, env.limits.max_spool_bytes, env.limits.upload_ttl_s, env.limits.max_spool_bytes_per_client) {
   if (!core_) core_ = real_measurement_core();
+  // A daemon killed mid-upload or mid-stream left these; no upload survives a restart.
+  const UploadSpool::Leftovers left = spool_.remove_leftovers();
+  if (env_.logger && left.files > 0)
+    env_.logger->info("spool {}: removed {} leftover file(s), {} bytes, of a previous run", env_.spool_dir.string(),
+                      left.files, left.bytes);
 }
 
 // ---- UploadImage ------------------------------------------------------------------------------
@@ -267,6 +275,7 @@ grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
                                                  v1::UploadImageResponse* response) {
   std::int64_t reserved = 0;
   fs::path part;
+  const std::string client = client_identity(*context);
   try {
     const std::string id = random_id();
     part = env_.spool_dir / ("." + id + ".part");
@@ -274,7 +283,7 @@ grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
     const ReceivedUpload got = receive_upload(
         [&](v1::UploadImageRequest& m) { return reader->Read(&m); }, [&] { return context->IsCancelled(); },
         [&](std::int64_t total) {
-          spool_.reserve(total);
+          spool_.reserve(client, total);
           reserved = total;
         },
         rules, part);
@@ -284,20 +293,20 @@ grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
     const fs::path final_path = env_.spool_dir / (id + ".fits");
     fs::rename(part, final_path);
     part.clear();
-    spool_.add(id, name, final_path, total, digest);
+    spool_.add(client, id, name, final_path, total, digest);
     reserved = 0;  // the entry owns the bytes now
     response->set_upload_id(id);
     response->set_bytes(total);
     response->set_sha256(digest);
     response->set_expires_in_s(env_.limits.upload_ttl_s);
-    if (env_.logger) env_.logger->info("upload {} ({}, {} bytes) stored", id, name, total);
+    if (env_.logger) env_.logger->info("upload {} ({}, {} bytes) stored for {}", id, name, total, client);
     return grpc::Status::OK;
   } catch (const core::Error& e) {
     if (!part.empty()) {
       std::error_code ec;
       fs::remove(part, ec);
     }
-    if (reserved) spool_.unreserve(reserved);
+    if (reserved) spool_.unreserve(client, reserved);
     if (env_.logger) env_.logger->warn("UploadImage failed: {}", e.what());
     return to_grpc_status(e);
   } catch (const std::exception& e) {
@@ -305,7 +314,7 @@ grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
       std::error_code ec;
       fs::remove(part, ec);
     }
-    if (reserved) spool_.unreserve(reserved);
+    if (reserved) spool_.unreserve(client, reserved);
     if (env_.logger) env_.logger->error("UploadImage: {}", e.what());
     return to_grpc_status(core::Error(ErrorCode::kInternal, std::string("UploadImage: ") + e.what()));
   }

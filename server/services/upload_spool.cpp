@@ -1,5 +1,13 @@
 #include "upload_spool.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <vector>
 
 #include "anacal/core/error.h"
@@ -12,42 +20,112 @@ using core::fail;
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 
+constexpr const char* kLockName = ".anacald.lock";
+// A TTL beyond this is "forever" (and keeps the time arithmetic in range).
+constexpr double kLongestTtlSeconds = 10.0 * 365 * 86400;
+
+bool is_id(std::string_view s) {
+  return s.size() == 32 && std::all_of(s.begin(), s.end(), [](char c) {
+           return std::isdigit(static_cast<unsigned char>(c)) || (c >= 'a' && c <= 'f');
+         });
+}
+
+bool ends_with(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+std::string bytes_text(std::int64_t b) { return std::to_string(b); }
+
 }  // namespace
+
+void UploadSpool::Ledger::give_back(const std::string& client, std::int64_t bytes) {
+  std::lock_guard lock(mutex);
+  total -= bytes;
+  const auto it = by_client.find(client);
+  if (it != by_client.end() && (it->second -= bytes) <= 0) by_client.erase(it);
+}
 
 UploadSpool::Entry::~Entry() {
   std::error_code ec;
   fs::remove(path, ec);
-  if (spool_bytes) spool_bytes->fetch_sub(bytes);
+  if (ledger) ledger->give_back(client, bytes);
 }
 
-UploadSpool::UploadSpool(fs::path dir, std::int64_t max_bytes, double ttl_s)
-    : dir_(std::move(dir)), max_bytes_(max_bytes), ttl_s_(ttl_s) {}
+UploadSpool::UploadSpool(fs::path dir, std::int64_t max_bytes, double ttl_s, std::int64_t max_bytes_per_client)
+    : dir_(std::move(dir)),
+      max_bytes_(max_bytes),
+      max_bytes_per_client_(max_bytes_per_client > 0 ? std::min(max_bytes_per_client, max_bytes) : max_bytes),
+      ttl_s_(ttl_s) {
+  if (!dir_.empty()) {  // an env built by hand without a spool (tests of other services) has none
+    const fs::path lock_path = dir_ / kLockName;
+    lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    if (lock_fd_ < 0)
+      fail(ErrorCode::kPermissionDenied, "spool_dir " + dir_.string() + ": cannot create " + kLockName + " (" +
+                                             std::strerror(errno) + ")");
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      ::close(lock_fd_);
+      lock_fd_ = -1;
+      if (err == EWOULDBLOCK)
+        fail(ErrorCode::kFailedPrecondition, "spool_dir " + dir_.string() +
+                                                 ": in use by another anacald (it holds " + kLockName +
+                                                 "); give each daemon its own spool_dir");
+      fail(ErrorCode::kPermissionDenied, "spool_dir " + dir_.string() + ": cannot lock " + kLockName + " (" +
+                                             std::strerror(err) + ")");
+    }
+  }
+  expiry_ = std::jthread([this](std::stop_token stop) { expiry_loop(stop); });
+}
 
-void UploadSpool::reserve(std::int64_t bytes) {
+UploadSpool::~UploadSpool() {
+  expiry_.request_stop();
+  if (expiry_.joinable()) expiry_.join();
+  {
+    std::lock_guard lock(mutex_);
+    entries_.clear();  // files of entries nobody uses any more go now
+  }
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+}
+
+void UploadSpool::reserve(const std::string& client, std::int64_t bytes) {
   expire();
-  std::int64_t held = bytes_->load();
-  do {
-    if (held + bytes > max_bytes_)
-      fail(ErrorCode::kResourceExhausted, "the upload spool is full: " + std::to_string(held) + " bytes held + " +
-                                              std::to_string(bytes) + " requested > max_spool_bytes " +
-                                              std::to_string(max_bytes_) + "; delete uploads or retry later");
-  } while (!bytes_->compare_exchange_weak(held, held + bytes));
+  std::lock_guard lock(ledger_->mutex);
+  const std::int64_t held = ledger_->total;
+  if (held + bytes > max_bytes_)
+    fail(ErrorCode::kResourceExhausted, "the upload spool is full: " + bytes_text(held) + " bytes held + " +
+                                            bytes_text(bytes) + " requested > max_spool_bytes " +
+                                            bytes_text(max_bytes_) + "; delete uploads or retry later");
+  const auto it = ledger_->by_client.find(client);
+  const std::int64_t mine = it == ledger_->by_client.end() ? 0 : it->second;
+  if (mine + bytes > max_bytes_per_client_)
+    fail(ErrorCode::kResourceExhausted, "client " + client + ": " + bytes_text(mine) + " bytes held in the spool + " +
+                                            bytes_text(bytes) + " requested > max_spool_bytes_per_client " +
+                                            bytes_text(max_bytes_per_client_) +
+                                            "; measure or delete your uploads (DeleteUpload) first");
+  ledger_->total += bytes;
+  ledger_->by_client[client] += bytes;
 }
 
-void UploadSpool::unreserve(std::int64_t bytes) { bytes_->fetch_sub(bytes); }
+void UploadSpool::unreserve(const std::string& client, std::int64_t bytes) { ledger_->give_back(client, bytes); }
 
-std::shared_ptr<UploadSpool::Entry> UploadSpool::add(std::string id, std::string file_name, fs::path path,
-                                                     std::int64_t bytes, std::string sha256) {
+std::shared_ptr<UploadSpool::Entry> UploadSpool::add(std::string client, std::string id, std::string file_name,
+                                                     fs::path path, std::int64_t bytes, std::string sha256) {
   auto e = std::make_shared<Entry>();
   e->id = id;
   e->file_name = std::move(file_name);
+  e->client = std::move(client);
   e->path = std::move(path);
   e->bytes = bytes;
   e->sha256 = std::move(sha256);
-  e->expires = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ttl_s_));
-  e->spool_bytes = bytes_;
-  std::lock_guard lock(mutex_);
-  entries_[id] = e;
+  e->expires = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(std::min(ttl_s_, kLongestTtlSeconds)));
+  e->ledger = ledger_;
+  {
+    std::lock_guard lock(mutex_);
+    entries_[id] = e;
+    ++additions_;
+  }
+  entries_changed_.notify_all();
   return e;
 }
 
@@ -62,8 +140,13 @@ std::shared_ptr<UploadSpool::Entry> UploadSpool::find(const std::string& id) {
 }
 
 bool UploadSpool::remove(const std::string& id) {
+  std::shared_ptr<Entry> dropped;  // released outside the lock
   std::lock_guard lock(mutex_);
-  return entries_.erase(id) > 0;
+  const auto it = entries_.find(id);
+  if (it == entries_.end()) return false;
+  dropped = std::move(it->second);
+  entries_.erase(it);
+  return true;
 }
 
 std::size_t UploadSpool::expire() {
@@ -83,9 +166,70 @@ std::size_t UploadSpool::expire() {
   return dropped.size();
 }
 
+void UploadSpool::expiry_loop(std::stop_token stop) {
+  std::unique_lock lock(mutex_);
+  while (!stop.stop_requested()) {
+    auto next = Clock::time_point::max();
+    for (const auto& [id, e] : entries_) next = std::min(next, e->expires);
+    const std::uint64_t seen = additions_;
+    const auto added = [&] { return additions_ != seen; };  // the earliest expiry may have changed
+    if (next == Clock::time_point::max()) entries_changed_.wait(lock, stop, added);
+    else entries_changed_.wait_until(lock, stop, next, added);
+    if (stop.stop_requested() || Clock::now() < next) continue;
+    lock.unlock();
+    expire();  // files are removed outside the lock
+    lock.lock();
+  }
+}
+
+std::int64_t UploadSpool::bytes_held() const {
+  std::lock_guard lock(ledger_->mutex);
+  return ledger_->total;
+}
+
+std::int64_t UploadSpool::bytes_held(const std::string& client) const {
+  std::lock_guard lock(ledger_->mutex);
+  const auto it = ledger_->by_client.find(client);
+  return it == ledger_->by_client.end() ? 0 : it->second;
+}
+
 std::size_t UploadSpool::size() const {
   std::lock_guard lock(mutex_);
   return entries_.size();
+}
+
+bool UploadSpool::is_spool_file_name(const std::string& name) {
+  const std::string_view n(name);
+  if (ends_with(n, ".fits") && is_id(n.substr(0, n.size() - 5))) return true;  // <id>.fits
+  if (n.empty() || n.front() != '.') return false;
+  for (std::string_view suffix : {".part", ".fits", ".ecsv"})
+    if (ends_with(n, suffix) && is_id(n.substr(1, n.size() - 1 - suffix.size()))) return true;
+  return false;
+}
+
+UploadSpool::Leftovers UploadSpool::remove_leftovers() {
+  Leftovers removed;
+  if (dir_.empty()) return removed;
+  std::vector<fs::path> found;  // listed first: no removal while the directory is being read
+  std::error_code ec;
+  for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code file_ec;
+    if (is_spool_file_name(it->path().filename().string()) && it->is_regular_file(file_ec)) found.push_back(it->path());
+  }
+  std::lock_guard lock(mutex_);
+  for (const auto& path : found) {
+    bool known = false;
+    for (const auto& [id, e] : entries_) known = known || e->path == path;
+    if (known) continue;
+    std::error_code file_ec;
+    const auto size = fs::file_size(path, file_ec);
+    const std::int64_t bytes = file_ec ? 0 : static_cast<std::int64_t>(size);
+    if (fs::remove(path, file_ec)) {
+      ++removed.files;
+      removed.bytes += bytes;
+    }
+  }
+  return removed;
 }
 
 }  // namespace anacal::server

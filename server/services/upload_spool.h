@@ -1,53 +1,98 @@
 #pragma once
 // The upload spool of MeasurementService: finished uploads, their bytes and their expiry.
-#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stop_token>
 #include <string>
+#include <thread>
 
 namespace anacal::server {
 
 // Finished uploads in env.spool_dir: `<id>.fits`, written as `.<id>.part` and renamed when the
 // size and SHA-256 check out. An entry removes its file when the last user lets go, so a
 // DeleteUpload or expiry during a measurement never pulls the file from under it.
+//
+// Bytes are counted per client (the peer identity, see client_identity()): all uploads held and
+// in progress stay within max_bytes, one client's within max_bytes_per_client. A background
+// thread drops entries when their TTL ends (not only on the next spool call). The spool holds an
+// exclusive lock on `<dir>/.anacald.lock` for its lifetime, so the start-up sweep of leftovers
+// never touches the files of another daemon sharing the directory.
 class UploadSpool {
  public:
+  // Bytes held (reserved or stored), in all and per client; shared with the entries, which give
+  // theirs back when they go.
+  struct Ledger {
+    std::mutex mutex;
+    std::int64_t total = 0;
+    std::map<std::string, std::int64_t> by_client;
+    void give_back(const std::string& client, std::int64_t bytes);
+  };
+
   struct Entry {
-    std::string id, file_name;
+    std::string id, file_name, client;
     std::filesystem::path path;
     std::int64_t bytes = 0;
     std::string sha256;
     std::chrono::steady_clock::time_point expires;
-    std::shared_ptr<std::atomic<std::int64_t>> spool_bytes;  // given back on destruction
+    std::shared_ptr<Ledger> ledger;  // given back on destruction
     ~Entry();
   };
 
-  UploadSpool(std::filesystem::path dir, std::int64_t max_bytes, double ttl_s);
-  // Reserves `bytes` of spool space for an upload in progress (kResourceExhausted when full).
-  void reserve(std::int64_t bytes);
-  void unreserve(std::int64_t bytes);
-  std::shared_ptr<Entry> add(std::string id, std::string file_name, std::filesystem::path path, std::int64_t bytes,
-                             std::string sha256);  // takes over a reservation of `bytes`
+  // What the start-up sweep removed (files a killed daemon left behind).
+  struct Leftovers {
+    std::size_t files = 0;
+    std::int64_t bytes = 0;
+  };
+
+  // max_bytes_per_client <= 0: no per-client quota beyond max_bytes. kFailedPrecondition when
+  // another spool (another daemon) holds the directory's lock, kPermissionDenied when the lock
+  // file cannot be created.
+  UploadSpool(std::filesystem::path dir, std::int64_t max_bytes, double ttl_s, std::int64_t max_bytes_per_client = 0);
+  ~UploadSpool();
+  UploadSpool(const UploadSpool&) = delete;
+  UploadSpool& operator=(const UploadSpool&) = delete;
+
+  // Reserves `bytes` of spool space for an upload in progress by `client`: kResourceExhausted
+  // naming max_spool_bytes or max_spool_bytes_per_client when either would be exceeded.
+  void reserve(const std::string& client, std::int64_t bytes);
+  void unreserve(const std::string& client, std::int64_t bytes);
+  // Takes over a reservation of `bytes` by `client`.
+  std::shared_ptr<Entry> add(std::string client, std::string id, std::string file_name, std::filesystem::path path,
+                             std::int64_t bytes, std::string sha256);
   std::shared_ptr<Entry> find(const std::string& id);  // kNotFound naming the id (expired ones too)
   bool remove(const std::string& id);
   std::size_t expire();  // drops expired entries; returns how many
-  std::int64_t bytes_held() const { return bytes_->load(); }
+  std::int64_t bytes_held() const;
+  std::int64_t bytes_held(const std::string& client) const;
   std::size_t size() const;
   const std::filesystem::path& dir() const { return dir_; }
   double ttl_s() const { return ttl_s_; }
 
+  // Removes the files a previous daemon left in the directory: `.<id>.part` (uploads in
+  // progress), `<id>.fits` (finished uploads nobody knows any more) and `.<id>.fits|.ecsv`
+  // (MeasureImage output being streamed). Other files are left alone. Call once, before serving.
+  Leftovers remove_leftovers();
+  // Whether `name` is one of the spool's own file names (the patterns above).
+  static bool is_spool_file_name(const std::string& name);
+
  private:
+  void expiry_loop(std::stop_token stop);
+
   std::filesystem::path dir_;
-  std::int64_t max_bytes_;
+  std::int64_t max_bytes_, max_bytes_per_client_;
   double ttl_s_;
-  // Shared with the entries, which give their bytes back when they go.
-  std::shared_ptr<std::atomic<std::int64_t>> bytes_ = std::make_shared<std::atomic<std::int64_t>>(0);
+  int lock_fd_ = -1;
+  std::shared_ptr<Ledger> ledger_ = std::make_shared<Ledger>();
   mutable std::mutex mutex_;
+  std::condition_variable_any entries_changed_;  // wakes the expiry thread for a new earliest expiry
   std::map<std::string, std::shared_ptr<Entry>> entries_;
+  std::uint64_t additions_ = 0;  // under mutex_
+  std::jthread expiry_;  // last: stopped and joined before the members it uses go
 };
 
 }  // namespace anacal::server

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "anacal/core/error.h"
+#include "anacal/core/threads.h"
 #include "daemon_config.h"
 
 namespace anacal::server {
@@ -73,10 +74,10 @@ TEST(DaemonConfig, YamlThenEnvironmentThenFlags) {
   EXPECT_EQ(r.config->origin.at("threads").rfind("config " + yaml.string() + ":1", 0), 0u) << r.config->origin.at("threads");
 
   // The environment beats YAML, flags beat both; untouched keys keep the YAML value.
-  r = parse({"--config", yaml.string(), "--threads", "7"},
+  r = parse({"--config", yaml.string(), "--threads", "2"},
             {{"ANACALD_THREADS", "4"}, {"ANACALD_MAX_QUEUED", "9"}, {"ANACALD_LISTEN", "127.0.0.1:0, unix:/tmp/b.sock"}});
   ASSERT_TRUE(r.config) << r.output;
-  EXPECT_EQ(r.config->threads, 7);
+  EXPECT_EQ(r.config->threads, 2);
   EXPECT_EQ(r.config->origin.at("threads"), "flag --threads");
   EXPECT_EQ(r.config->max_queued, 9);
   EXPECT_EQ(r.config->origin.at("max_queued"), "environment ANACALD_MAX_QUEUED");
@@ -132,6 +133,55 @@ TEST(DaemonConfig, BadValuesNameTheKeyAndTheOrigin) {
   r = parse({"--no-such-flag"});
   EXPECT_FALSE(r.config);
   EXPECT_EQ(r.exit_code, 2);
+}
+
+// Protects: `--threads 3000` on 2 CPUs started ~3000 worker threads and cut max_request_bytes to
+// a sliver; `--threads 100000` starved the machine. Above 4 x the usable CPUs is a usage error
+// (exit 2) naming the value and the cap, from every layer.
+TEST(DaemonConfig, ThreadsAreCappedAtFourTimesTheUsableCpus) {
+  const int cap = 4 * core::available_cpus();
+  EXPECT_EQ(max_threads(), cap);
+  auto r = parse({"--threads", std::to_string(cap)});
+  ASSERT_TRUE(r.config) << r.output;
+  EXPECT_EQ(r.config->threads, cap);
+  for (const std::string& too_many : std::vector<std::string>{std::to_string(cap + 1), "3000", "100000"}) {
+    r = parse({"--threads", too_many});
+    EXPECT_FALSE(r.config) << too_many;
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.output.find("threads (flag --threads): " + too_many + " is above the cap of " + std::to_string(cap)),
+              std::string::npos)
+        << r.output;
+  }
+  r = parse({}, {{"ANACALD_THREADS", "100000"}});
+  EXPECT_FALSE(r.config);
+  EXPECT_NE(r.output.find("threads (environment ANACALD_THREADS): 100000 is above the cap"), std::string::npos) << r.output;
+  const fs::path yaml = write_yaml("threads.yaml", "threads: 100000\n");
+  r = parse({"--config", yaml.string()});
+  EXPECT_FALSE(r.config);
+  EXPECT_NE(r.output.find("threads (config " + yaml.string() + ":1): 100000 is above the cap"), std::string::npos)
+      << r.output;
+}
+
+// The per-client spool quota: half the spool by default (at least one largest upload), checked
+// against the other spool limits, and in the limits the services see.
+TEST(DaemonConfig, SpoolBytesPerClient) {
+  auto r = parse({});
+  ASSERT_TRUE(r.config) << r.output;
+  EXPECT_EQ(r.config->max_spool_bytes_per_client, 0);
+  EXPECT_EQ(r.config->limits().max_spool_bytes_per_client, 4LL << 30);
+  r = parse({"--max-spool-bytes", "3GiB"});
+  ASSERT_TRUE(r.config) << r.output;
+  EXPECT_EQ(r.config->limits().max_spool_bytes_per_client, 2LL << 30);  // max_upload_bytes
+  r = parse({"--max-spool-bytes-per-client", "3GiB"}, {{"ANACALD_MAX_SPOOL_BYTES", "6GiB"}});
+  ASSERT_TRUE(r.config) << r.output;
+  EXPECT_EQ(r.config->limits().max_spool_bytes_per_client, 3LL << 30);
+  r = parse({"--max-spool-bytes-per-client", "1GiB"});  // below max_upload_bytes
+  EXPECT_FALSE(r.config);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("max_spool_bytes_per_client (flag --max-spool-bytes-per-client)"), std::string::npos) << r.output;
+  r = parse({}, {{"ANACALD_MAX_SPOOL_BYTES_PER_CLIENT", "9GiB"}});  // above max_spool_bytes
+  EXPECT_FALSE(r.config);
+  EXPECT_NE(r.output.find("max_spool_bytes_per_client (environment"), std::string::npos) << r.output;
 }
 
 TEST(DaemonConfig, HelpAndVersionExitZero) {

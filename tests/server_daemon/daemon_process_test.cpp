@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -19,8 +20,11 @@
 
 #include "anacal/core/sha256.h"
 #include "anacal/v1/info.grpc.pb.h"
+#include "anacal/v1/measure.grpc.pb.h"
 #include "daemon_process.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+
+#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -139,6 +143,12 @@ TEST(AnacaldProcess, ServesHealthAndInfoAndDrainsOnSigterm) {
   EXPECT_NE(info.psf_description().find("moffat"), std::string::npos);
   ASSERT_EQ(info.allowed_roots_size(), 1);
   EXPECT_EQ(info.limits().max_queued_jobs(), 64);
+  // The effective limits: the per-client quota resolved (half of 8 GiB), the per-request memory
+  // from the memory budget over the one worker slot.
+  EXPECT_EQ(info.limits().max_spool_bytes_per_client(), 4LL << 30);
+  EXPECT_GT(info.limits().max_request_bytes(), 0);
+  EXPECT_NE(d.log().find("max_request_bytes " + std::to_string(info.limits().max_request_bytes())), std::string::npos)
+      << d.log();
 
   // Reflection lists the API, health and itself.
   const std::string services = reflection_list_services(tcp);
@@ -215,7 +225,13 @@ TEST(AnacaldProcess, SecondSignalStopsTheDrainAtOnce) {
   EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();  // well before the 600 s exit timeout
-  EXPECT_NE(d.log().find("second SIGTERM"), std::string::npos) << d.log();
+  // Protects: the log says what the second signal does (before: "stopping the running work
+  // now", while the daemon cut the drain short, stopped calls and jobs and exited).
+  EXPECT_NE(d.log().find("SIGTERM during the drain: drain cut short; the calls and jobs still running are told to "
+                         "stop (UNAVAILABLE), calls still open after 0.5 s are cancelled, then anacald exits"),
+            std::string::npos)
+      << d.log();
+  EXPECT_NE(d.log().find("second signal: stopping the 1 call(s) still running"), std::string::npos) << d.log();
   ctx.TryCancel();
   fs::remove_all(dir);
 }
@@ -223,20 +239,29 @@ TEST(AnacaldProcess, SecondSignalStopsTheDrainAtOnce) {
 TEST(AnacaldProcess, SigintAlsoExitsZeroAndJsonLogs) {
   const fs::path dir = make_temp_dir("sigint");
   const fs::path port_file = dir / "port";
-  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--log-format", "json"});
+  // A directory name that is not UTF-8 goes into the start-up lines (configuration, SERVING).
+  const fs::path odd_root = dir / "r\xe9sum\xff\x01";
+  fs::create_directories(odd_root);
+  Daemon d(dir, {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--log-format", "json",
+                 "--allowed-root", odd_root.string()});
   ASSERT_GT(d.wait_port(port_file), 0) << d.log();
   d.signal(SIGINT);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();
-  // Every line is one JSON object.
+  // Protects: every line is one JSON object that a strict parser (valid UTF-8, no raw control
+  // characters) accepts.
   std::istringstream lines(d.log());
   std::string line;
   int n = 0;
+  bool saw_root = false;
   while (std::getline(lines, line)) {
     ++n;
-    EXPECT_EQ(line.front(), '{') << line;
-    EXPECT_EQ(line.back(), '}') << line;
+    nlohmann::json j;
+    ASSERT_NO_THROW(j = nlohmann::json::parse(line)) << line;
+    ASSERT_TRUE(j.is_object()) << line;
+    saw_root = saw_root || j["msg"].get<std::string>().find("r\xef\xbf\xbdsum\xef\xbf\xbd\x01") != std::string::npos;
   }
   EXPECT_GT(n, 3);
+  EXPECT_TRUE(saw_root) << d.log();
   fs::remove_all(dir);
 }
 
@@ -285,6 +310,68 @@ TEST(AnacaldProcess, BadPsfFailsBeforeListening) {
   EXPECT_NE(e.log().find("fwhm"), std::string::npos) << e.log();
   Daemon f(dir, {"--threads", "x"});
   EXPECT_EQ(f.wait_exit(), 2) << f.log();
+  // Protects: far more worker slots than CPUs is refused at start (exit 2) naming value and cap.
+  Daemon g(dir, {"--listen", "127.0.0.1:0", "--threads", "100000"});
+  EXPECT_EQ(g.wait_exit(), 2) << g.log();
+  EXPECT_NE(g.log().find("100000 is above the cap of"), std::string::npos) << g.log();
+  fs::remove_all(dir);
+}
+
+// Protects: a daemon killed mid-upload left `.<id>.part` (and finished `<id>.fits`) files that no
+// restart removed; the next start on the spool sweeps them and says so. A second daemon on the
+// same spool directory is refused instead of sweeping the first one's live uploads.
+TEST(AnacaldProcess, RestartRemovesTheSpoolLeftoversOfAKilledDaemon) {
+  const fs::path dir = make_temp_dir("killed");
+  const fs::path spool = dir / "spool";
+  const fs::path port_file = dir / "port";
+  const std::vector<std::string> args = {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--spool-dir",
+                                         spool.string()};
+  {
+    Daemon d(dir, args);
+    const int port = d.wait_port(port_file);
+    ASSERT_GT(port, 0) << d.log();
+    auto stub = anacal::v1::MeasurementService::NewStub(
+        grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
+    grpc::ClientContext ctx;
+    anacal::v1::UploadImageResponse response;
+    auto writer = stub->UploadImage(&ctx, &response);
+    anacal::v1::UploadImageRequest msg;
+    msg.mutable_header()->set_file_name("big.fits");
+    msg.mutable_header()->set_total_bytes(2880 * 1000);
+    msg.mutable_header()->set_sha256(std::string(64, 'a'));
+    ASSERT_TRUE(writer->Write(msg));
+    anacal::v1::UploadImageRequest chunk;
+    chunk.set_chunk(std::string("SIMPLE  =                    T") + std::string(2880 * 10 - 30, ' '));
+    ASSERT_TRUE(writer->Write(chunk));
+    const auto has_part = [&] {
+      for (const auto& f : fs::directory_iterator(spool))
+        if (f.path().extension() == ".part" && fs::file_size(f.path()) > 0) return true;
+      return false;
+    };
+    for (int i = 0; i < 2000 && !has_part(); ++i) std::this_thread::sleep_for(10ms);
+    ASSERT_TRUE(has_part());
+    d.kill();  // SIGKILL mid-upload
+    ctx.TryCancel();
+  }
+  std::ofstream(spool / "0123456789abcdef0123456789abcdef.fits") << std::string(2880, ' ');  // a finished upload
+  std::ofstream(spool / "keep.txt") << "not the spool's";
+  fs::remove(port_file);
+  Daemon d(dir, args);
+  ASSERT_GT(d.wait_port(port_file), 0) << d.log();
+  EXPECT_NE(d.log().find("removed 2 leftover file(s)"), std::string::npos) << d.log();
+  std::vector<std::string> left;
+  for (const auto& f : fs::directory_iterator(spool)) left.push_back(f.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{".anacald.lock", "keep.txt"}));
+
+  const fs::path other = dir / "other";
+  fs::create_directories(other);
+  Daemon second(other, {"--listen", "127.0.0.1:0", "--spool-dir", spool.string()});
+  EXPECT_EQ(second.wait_exit(), 1) << second.log();
+  EXPECT_NE(second.log().find("in use by another anacald"), std::string::npos) << second.log();
+  EXPECT_TRUE(fs::exists(spool / "keep.txt"));
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(), 0) << d.log();
   fs::remove_all(dir);
 }
 

@@ -368,8 +368,8 @@ TEST(Upload, ChecksumSizeFormatAndLimitFailuresLeaveNothingBehind) {
             grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_EQ(ts.service->spool().bytes_held(), 0);
   std::size_t files = 0;
-  for ([[maybe_unused]] const auto& f : fs::directory_iterator(ts.env.spool_dir)) ++files;
-  EXPECT_EQ(files, 0u);
+  for (const auto& f : fs::directory_iterator(ts.env.spool_dir)) files += f.path().filename() != ".anacald.lock";
+  EXPECT_EQ(files, 0u);  // the spool's lock file aside
   // The spool cap counts what is held: five uploads fit, the sixth does not.
   for (int i = 0; i < 5; ++i) EXPECT_TRUE(upload(*stub, bytes, "a.fits", nullptr, {}, -1, 4096).ok());
   EXPECT_EQ(upload(*stub, bytes, "a.fits", nullptr, {}, -1, 4096).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
