@@ -11,6 +11,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <atomic>
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -36,10 +37,16 @@ struct Tally {
   std::mutex mutex;
   std::map<std::string, std::map<int, long>> codes;  // method -> status code -> count
   std::vector<std::string> unexpected;
+  std::map<std::string, long> refusals;  // "method: message" (digits dropped) of the non-OK answers
   void record(const std::string& method, const grpc::Status& s, bool cancelled_by_us = false) {
     std::lock_guard lock(mutex);
     const auto c = s.error_code();
     ++codes[method][c];
+    if (c != grpc::StatusCode::OK) {
+      std::string why = method + ": ";
+      for (char ch : s.error_message().substr(0, 90)) why += std::isdigit(static_cast<unsigned char>(ch)) ? '#' : ch;
+      ++refusals[why];
+    }
     const bool fine = c == grpc::StatusCode::OK || c == grpc::StatusCode::RESOURCE_EXHAUSTED ||
                       c == grpc::StatusCode::UNAVAILABLE || (cancelled_by_us && c == grpc::StatusCode::CANCELLED);
     if (!fine && unexpected.size() < 20) unexpected.push_back(method + ": code " + std::to_string(c) + " " + s.error_message());
@@ -225,6 +232,7 @@ int main(int argc, char** argv) {
   std::cout << "requests " << requests << ", unexpected " << tally.unexpected.size() << ", health after "
             << (health.ok() && resp.status() == grpc::health::v1::HealthCheckResponse::SERVING ? "SERVING" : "NOT OK")
             << ", spool left " << left_files << " files / " << left_bytes << " bytes, exit code " << exit_code << "\n";
+  for (const auto& [why, n] : tally.refusals) std::cout << "  " << n << " x " << why << "\n";
   for (const auto& u : tally.unexpected) std::cout << "  unexpected: " << u << "\n";
   const bool passed = tally.unexpected.empty() && health.ok() && left_files == 0 && exit_code == 0;
   if (!passed) std::cout << daemon.log();
