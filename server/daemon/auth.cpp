@@ -8,7 +8,6 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
-#include "client_identity.h"
 
 namespace anacal::server {
 namespace {
@@ -69,7 +68,7 @@ std::set<std::string> load_token_hashes(const std::string& path) {
 
 BearerTokenProcessor::BearerTokenProcessor(std::set<std::string> token_sha256_hex) : hashes_(std::move(token_sha256_hex)) {}
 
-grpc::Status BearerTokenProcessor::Process(const InputMetadata& auth_metadata, grpc::AuthContext* context,
+grpc::Status BearerTokenProcessor::Process(const InputMetadata& auth_metadata, grpc::AuthContext*,
                                            OutputMetadata* consumed_auth_metadata, OutputMetadata*) {
   // Health checks stay open: probes (kubelet, anacal-cli health) carry no token.
   const auto path = auth_metadata.find(":path");
@@ -85,9 +84,10 @@ grpc::Status BearerTokenProcessor::Process(const InputMetadata& auth_metadata, g
   bool known = false;
   for (const auto& h : hashes_) known = same(h, digest) || known;
   if (!known) return {grpc::StatusCode::UNAUTHENTICATED, "unknown bearer token"};
-  // Handlers never see the token; per-client limits count against its digest's prefix.
-  consumed_auth_metadata->insert({"authorization", value});
-  if (context) context->AddProperty(kTokenIdProperty, digest.substr(0, 16));
+  // Not consumed here: the request-log interceptor replaces it by the client's identity (a digest
+  // prefix) before any handler runs. (An AuthContext property would not do: gRPC shares the
+  // AuthContext among the calls of one connection, so it would name another call's token.)
+  (void)consumed_auth_metadata;
   return grpc::Status::OK;
 }
 

@@ -297,7 +297,7 @@ int run_daemon(const DaemonConfig& c) {
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   auto in_flight = std::make_shared<std::atomic<int>>(0);
-  interceptors.push_back(make_request_log_interceptor(log, env.requests_served, in_flight));
+  interceptors.push_back(make_request_log_interceptor(log, env.requests_served, in_flight, !c.token_file.empty()));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
 
   std::vector<std::unique_ptr<grpc::Service>> services;

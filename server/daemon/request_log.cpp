@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <string>
 
+#include "client_identity.h"
+
 namespace anacal::server {
 namespace {
 
@@ -30,9 +32,10 @@ std::string clean(std::string id) {
 class RequestLog final : public grpc::experimental::Interceptor {
  public:
   RequestLog(grpc::experimental::ServerRpcInfo* info, std::shared_ptr<spdlog::logger> logger,
-             std::shared_ptr<std::atomic<std::int64_t>> served, std::shared_ptr<std::atomic<int>> in_flight)
+             std::shared_ptr<std::atomic<std::int64_t>> served, std::shared_ptr<std::atomic<int>> in_flight,
+             bool bearer_tokens)
       : info_(info), logger_(std::move(logger)), served_(std::move(served)), in_flight_(std::move(in_flight)),
-        start_(std::chrono::steady_clock::now()) {
+        bearer_tokens_(bearer_tokens), start_(std::chrono::steady_clock::now()) {
     if (in_flight_) in_flight_->fetch_add(1);
   }
   ~RequestLog() override {
@@ -44,6 +47,7 @@ class RequestLog final : public grpc::experimental::Interceptor {
       if (auto* md = methods->GetRecvInitialMetadata()) {
         const auto it = md->find(kRequestIdMetadata);
         if (it != md->end()) request_id_ = clean(std::string(it->second.data(), it->second.size()));
+        set_client_identity(*md);
       }
       if (request_id_.empty()) request_id_ = new_request_id();
     }
@@ -69,35 +73,51 @@ class RequestLog final : public grpc::experimental::Interceptor {
   }
 
  private:
+  // The metadata map is the ServerContext's client_metadata(): what the handlers read.
+  void set_client_identity(std::multimap<grpc::string_ref, grpc::string_ref>& md) {
+    md.erase(kClientIdMetadata);  // a client does not choose its own identity
+    const auto token = md.find("authorization");
+    if (!bearer_tokens_ || token == md.end()) return;
+    static const std::string prefix = "Bearer ";
+    const std::string_view value(token->second.data(), token->second.size());
+    client_id_ = token_identity(value.substr(std::min(prefix.size(), value.size())));
+    md.erase("authorization");
+    md.insert({kClientIdMetadata, client_id_});  // points into client_id_, which outlives the handler
+  }
+
   grpc::experimental::ServerRpcInfo* info_;
   std::shared_ptr<spdlog::logger> logger_;
   std::shared_ptr<std::atomic<std::int64_t>> served_;
   std::shared_ptr<std::atomic<int>> in_flight_;
+  const bool bearer_tokens_;
   std::chrono::steady_clock::time_point start_;
   std::string request_id_;
+  std::string client_id_;
 };
 
 class RequestLogFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
   RequestLogFactory(std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served,
-                    std::shared_ptr<std::atomic<int>> in_flight)
-      : logger_(std::move(logger)), served_(std::move(served)), in_flight_(std::move(in_flight)) {}
+                    std::shared_ptr<std::atomic<int>> in_flight, bool bearer_tokens)
+      : logger_(std::move(logger)), served_(std::move(served)), in_flight_(std::move(in_flight)),
+        bearer_tokens_(bearer_tokens) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo* info) override {
-    return new RequestLog(info, logger_, served_, in_flight_);
+    return new RequestLog(info, logger_, served_, in_flight_, bearer_tokens_);
   }
 
  private:
   std::shared_ptr<spdlog::logger> logger_;
   std::shared_ptr<std::atomic<std::int64_t>> served_;
   std::shared_ptr<std::atomic<int>> in_flight_;
+  const bool bearer_tokens_;
 };
 
 }  // namespace
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> make_request_log_interceptor(
     std::shared_ptr<spdlog::logger> logger, std::shared_ptr<std::atomic<std::int64_t>> served,
-    std::shared_ptr<std::atomic<int>> in_flight) {
-  return std::make_unique<RequestLogFactory>(std::move(logger), std::move(served), std::move(in_flight));
+    std::shared_ptr<std::atomic<int>> in_flight, bool bearer_tokens) {
+  return std::make_unique<RequestLogFactory>(std::move(logger), std::move(served), std::move(in_flight), bearer_tokens);
 }
 
 }  // namespace anacal::server

@@ -1,6 +1,6 @@
 #include "client_identity.h"
 
-#include <grpcpp/security/auth_context.h>
+#include "anacal/core/sha256.h"
 
 namespace anacal::server {
 
@@ -15,11 +15,13 @@ std::string peer_host(const std::string& peer) {
   return peer.substr(0, colon);
 }
 
+std::string token_identity(std::string_view bearer_token) {
+  return "token:" + core::sha256_hex(bearer_token).substr(0, 16);
+}
+
 std::string client_identity(const grpc::ServerContext& context) {
-  if (const auto auth = context.auth_context()) {
-    const auto ids = auth->FindPropertyValues(kTokenIdProperty);
-    if (!ids.empty()) return "token:" + std::string(ids.front().data(), ids.front().size());
-  }
+  const auto& md = context.client_metadata();
+  if (const auto it = md.find(kClientIdMetadata); it != md.end()) return std::string(it->second.data(), it->second.size());
   return peer_host(context.peer());
 }
 

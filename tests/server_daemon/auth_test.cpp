@@ -66,7 +66,9 @@ TEST(BearerTokenProcessor, RightWrongAndMissingToken) {
   EXPECT_FALSE(p.IsBlocking());
   grpc::AuthMetadataProcessor::OutputMetadata consumed;
   EXPECT_TRUE(check(p, {{"authorization", "Bearer s3cret"}}, &consumed).ok());
-  EXPECT_EQ(consumed.count("authorization"), 1u);  // handlers never see the token
+  // Left to the request-log interceptor, which replaces it by the client's identity before any
+  // handler runs (request_log_test.cpp), so handlers still never see the token.
+  EXPECT_EQ(consumed.count("authorization"), 0u);
   EXPECT_EQ(check(p, {{"authorization", "Bearer wrong"}}).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(check(p, {{"authorization", "s3cret"}}).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(check(p, {{"authorization", "Bearer "}}).error_code(), grpc::StatusCode::UNAUTHENTICATED);

@@ -375,15 +375,37 @@ TEST(AnacaldProcess, RestartRemovesTheSpoolLeftoversOfAKilledDaemon) {
   fs::remove_all(dir);
 }
 
+// One 2880-byte FITS block, uploaded with `token`.
+grpc::Status upload_block(const std::shared_ptr<grpc::Channel>& channel, const std::string& token) {
+  const std::string block = std::string("SIMPLE  =                    T") + std::string(2880 - 30, ' ');
+  auto stub = anacal::v1::MeasurementService::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 10s);
+  ctx.AddMetadata("authorization", "Bearer " + token);
+  anacal::v1::UploadImageResponse response;
+  auto writer = stub->UploadImage(&ctx, &response);
+  anacal::v1::UploadImageRequest msg;
+  msg.mutable_header()->set_file_name("block.fits");
+  msg.mutable_header()->set_total_bytes(2880);
+  msg.mutable_header()->set_sha256(anacal::core::sha256_hex(block));
+  writer->Write(msg);
+  anacal::v1::UploadImageRequest chunk;
+  chunk.set_chunk(block);
+  writer->Write(chunk);
+  writer->WritesDone();
+  return writer->Finish();
+}
+
 TEST(AnacaldProcess, TokensOnPlaintextLoopbackAndUnixSocket) {
   const fs::path dir = make_temp_dir("localtok");
   const fs::path tokens = dir / "tokens";
-  std::ofstream(tokens) << anacal::core::sha256_hex("right-token") << "\n";
+  std::ofstream(tokens) << anacal::core::sha256_hex("right-token") << "\n" << anacal::core::sha256_hex("other-token") << "\n";
   ::chmod(tokens.c_str(), 0600);
   const fs::path port_file = dir / "port";
   const fs::path sock = dir / "a.sock";
   Daemon d(dir, {"--listen", "127.0.0.1:0", "--listen", "unix:" + sock.string(), "--port-file", port_file.string(),
-                 "--token-file", tokens.string()});
+                 "--token-file", tokens.string(), "--max-upload-bytes", "2880", "--max-spool-bytes", "8640",
+                 "--max-spool-bytes-per-client", "2880"});
   const int port = d.wait_port(port_file);
   ASSERT_GT(port, 0) << d.log();
   for (const std::string& target : {"127.0.0.1:" + std::to_string(port), "unix:" + sock.string()}) {
@@ -395,6 +417,17 @@ TEST(AnacaldProcess, TokensOnPlaintextLoopbackAndUnixSocket) {
     EXPECT_TRUE(ok.ok()) << target << ": " << ok.error_message();
     EXPECT_EQ(health(channel, ""), grpc::health::v1::HealthCheckResponse::SERVING) << target;
   }
+  // With tokens the spool quota is per token, not per peer address: one block each.
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
+  EXPECT_TRUE(upload_block(channel, "right-token").ok());
+  const grpc::Status over = upload_block(channel, "right-token");
+  EXPECT_EQ(over.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(over.error_message().find("client token:" + anacal::core::sha256_hex("right-token").substr(0, 16)),
+            std::string::npos)
+      << over.error_message();
+  EXPECT_NE(over.error_message().find("max_spool_bytes_per_client 2880"), std::string::npos) << over.error_message();
+  const grpc::Status other = upload_block(channel, "other-token");
+  EXPECT_TRUE(other.ok()) << other.error_message();  // same peer, another client
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();
 
