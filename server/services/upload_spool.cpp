@@ -207,14 +207,44 @@ bool UploadSpool::is_spool_file_name(const std::string& name) {
   return false;
 }
 
+bool UploadSpool::is_simulation_dir_name(const std::string& name) {
+  // SimulationService's temporary output directories: "simulate-<digits>-<digits>".
+  static const std::string prefix = "simulate-";
+  if (name.rfind(prefix, 0) != 0) return false;
+  const std::string rest = name.substr(prefix.size());
+  const auto dash = rest.find('-');
+  const auto digits = [](std::string_view s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+  };
+  return dash != std::string::npos && digits(std::string_view(rest).substr(0, dash)) &&
+         digits(std::string_view(rest).substr(dash + 1));
+}
+
 UploadSpool::Leftovers UploadSpool::remove_leftovers() {
   Leftovers removed;
   if (dir_.empty()) return removed;
-  std::vector<fs::path> found;  // listed first: no removal while the directory is being read
+  std::vector<fs::path> found, simulations;  // listed first: no removal while the directory is being read
   std::error_code ec;
   for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec)) {
     std::error_code file_ec;
-    if (is_spool_file_name(it->path().filename().string()) && it->is_regular_file(file_ec)) found.push_back(it->path());
+    const std::string name = it->path().filename().string();
+    if (is_spool_file_name(name) && it->is_regular_file(file_ec)) found.push_back(it->path());
+    else if (is_simulation_dir_name(name) && it->is_directory(file_ec) && !it->is_symlink(file_ec))
+      simulations.push_back(it->path());
+  }
+  for (const auto& d : simulations) {
+    std::int64_t bytes = 0;
+    std::error_code walk_ec;
+    for (fs::recursive_directory_iterator it(d, walk_ec), end; !walk_ec && it != end; it.increment(walk_ec)) {
+      std::error_code file_ec;
+      if (it->is_regular_file(file_ec)) bytes += static_cast<std::int64_t>(it->file_size(file_ec));
+    }
+    std::error_code rm_ec;
+    const auto n = fs::remove_all(d, rm_ec);
+    if (n != static_cast<std::uintmax_t>(-1) && n > 0) {
+      removed.files += static_cast<std::size_t>(n) - 1;  // the directory itself aside
+      removed.bytes += bytes;
+    }
   }
   std::lock_guard lock(mutex_);
   for (const auto& path : found) {

@@ -75,10 +75,12 @@ class UploadSpool {
 
   // Removes the files a previous daemon left in the directory: `.<id>.part` (uploads in
   // progress), `<id>.fits` (finished uploads nobody knows any more) and `.<id>.fits|.ecsv`
-  // (MeasureImage output being streamed). Other files are left alone. Call once, before serving.
+  // (MeasureImage output being streamed), and SimulationService's `simulate-<n>-<n>/` output
+  // directories (their files count). Other files are left alone. Call once, before serving.
   Leftovers remove_leftovers();
   // Whether `name` is one of the spool's own file names (the patterns above).
   static bool is_spool_file_name(const std::string& name);
+  static bool is_simulation_dir_name(const std::string& name);
 
  private:
   void expiry_loop(std::stop_token stop);

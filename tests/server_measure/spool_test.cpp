@@ -65,8 +65,9 @@ TEST(UploadSpool, StopsPromptlyWithEntriesPending) {
   EXPECT_FALSE(fs::exists(file));
 }
 
-// Protects: a daemon killed mid-upload or mid-stream leaves `.<id>.part`, `<id>.fits` and
-// `.<id>.fits|.ecsv` files that nobody owns; the next start removes them (and only them).
+// Protects: a daemon killed mid-upload or mid-stream leaves `.<id>.part`, `<id>.fits`,
+// `.<id>.fits|.ecsv` files and `simulate-<n>-<n>/` directories that nobody owns; the next start
+// removes them (and only them).
 TEST(UploadSpool, StartUpRemovesWhatAKilledDaemonLeft) {
   const std::string other = "fedcba9876543210fedcba9876543210";
   TestServer ts(std::make_shared<MockCore>(), [&](ServiceEnv& env) {
@@ -77,11 +78,15 @@ TEST(UploadSpool, StartUpRemovesWhatAKilledDaemonLeft) {
     write_file(env.spool_dir / "notes.txt", 5);       // not the spool's: left alone
     write_file(env.spool_dir / "field.fits", 5);      // not an upload id
     write_file(env.spool_dir / ".xyz.part", 5);       // not an upload id
+    fs::create_directories(env.spool_dir / "simulate-123-4" / "sub");  // a simulation's output
+    write_file(env.spool_dir / "simulate-123-4" / "image.fits", 2880);
+    write_file(env.spool_dir / "simulate-123-4" / "sub" / "truth.csv", 10);
+    fs::create_directories(env.spool_dir / "simulate-mine");  // not the service's name: left alone
   });
   std::vector<std::string> left;
   for (const auto& f : fs::directory_iterator(ts.env.spool_dir)) left.push_back(f.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{".anacald.lock", ".xyz.part", "field.fits", "notes.txt"}));
+  EXPECT_EQ(left, (std::vector<std::string>{".anacald.lock", ".xyz.part", "field.fits", "notes.txt", "simulate-mine"}));
   EXPECT_EQ(ts.service->spool().bytes_held(), 0);
 }
 
@@ -93,6 +98,10 @@ TEST(UploadSpool, SpoolFileNames) {
   EXPECT_FALSE(UploadSpool::is_spool_file_name("." + kId + ".txt"));
   EXPECT_FALSE(UploadSpool::is_spool_file_name("0123456789ABCDEF0123456789ABCDEF.fits"));
   EXPECT_FALSE(UploadSpool::is_spool_file_name(".anacald.lock"));
+  EXPECT_TRUE(UploadSpool::is_simulation_dir_name("simulate-3141592653-0"));
+  EXPECT_FALSE(UploadSpool::is_simulation_dir_name("simulate-3141592653"));
+  EXPECT_FALSE(UploadSpool::is_simulation_dir_name("simulate--1"));
+  EXPECT_FALSE(UploadSpool::is_simulation_dir_name("simulate-1-x"));
 }
 
 // Protects: the start-up sweep must never remove the live uploads of another daemon that was
