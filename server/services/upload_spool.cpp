@@ -20,7 +20,7 @@ using core::fail;
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 
-constexpr const char* kLockName = ".anacald.lock";
+constexpr const char* kLockName = ".anacald-spool.lock";
 // A TTL beyond this is "forever" (and keeps the time arithmetic in range).
 constexpr double kLongestTtlSeconds = 10.0 * 365 * 86400;
 

@@ -20,7 +20,7 @@ namespace anacal::server {
 // Bytes are counted per client (the peer identity, see client_identity()): all uploads held and
 // in progress stay within max_bytes, one client's within max_bytes_per_client. A background
 // thread drops entries when their TTL ends (not only on the next spool call). The spool holds an
-// exclusive lock on `<dir>/.anacald.lock` for its lifetime, so the start-up sweep of leftovers
+// exclusive lock on `<dir>/.anacald-spool.lock` for its lifetime, so the start-up sweep of leftovers
 // never touches the files of another daemon sharing the directory.
 class UploadSpool {
  public:

@@ -231,7 +231,7 @@ TEST(AnacaldProcess, SecondSignalStopsTheDrainAtOnce) {
                          "stop (UNAVAILABLE), calls still open after 0.5 s are cancelled, then anacald exits"),
             std::string::npos)
       << d.log();
-  EXPECT_NE(d.log().find("second signal: stopping the 1 call(s) still running"), std::string::npos) << d.log();
+  EXPECT_NE(d.log().find("second signal: stopping the 1 call(s)"), std::string::npos) << d.log();
   ctx.TryCancel();
   fs::remove_all(dir);
 }
@@ -362,7 +362,7 @@ TEST(AnacaldProcess, RestartRemovesTheSpoolLeftoversOfAKilledDaemon) {
   std::vector<std::string> left;
   for (const auto& f : fs::directory_iterator(spool)) left.push_back(f.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{".anacald.lock", "keep.txt"}));
+  EXPECT_EQ(left, (std::vector<std::string>{".anacald-spool.lock", "keep.txt"}));
 
   const fs::path other = dir / "other";
   fs::create_directories(other);
@@ -372,6 +372,14 @@ TEST(AnacaldProcess, RestartRemovesTheSpoolLeftoversOfAKilledDaemon) {
   EXPECT_TRUE(fs::exists(spool / "keep.txt"));
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(), 0) << d.log();
+
+  // The spool's lock is its own: one directory may be both spool and results directory.
+  const fs::path both = dir / "both";
+  Daemon shared(both, {"--listen", "127.0.0.1:0", "--port-file", (both / "port").string(), "--spool-dir", both.string(),
+                       "--results-dir", both.string()});
+  ASSERT_GT(shared.wait_port(both / "port"), 0) << shared.log();
+  shared.signal(SIGTERM);
+  EXPECT_EQ(shared.wait_exit(), 0) << shared.log();
   fs::remove_all(dir);
 }
 

@@ -86,7 +86,7 @@ TEST(UploadSpool, StartUpRemovesWhatAKilledDaemonLeft) {
   std::vector<std::string> left;
   for (const auto& f : fs::directory_iterator(ts.env.spool_dir)) left.push_back(f.path().filename().string());
   std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{".anacald.lock", ".xyz.part", "field.fits", "notes.txt", "simulate-mine"}));
+  EXPECT_EQ(left, (std::vector<std::string>{".anacald-spool.lock", ".xyz.part", "field.fits", "notes.txt", "simulate-mine"}));
   EXPECT_EQ(ts.service->spool().bytes_held(), 0);
 }
 
@@ -97,7 +97,7 @@ TEST(UploadSpool, SpoolFileNames) {
   EXPECT_FALSE(UploadSpool::is_spool_file_name(kId + ".part"));
   EXPECT_FALSE(UploadSpool::is_spool_file_name("." + kId + ".txt"));
   EXPECT_FALSE(UploadSpool::is_spool_file_name("0123456789ABCDEF0123456789ABCDEF.fits"));
-  EXPECT_FALSE(UploadSpool::is_spool_file_name(".anacald.lock"));
+  EXPECT_FALSE(UploadSpool::is_spool_file_name(".anacald-spool.lock"));
   EXPECT_TRUE(UploadSpool::is_simulation_dir_name("simulate-3141592653-0"));
   EXPECT_FALSE(UploadSpool::is_simulation_dir_name("simulate-3141592653"));
   EXPECT_FALSE(UploadSpool::is_simulation_dir_name("simulate--1"));

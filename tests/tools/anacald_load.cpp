@@ -208,7 +208,7 @@ int main(int argc, char** argv) {
     left_bytes = 0;
     left_files = 0;
     for (const auto& f : fs::directory_iterator(spool)) {
-      if (f.path().filename() == ".anacald.lock") continue;
+      if (f.path().filename() == ".anacald-spool.lock") continue;
       ++left_files;
       std::error_code ec;
       left_bytes += static_cast<std::int64_t>(fs::file_size(f.path(), ec));
