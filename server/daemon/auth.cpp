@@ -84,8 +84,10 @@ grpc::Status BearerTokenProcessor::Process(const InputMetadata& auth_metadata, g
   bool known = false;
   for (const auto& h : hashes_) known = same(h, digest) || known;
   if (!known) return {grpc::StatusCode::UNAUTHENTICATED, "unknown bearer token"};
-  // Handlers never see the token.
-  consumed_auth_metadata->insert({"authorization", value});
+  // Not consumed here: the request-log interceptor replaces it by the client's identity (a digest
+  // prefix) before any handler runs. (An AuthContext property would not do: gRPC shares the
+  // AuthContext among the calls of one connection, so it would name another call's token.)
+  (void)consumed_auth_metadata;
   return grpc::Status::OK;
 }
 
