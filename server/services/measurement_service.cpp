@@ -462,9 +462,9 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     if (stop.stopped()) call.stopped();
     // Provenance names what the user gave, not the spool.
     io::Header& h = out.catalogue.header();
-    if (prepared.image.upload) h.set("IMAGE", prepared.image.display_name, "measured image");
+    if (prepared.image.upload) h.set("IMAGE", pipeline::card_text(file_base(prepared.image.display_name)), "measured image");
     if (req.renoise == pipeline::RenoiseMode::kNoiseImage && prepared.inputs.back().upload)
-      h.set("NOISEIMG", prepared.inputs.back().display_name, "renoising noise image");
+      h.set("NOISEIMG", pipeline::card_text(file_base(prepared.inputs.back().display_name)), "renoising noise image");
     for (const auto& w : out.warnings) call.log(v1::LOG_LEVEL_WARNING, call.scrub(w));
 
     // ---- the catalogue: file on the server, file bytes, or columnar batches

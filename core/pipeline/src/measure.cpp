@@ -17,6 +17,13 @@
 #include "anacal/psf/psf_factory.h"
 
 namespace anacal::pipeline {
+
+std::string card_text(std::string_view text) {
+  std::string out(text);
+  for (char& c : out)
+    if (c < 32 || c > 126) c = '?';  // also every byte of a UTF-8 sequence (FITS cards are ASCII)
+  return out;
+}
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -50,7 +57,7 @@ class BackgroundChecksum {
   std::jthread thread_;  // last: joined before the results above are destroyed
 };
 
-std::string basename(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+std::string basename(const std::string& path) { return card_text(std::filesystem::path(path).filename().string()); }
 
 void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutcome& out, const std::string& image_sha,
                     const std::string& noise_sha, const std::string& psf_sha) {
@@ -98,7 +105,7 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("IMAGEHDU", out.hdu_index, "HDU of the image (0 = primary)");
   h.set("IMAGENX", out.nx, "[pix] image width");
   h.set("IMAGENY", out.ny, "[pix] image height");
-  h.set("PSF", out.psf_description, "PSF used");
+  h.set("PSF", card_text(out.psf_description), "PSF used");
   h.set("PSFSHA", psf_sha, "SHA-256 of the prepared PSF pixels");
   h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
 }

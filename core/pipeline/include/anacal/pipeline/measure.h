@@ -6,6 +6,7 @@
 #include <functional>
 #include <stop_token>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "anacal/core/progress.h"
@@ -71,6 +72,10 @@ std::string describe(const MemoryEstimate& estimate);  // "1.2 GB (image 0.5, no
 // kPermissionDenied, kInvalidArgument for FIFOs, devices, directories, over-long names) and, if it
 // starts as FITS does, of a whole number of 2880-byte blocks (kDataLoss: truncated). `what` ("image", "catalogue") starts the message.
 void check_fits_input(const std::string& path, const std::string& what);
+
+// Text for a FITS header card (provenance: file names, the PSF description): bytes outside
+// printable ASCII become '?', so an unusual file name never fails the catalogue's write.
+std::string card_text(std::string_view text);
 
 // The default output name: IMAGE.fits -> IMAGE_anacal.fits (or .ecsv) beside the input.
 std::string default_catalogue_path(const std::string& image_path, const std::string& extension = ".fits");
