@@ -104,7 +104,9 @@ void confine_settings_paths(config::Settings& s, const config::Settings& default
   try {
     file = paths.input(file).string();
   } catch (const core::Error& e) {
-    fail(e.code(), std::string("estimator setting observation.psf.file: ") + e.what());
+    fail(e.code(), std::string("estimator setting observation.psf.file: ") + e.what() +
+                       " (it names a file on the server; to send a PSF image of yours, give it as psf.image: "
+                       "anacal-cli measure --psf FILE)");
   }
 }
 
