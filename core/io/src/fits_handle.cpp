@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 
 namespace anacal::io::detail {
 namespace {
@@ -392,6 +393,9 @@ bool move_to_hdu(fitsfile* f, const std::string& path, std::int64_t file_size, i
     LONGLONG headstart = 0, datastart = 0, dataend = 0;
     check_fits(fits_get_hduaddrll(f, &headstart, &datastart, &dataend, &status), ErrorCode::kDataLoss, path,
                "cannot locate HDU " + std::to_string(current - 1));
+    // CFITSIO parses a compressed image's keywords while moving to it: check them first.
+    if (dataend < file_size)
+      check_raw_header(read_raw_header(path, dataend, file_size), path, "HDU " + std::to_string(current));
     int type = 0;
     if (fits_movrel_hdu(f, 1, &type, &status) != 0) {
       // A clean end of file: the previous HDU (with padding) reaches the end of the file. CFITSIO
@@ -408,6 +412,23 @@ bool move_to_hdu(fitsfile* f, const std::string& path, std::int64_t file_size, i
     ++current;
   }
   return true;
+}
+
+std::vector<std::string> read_raw_header(const std::string& path, std::int64_t offset, std::int64_t file_size) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> cards;
+  if (!in || offset < 0) return {};
+  in.seekg(offset);
+  char block[2880];
+  for (std::int64_t at = offset; at + 2880 <= file_size; at += 2880) {
+    if (!in.read(block, sizeof block)) return {};
+    for (int c = 0; c < 36; ++c) {
+      std::string card(block + 80 * c, 80);
+      if (card.compare(0, 8, "END     ") == 0) return cards;
+      cards.push_back(std::move(card));
+    }
+  }
+  return {};
 }
 
 std::optional<HduInfo> find_hdu(const FitsFile& file, const std::function<bool(const HduInfo&)>& visit,

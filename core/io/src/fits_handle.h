@@ -103,4 +103,25 @@ std::string describe_all(const std::vector<HduInfo>& hdus);
 // HduSelector::first_image() it returns nullopt: each reader has its own default.
 std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector& sel, std::vector<HduInfo>* seen);
 
+// For a tile-compressed image HDU (a no-op otherwise): checks the binary table against the tiled
+// image convention before CFITSIO decodes anything (CFITSIO trusts it and overwrites memory on
+// mutated files). Refuses HCOMPRESS_1 and PLIO_1, whose decoders cannot be made safe from
+// outside. With `check_streams`, also decodes every RICE_1 tile once into scratch memory to prove
+// its stream stays within its bytes. kInvalidArgument / kDataLoss name the file, `what` and the
+// problem.
+void check_compressed_image(fitsfile* f, const std::string& path, const std::string& what, bool check_streams);
+
+// Before CFITSIO opens an HDU: if `cards` (its raw header) describe a tile-compressed image,
+// checks the keywords CFITSIO 4.2.0 parses unsafely while opening it (it divides by ZTILEn and
+// the Rice block size). A no-op for other HDUs.
+void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what);
+
+// The 80-character cards of the header starting at byte `offset` of `path`; empty if no END card
+// is found within the file (CFITSIO then reports the truncation).
+std::vector<std::string> read_raw_header(const std::string& path, std::int64_t offset, std::int64_t file_size);
+
+// BSCALE and BZERO of the current HDU, when present, must be finite and BSCALE non-zero
+// (kInvalidArgument naming the file and `what`).
+void check_scaling(fitsfile* f, const std::string& path, const std::string& what);
+
 }  // namespace anacal::io::detail

@@ -87,6 +87,8 @@ FitsImage read_image(const std::string& path, const ImageReadOptions& options) {
   int compressed = fits_is_compressed_image(f, &status);
   status = 0;
   detail::check_data_present(f, path, file.file_size(), what);
+  detail::check_scaling(f, path, what);
+  detail::check_compressed_image(f, path, what, /*check_streams=*/true);
 
   FitsImage out;
   out.hdu_index = info.index;
@@ -127,6 +129,8 @@ Header read_header(const std::string& path, const HduSelector& hdu) {
 ImageShape read_image_shape(const std::string& path, const HduSelector& hdu) {
   FitsFile file = FitsFile::open_read(path);
   const HduInfo info = select_hdu(file, hdu, /*need_image=*/true);
+  // The same refusals as read_image, so a shape check does not admit what cannot be read.
+  detail::check_compressed_image(file.get(), path, "HDU " + std::to_string(info.index), /*check_streams=*/false);
   file.close();
   return {info.naxes[0], info.naxes[1], info.index};
 }
