@@ -3,6 +3,7 @@
 // streams' own headers are used to size and index buffers, and mutated files overwrite the heap.
 // Everything a decoder indexes with is checked here against the table itself.
 #include <fitsio.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <charconv>
@@ -311,6 +312,25 @@ std::vector<std::string> current_cards(fitsfile* f, const std::string& path) {
   return cards;
 }
 
+// CFITSIO inflates a GZIP tile into a buffer it grows without bound and, when inflation fails,
+// goes on to test an uninitialised size. The stream must inflate completely into at most 8 bytes
+// per pixel, to a whole number (1, 2, 4 or 8) of bytes per pixel.
+bool gzip_stream_ok(const std::vector<unsigned char>& bytes, long long pixels) {
+  std::vector<unsigned char> out(static_cast<std::size_t>(pixels) * 8);
+  z_stream z{};
+  if (inflateInit2(&z, 15 + 16) != Z_OK) return false;
+  z.next_in = const_cast<unsigned char*>(bytes.data());
+  z.avail_in = static_cast<uInt>(bytes.size());
+  z.next_out = out.data();
+  z.avail_out = static_cast<uInt>(out.size());
+  const int rc = inflate(&z, Z_FINISH);
+  const unsigned long total = z.total_out;
+  inflateEnd(&z);
+  if (rc != Z_STREAM_END) return false;
+  const auto n = static_cast<unsigned long>(pixels);
+  return total == n || total == 2 * n || total == 4 * n || total == 8 * n;
+}
+
 }  // namespace
 
 void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what) {
@@ -388,7 +408,7 @@ void check_compressed_image(fitsfile* f, const std::string& path, const std::str
       const long long pixels =
           std::min(l.tile[0], l.size[0] - tx * l.tile[0]) * std::min(l.tile[1], l.size[1] - ty * l.tile[1]);
       const long long nbytes = descriptor(*compressed, row);
-      if (gzip_compressed) descriptor(*gzip_compressed, row);
+      const long long gzip_bytes = gzip_compressed ? descriptor(*gzip_compressed, row) : 0;
       // CFITSIO copies an uncompressed tile straight into the tile's pixel buffer.
       if (uncompressed) {
         const long long n = descriptor(*uncompressed, row);
@@ -403,18 +423,25 @@ void check_compressed_image(fitsfile* f, const std::string& path, const std::str
       }
       if (zzero_col && !std::isfinite(column_value(zzero_col, row)))
         h.fail(ErrorCode::kInvalidArgument, "ZZERO of tile " + std::to_string(row) + " is not finite");
-      if (check_streams && l.rice && nbytes > 0) {
-        stream.assign(static_cast<std::size_t>(nbytes), 0);
-        int anynul = 0, st = 0;
-        unsigned char nul = 0;
-        if (fits_read_col(f, TBYTE, compressed->number, row, 1, nbytes, &nul, stream.data(), &anynul, &st) != 0) {
-          fits_clear_errmsg();
-          h.fail(ErrorCode::kDataLoss, "cannot read the compressed bytes of tile " + std::to_string(row));
-        }
-        if (!rice_stream_ok(stream, pixels, static_cast<int>(std::min<long long>(l.bytepix, 4)),
-                            static_cast<int>(l.blocksize)))
-          h.fail(ErrorCode::kDataLoss, "the RICE_1 stream of tile " + std::to_string(row) + " is corrupt");
+      if (!check_streams) continue;
+      // The stream CFITSIO will decode: COMPRESSED_DATA, else GZIP_COMPRESSED_DATA.
+      const VlaColumn* column = nbytes > 0 ? &*compressed : gzip_bytes > 0 ? &*gzip_compressed : nullptr;
+      if (!column) continue;
+      const long long n = nbytes > 0 ? nbytes : gzip_bytes;
+      stream.assign(static_cast<std::size_t>(n), 0);
+      int anynul = 0, st = 0;
+      unsigned char nul = 0;
+      if (fits_read_col(f, TBYTE, column->number, row, 1, n, &nul, stream.data(), &anynul, &st) != 0) {
+        fits_clear_errmsg();
+        h.fail(ErrorCode::kDataLoss, "cannot read the compressed bytes of tile " + std::to_string(row));
       }
+      const bool rice_stream = nbytes > 0 && l.rice;
+      const bool ok = rice_stream ? rice_stream_ok(stream, pixels, static_cast<int>(std::min<long long>(l.bytepix, 4)),
+                                                   static_cast<int>(l.blocksize))
+                                  : gzip_stream_ok(stream, pixels);
+      if (!ok)
+        h.fail(ErrorCode::kDataLoss, std::string("the ") + (rice_stream ? "RICE_1" : "GZIP") + " stream of tile " +
+                                         std::to_string(row) + " is corrupt");
     }
   }
 }

@@ -107,8 +107,8 @@ std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector
 // image convention before CFITSIO decodes anything (CFITSIO trusts it and overwrites memory on
 // mutated files). Refuses HCOMPRESS_1 and PLIO_1, whose decoders cannot be made safe from
 // outside. With `check_streams`, also decodes every RICE_1 tile once into scratch memory to prove
-// its stream stays within its bytes. kInvalidArgument / kDataLoss name the file, `what` and the
-// problem.
+// its stream stays within its bytes, and inflates every GZIP tile into a bounded buffer.
+// kInvalidArgument / kDataLoss name the file, `what` and the problem.
 void check_compressed_image(fitsfile* f, const std::string& path, const std::string& what, bool check_streams);
 
 // Before CFITSIO opens an HDU: if `cards` (its raw header) describe a tile-compressed image,

@@ -310,6 +310,21 @@ TEST(CompressedImage, TruncatedRiceStreamIsRefused) {
   expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "tile 3", "RICE_1"});
 }
 
+// A GZIP tile cut short: CFITSIO 4.2.0 then tests an uninitialised size (valgrind) and could
+// unshuffle past its buffer; the stream is inflated into a bounded buffer first.
+TEST(CompressedImage, TruncatedGzipStreamIsRefused) {
+  TempDir dir;
+  for (int algorithm : {GZIP_1, GZIP_2}) {
+    const auto path = dir.file("cut" + std::to_string(algorithm) + ".fits");
+    write_compressed(path, {algorithm, SHORT_IMG, 64, 48, 16, 16});
+    const TableLayout layout = table_layout(path);
+    std::string bytes = read_bytes(path);
+    put_be32(bytes, layout.data_start + 8 * 1, 30);  // the 2nd tile keeps its first 30 bytes
+    write_bytes(path, bytes);
+    expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "tile 2", "GZIP"});
+  }
+}
+
 // --- scaling -------------------------------------------------------------------------------
 
 // BSCALE = 0 made every pixel BZERO without a word; non-numeric scaling is refused too.
