@@ -334,9 +334,35 @@ bool gzip_stream_ok(const std::vector<unsigned char>& bytes, long long pixels) {
 }  // namespace
 
 void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what) {
+  // CFITSIO 4.2.0 (ffgttb) reads a table's eight mandatory cards by position and, for a malformed
+  // card or TFIELDS above 999, may return no error with TFIELDS unset or unchecked; the table is
+  // then opened with that many column structures allocated and initialised (fuzz_fits_image).
+  const bool table = !cards.empty() && (cards[0].compare(0, 20, "XTENSION= 'BINTABLE'") == 0 ||
+                                        cards[0].compare(0, 20, "XTENSION= 'TABLE   '") == 0);
+  if (table) {
+    static const char* const kMandatory[] = {"BITPIX", "NAXIS", "NAXIS1", "NAXIS2", "PCOUNT", "GCOUNT", "TFIELDS"};
+    for (int i = 0; i < 7; ++i) {
+      std::string key = kMandatory[i];
+      const std::size_t n = static_cast<std::size_t>(i) + 1;
+      key.resize(8, ' ');
+      long long v = -1;
+      if (n < cards.size() && cards[n].compare(0, 8, key) == 0) {
+        if (const auto text = card_value(cards[n])) {
+          const auto res = std::from_chars(text->data(), text->data() + text->size(), v);
+          if (res.ec != std::errc() || res.ptr != text->data() + text->size()) v = -1;
+        }
+      }
+      const bool tfields = i == 6;
+      if (v < 0 || (tfields && v > 999))
+        core::fail(ErrorCode::kDataLoss, path + ": " + what + ": corrupt table header: card " + std::to_string(n + 1) +
+                                             " must be " + kMandatory[i] + " = " +
+                                             (tfields ? "a number of columns in [0, 999]" : "a non-negative integer"));
+    }
+  }
   const RawHeader h(cards, path, what);
   const auto xtension = h.value_text("XTENSION");
-  if (!xtension || upper(*xtension).find("BINTABLE") == std::string::npos || !h.logical_true("ZIMAGE")) return;
+  if (!table || !xtension || upper(*xtension).find("BINTABLE") == std::string::npos || !h.logical_true("ZIMAGE"))
+    return;
   check_keywords(h);
 }
 

@@ -111,9 +111,10 @@ std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector
 // kInvalidArgument / kDataLoss name the file, `what` and the problem.
 void check_compressed_image(fitsfile* f, const std::string& path, const std::string& what, bool check_streams);
 
-// Before CFITSIO opens an HDU: if `cards` (its raw header) describe a tile-compressed image,
-// checks the keywords CFITSIO 4.2.0 parses unsafely while opening it (it divides by ZTILEn and
-// the Rice block size). A no-op for other HDUs.
+// Before CFITSIO opens an HDU, checks in `cards` (its raw header) what CFITSIO 4.2.0 parses
+// unsafely while opening it: a table's mandatory cards (TFIELDS may be used unset or above
+// 999) and, for a
+// tile-compressed image, its keywords (it divides by ZTILEn and the Rice block size).
 void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what);
 
 // The 80-character cards of the header starting at byte `offset` of `path`; empty if no END card

@@ -235,5 +235,44 @@ TEST(CorruptInput, UnreadableFile) {
   expect_error([&] { read_image(path); }, ErrorCode::kPermissionDenied, {path});
 }
 
+// CFITSIO 4.2.0 takes TFIELDS above 999, or leaves it unset after a malformed mandatory card,
+// without an error and allocates and initialises that many column structures while opening the
+// HDU (found by fuzz_fits_image). A table in front of the image must not be opened then.
+TEST(CorruptInput, TableWithTooManyColumnsIsRefusedBeforeCfitsioOpensIt) {
+  TempDir dir;
+  const auto path = dir.file("tfields.fits");
+  write_raw_fits(path, [&](fitsfile* f, int* st) {
+    fits_create_img(f, 8, 0, nullptr, st);
+    char ttype[] = "X", tform[] = "1E";
+    char* ttypes[] = {ttype};
+    char* tforms[] = {tform};
+    fits_create_tbl(f, BINARY_TBL, 0, 1, ttypes, tforms, nullptr, "CAT", st);
+    long naxes[2] = {4, 4};
+    fits_create_img(f, FLOAT_IMG, 2, naxes, st);
+    std::vector<float> v(16, 1.0f);
+    fits_write_img(f, TFLOAT, 1, 16, v.data(), st);
+  });
+  EXPECT_EQ(read_image(path).hdu_index, 2);
+  const std::string good = read_bytes(path);
+  const std::size_t at = good.find("TFIELDS =");
+  ASSERT_NE(at, std::string::npos);
+  for (const char* value : {"1000", "2000000000", "-1", "'many'"}) {
+    SCOPED_TRACE(value);
+    std::string card = std::string("TFIELDS = ") + value;
+    card.resize(80, ' ');
+    std::string bytes = good;
+    bytes.replace(at, 80, card);
+    write_bytes(path, bytes);
+    expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "TFIELDS"});
+  }
+  // A garbage GCOUNT card leaves TFIELDS unset in CFITSIO (the case the fuzzer found).
+  const std::size_t gcount = good.find("GCOUNT  =");
+  ASSERT_NE(gcount, std::string::npos);
+  std::string bytes = good;
+  bytes.replace(gcount, 80, std::string(80, '\xff'));
+  write_bytes(path, bytes);
+  expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "GCOUNT"});
+}
+
 }  // namespace
 }  // namespace anacal::io
