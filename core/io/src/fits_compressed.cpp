@@ -359,6 +359,28 @@ void check_raw_header(const std::vector<std::string>& cards, const std::string& 
                                              (tfields ? "a number of columns in [0, 999]" : "a non-negative integer"));
     }
   }
+  // Column names and formats are copied into fixed buffers (TTYPEn with strcpy into 70 bytes:
+  // an unquoted 70-character value aborts the process). CFITSIO ends a keyword name at a blank
+  // or '=' anywhere, so the name is taken as it does; the standard form is required.
+  if (table) {
+    for (std::size_t n = 0; n < cards.size(); ++n) {
+      const std::string& card = cards[n];
+      const std::string name = card.substr(0, card.find_first_of(" =", 0));
+      std::size_t digits = 0;
+      for (const char* prefix : {"TTYPE", "TFORM", "TUNIT", "TDISP", "TDIM"}) {
+        const std::size_t len = std::strlen(prefix);
+        if (name.size() > len && name.compare(0, len, prefix) == 0 &&
+            std::all_of(name.begin() + static_cast<long>(len), name.end(),
+                        [](char c) { return c >= '0' && c <= '9'; }))
+          digits = name.size() - len;
+      }
+      if (digits == 0) continue;
+      const auto v = card_value(card);
+      if (name.size() > 8 || !v || v->size() < 2 || v->front() != '\'' || v->back() != '\'')
+        core::fail(ErrorCode::kDataLoss, path + ": " + what + ": corrupt table header: card " + std::to_string(n + 1) +
+                                             " (" + name + ") is not of the form " + name + " = 'text'");
+    }
+  }
   const RawHeader h(cards, path, what);
   const auto xtension = h.value_text("XTENSION");
   if (!table || !xtension || upper(*xtension).find("BINTABLE") == std::string::npos || !h.logical_true("ZIMAGE"))

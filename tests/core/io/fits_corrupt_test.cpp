@@ -274,5 +274,36 @@ TEST(CorruptInput, TableWithTooManyColumnsIsRefusedBeforeCfitsioOpensIt) {
   expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "GCOUNT"});
 }
 
+// CFITSIO 4.2.0 copies a TTYPEn value with strcpy into 70 bytes: an unquoted 70-character value
+// (or a name ended by '=' before column 9) aborted the process in glibc's fortify check (found by
+// fuzz_fits_image). Column keywords must have the standard form.
+TEST(CorruptInput, OverlongColumnNameIsRefusedBeforeCfitsioOpensTheTable) {
+  TempDir dir;
+  const auto path = dir.file("ttype.fits");
+  write_raw_fits(path, [&](fitsfile* f, int* st) {
+    fits_create_img(f, 8, 0, nullptr, st);
+    char ttype[] = "X", tform[] = "1E";
+    char* ttypes[] = {ttype};
+    char* tforms[] = {tform};
+    fits_create_tbl(f, BINARY_TBL, 0, 1, ttypes, tforms, nullptr, "CAT", st);
+    long naxes[2] = {4, 4};
+    fits_create_img(f, FLOAT_IMG, 2, naxes, st);
+    std::vector<float> v(16, 1.0f);
+    fits_write_img(f, TFLOAT, 1, 16, v.data(), st);
+  });
+  const std::string good = read_bytes(path);
+  const std::size_t at = good.find("TTYPE1  =");
+  ASSERT_NE(at, std::string::npos);
+  for (const std::string card : {"TTYPE1  = " + std::string(70, 'A'), "TTYPE1='" + std::string(71, 'B') + "'",
+                                 std::string("TFORM1  = 1E")}) {
+    SCOPED_TRACE(card);
+    std::string bytes = good;
+    const std::size_t where = card.compare(0, 5, "TFORM") == 0 ? good.find("TFORM1  =") : at;
+    bytes.replace(where, 80, card + std::string(80 - card.size(), ' '));
+    write_bytes(path, bytes);
+    expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "corrupt table header"});
+  }
+}
+
 }  // namespace
 }  // namespace anacal::io
