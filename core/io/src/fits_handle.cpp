@@ -419,16 +419,15 @@ std::vector<std::string> read_raw_header(const std::string& path, std::int64_t o
   std::vector<std::string> cards;
   if (!in || offset < 0) return {};
   in.seekg(offset);
-  char block[2880];
-  for (std::int64_t at = offset; at + 2880 <= file_size; at += 2880) {
-    if (!in.read(block, sizeof block)) return {};
-    for (int c = 0; c < 36; ++c) {
-      std::string card(block + 80 * c, 80);
-      if (card.compare(0, 8, "END     ") == 0) return cards;
-      cards.push_back(std::move(card));
-    }
+  // CFITSIO parses the cards before it has found END (or the end of the file), so without an END
+  // every whole card up to the end of the file counts.
+  char card[80];
+  for (std::int64_t at = offset; at + 80 <= file_size; at += 80) {
+    if (!in.read(card, sizeof card)) break;
+    if (std::memcmp(card, "END     ", 8) == 0) break;
+    cards.emplace_back(card, sizeof card);
   }
-  return {};
+  return cards;
 }
 
 std::optional<HduInfo> find_hdu(const FitsFile& file, const std::function<bool(const HduInfo&)>& visit,

@@ -117,8 +117,8 @@ void check_compressed_image(fitsfile* f, const std::string& path, const std::str
 // tile-compressed image, its keywords (it divides by ZTILEn and the Rice block size).
 void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what);
 
-// The 80-character cards of the header starting at byte `offset` of `path`; empty if no END card
-// is found within the file (CFITSIO then reports the truncation).
+// The 80-character cards of the header starting at byte `offset` of `path`, up to END or else
+// the end of the file.
 std::vector<std::string> read_raw_header(const std::string& path, std::int64_t offset, std::int64_t file_size);
 
 // BSCALE and BZERO of the current HDU, when present, must be finite and BSCALE non-zero

@@ -303,6 +303,12 @@ TEST(CorruptInput, OverlongColumnNameIsRefusedBeforeCfitsioOpensTheTable) {
     write_bytes(path, bytes);
     expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "corrupt table header"});
   }
+  // The same without an END card (the file cut after it): CFITSIO parses the cards anyway.
+  std::string bytes = good;
+  bytes.replace(at, 80, "TTYPE1  = " + std::string(70, 'A'));
+  bytes.resize(at + 80 * 3);
+  write_bytes(path, bytes);
+  expect_error([&] { read_image(path); }, ErrorCode::kDataLoss, {path, "HDU 1", "corrupt table header"});
 }
 
 }  // namespace
