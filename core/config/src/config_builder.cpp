@@ -1,5 +1,6 @@
 #include "anacal/config/config_builder.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -140,11 +141,44 @@ void ConfigBuilder::add_yaml_file(const std::string& path) {
   add_yaml_text(text.str(), path);
 }
 
+namespace {
+// Notes where each document starts; the events themselves are not needed.
+class DocumentStarts : public YAML::EventHandler {
+ public:
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+}  // namespace
+
 void ConfigBuilder::add_yaml_text(std::string_view text, std::string_view origin_view) {
   const std::string origin(origin_view);
   std::vector<YAML::Node> documents;
   try {
-    documents = YAML::LoadAll(std::string(text));
+    // Not YAML::LoadAll: yaml-cpp 0.7 loops there forever, allocating, on a token no node can
+    // start with (a stray ',': its issue #1040, fixed in 0.8). Its parser reports that token as
+    // an empty document again and again, so documents are counted up to three, one that starts
+    // where the previous one did is that error, and the one document is loaded on its own.
+    std::istringstream in{std::string(text)};
+    YAML::Parser parser(in);
+    DocumentStarts counter;
+    while (counter.starts.size() < 3 && parser.HandleNextDocument(counter)) {
+    }
+    const auto& starts = counter.starts;
+    for (std::size_t i = 1; i < starts.size(); ++i)
+      if (starts[i].pos == starts[i - 1].pos)
+        invalid(origin + ":" + std::to_string(starts[i].line + 1) + ":" + std::to_string(starts[i].column + 1) +
+                ": malformed YAML: unexpected token");
+    if (starts.size() > 1)
+      invalid(origin + ": expected one YAML document, found " + (starts.size() > 2 ? "3 or more" : "2"));
+    if (starts.size() == 1) documents.push_back(YAML::Load(std::string(text)));
   } catch (const YAML::ParserException& e) {
     std::string where = e.mark.is_null() ? origin
                                          : origin + ":" + std::to_string(e.mark.line + 1) + ":" +

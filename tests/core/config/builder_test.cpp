@@ -313,6 +313,15 @@ TEST(Errors, MalformedYamlGivesTheLine) {
   EXPECT_THAT(invalid_yaml("a: 1\n---\nb: 2\n"), HasSubstr("expected one YAML document, found 2"));
 }
 
+// yaml-cpp 0.7's LoadAll looped forever, allocating, on a stray ',' (found by fuzz_settings on
+// "!\n,--2<---..."; the daemon takes YAML text in EstimatorConfig.yaml): it must be an error.
+TEST(Errors, StrayCommaIsMalformedYamlNotAHang) {
+  for (const char* text : {",", " ,", "! ,", ",-", "#\n,", "fpfs:\n  npix: 64\n,"}) {
+    SCOPED_TRACE(text);
+    EXPECT_THAT(invalid_yaml(text), HasSubstr("malformed YAML"));
+  }
+}
+
 TEST(Errors, DuplicateKeysInOneFile) {
   EXPECT_THAT(invalid_yaml("fpfs:\n  c0: 1\n  c0: 2\n"),
               HasSubstr("duplicate key \"fpfs.c0\" (bad.yaml:3), first given at bad.yaml:2"));
