@@ -130,11 +130,6 @@ class RawHeader {
     return trim(v->substr(1, v->size() - 2));
   }
 
-  bool logical_true(const std::string& key) const {
-    auto v = value_text(key);
-    return v && *v == "T";
-  }
-
  private:
   std::string path_, what_;
   std::vector<std::pair<std::string, std::string>> values_;
@@ -337,8 +332,13 @@ void check_raw_header(const std::vector<std::string>& cards, const std::string& 
   // CFITSIO 4.2.0 (ffgttb) reads a table's eight mandatory cards by position and, for a malformed
   // card or TFIELDS above 999, may return no error with TFIELDS unset or unchecked; the table is
   // then opened with that many column structures allocated and initialised (fuzz_fits_image).
-  const bool table = !cards.empty() && (cards[0].compare(0, 20, "XTENSION= 'BINTABLE'") == 0 ||
-                                        cards[0].compare(0, 20, "XTENSION= 'TABLE   '") == 0);
+  // CFITSIO also opens 'A3DTABLE' and '3DTABLE' extensions as binary tables.
+  std::string xtension;
+  if (!cards.empty() && cards[0].compare(0, 8, "XTENSION") == 0)
+    if (const auto v = card_value(cards[0]); v && v->size() >= 2 && v->front() == '\'')
+      xtension = upper(trim(v->substr(1, v->size() - 2)));
+  const bool binary = xtension == "BINTABLE" || xtension == "A3DTABLE" || xtension == "3DTABLE";
+  const bool table = binary || xtension == "TABLE";
   if (table) {
     static const char* const kMandatory[] = {"BITPIX", "NAXIS", "NAXIS1", "NAXIS2", "PCOUNT", "GCOUNT", "TFIELDS"};
     for (int i = 0; i < 7; ++i) {
@@ -381,11 +381,16 @@ void check_raw_header(const std::vector<std::string>& cards, const std::string& 
                                              " (" + name + ") is not of the form " + name + " = 'text'");
     }
   }
-  const RawHeader h(cards, path, what);
-  const auto xtension = h.value_text("XTENSION");
-  if (!table || !xtension || upper(*xtension).find("BINTABLE") == std::string::npos || !h.logical_true("ZIMAGE"))
-    return;
-  check_keywords(h);
+  if (!binary) return;
+  // CFITSIO reads ZIMAGE's value from its first character, whatever follows: any ZIMAGE card
+  // that is not plainly F counts.
+  bool zimage = false;
+  for (const auto& card : cards)
+    if (card.compare(0, 8, "ZIMAGE  ") == 0) {
+      const auto v = card_value(card);
+      zimage = zimage || !v || v->empty() || (*v)[0] != 'F';
+    }
+  if (zimage) check_keywords(RawHeader(cards, path, what));
 }
 
 void check_compressed_image(fitsfile* f, const std::string& path, const std::string& what, bool check_streams) {

@@ -275,6 +275,24 @@ TEST(CompressedImage, MutatedHeadersAreRefusedBeforeDecoding) {
   }
 }
 
+// CFITSIO takes ZIMAGE = T from its first character even without a '/' before the comment, and
+// opens 'A3DTABLE' extensions as binary tables: the checks must see those too (fuzz_fits_image
+// found the SIGFPE of ZTILE1 = 0 behind such a ZIMAGE card).
+TEST(CompressedImage, OddZimageAndXtensionCardsAreStillChecked) {
+  TempDir dir;
+  const auto path = dir.file("odd.fits");
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
+           {"ZIMAGE", "                   T x extension contains a compressed image"},
+           {"XTENSION", "'A3DTABLE'"}}) {
+    SCOPED_TRACE(key);
+    std::remove(path.c_str());
+    write_compressed(path, {RICE_1, SHORT_IMG, 64, 48, 16, 16});
+    set_card(path, key, value);
+    set_card(path, "ZTILE1", "0");
+    expect_error([&] { read_image(path); }, ErrorCode::kInvalidArgument, {path, "HDU 1", "ZTILE1"});
+  }
+}
+
 // --- mutated table data --------------------------------------------------------------------
 
 TEST(CompressedImage, DescriptorsOutsideTheHeapAreRefused) {
