@@ -39,10 +39,12 @@ std::string upper(std::string s) {
   return s;
 }
 
-// The value text of a header card ("'text'", "16", "T"), nullopt for cards without "= ".
+// The value text of a header card ("'text'", "16", "T"), nullopt for cards without '=' in
+// column 9. Column 10 is taken as part of the value: CFITSIO still finds a card "KEY     =x 8"
+// and then fails to parse it, leaving its own variable zeroed.
 std::optional<std::string> card_value(const std::string& card) {
-  if (card.size() < 10 || card[8] != '=' || card[9] != ' ') return std::nullopt;
-  std::size_t i = 10;
+  if (card.size() < 10 || card[8] != '=') return std::nullopt;
+  std::size_t i = 9;
   while (i < card.size() && card[i] == ' ') ++i;
   if (i < card.size() && card[i] == '\'') {
     std::size_t j = i + 1;

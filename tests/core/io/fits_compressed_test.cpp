@@ -291,6 +291,16 @@ TEST(CompressedImage, OddZimageAndXtensionCardsAreStillChecked) {
     set_card(path, "ZTILE1", "0");
     expect_error([&] { read_image(path); }, ErrorCode::kInvalidArgument, {path, "HDU 1", "ZTILE1"});
   }
+  // A ZTILE1 card CFITSIO finds but cannot parse (a control character in column 10) gave it a
+  // zero tile size: SIGFPE (fuzz_fits_image).
+  std::remove(path.c_str());
+  write_compressed(path, {RICE_1, SHORT_IMG, 64, 48, 16, 16});
+  std::string bytes = read_bytes(path);
+  const std::size_t at = bytes.find("ZTILE1  =");
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 9] = '\x7f';
+  write_bytes(path, bytes);
+  expect_error([&] { read_image(path); }, ErrorCode::kInvalidArgument, {path, "HDU 1", "ZTILE1"});
 }
 
 // --- mutated table data --------------------------------------------------------------------
