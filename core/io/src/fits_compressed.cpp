@@ -384,11 +384,11 @@ void check_raw_header(const std::vector<std::string>& cards, const std::string& 
     }
   }
   if (!binary) return;
-  // CFITSIO reads ZIMAGE's value from its first character, whatever follows: any ZIMAGE card
-  // that is not plainly F counts.
+  // CFITSIO reads ZIMAGE's value from its first character, whatever follows, and ends the name
+  // at the first blank: any card starting with ZIMAGE that is not plainly F counts.
   bool zimage = false;
   for (const auto& card : cards)
-    if (card.compare(0, 8, "ZIMAGE  ") == 0) {
+    if (card.compare(0, 6, "ZIMAGE") == 0) {
       const auto v = card_value(card);
       zimage = zimage || !v || v->empty() || (*v)[0] != 'F';
     }

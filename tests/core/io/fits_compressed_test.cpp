@@ -291,6 +291,18 @@ TEST(CompressedImage, OddZimageAndXtensionCardsAreStillChecked) {
     set_card(path, "ZTILE1", "0");
     expect_error([&] { read_image(path); }, ErrorCode::kInvalidArgument, {path, "HDU 1", "ZTILE1"});
   }
+  // CFITSIO ends the name at the blank: "ZIMAGE \xe9=" is ZIMAGE to it.
+  std::remove(path.c_str());
+  write_compressed(path, {RICE_1, SHORT_IMG, 64, 48, 16, 16});
+  set_card(path, "ZTILE2", "0");
+  {
+    std::string raw = read_bytes(path);
+    const std::size_t z = raw.find("ZIMAGE  =");
+    ASSERT_NE(z, std::string::npos);
+    raw[z + 7] = '\xe9';
+    write_bytes(path, raw);
+  }
+  expect_error([&] { read_image(path); }, ErrorCode::kInvalidArgument, {path, "HDU 1", "ZTILE2"});
   // A ZTILE1 card CFITSIO finds but cannot parse (a control character in column 10) gave it a
   // zero tile size: SIGFPE (fuzz_fits_image).
   std::remove(path.c_str());
