@@ -103,4 +103,26 @@ std::string describe_all(const std::vector<HduInfo>& hdus);
 // HduSelector::first_image() it returns nullopt: each reader has its own default.
 std::optional<HduInfo> find_selected_hdu(const FitsFile& file, const HduSelector& sel, std::vector<HduInfo>* seen);
 
+// For a tile-compressed image HDU (a no-op otherwise): checks the binary table against the tiled
+// image convention before CFITSIO decodes anything (CFITSIO trusts it and overwrites memory on
+// mutated files). Refuses HCOMPRESS_1 and PLIO_1, whose decoders cannot be made safe from
+// outside. With `check_streams`, also decodes every RICE_1 tile once into scratch memory to prove
+// its stream stays within its bytes, and inflates every GZIP tile into a bounded buffer.
+// kInvalidArgument / kDataLoss name the file, `what` and the problem.
+void check_compressed_image(fitsfile* f, const std::string& path, const std::string& what, bool check_streams);
+
+// Before CFITSIO opens an HDU, checks in `cards` (its raw header) what CFITSIO 4.2.0 parses
+// unsafely while opening it: a table's mandatory cards (TFIELDS may be used unset or above
+// 999) and, for a
+// tile-compressed image, its keywords (it divides by ZTILEn and the Rice block size).
+void check_raw_header(const std::vector<std::string>& cards, const std::string& path, const std::string& what);
+
+// The 80-character cards of the header starting at byte `offset` of `path`, up to END or else
+// the end of the file.
+std::vector<std::string> read_raw_header(const std::string& path, std::int64_t offset, std::int64_t file_size);
+
+// BSCALE and BZERO of the current HDU, when present, must be finite and BSCALE non-zero
+// (kInvalidArgument naming the file and `what`).
+void check_scaling(fitsfile* f, const std::string& path, const std::string& what);
+
 }  // namespace anacal::io::detail
