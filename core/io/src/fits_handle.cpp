@@ -14,9 +14,6 @@
 #include <fstream>
 
 namespace anacal::io::detail {
-namespace {
-
-using core::ErrorCode;
 
 std::string trim(std::string s) {
   const auto b = s.find_first_not_of(' ');
@@ -24,6 +21,10 @@ std::string trim(std::string s) {
   const auto e = s.find_last_not_of(' ');
   return s.substr(b, e - b + 1);
 }
+
+namespace {
+
+using core::ErrorCode;
 
 // FITS string value "'it''s  '" -> "it's" (trailing blanks are not significant).
 std::string unquote(const std::string& raw) {

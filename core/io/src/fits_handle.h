@@ -16,6 +16,9 @@
 namespace anacal::io::detail {
 
 // "CFITSIO status N: text; stack: ..."; also clears CFITSIO's error stack.
+// Leading and trailing blanks removed (FITS card text).
+std::string trim(std::string s);
+
 std::string cfitsio_error_text(int status);
 
 // Throws core::Error(code, "<path>: <what> (<CFITSIO text>)").
