@@ -11,6 +11,8 @@ packages=(
   # numerics, FITS, config, CLI, logging
   libeigen3-dev libfftw3-dev libcfitsio-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libspdlog-dev libfmt-dev
+  # GZIP tiles of compressed FITS images are inflated with zlib before CFITSIO decodes them
+  zlib1g-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev fitsverify
   # Python client and tests (Debian's /usr/bin/python3)
