@@ -14,6 +14,11 @@ build=build-fuzz
 logs="${FUZZ_LOG_DIR:-$build/logs}"
 jobs="${FUZZ_BUILD_JOBS:-2}"
 
+# Debian's clang 14 with its runtime (libFuzzer, ASan, UBSan); installed when missing.
+if ! command -v clang++ >/dev/null || ! ls /usr/lib/llvm-14/lib/clang/14*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; then
+  SUDO=""; [[ $(id -u) -eq 0 ]] || SUDO="sudo"
+  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends clang libclang-rt-14-dev
+fi
 cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DANACAL_FUZZ=ON -DANACAL_BUILD_TESTS=OFF \
   -DANACAL_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   $(command -v ccache >/dev/null && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache) >/dev/null
