@@ -9,7 +9,7 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
       g++ cmake make pkg-config git \
       protobuf-compiler protobuf-compiler-grpc libgrpc++-dev libprotobuf-dev grpc-proto \
       libeigen3-dev libfftw3-dev libcfitsio-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev \
-      libspdlog-dev libfmt-dev \
+      libspdlog-dev libfmt-dev zlib1g-dev \
       libgtest-dev libgmock-dev libbenchmark-dev fitsverify \
       python3 python3-numpy python3-astropy python3-grpcio python3-protobuf \
       python3-pip python3-setuptools python3-wheel python3-yaml python3-matplotlib openssl \
