@@ -110,13 +110,13 @@ void confine_settings_paths(config::Settings& s, const config::Settings& default
   }
 }
 
-InputResolver server_path_resolver(const ServiceEnv& env) {
-  return [&env](const v1::ImageSource& source, const std::string& field) {
+InputResolver server_path_resolver(const ServiceEnv& env, std::string no_root_hint) {
+  return [&env, hint = std::move(no_root_hint)](const v1::ImageSource& source, const std::string& field) {
     MeasureInput in;
     if (source.source_case() == v1::ImageSource::kServerPath) {
       if (!env.paths.enabled())
         fail(ErrorCode::kPermissionDenied, field + ".server_path " + source.server_path() +
-                                               ": this server allows no server paths (no --allowed-root)");
+                                               ": this server allows no server paths (no --allowed-root)" + hint);
       in.path = env.paths.input(source.server_path()).string();
       in.display_name = in.path;
     } else if (source.source_case() == v1::ImageSource::kUploadId) {

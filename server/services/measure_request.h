@@ -32,7 +32,8 @@ struct MeasureInput {
 using InputResolver = std::function<MeasureInput(const v1::ImageSource& source, const std::string& field)>;
 
 // Server paths only, through env.paths (jobs outlive uploads: UNIMPLEMENTED for an upload_id).
-InputResolver server_path_resolver(const ServiceEnv& env);
+// `no_root_hint` ends the message when the server allows no server paths (e.g. "; upload the file").
+InputResolver server_path_resolver(const ServiceEnv& env, std::string no_root_hint = "");
 
 struct PreparedMeasure {
   pipeline::MeasureRequest request;  // threads = the request's (0 = the caller's budget)

@@ -244,10 +244,7 @@ struct MeasureCall {
       inputs.push_back(in);
       return in;
     }
-    if (source.source_case() == v1::ImageSource::kServerPath && !env.paths.enabled())
-      fail(ErrorCode::kPermissionDenied, field + ".server_path " + source.server_path() +
-                                             ": this server allows no server paths (no --allowed-root); upload the file");
-    MeasureInput in = server_path_resolver(env)(source, field);
+    MeasureInput in = server_path_resolver(env, "; upload the file")(source, field);
     inputs.push_back(in);
     return in;
   }
