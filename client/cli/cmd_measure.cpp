@@ -253,6 +253,7 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   req.mutable_image()->set_hdu(o.hdu);
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
+  if (!o.settings.preset.empty()) est->add_overrides("preset=" + o.settings.preset);
   for (const auto& s : o.settings.overrides) est->add_overrides(s);
   for (const auto& s : overrides) est->add_overrides(s);
   if (!o.psf_file.empty()) {

@@ -12,6 +12,7 @@
 #include "anacal/core/version.h"
 #include "anacal/validation/constant_shear.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "validate_remote.h"
 
 namespace anacal::cli {
@@ -43,6 +44,7 @@ struct ValidateOptions {
   double noise_sigma = -1;
   double isolated_mag_max = 0;
   std::string isolated_population;  // "" = the default (catsim; anacal-grid with --quick)
+  SettingsOptions settings;         // the estimator: --preset, --config, --set (fpfs.* only)
 };
 
 validation::ConstantShearConfig make_config(const ValidateOptions& o) {
@@ -66,6 +68,7 @@ validation::ConstantShearConfig make_config(const ValidateOptions& o) {
   if (o.noise_sigma >= 0) c.noise_sigma = o.noise_sigma;
   if (o.isolated_mag_max > 0) c.isolated_mag_max = o.isolated_mag_max;
   c.seed = o.seed;
+  c.fpfs = o.settings.build_fpfs_only("validate constant-shear");
   validation::validate(c);
   return c;
 }
@@ -275,6 +278,7 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
                  "catsim (the CatSim stand-in, 22.5 <= i < 25.5; the default) or anacal-grid (fpfs.md 9.1's exponentials; "
                  "the --quick default)")
       ->check(CLI::IsMember({"catsim", "anacal-grid"}));
+  o->settings.add_to(*cs);
   cs->callback([o, &global] { run_constant_shear(*o, global); });
 }
 

@@ -11,6 +11,7 @@
 #include "anacal/lensing/paper_table.h"
 #include "anacal/validation/cluster_validation.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "validate_remote.h"
 
 namespace anacal::cli {
@@ -24,7 +25,9 @@ struct ValidateClusterOptions {
   std::int64_t size = 5000;
   std::string results_dir = "cluster_validation";
   std::string lens_mode = "both";
-  std::vector<double> rmin_mpc = {0.1, 0.2, 0.3, 0.4};
+  std::vector<double> rmin_mpc = validation::ClusterValidationConfig{}.rmin_mpc;
+  std::vector<double> cut_radii_mpc = validation::ClusterValidationConfig{}.cut_radii_mpc;
+  int bootstrap = validation::ClusterValidationConfig{}.bootstrap_resamples;
   std::vector<double> bins;
   int threads = 0;
   std::string format = "text";
@@ -36,6 +39,7 @@ struct ValidateClusterOptions {
   double density = 0;
   int mcmc_steps = 0;
   bool analyse_only = false;
+  SettingsOptions settings;  // the estimator: --preset, --config, --set (fpfs.* only)
 };
 
 std::vector<lensing::TableHalo> parse_masses(const std::vector<std::string>& items) {
@@ -90,11 +94,14 @@ void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& 
                                   : std::vector<validation::ClusterLensMode>{
                                         validation::cluster_lens_mode_from_string(o.lens_mode)};
   c.rmin_mpc = o.rmin_mpc;
+  c.cut_radii_mpc = o.cut_radii_mpc;
+  c.bootstrap_resamples = o.bootstrap;
   if (!o.bins.empty()) c.bin_edges_arcsec = o.bins;
   c.seed = o.seed;
   if (o.noise_sigma >= 0) c.noise_sigma = o.noise_sigma;
   if (o.density > 0) c.density_arcmin2 = o.density;
   c.mcmc_steps = o.mcmc_steps;
+  c.fpfs = o.settings.build_fpfs_only("validate cluster");
   validation::validate_config(c);
   const auto [shard_index, shard_count] = parse_shard(o.shard);
 
@@ -169,7 +176,18 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--results-dir", o->results_dir, "One result file per realisation (created; resumed from)");
   cmd->add_option("--lens-mode", o->lens_mode, "exact, no-kappa or both")
       ->check(CLI::IsMember({"exact", "no-kappa", "both"}));
-  cmd->add_option("--rmin-mpc", o->rmin_mpc, "Inner scale cuts of the fits, physical Mpc")->delimiter(',');
+  cmd->add_option("--rmin-mpc", o->rmin_mpc,
+                  "Inner scale cuts of the fits, physical Mpc (each a --cut-radii-mpc value or a bin edge)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--cut-radii-mpc", o->cut_radii_mpc,
+                  "Radii (physical Mpc) where the stored sums are split, so that cuts there are per galaxy "
+                  "(changes the stored results: a new run)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples of the realisations per mass (the weights across masses)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")->delimiter(',');
   cmd->add_option("--seed", o->seed, "Base seed (the field of a mass and realisation is fixed by it)");
   cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
@@ -183,6 +201,7 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--per-server", o->per_server, "Realisations in flight per server")->check(CLI::Range(1, 64));
   cmd->add_option("--shard", o->shard, "Compute only shard I of N (0-based) of the realisations");
   cmd->add_flag("--analyse-only", o->analyse_only, "Compute nothing; analyse the results already in --results-dir");
+  o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_validate_cluster(*o, global); });
 }
 

@@ -16,12 +16,17 @@ namespace anacal::cli {
 CLI::Validator number_rule(const std::string& option, config::NumberRule rule);
 
 struct SettingsOptions {
+  std::string preset;  // --preset NAME: the same as --set preset=NAME
   std::vector<std::string> config_files;
   std::vector<std::string> overrides;
 
   void add_to(CLI::App& command);
-  // Defaults < each --config file (in order) < each --set (in order); validated.
+  // Defaults < --preset < each --config file (in order) < each --set (in order); validated. A
+  // preset given in a file or a --set wins over --preset (the last preset key wins).
   config::Settings build() const;
+  // The same for commands that simulate their own observation (validate): only the estimator's
+  // keys (fpfs.*, preset) are allowed; any other key is kInvalidArgument naming it and `command`.
+  config::FpfsSettings build_fpfs_only(const std::string& command) const;
 };
 
 }  // namespace anacal::cli

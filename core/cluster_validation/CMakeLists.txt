@@ -2,4 +2,4 @@
 # files, merged and analysed (profiles, shear bias, response trends, NFW fits).
 anacal_core_library(cluster_validation DEPS anacal::common anacal::io anacal::config anacal::lensing anacal::sim
   anacal::render anacal::psf anacal::fpfs anacal::analysis anacal::fit
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS anacal::cov nlohmann_json::nlohmann_json)

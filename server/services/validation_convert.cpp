@@ -164,6 +164,8 @@ v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& 
   p.set_reference_rmin_mpc(c.reference_rmin_mpc);
   p.set_mcmc_steps(c.mcmc_steps);
   p.set_fit_seed(c.fit_seed);
+  repeated::assign(p.mutable_cut_radii_mpc(), c.cut_radii_mpc);
+  p.set_bootstrap_resamples(c.bootstrap_resamples);
   return p;
 }
 
@@ -193,6 +195,8 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
   c.reference_rmin_mpc = p.reference_rmin_mpc();
   c.mcmc_steps = p.mcmc_steps();
   c.fit_seed = p.fit_seed();
+  c.cut_radii_mpc = repeated::to_vector(p.cut_radii_mpc());
+  c.bootstrap_resamples = p.bootstrap_resamples();
   return c;
 }
 

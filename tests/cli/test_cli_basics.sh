@@ -33,6 +33,10 @@ expect_grep dump-set-sha '^# sha256: [0-9a-f]{64}$' "$work/out"
 if [[ $(sha_of "$work/out") == $(sha_of "$work/dump.yaml") ]]; then failed=$((failed + 1)); echo "FAIL: --set did not change the SHA-256"; else passed=$((passed + 1)); fi
 check dump-paper 0 "$cli" config dump --set preset=paper_table1
 expect_grep dump-paper-units 'threshold_units: sigma' "$work/out"
+# --preset NAME is --set preset=NAME; a later --set still wins over the preset's values.
+check dump-preset-option 0 "$cli" config dump --preset paper_table1 --set c0=5 --no-comments
+expect_grep dump-preset-option-units 'threshold_units: sigma' "$work/out"
+expect_grep dump-preset-option-set 'c0: 5' "$work/out"
 check dump-unknown-key 3 "$cli" config dump --set snr_mni=10
 expect_grep dump-unknown-key-msg 'snr_mni' "$work/err"
 check dump-bad-range 3 "$cli" config dump --set npix=-4

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # anacal-cli validate cluster on tiny fields: JSON keys, resume (nothing recomputed, same numbers),
-# shards merged by copying their files, the exit code without --local, and bad options.
+# shards merged by copying their files, the exit code without --local, bad options, the per-galaxy
+# scale cut (a cut inside a bin starts the fit there), and the estimator settings (--preset, --set:
+# estimator keys only).
 source "$(dirname "$0")/cli_test_lib.sh"
 
-common=(--masses 2e15:4 --realisations 3 --size 400 --bins 8,20,38 --rmin-mpc 0,0.05 --noise-sigma 0.1 --seed 7 --threads 2)
+common=(--masses 2e15:4 --realisations 3 --size 400 --bins 8,20,29,38 --rmin-mpc 0,0.1 --cut-radii-mpc 0.1 --noise-sigma 0.1 --seed 7 --threads 2)
 
 check "usage: no --local" 4 "$cli" --server 127.0.0.1:1 validate cluster "${common[@]}" --results-dir "$work/r"
 expect_grep "usage: no --local message" "--local" "$work/err"
@@ -11,6 +13,12 @@ check "bad mass" 3 "$cli" validate cluster --local --masses 3e15 --results-dir "
 expect_grep "bad mass message" "not in the paper's Table" "$work/err"
 check "bad shard" 3 "$cli" validate cluster --local "${common[@]}" --shard 2/2 --results-dir "$work/r"
 check "bad lens mode" 2 "$cli" validate cluster --local --lens-mode xlens --results-dir "$work/r"
+check "cut between stored edges" 3 "$cli" validate cluster --local "${common[@]}" --rmin-mpc 0.07 --results-dir "$work/r"
+expect_grep "cut message" "neither a cut radius" "$work/err"
+check "observation key refused" 3 "$cli" validate cluster --local "${common[@]}" --set observation.psf.fwhm=1.0 --results-dir "$work/r"
+expect_grep "observation key message" "observation.psf.fwhm' does not apply" "$work/err"
+check "unknown preset" 3 "$cli" validate cluster --local "${common[@]}" --preset paper --results-dir "$work/r"
+expect_grep "unknown preset message" "preset .--preset paper.: must be one of anacal071, paper_table1" "$work/err"
 
 check "full run" 0 "$cli" validate cluster --local "${common[@]}" --lens-mode both --format json --results-dir "$work/full"
 cp "$work/out" "$work/full.json"
@@ -48,6 +56,15 @@ for k in ['log10_mass', 'mass_bias', 'usable', 'chi2', 'dof']:
 for k in ['fitted', 'mean_mass_bias', 'mean_mass_bias_err', 'mass_bias_scatter', 'mass_bias']:
     assert k in f['realisations'], k
 assert f['realisations']['fitted'] == 3
+# The 0.1 Mpc cut (24.7 arcsec at z = 0.25) falls inside the bin [20, 29): the fit starts there
+# with the galaxies at R >= 24.7 arcsec only (a bin-edge rule would start at 29).
+cut = [g for g in ex['fits'] if g['rmin_mpc'] == 0.1 and g['response'] == 'per-bin' and g['concentration'] == 'fixed'][0]
+assert abs(cut['first_bin_lo_arcsec'] - 24.77) < 0.01, cut['first_bin_lo_arcsec']
+assert f['first_bin_lo_arcsec'] == 8, f['first_bin_lo_arcsec']
+p = ex['profile']
+assert p[2]['n_sources'] < cut['sources_used'] < p[1]['n_sources'] + p[2]['n_sources'], (cut['sources_used'], p)
+assert j['estimator']['preset'] == 'anacal071' and j['estimator']['snr_min'] == 12, j['estimator']
+assert j['cut_radii_mpc'] == [0.1]
 "
 n=$(ls "$work/full" | grep -c '\.json$')
 [[ $n == 6 ]] && pass || fail "6 result files expected, found $n"
@@ -82,6 +99,18 @@ assert a['shear_bias'] == b['shear_bias']
 check "text format" 0 "$cli" validate cluster "${common[@]}" --lens-mode both --analyse-only --results-dir "$work/merged"
 expect_grep "text: header" "cluster validation: 6 realisations" "$work/out"
 expect_grep "text: fits" "fit per-bin response, c fixed" "$work/out"
+
+# The paper's selection: the Table-1 preset with S/N >= 5 and the size cut r2_min = 0.05.
+check "paper selection" 0 "$cli" -q validate cluster --local --masses 2e15:4 --realisations 1 --size 400 --bins 8,20,29,38 \
+  --rmin-mpc 0,0.1 --cut-radii-mpc 0.1 --noise-sigma 0.1 --seed 7 --threads 2 --lens-mode exact \
+  --preset paper_table1 --set fpfs.snr_min=5 --set r2_min=0.05 --format json --results-dir "$work/paper"
+pycheck "paper selection: settings used" "
+import json
+a = json.load(open('$work/full.json')); p = json.load(open('$work/out'))
+assert p['estimator']['preset'] == 'paper_table1' and p['estimator']['snr_min'] == 5 and p['estimator']['r2_min'] == 0.05, p['estimator']
+assert 'threshold_units: sigma' in p['estimator']['settings'], p['estimator']['settings']
+assert p['fingerprint'] != a['fingerprint']
+"
 
 # Another configuration on the same directory is refused (exit 3), never mixed in.
 check "other configuration" 3 "$cli" validate cluster --local "${common[@]}" --density 300 --results-dir "$work/full"

@@ -22,7 +22,7 @@ with tempfile.TemporaryDirectory() as work:
     with open(summary, "w") as out:
         subprocess.run([cli, "-q", "validate", "cluster", "--local", "--masses", "2e15:4", "1e15:3.95",
                         "--realisations", "3", "--size", "400", "--noise-sigma", "0.1", "--bins", "8", "20", "38",
-                        "--rmin-mpc", "0", "0.05", "--lens-mode", "both", "--threads", "2",
+                        "--rmin-mpc", "0", "0.05", "--cut-radii-mpc", "0.05", "--lens-mode", "both", "--threads", "2",
                         "--results-dir", os.path.join(work, "res"), "--format", "json"], check=True, stdout=out)
     d = json.load(open(summary))
     across = d["across_masses"]

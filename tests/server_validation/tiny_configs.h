@@ -28,6 +28,7 @@ inline validation::ClusterValidationConfig tiny_cluster(int realisations) {
   c.bin_edges_arcsec = {8, 20, 38};
   c.kappa_edges = {0, 0.15, 0.2, 0.3, 0.5, 1.0};
   c.rmin_mpc = {0.0, 0.05};
+  c.cut_radii_mpc = {0.05};  // a stored edge at 12.4 arcsec, so the 0.05 Mpc cut is per galaxy
   c.reference_rmin_mpc = 0.05;
   return c;
 }

@@ -165,12 +165,15 @@ TEST(ValidationConvert, RoundTripKeepsEveryField) {
   validation::ClusterValidationConfig k = tiny_cluster(3);
   k.mcmc_steps = 10;
   k.fit_seed = 99;
+  k.bootstrap_resamples = 17;
   const validation::ClusterValidationConfig kb = server::from_proto(server::to_proto(k));
   EXPECT_EQ(validation::cluster_fingerprint(kb), validation::cluster_fingerprint(k));
   EXPECT_EQ(kb.rmin_mpc, k.rmin_mpc);
+  EXPECT_EQ(kb.cut_radii_mpc, k.cut_radii_mpc);
   EXPECT_EQ(kb.reference_rmin_mpc, k.reference_rmin_mpc);
   EXPECT_EQ(kb.mcmc_steps, 10);
   EXPECT_EQ(kb.fit_seed, 99u);
+  EXPECT_EQ(kb.bootstrap_resamples, 17);
   EXPECT_EQ(kb.modes, k.modes);
   ASSERT_EQ(kb.haloes.size(), 1u);
   EXPECT_EQ(kb.haloes[0].c200c, 4.0);

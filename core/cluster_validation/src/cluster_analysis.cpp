@@ -5,10 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <bit>
 #include <map>
+#include <memory>
 
 #include "anacal/analysis/model.h"
 #include "anacal/core/error.h"
+#include "anacal/core/random.h"
+#include "anacal/cov/gaussian_covariance.h"
 #include "anacal/fit/bias_fit.h"
 #include "anacal/fit/integration.h"
 #include "anacal/fit/profile_fit.h"
@@ -25,17 +29,52 @@ struct BinValues {
   std::vector<double> g_t, g_x, g_t_global, err_t, err_x, r_t;
 };
 
-BinValues values(const analysis::ProfileSums& s) {
-  BinValues v;
+// Bins of a table or a fit, each a run of stored bins: the configured bins, less the stored bins
+// inside the inner cut (a bin the cut falls in keeps the galaxies at R >= R_min only).
+struct BinGroups {
+  std::vector<double> lo, hi;
+  std::vector<std::pair<std::size_t, std::size_t>> stored;  // [first, last) stored bins
+};
+
+BinGroups bin_groups(const analysis::RadialBins& stored, const std::vector<double>& edges, double rmin_arcsec) {
+  BinGroups g;
+  for (std::size_t b = 0; b + 1 < edges.size(); ++b) {
+    std::size_t first = stored.size(), last = 0;
+    for (std::size_t f = 0; f < stored.size(); ++f)
+      if (stored.lo(f) >= edges[b] * (1 - 1e-12) && stored.hi(f) <= edges[b + 1] * (1 + 1e-12) &&
+          stored.lo(f) >= rmin_arcsec * (1 - 1e-12)) {
+        first = std::min(first, f);
+        last = f + 1;
+      }
+    if (first >= last) continue;
+    g.lo.push_back(stored.lo(first));
+    g.hi.push_back(edges[b + 1]);
+    g.stored.push_back({first, last});
+  }
+  return g;
+}
+
+std::vector<analysis::BinSums> merged(const analysis::ProfileSums& s, const BinGroups& g) {
+  std::vector<analysis::BinSums> out(g.stored.size());
+  for (std::size_t b = 0; b < g.stored.size(); ++b)
+    for (std::size_t f = g.stored[b].first; f < g.stored[b].second; ++f) out[b] += s.bin(f);
+  return out;
+}
+
+// ⟨R_T⟩ over every source of every bin (the "global" response, whatever the cut).
+double global_response(const analysis::ProfileSums& s) {
   double sum_r = 0;
   std::int64_t n = 0;
   for (std::size_t b = 0; b < s.size(); ++b) {
     sum_r += s.bin(b).r_t.value();
     n += s.bin(b).count;
   }
-  const double global_r = n > 0 ? sum_r / static_cast<double>(n) : kNaN;
-  for (std::size_t b = 0; b < s.size(); ++b) {
-    const analysis::BinSums& x = s.bin(b);
+  return n > 0 ? sum_r / static_cast<double>(n) : kNaN;
+}
+
+BinValues values(const std::vector<analysis::BinSums>& bins, double global_r) {
+  BinValues v;
+  for (const analysis::BinSums& x : bins) {
     const double r = x.r_t.value();
     const bool ok = x.count > 0 && r > 0;
     v.g_t.push_back(ok ? x.e_t.value() / r : kNaN);
@@ -46,6 +85,25 @@ BinValues values(const analysis::ProfileSums& s) {
     v.r_t.push_back(x.count > 0 ? r / static_cast<double>(x.count) : kNaN);
   }
   return v;
+}
+
+BinValues values(const analysis::ProfileSums& s, const BinGroups& g) { return values(merged(s, g), global_response(s)); }
+
+// The galaxies' model of each group (lensing.md §8.1): the stored bins' node weights Σ R_T ℓ_k(θ)
+// together, so a partial bin is averaged over its own galaxies; the area average where a group
+// has no response (tiny fields).
+analysis::ProfileModel group_model(const analysis::ProfileSums& s, const BinGroups& g) {
+  const analysis::ModelGrid& grid = s.grid();
+  std::vector<std::vector<analysis::ModelNode>> nodes(g.stored.size());
+  for (std::size_t b = 0; b < g.stored.size(); ++b)
+    for (std::size_t f = g.stored[b].first; f < g.stored[b].second; ++f)
+      for (std::size_t k = grid.bin_begin(f); k < grid.bin_end(f); ++k)
+        if (const double w = s.model_weights()[k].value(); w != 0) nodes[b].push_back({grid.theta()[k], w});
+  try {
+    return analysis::ProfileModel::from_nodes(g.lo, g.hi, nodes, "galaxies");
+  } catch (const core::Error&) {
+    return analysis::ProfileModel::area_average(g.lo, g.hi);
+  }
 }
 
 // Delete-one jackknife standard errors of f(total − part_k) over the parts.
@@ -155,23 +213,53 @@ ResponseTrend trend(const Hist& total, const std::vector<Hist>& parts, bool refe
 }
 
 struct FitInput {
-  std::vector<double> lo, hi, g, sigma;
-  std::vector<std::size_t> bins;  // indices into the profile
+  std::vector<double> lo, hi, g, covariance;
+  std::vector<std::size_t> bins;  // indices into the groups
 };
 
-fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& full_model, const fit::NfwScaling& scaling,
-                        double c_true, bool c_free, double rmin_mpc, bool sampler, const ClusterValidationConfig& config) {
+// The paper's analytic covariance of a fitted profile: the shape noise of the catalogues fitted,
+// Σ (w e_T)²/(Σ R_T)² per bin (diagonal), plus the LSS along the lines of sight, core/cov's
+// shot × C_κκ term for one cluster (`lss`, n × n) over the number of fields stacked. The
+// halo-clustering terms (C_hh) describe a survey's cluster sample, not a simulated halo: left out.
+FitInput fit_input(const BinGroups& groups, const std::vector<double>& g, const std::vector<double>& shape_sigma,
+                   const std::vector<double>& lss, double fields) {
+  FitInput in;
+  const std::size_t n = groups.lo.size();
+  for (std::size_t b = 0; b < n; ++b)
+    if (std::isfinite(g[b]) && std::isfinite(shape_sigma[b]) && shape_sigma[b] > 0) {
+      in.bins.push_back(b);
+      in.lo.push_back(groups.lo[b]);
+      in.hi.push_back(groups.hi[b]);
+      in.g.push_back(g[b]);
+    }
+  for (std::size_t i : in.bins)
+    for (std::size_t j : in.bins)
+      in.covariance.push_back(lss[i * n + j] / fields + (i == j ? shape_sigma[i] * shape_sigma[i] : 0.0));
+  return in;
+}
+
+// core/cov's shot × C_κκ term for one cluster over the groups' annuli (contiguous by construction).
+std::vector<double> lss_covariance(const ClusterValidationConfig& config, const BinGroups& groups) {
+  cov::CovarianceConfig cc;
+  cc.edges_arcsec = groups.lo;
+  cc.edges_arcsec.push_back(groups.hi.back());
+  cc.z_source = config.z_source;
+  cc.n_clusters = 1;
+  cc.mean_bias = 1;  // only the halo terms, which are not used, depend on it
+  return cov::gaussian_covariance(cc).terms[cov::kShotKappa];
+}
+
+fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& groups_model, const fit::NfwScaling& scaling,
+                        double c_true, bool c_free, bool sampler, const ClusterValidationConfig& config) {
   fit::ProfileData d;
   d.theta_lo = in.lo;
   d.theta_hi = in.hi;
   d.g_t = in.g;
-  d.sigma = in.sigma;
+  d.covariance = in.covariance;
   d.source = "cluster stack";
   fit::ProfileFitOptions o;
   o.mode = c_free ? fit::ConcentrationMode::kFree : fit::ConcentrationMode::kFixed;
   o.fixed_concentration = c_true;
-  o.rmin_mpc = rmin_mpc;
-  o.arcsec_per_mpc = scaling.arcsec_per_mpc();
   o.run_sampler = sampler;
   if (sampler) {
     o.sampler.steps = config.mcmc_steps;
@@ -179,20 +267,17 @@ fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& full_m
     o.sampler.seed = config.fit_seed;
     o.sampler.threads = 1;
   }
-  const fit::AnalysisProfileModel model(scaling, full_model.subset(in.bins));
+  const fit::AnalysisProfileModel model(scaling, groups_model.subset(in.bins));
   return fit::fit_profile(d, model, o);
 }
 
+struct FitBins {
+  BinGroups groups;
+  std::vector<double> lss;
+};
+
 bool fit_ok(const fit::FitSummary& s) {
   return s.usable || s.message == "optimiser only (no sampler run)";
-}
-
-analysis::ProfileModel model_of(const analysis::ProfileSums& sums) {
-  try {
-    return analysis::ProfileModel::from_sums(sums);
-  } catch (const core::Error&) {
-    return analysis::ProfileModel::area_average(sums.bins());  // a bin without response (tiny fields)
-  }
 }
 
 }  // namespace
@@ -210,12 +295,25 @@ std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& h
       am.concentration = first->fits[k].concentration;
       am.rmin_mpc = first->fits[k].rmin_mpc;
       std::vector<double> bias, real_mean;
+      double sw = 0, swb = 0;
+      bool all_weighted = true;
       for (const ClusterHaloSummary& h : haloes) {
         if (h.mode != ClusterLensMode::kExact || k >= h.fits.size()) continue;
         const MassFit& f = h.fits[k];
-        if (f.stack_usable && std::isfinite(f.stack_mass_bias)) bias.push_back(f.stack_mass_bias);
+        if (f.stack_usable && std::isfinite(f.stack_mass_bias)) {
+          bias.push_back(f.stack_mass_bias);
+          const double e = f.stack_mass_bias_boot_err;
+          if (std::isfinite(e) && e > 0) {
+            sw += 1 / (e * e);
+            swb += f.stack_mass_bias / (e * e);
+          } else {
+            all_weighted = false;
+          }
+        }
         if (f.realisations_fitted > 0 && std::isfinite(f.mean_mass_bias)) real_mean.push_back(f.mean_mass_bias);
       }
+      am.weighted_mean_bias = all_weighted && sw > 0 ? swb / sw : kNaN;
+      am.weighted_mean_bias_err = all_weighted && sw > 0 ? 1 / std::sqrt(sw) : kNaN;
       am.masses = static_cast<int>(bias.size());
       auto mean = [](const std::vector<double>& x) {
         double s = 0;
@@ -246,6 +344,17 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
   out.fingerprint = cluster_fingerprint(config);
   const fit::NfwScaling scaling(config.z_lens, config.z_source);
   std::vector<double> all_g, all_m, all_err;
+  // The stored bins, the configured bins made of them, and per scale cut the fit's bins and their
+  // LSS covariance (the same for every halo).
+  const analysis::RadialBins stored(stored_profile_edges(config));
+  const auto full_groups = std::make_shared<const BinGroups>(bin_groups(stored, config.bin_edges_arcsec, 0.0));
+  std::map<double, FitBins> fit_bins;
+  if (std::find(config.modes.begin(), config.modes.end(), ClusterLensMode::kExact) != config.modes.end())
+    for (double rmin : config.rmin_mpc) {
+      FitBins fb{bin_groups(stored, config.bin_edges_arcsec, rmin * scaling.arcsec_per_mpc()), {}};
+      if (!fb.groups.lo.empty()) fb.lss = lss_covariance(config, fb.groups);
+      fit_bins.emplace(rmin, std::move(fb));
+    }
 
   for (const lensing::TableHalo& th : config.haloes) {
     for (ClusterLensMode mode : config.modes) {
@@ -260,8 +369,9 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       hs.mode = mode;
       hs.realisations = static_cast<int>(rs.size());
       const bool jack = hs.realisations >= kMinJackknife;
-      hs.covariance = jack ? "diagonal, delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
-                           : "diagonal, shape noise of the stack (fewer than 3 realisations)";
+      hs.covariance = std::string("fits: analytic (measured shape noise + LSS shot x C_kk / fields); errors: ") +
+                      (jack ? "delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
+                            : "shape noise of the stack (fewer than 3 realisations)");
 
       std::vector<analysis::ProfileSums> pairs, singles;
       std::vector<Hist> by_r, by_k;
@@ -287,35 +397,33 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
         hk.h += by_k[k].h;
       }
 
-      const BinValues v = values(stack);
-      std::vector<double> err_t = v.err_t, err_x = v.err_x, err_global = v.err_t;
+      const BinGroups& full = *full_groups;
+      const BinValues v = values(stack, full);
+      std::vector<double> err_t = v.err_t, err_x = v.err_x;
       if (jack) {
-        err_t = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_t; });
-        err_x = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_x; });
-        err_global = jackknife(stack, pairs, [](const analysis::ProfileSums& s) { return values(s).g_t_global; });
+        err_t = jackknife(stack, pairs, [&](const analysis::ProfileSums& s) { return values(s, full).g_t; });
+        err_x = jackknife(stack, pairs, [&](const analysis::ProfileSums& s) { return values(s, full).g_x; });
       }
-      double sum_r = 0;
-      std::int64_t n_all = 0;
-      for (std::size_t b = 0; b < stack.size(); ++b) sum_r += stack.bin(b).r_t.value(), n_all += stack.bin(b).count;
-      hs.global_r_t = n_all > 0 ? sum_r / static_cast<double>(n_all) : kNaN;
+      hs.global_r_t = global_response(stack);
 
       // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
       const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
       const lensing::NfwLens lens = halo.lens();
-      const analysis::ProfileModel truth_model = model_of(stack);
+      const analysis::ProfileModel truth_model = group_model(stack, full);
       const std::vector<double> g_true = truth_model.predict([&](double theta) {
         const lensing::RadialLensing rl = lens.radial(theta);
         return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
       });
 
-      const BinValues vs = values(single);
+      const BinValues vs = values(single, full);
+      const std::vector<analysis::BinSums> stack_bins = merged(stack, full);
       double sum_gx = 0, sum_gt = 0, sum_gx1 = 0, sum_gt1 = 0;
       std::vector<double> bg, bm, be;
-      for (std::size_t b = 0; b < stack.size(); ++b) {
+      for (std::size_t b = 0; b < full.lo.size(); ++b) {
         ClusterProfileBin pb;
-        const analysis::BinSums& s = stack.bin(b);
-        pb.theta_lo = stack.bins().lo(b);
-        pb.theta_hi = stack.bins().hi(b);
+        const analysis::BinSums& s = stack_bins[b];
+        pb.theta_lo = full.lo[b];
+        pb.theta_hi = full.hi[b];
         pb.theta_mean = s.r_t.value() > 0 ? s.r_t_theta.value() / s.r_t.value() : kNaN;
         pb.n_sources = s.count;
         pb.g_t = v.g_t[b];
@@ -359,57 +467,53 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       hs.response_radius = trend(hr, by_r, /*reference_last=*/true);
       hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
 
-      // NFW fits, exact mode only (the no-kappa fields are not NFW lensing).
+      // NFW fits, exact mode only (the no-kappa fields are not NFW lensing). Every fit kind is
+      // fitted on the same samples: the stack, each realisation, the stack less each realisation
+      // (jackknife: the error) and bootstrap stacks of the realisations (the weight across masses).
       if (mode == ClusterLensMode::kExact) {
-        const double n = static_cast<double>(rs.size());
+        const std::size_t n = pairs.size();
+        std::vector<analysis::ProfileSums> leave_one, resampled;
+        if (jack) {
+          for (const auto& p : pairs) leave_one.push_back(stack - p);
+          const core::CounterRng rng(config.fit_seed, core::stream_key(0x626f6f74ULL, std::bit_cast<std::uint64_t>(th.m200c_msun)));
+          std::uint64_t counter = 0;
+          for (int r = 0; r < config.bootstrap_resamples; ++r) {
+            analysis::ProfileSums sum = pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
+            for (std::size_t i = 1; i < n; ++i) sum += pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
+            resampled.push_back(std::move(sum));
+          }
+        }
+        auto bias_of = [&](const fit::FitSummary& s) { return std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1; };
         for (const char* response : {"per-bin", "global"}) {
           const bool global = std::string(response) == "global";
-          const std::vector<double>& g_stack = global ? v.g_t_global : v.g_t;
-          const std::vector<double>& e_stack = global ? err_global : err_t;
-          FitInput stack_in;
-          for (std::size_t b = 0; b < stack.size(); ++b)
-            if (std::isfinite(g_stack[b]) && std::isfinite(e_stack[b]) && e_stack[b] > 0) {
-              stack_in.bins.push_back(b);
-              stack_in.lo.push_back(stack.bins().lo(b));
-              stack_in.hi.push_back(stack.bins().hi(b));
-              stack_in.g.push_back(g_stack[b]);
-              stack_in.sigma.push_back(e_stack[b]);
-            }
-          // Per realisation: its own profile; σ = √N × the stack's (the scatter of one field) with
-          // the jackknife, else its own shape noise.
-          std::vector<FitInput> real_in;
-          std::vector<analysis::ProfileModel> real_models;
-          for (std::size_t k = 0; k < pairs.size(); ++k) {
-            const BinValues vk = values(pairs[k]);
-            FitInput in;
-            for (std::size_t b : stack_in.bins) {
-              const double g = global ? vk.g_t_global[b] : vk.g_t[b];
-              const double e = jack ? std::sqrt(n) * e_stack[b] : vk.err_t[b];
-              if (!std::isfinite(g) || !std::isfinite(e) || !(e > 0)) continue;
-              in.bins.push_back(b);
-              in.lo.push_back(stack.bins().lo(b));
-              in.hi.push_back(stack.bins().hi(b));
-              in.g.push_back(g);
-              in.sigma.push_back(e);
-            }
-            real_in.push_back(std::move(in));
-            real_models.push_back(model_of(pairs[k]));
-          }
-          const analysis::ProfileModel stack_model = model_of(stack);
           for (const bool c_free : {false, true}) {
             for (double rmin : config.rmin_mpc) {
+              const FitBins& fb = fit_bins.at(rmin);
+              // One fit of `sums` (`fields` images stacked): the bias, or NaN when unusable.
+              auto fit_sample = [&](const analysis::ProfileSums& sums, double fields, bool sampler, fit::FitSummary* out_s) {
+                const BinValues vk = values(sums, fb.groups);
+                const FitInput in = fit_input(fb.groups, global ? vk.g_t_global : vk.g_t, vk.err_t, fb.lss, fields);
+                const fit::FitSummary s = run_fit(in, group_model(sums, fb.groups), scaling, th.c200c, c_free, sampler, config);
+                if (out_s) *out_s = s;
+                return fit_ok(s) ? bias_of(s) : kNaN;
+              };
               MassFit mf;
               mf.response = response;
               mf.concentration = c_free ? "free" : "fixed";
               mf.rmin_mpc = rmin;
               try {
-                const fit::FitSummary s = run_fit(stack_in, stack_model, scaling, th.c200c, c_free, rmin,
-                                                  config.mcmc_steps > 0, config);
+                fit::FitSummary s;
+                fit_sample(stack, static_cast<double>(n), config.mcmc_steps > 0, &s);
                 mf.bins_used = static_cast<int>(s.bins_used.size());
+                const std::vector<analysis::BinSums> used = merged(stack, fb.groups);
+                const BinValues vk = values(used, global_response(stack));
+                const FitInput in = fit_input(fb.groups, vk.g_t, vk.err_t, fb.lss, 1.0);
+                if (!in.bins.empty()) mf.first_bin_lo_arcsec = fb.groups.lo[in.bins.front()];
+                for (std::size_t b : in.bins) mf.sources_used += used[b].count;
                 mf.stack_usable = fit_ok(s);
                 mf.stack_message = s.message;
                 mf.stack_log10_mass = s.log10_mass.best_fit;
-                mf.stack_mass_bias = std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1;
+                mf.stack_mass_bias = bias_of(s);
                 mf.stack_concentration = s.concentration.best_fit;
                 mf.stack_chi2 = s.chi2;
                 mf.stack_dof = s.dof;
@@ -418,16 +522,22 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
               } catch (const core::Error& e) {
                 mf.stack_message = e.what();
               }
-              std::vector<double> cs;
-              for (std::size_t k = 0; k < real_in.size(); ++k) {
-                try {
-                  const fit::FitSummary s = run_fit(real_in[k], real_models[k], scaling, th.c200c, c_free, rmin, false, config);
-                  if (!fit_ok(s)) continue;
-                  mf.realisation_mass_bias.push_back(std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1);
-                  cs.push_back(s.concentration.best_fit);
-                } catch (const core::Error&) {
+              auto biases = [&](const std::vector<analysis::ProfileSums>& samples, double fields, std::vector<double>* cs) {
+                std::vector<double> out_b;
+                for (const auto& sample : samples) {
+                  try {
+                    fit::FitSummary s;
+                    const double b = fit_sample(sample, fields, false, &s);
+                    if (!std::isfinite(b)) continue;
+                    out_b.push_back(b);
+                    if (cs) cs->push_back(s.concentration.best_fit);
+                  } catch (const core::Error&) {
+                  }
                 }
-              }
+                return out_b;
+              };
+              std::vector<double> cs;
+              mf.realisation_mass_bias = biases(pairs, 1.0, &cs);
               mf.realisations_fitted = static_cast<int>(mf.realisation_mass_bias.size());
               auto mean_sd = [](const std::vector<double>& x, double& mean, double& sd) {
                 mean = sd = kNaN;
@@ -443,6 +553,20 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
               mean_sd(mf.realisation_mass_bias, mf.mean_mass_bias, mf.mass_bias_scatter);
               mean_sd(cs, mf.mean_concentration, mf.concentration_scatter);
               mf.mean_mass_bias_err = mf.mass_bias_scatter / std::sqrt(static_cast<double>(mf.realisations_fitted));
+              mf.stack_mass_bias_err = mf.stack_mass_bias_boot_err = kNaN;
+              if (jack) {
+                const std::vector<double> jk = biases(leave_one, static_cast<double>(n - 1), nullptr);
+                if (jk.size() == n) {  // a failed leave-one-out fit would bias the jackknife: no error then
+                  double mean = 0, sd = 0;
+                  mean_sd(jk, mean, sd);
+                  mf.stack_mass_bias_err = sd * static_cast<double>(n - 1) / std::sqrt(static_cast<double>(n));
+                }
+                const std::vector<double> bs = biases(resampled, static_cast<double>(n), nullptr);
+                if (bs.size() >= 2 && bs.size() * 10 >= resampled.size() * 9) {
+                  double mean = 0;
+                  mean_sd(bs, mean, mf.stack_mass_bias_boot_err);
+                }
+              }
               hs.fits.push_back(std::move(mf));
             }
           }

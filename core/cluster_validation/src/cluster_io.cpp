@@ -132,7 +132,7 @@ ClusterRealisationResult parse_cluster_result(std::string_view text, const Clust
       const json& m = members[k];
       r.members[k].detections = m.at("detections").get<std::int64_t>();
       r.members[k].sources = m.at("sources").get<std::int64_t>();
-      r.members[k].profile = sums_from_json(m.at("profile"), config.bin_edges_arcsec, source);
+      r.members[k].profile = sums_from_json(m.at("profile"), stored_profile_edges(config), source);
       r.members[k].by_radius = histogram_from_json(m.at("response_radius"), config.bin_edges_arcsec, source);
       r.members[k].by_kappa = histogram_from_json(m.at("response_kappa"), config.kappa_edges, source);
     }

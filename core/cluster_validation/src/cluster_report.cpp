@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "anacal/config/config_builder.h"
 #include "anacal/validation/cluster_validation.h"
 
 namespace anacal::validation {
@@ -30,6 +31,8 @@ json fit_json(const MassFit& f) {
           {"concentration", f.concentration},
           {"rmin_mpc", f.rmin_mpc},
           {"bins_used", f.bins_used},
+          {"first_bin_lo_arcsec", f.first_bin_lo_arcsec},
+          {"sources_used", f.sources_used},
           {"stack",
            {{"usable", f.stack_usable},
             {"message", f.stack_message},
@@ -37,6 +40,8 @@ json fit_json(const MassFit& f) {
             {"mass_bias", f.stack_mass_bias},
             {"mass_bias_p16", f.stack_mass_bias_lo},
             {"mass_bias_p84", f.stack_mass_bias_hi},
+            {"mass_bias_err", f.stack_mass_bias_err},
+            {"mass_bias_bootstrap_err", f.stack_mass_bias_boot_err},
             {"concentration", f.stack_concentration},
             {"chi2", f.stack_chi2},
             {"dof", f.stack_dof}}},
@@ -101,6 +106,8 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"mean_mass_bias", a.mean_bias},
                       {"mean_mass_bias_err", a.mean_bias_err},
                       {"mass_bias_scatter", a.bias_scatter},
+                      {"weighted_mean_mass_bias", a.weighted_mean_bias},
+                      {"weighted_mean_mass_bias_err", a.weighted_mean_bias_err},
                       {"mean_of_realisation_means", a.mean_of_realisations}});
   auto response_json = [&s](int m) -> json {
     return {{"haloes", s.response_haloes[m]},           {"inner_outer_ratio", s.response_ratio_mean[m]},
@@ -120,6 +127,13 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
             {"realisations_used", s.realisations_used},
             {"images_used", 2 * s.realisations_used},
             {"rmin_mpc", c.rmin_mpc},
+            {"cut_radii_mpc", c.cut_radii_mpc},
+            {"estimator",
+             {{"preset", c.fpfs.preset},
+              {"snr_min", c.fpfs.snr_min},
+              {"r2_min", c.fpfs.r2_min},
+              {"settings", config::dump_yaml(config::Settings{c.fpfs, {}}, false)}}},
+            {"bootstrap_resamples", c.bootstrap_resamples},
             {"reference_rmin_mpc", c.reference_rmin_mpc},
             {"mcmc_steps", c.mcmc_steps},
             {"haloes", haloes},
@@ -165,14 +179,16 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
         << num(h.response_kappa.slope_err) << "\n";
     for (const MassFit& f : h.fits)
       o << "  fit " << f.response << " response, c " << f.concentration << ", rmin " << num(f.rmin_mpc) << " Mpc: stack "
-        << num(100 * f.stack_mass_bias, 3) << "%, realisations " << num(100 * f.mean_mass_bias, 3) << " +- "
+        << num(100 * f.stack_mass_bias, 3) << " +- " << num(100 * f.stack_mass_bias_err, 3) << "%, realisations " << num(100 * f.mean_mass_bias, 3) << " +- "
         << num(100 * f.mean_mass_bias_err, 3) << "% (scatter " << num(100 * f.mass_bias_scatter, 3) << "%, "
         << f.realisations_fitted << " fits)\n";
   }
   for (const AcrossMasses& a : s.across_masses)
     o << "all masses: " << a.response << " response, c " << a.concentration << ", rmin " << num(a.rmin_mpc)
       << " Mpc: mean mass bias " << num(100 * a.mean_bias, 3) << " +- " << num(100 * a.mean_bias_err, 3)
-      << "%, scatter between masses " << num(100 * a.bias_scatter, 3) << "% (" << a.masses << " masses)\n";
+      << "%, weighted (1/bootstrap variance) " << num(100 * a.weighted_mean_bias, 3) << " +- "
+      << num(100 * a.weighted_mean_bias_err, 3) << "%, scatter between masses " << num(100 * a.bias_scatter, 3) << "% ("
+      << a.masses << " masses)\n";
   for (int m = 0; m < 2; ++m)
     if (s.response_haloes[m] > 0)
       o << "all haloes [" << (m == 0 ? "exact" : "no-kappa") << "]: response inner/outer bin "

@@ -15,6 +15,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/random.h"
 #include "anacal/core/sha256.h"
+#include "anacal/fit/nfw_model.h"
 #include "anacal/fpfs/estimator.h"
 #include "anacal/lensing/nfw.h"
 #include "anacal/psf/moffat.h"
@@ -45,6 +46,12 @@ void check_edges(const std::vector<double>& edges, const std::string& name) {
 std::string g17(double x) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string short_number(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
 }
 
@@ -79,7 +86,19 @@ void validate_config(const ClusterValidationConfig& c) {
   require(c.z_lens > 0 && c.z_source > c.z_lens, "need 0 < z_lens < z_source");
   check_edges(c.bin_edges_arcsec, "radial bin edges");
   check_edges(c.kappa_edges, "kappa edges");
+  for (double r : c.cut_radii_mpc) require(std::isfinite(r) && r > 0, "cut radii must be finite and > 0 Mpc");
   for (double r : c.rmin_mpc) require(std::isfinite(r) && r >= 0, "scale cuts must be finite and >= 0 Mpc");
+  // A cut between stored edges would keep part of a stored bin's galaxies: not possible per galaxy.
+  const std::vector<double> stored = stored_profile_edges(c);
+  const double per_mpc = fit::NfwScaling(c.z_lens, c.z_source).arcsec_per_mpc();
+  for (double r : c.rmin_mpc) {
+    const double a = r * per_mpc;
+    const bool on_edge = std::any_of(stored.begin(), stored.end(), [a](double e) { return std::fabs(e - a) <= 1e-9 * e; });
+    require(on_edge || a <= stored.front() * (1 + 1e-9),
+            "scale cut " + short_number(r) + " Mpc is neither a cut radius (cut_radii_mpc) nor a bin edge: add it to the cut "
+            "radii (this changes the stored sums, so it is a new run)");
+  }
+  require(c.bootstrap_resamples >= 0 && c.bootstrap_resamples <= 100000, "bootstrap resamples must be in [0, 1e5]");
   require(c.mcmc_steps >= 0, "mcmc steps must be >= 0");
 }
 
@@ -92,6 +111,10 @@ std::string cluster_fingerprint(const ClusterValidationConfig& c) {
   for (double e : c.bin_edges_arcsec) s << g17(e) << ",";
   s << ";kappa=";
   for (double e : c.kappa_edges) s << g17(e) << ",";
+  if (!c.cut_radii_mpc.empty()) {  // absent from v1 fingerprints: those stored the bins alone
+    s << ";cuts=";
+    for (double r : c.cut_radii_mpc) s << g17(r) << ",";
+  }
   const config::FpfsSettings& f = c.fpfs;
   s << ";fpfs=" << f.preset << "," << f.npix << "," << g17(f.kmax_thres) << "," << f.bound << "," << g17(f.sigma_shapelets)
     << "," << g17(f.sigma_shapelets1) << "," << g17(f.sigma_shapelets2) << "," << g17(f.pthres) << "," << g17(f.fthres)
@@ -99,6 +122,19 @@ std::string cluster_fingerprint(const ClusterValidationConfig& c) {
     << g17(f.snr_min) << "," << g17(f.c0) << "," << (f.m00_max ? g17(*f.m00_max) : "none") << ","
     << (f.threshold_units == config::ThresholdUnits::kSigma ? "sigma" : "absolute");
   return core::sha256_hex(s.str());
+}
+
+std::vector<double> stored_profile_edges(const ClusterValidationConfig& c) {
+  std::vector<double> edges = c.bin_edges_arcsec;
+  if (edges.size() < 2) return edges;
+  const double per_mpc = fit::NfwScaling(c.z_lens, c.z_source).arcsec_per_mpc();
+  for (double r : c.cut_radii_mpc) {
+    const double a = r * per_mpc;
+    if (!(a > edges.front() && a < edges.back())) continue;
+    if (std::any_of(edges.begin(), edges.end(), [a](double e) { return std::fabs(e - a) <= 1e-9 * e; })) continue;
+    edges.insert(std::upper_bound(edges.begin(), edges.end(), a), a);
+  }
+  return edges;
 }
 
 std::uint64_t realisation_seed(std::uint64_t seed, double mass, int realisation) {
@@ -183,7 +219,7 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
       config.noise_sigma > 0 ? config.noise_sigma * config.noise_sigma : config.noiseless_threshold_variance;
   const fpfs::Estimator estimator(std::move(eo));
 
-  const analysis::RadialBins bins(config.bin_edges_arcsec);
+  const analysis::RadialBins bins(stored_profile_edges(config));
   const double centre = 0.5 * static_cast<double>(config.size - 1);  // the halo sits at the patch centre
   for (int rot = 0; rot < 2; ++rot) {
     auto t0 = Clock::now();

@@ -210,8 +210,8 @@ void ConfigBuilder::add_yaml_text(std::string_view text, std::string_view origin
   for (auto& entry : flat) entries_.push_back({std::move(entry.key), std::move(entry.value), std::move(entry.origin)});
 }
 
-void ConfigBuilder::add_override(std::string_view assignment) {
-  const std::string origin = "--set " + std::string(assignment);
+void ConfigBuilder::add_override(std::string_view assignment, std::string_view origin_text) {
+  const std::string origin = origin_text.empty() ? "--set " + std::string(assignment) : std::string(origin_text);
   auto eq = assignment.find('=');
   std::string key = eq == std::string_view::npos ? "" : trim(assignment.substr(0, eq));
   if (key.empty())
@@ -236,6 +236,12 @@ void ConfigBuilder::add_override(std::string_view assignment) {
   ScalarValue scalar = scalar_of(node);
   check_type(spec, scalar, origin);
   entries_.push_back({spec.key, encode(scalar), origin});
+}
+
+std::vector<std::string> ConfigBuilder::keys() const {
+  std::vector<std::string> out;
+  for (const auto& entry : entries_) out.push_back(entry.key);
+  return out;
 }
 
 Settings ConfigBuilder::build() const {

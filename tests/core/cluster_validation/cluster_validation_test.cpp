@@ -25,10 +25,11 @@ ClusterValidationConfig tiny_config() {
   c.size = 400;
   c.noise_sigma = 0.1;
   c.seed = 7;
-  c.bin_edges_arcsec = {8, 20, 38};
+  c.bin_edges_arcsec = {8, 20, 29, 38};
   c.kappa_edges = {0, 0.15, 0.2, 0.3, 0.5, 1.0};
-  c.rmin_mpc = {0.0, 0.05};
-  c.reference_rmin_mpc = 0.05;
+  c.rmin_mpc = {0.0, 0.1};
+  c.cut_radii_mpc = {0.1};  // 24.7 arcsec: inside the bin [20, 29)
+  c.reference_rmin_mpc = 0.1;
   return c;
 }
 
@@ -191,6 +192,61 @@ TEST_F(ClusterValidationTest, NoKappaResponseHasNoKappaTrend) {
   EXPECT_TRUE(std::isfinite(ex.fits[0].mean_mass_bias_err));
 }
 
+TEST_F(ClusterValidationTest, ScaleCutIsMadePerGalaxy) {
+  // The paper excludes source galaxies inside R_min. A cut inside a bin (0.1 Mpc = 24.77" in
+  // [20, 29)) keeps that bin's galaxies at R >= R_min: the fit starts at the cut with exactly the
+  // stored sums beyond it (a rule keeping whole bins with lo >= R_min would start at 29").
+  const ClusterValidationConfig c = tiny_config();
+  const std::vector<double> stored = stored_profile_edges(c);
+  ASSERT_EQ(stored.size(), 5u);
+  EXPECT_NEAR(stored[2], 24.77, 0.01);  // 0.1 Mpc at z = 0.25
+  const auto s = summarise_cluster_validation(c, *full_);
+  const ClusterHaloSummary& h = s.haloes[0];
+  ASSERT_EQ(h.profile.size(), 3u);  // the table keeps the configured bins
+  EXPECT_EQ(h.profile[1].theta_lo, 20);
+  std::int64_t beyond_cut = 0, all = 0;
+  for (const auto& r : *full_)
+    if (r.mode == ClusterLensMode::kExact)
+      for (const auto& m : r.members)
+        for (std::size_t b = 0; b < m.profile.size(); ++b) {
+          all += m.profile.bin(b).count;
+          if (b >= 2) beyond_cut += m.profile.bin(b).count;
+        }
+  const MassFit& uncut = h.fits[0];
+  const MassFit& cut = h.fits[1];
+  ASSERT_EQ(cut.rmin_mpc, 0.1);
+  EXPECT_EQ(uncut.sources_used, all);
+  EXPECT_DOUBLE_EQ(cut.first_bin_lo_arcsec, stored[2]);
+  EXPECT_EQ(cut.sources_used, beyond_cut);
+  EXPECT_EQ(cut.bins_used, 2);
+  EXPECT_LT(beyond_cut, all - h.profile[0].n_sources);  // part of [20, 29) is cut
+  EXPECT_TRUE(cut.stack_usable) << cut.stack_message;
+  EXPECT_NE(cut.stack_mass_bias, uncut.stack_mass_bias);
+  // A cut between stored edges cannot be made per galaxy: refused, naming the remedy.
+  ClusterValidationConfig bad = c;
+  bad.rmin_mpc = {0.07};
+  try {
+    validate_config(bad);
+    FAIL() << "a cut between stored edges was accepted";
+  } catch (const core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut_radii_mpc"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ClusterValidationTest, StackFitsHaveRealisationErrors) {
+  // With >= 3 realisations every usable stack fit has a jackknife error and a bootstrap spread
+  // over the realisations, the same order of size (both estimate the scatter of the stack).
+  const auto s = summarise_cluster_validation(tiny_config(), *full_);
+  const MassFit& f = s.haloes[0].fits[0];
+  ASSERT_TRUE(f.stack_usable) << f.stack_message;
+  ASSERT_TRUE(std::isfinite(f.stack_mass_bias_err));
+  ASSERT_TRUE(std::isfinite(f.stack_mass_bias_boot_err));
+  EXPECT_GT(f.stack_mass_bias_err, 0);
+  EXPECT_LT(f.stack_mass_bias_boot_err, 3 * f.stack_mass_bias_err);
+  EXPECT_GT(f.stack_mass_bias_boot_err, f.stack_mass_bias_err / 3);
+  EXPECT_NE(s.haloes[0].covariance.find("analytic"), std::string::npos);
+}
+
 TEST_F(ClusterValidationTest, ResultFileRoundTrip) {
   const ClusterValidationConfig c = tiny_config();
   const ClusterRealisationResult& r = full_->front();
@@ -234,6 +290,7 @@ TEST(ClusterValidationUnits, AcrossMassesIsMeanScatterAndErrorOfTheMassBiases) {
     f.stack_mass_bias = bias;
     f.realisations_fitted = 3;
     f.mean_mass_bias = 2 * bias;
+    f.stack_mass_bias_boot_err = bias;  // weights 1/bias^2
     h.fits.push_back(f);
     return h;
   };
@@ -249,6 +306,10 @@ TEST(ClusterValidationUnits, AcrossMassesIsMeanScatterAndErrorOfTheMassBiases) {
   EXPECT_NEAR(a[0].bias_scatter, 0.02, 1e-15);
   EXPECT_NEAR(a[0].mean_bias_err, 0.02 / std::sqrt(3.0), 1e-15);
   EXPECT_NEAR(a[0].mean_of_realisations, (0.02 + 0.06 + 0.10 + 18.0) / 4, 1e-12);
+  // The paper's mean: inverse bootstrap variance weights 1e4, 1111.1, 400.
+  const double w1 = 1e4, w2 = 1 / 9e-4, w3 = 400;
+  EXPECT_NEAR(a[0].weighted_mean_bias, (w1 * 0.01 + w2 * 0.03 + w3 * 0.05) / (w1 + w2 + w3), 1e-14);
+  EXPECT_NEAR(a[0].weighted_mean_bias_err, 1 / std::sqrt(w1 + w2 + w3), 1e-14);
 }
 
 TEST(ClusterValidationUnits, ShardsPartitionTheUnits) {

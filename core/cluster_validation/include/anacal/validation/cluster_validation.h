@@ -57,17 +57,28 @@ struct ClusterValidationConfig {
   std::vector<double> bin_edges_arcsec = {15, 47, 79, 111, 143, 175, 207, 239, 271, 303, 335, 367, 399, 431, 463, 495};
   std::vector<double> kappa_edges = {0, 0.01, 0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 1.0};
 
-  // Analysis only (not part of the fingerprint).
-  std::vector<double> rmin_mpc = {0.1, 0.2, 0.3, 0.4};
+  // Inner scale cuts made per galaxy (physical Mpc at z_lens, as the paper "excluded source
+  // galaxies" inside R_min): each is an extra edge of the stored profile sums, so a fit cut there
+  // keeps, in the bin the cut falls in, exactly the galaxies at R >= R_min (and that bin's model is
+  // averaged over the same galaxies). Cuts at a bin edge need no entry.
+  std::vector<double> cut_radii_mpc = {0.1, 0.18, 0.2, 0.3, 0.4};
+
+  // Analysis only (not part of the fingerprint). Each rmin must be one of cut_radii_mpc, a bin
+  // edge, or at most the first edge.
+  std::vector<double> rmin_mpc = {0.1, 0.18, 0.2, 0.3, 0.4};
   double reference_rmin_mpc = 0.2;  // the cut of the headline numbers
   int mcmc_steps = 0;               // > 0: the stack fits also run the sampler (burn-in half)
   std::uint64_t fit_seed = 1;
+  int bootstrap_resamples = 100;    // of the realisations, per mass: the weights across masses
 };
 
 // kInvalidArgument naming the field.
 void validate_config(const ClusterValidationConfig& config);
 // SHA-256 (hex) of everything that changes a realisation's result.
 std::string cluster_fingerprint(const ClusterValidationConfig& config);
+// The edges (arcsec) of the stored profile sums: bin_edges_arcsec with every cut radius inside
+// them added (sorted, duplicates within 1e-9 relative merged).
+std::vector<double> stored_profile_edges(const ClusterValidationConfig& config);
 // The galaxy seed of (halo mass, realisation): the Table index of the mass when it is in the Table
 // (else a hash of its bits), so the same mass gets the same fields in any list of masses; both lens
 // modes share it (paired comparison).
@@ -182,12 +193,17 @@ struct MassFit {
   std::string concentration;  // "fixed" or "free"
   double rmin_mpc = 0;
   int bins_used = 0;
+  double first_bin_lo_arcsec = 0;  // the inner edge of the first bin fitted (the cut, per galaxy)
+  std::int64_t sources_used = 0;   // detections in the fitted bins of the stack
   // The stack.
   bool stack_usable = false;
   std::string stack_message;
   double stack_log10_mass = 0, stack_mass_bias = 0, stack_concentration = 0, stack_chi2 = 0;
   int stack_dof = 0;
   double stack_mass_bias_lo = 0, stack_mass_bias_hi = 0;  // 16/84 % with mcmc_steps > 0
+  // Errors of the stack's bias over the realisations (>= 3, else NaN): delete-one jackknife of the
+  // stack fit (the error), and the bootstrap's standard deviation (the weight across masses).
+  double stack_mass_bias_err = 0, stack_mass_bias_boot_err = 0;
   // Per realisation: mean of M/M_true - 1, its scatter and the error of the mean.
   int realisations_fitted = 0;
   double mean_mass_bias = 0, mass_bias_scatter = 0, mean_mass_bias_err = 0;
@@ -222,6 +238,9 @@ struct AcrossMasses {
   double rmin_mpc = 0;
   int masses = 0;                        // with a usable stack fit
   double mean_bias = 0, bias_scatter = 0, mean_bias_err = 0;  // of the stack fits' M/M_true - 1
+  // The paper's mean: each mass weighted by 1/σ_boot² (its bootstrap variance), error 1/√Σw;
+  // NaN unless every used mass has a bootstrap error.
+  double weighted_mean_bias = 0, weighted_mean_bias_err = 0;
   double mean_of_realisations = 0;       // the same mean over the per-realisation means
 };
 

@@ -17,8 +17,12 @@ class ConfigBuilder {
  public:
   void add_yaml_file(const std::string& path);  // kNotFound if missing
   void add_yaml_text(std::string_view text, std::string_view origin);
-  void add_override(std::string_view assignment);  // "key=value"; value parsed as YAML scalar
+  // "key=value"; value parsed as YAML scalar. Errors name `origin` (default "--set key=value").
+  void add_override(std::string_view assignment, std::string_view origin = {});
   Settings build() const;  // validated
+  // The canonical dotted keys given so far (files and overrides, in order; "preset" for a preset),
+  // e.g. for a command that uses only part of the settings and must refuse the rest.
+  std::vector<std::string> keys() const;
 
  private:
   struct Entry {
