@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <thread>
 
 #include "anacal/core/error.h"
@@ -48,6 +49,10 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
   const auto t0 = Clock::now();
   if (o.nx <= 0 || o.ny <= 0) core::fail(core::ErrorCode::kInvalidArgument, "field size must be positive");
   if (o.rotation != 0 && o.rotation != 1) core::fail(core::ErrorCode::kInvalidArgument, "rotation must be 0 or 1");
+  if (o.twin != TwinKind::kScene && o.twin != TwinKind::kShape)
+    core::fail(core::ErrorCode::kInvalidArgument, "twin must be scene or shape");
+  if (o.shear_sign != 1 && o.shear_sign != -1)
+    core::fail(core::ErrorCode::kInvalidArgument, "shear sign must be +1 or -1, got " + std::to_string(o.shear_sign));
   if (!(o.draw_padding_pixels >= 0)) core::fail(core::ErrorCode::kInvalidArgument, "draw padding must be >= 0");
   if (std::fabs(renderer.settings().pixel_scale - o.pixel_scale) > 1e-12 * o.pixel_scale)
     core::fail(core::ErrorCode::kInvalidArgument, "the renderer's pixel scale differs from the field's");
@@ -69,6 +74,8 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
   const SourceProfile fixed =
       o.population.kind == PopulationKind::kFixed ? fixed_source(o.population.fixed) : SourceProfile{};
   out.truth.resize(positions.size());
+  const bool scene_twin = o.rotation == 1 && o.twin == TwinKind::kScene;
+  const bool shape_twin = o.rotation == 1 && o.twin == TwinKind::kShape;
   const double twin_angle = o.rotation * std::numbers::pi / 2;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     TruthSource& t = out.truth[i];
@@ -82,12 +89,23 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
     }
     const double angle = o.random_orientation ? 2 * std::numbers::pi * orientation_rng.uniform() : 0.0;
     t.angle = angle + twin_angle;
-    rotate_ellipticity(t.profile.e1_disk, t.profile.e2_disk, t.angle);
-    rotate_ellipticity(t.profile.e1_bulge, t.profile.e2_bulge, t.angle);
+    if (shape_twin) {
+      // Turned by 90 degrees in place: exactly the negated ellipticities of rotation 0, so the
+      // pair's intrinsic e_T cancel to the last bit.
+      rotate_ellipticity(t.profile.e1_disk, t.profile.e2_disk, angle);
+      rotate_ellipticity(t.profile.e1_bulge, t.profile.e2_bulge, angle);
+      t.profile.e1_disk = -t.profile.e1_disk;
+      t.profile.e2_disk = -t.profile.e2_disk;
+      t.profile.e1_bulge = -t.profile.e1_bulge;
+      t.profile.e2_bulge = -t.profile.e2_bulge;
+    } else {
+      rotate_ellipticity(t.profile.e1_disk, t.profile.e2_disk, t.angle);
+      rotate_ellipticity(t.profile.e1_bulge, t.profile.e2_bulge, t.angle);
+    }
     t.beta_x = positions[i].dx;
     t.beta_y = positions[i].dy;
-    // The twin: source positions turned by 90 degrees about the lens (or patch) centre, before lensing.
-    if (o.rotation) rotate_quarter_turns(t.beta_x, t.beta_y, lensing.rotation_centre_x(), lensing.rotation_centre_y(), 1);
+    // The scene twin: source positions turned by 90 degrees about the lens (or patch) centre, before lensing.
+    if (scene_twin) rotate_quarter_turns(t.beta_x, t.beta_y, lensing.rotation_centre_x(), lensing.rotation_centre_y(), 1);
   }
   out.layout_seconds = since(t0);
   check_stop(o.stop);
@@ -100,6 +118,7 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
     for (std::size_t i = begin; i < end; ++i) {
       TruthSource& t = out.truth[i];
       t.lensing = lensing.apply(t.beta_x, t.beta_y);
+      if (o.shear_sign < 0) reverse_shear(t.lensing);  // after the positions were solved with +gamma
       t.x = cx + t.lensing.theta_x / o.pixel_scale;
       t.y = cy + t.lensing.theta_y / o.pixel_scale;
       t.flag = static_cast<std::int32_t>(t.lensing.drop);
@@ -140,7 +159,8 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
   out.render_seconds = since(t2);
   check_stop(o.stop);
 
-  // 4. Noise: the image noise and, for renoising, an independent field with the same sigma.
+  // 4. Noise: the image noise and, for renoising, an independent field with the same sigma. Keyed
+  // by (seed, rotation, field) only: both shear signs share them, both twins have their own.
   const auto t3 = Clock::now();
   if (o.noise_sigma > 0) add_white_noise(out.image, {o.noise_sigma, o.seed, static_cast<std::uint64_t>(o.rotation), NoiseField::kImage}, threads);
   if (o.renoise_image) {
@@ -200,8 +220,11 @@ void describe_field(const FieldOptions& o, io::Header& h) {
   static const char* layouts[] = {"random", "random_disk", "grid", "hex"};
   static const char* populations[] = {"catsim", "fixed", "catalog"};
   h.set("SEED", static_cast<std::int64_t>(o.seed), "galaxy seed (shared by a rotated pair)");
-  h.set("ROTATION", o.rotation, "0 or 1: 90-degree twin (positions and shapes before lensing)");
-  h.set("NOISESEE", static_cast<std::int64_t>(o.seed), "noise seeded from (SEED, ROTATION, field)");
+  h.set("ROTATION", o.rotation, "0 or 1: member of the 90-degree twin (TWINKIND)");
+  h.set("TWINKIND", o.twin == TwinKind::kShape ? "shape" : "scene",
+        "scene: positions+shapes turned; shape: in place");
+  h.set("SHEARSIG", o.shear_sign, "-1: (kappa, -gamma) at the +1 image positions");
+  h.set("NOISESEE", static_cast<std::int64_t>(o.seed), "noise from (SEED, ROTATION, field); not SHEARSIG");
   h.set("LAYOUT", layouts[static_cast<int>(o.layout.kind)], "source-plane layout");
   h.set("EXTENDR", o.layout.extend_ratio, "sampling square / image side");
   if (o.layout.kind == LayoutKind::kRandom || o.layout.kind == LayoutKind::kRandomDisk)

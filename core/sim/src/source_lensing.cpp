@@ -30,6 +30,11 @@ void finish(SourceLensing& s, double g_max) {
 
 }  // namespace
 
+void reverse_shear(SourceLensing& s) {
+  for (double* v : {&s.gamma1, &s.gamma2, &s.g1, &s.g2})
+    if (*v != 0) *v = -*v;
+}
+
 void rotate_quarter_turns(double& x, double& y, double cx, double cy, int quarter_turns) {
   const int q = ((quarter_turns % 4) + 4) % 4;
   double dx = x - cx, dy = y - cy;

@@ -1,7 +1,8 @@
 #pragma once
 // A simulated field end to end (simulation.md): sources laid out in the source plane, drawn from
-// a population, given random orientations, optionally turned by 90 degrees for the rotated twin,
-// lensed (NFW, constant shear or none), rendered with the PSF as GalSim would, plus white noise
+// a population, given random orientations, optionally turned by 90 degrees for a twin (the whole
+// scene, or each shape in place), lensed (NFW, constant shear or none; optionally with the shear
+// reversed at the same image positions), rendered with the PSF as GalSim would, plus white noise
 // (and an independent noise field for renoising). Everything is seeded and independent of the
 // thread count.
 #include <cstdint>
@@ -30,13 +31,28 @@ struct PopulationOptions {
   std::shared_ptr<const CatalogPopulation> catalog;  // kCatalog
 };
 
+// What the rotation-1 member of a twin pair turns by 90 degrees.
+enum class TwinKind {
+  kScene,  // source positions about the lens (or patch) centre and the shapes: e_T, e_X of every
+           // source are kept (xlens' twin); rotation 1 has its own noise
+  kShape,  // each intrinsic shape in place (e -> -e, angle + pi/2), positions and lensing kept:
+           // e_T, e_X of every source flip; rotation 1 has its own noise, as for kScene
+};
+
 struct FieldOptions {
   std::int64_t nx = 5000, ny = 5000;
   double pixel_scale = 0.2;
   LayoutOptions layout;  // nx, ny and pixel_scale are taken from above
   PopulationOptions population;
   std::uint64_t seed = 0;  // galaxies (same for both members of a rotated pair)
-  int rotation = 0;        // 0 or 1: the second member is turned by 90 degrees before lensing
+  int rotation = 0;        // 0 or 1: member of the twin pair; 1 is turned by 90 degrees (see twin)
+  TwinKind twin = TwinKind::kScene;
+  // +1, or -1: the same scene lensed with (kappa, -gamma) at the +1 member's image positions (the
+  // lens equation is solved with +gamma), so x, y, kappa, mu are identical and gamma, g flip. The
+  // noise fields do not depend on it: both signs get the same image noise and renoising noise.
+  // Constant shear: the value flips with the positions of +value (unlike its sign_digit, which
+  // shears the scene); no lensing: nothing to flip.
+  int shear_sign = 1;
   bool random_orientation = true;
   double draw_padding_pixels = 200;  // sources whose image lies farther outside are not drawn
   double noise_sigma = 0;            // 0 = noiseless
@@ -48,11 +64,11 @@ struct FieldOptions {
 // One simulated source, as written to the truth catalogue.
 struct TruthSource {
   std::int64_t id = 0;
-  double beta_x = 0, beta_y = 0;    // source plane, arcsec from the patch centre (after the twin rotation)
+  double beta_x = 0, beta_y = 0;    // source plane, arcsec from the patch centre (after a scene twin's rotation)
   double x = 0, y = 0;              // image-plane centroid, 0-based pixels
   double angle = 0;                 // orientation added to the intrinsic shape, radians (incl. twin)
   SourceProfile profile;            // intrinsic light, ellipticities after the rotation
-  SourceLensing lensing;
+  SourceLensing lensing;            // with shear_sign -1: gamma and g reversed
   bool drawn = false;
   std::int32_t flag = 0;            // 0 drawn, 1 no primary image, 2 strong lensing, 3 outside the padded field
 };
@@ -72,7 +88,8 @@ FieldResult simulate_field(const FieldOptions& options, const SourceLensingModel
 // g1, g2, mu) so it renders again as it is, then mag, angle, kappa, gamma1, gamma2, drawn, flag.
 io::Table truth_table(const std::vector<TruthSource>& truth);
 
-// Header cards describing the options (seed, rotation, layout, population, noise, padding).
+// Header cards describing the options (seed, rotation, twin kind, shear sign, layout, population,
+// noise, padding).
 void describe_field(const FieldOptions& options, io::Header& header);
 
 }  // namespace anacal::sim

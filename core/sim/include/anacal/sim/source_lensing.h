@@ -67,6 +67,11 @@ class SourceLensingModel {
   double shear_g1_ = 0, shear_g2_ = 0, shear_gamma1_ = 0, shear_gamma2_ = 0, shear_mu_ = 1;
 };
 
+// The shear-flipped member of a pair (FieldOptions::shear_sign = -1): gamma -> -gamma and
+// g -> -g, keeping the image position, kappa, mu (mu depends on |gamma| only) and the drop reason
+// of `s`, which was lensed with +gamma. Zero components stay +0.
+void reverse_shear(SourceLensing& s);
+
 // Rotation of a source-plane position by +90 degrees (counter-clockwise) about (cx, cy), as the
 // second member of a rotated pair is made (before lensing).
 void rotate_quarter_turns(double& x, double& y, double cx, double cy, int quarter_turns);
