@@ -18,6 +18,8 @@ struct FieldCommon {
   std::int64_t size = 5000;
   std::uint64_t seed = 0;
   int rotation = 0;
+  std::string twin = "scene";
+  int shear_sign = 1;
   std::string layout = "random";
   std::string population = "catsim";
   std::string catalog;
@@ -41,6 +43,13 @@ struct FieldCommon {
     cmd.add_option("--size", size, "Image side in pixels")->check(CLI::Range(64, 20000));
     cmd.add_option("--seed", seed, "Galaxy seed (a rotated pair shares it; noise is seeded from it and --rotation)");
     cmd.add_option("--rotation", rotation, "0, or 1 for the 90-degree twin")->check(CLI::IsMember({0, 1}));
+    cmd.add_option("--twin", twin,
+                   "What --rotation 1 turns by 90 degrees: scene (source positions about the halo and shapes; "
+                   "keeps each e_T) or shape (each intrinsic shape in place; flips each e_T)")
+        ->check(CLI::IsMember({"scene", "shape"}));
+    cmd.add_option("--shear-sign", shear_sign,
+                   "1, or -1: lens with (kappa, -gamma) at the image positions of +1, with the same noise")
+        ->check(CLI::IsMember({1, -1}));
     cmd.add_option("--layout", layout, "random, random_disk, grid or hex")
         ->check(CLI::IsMember({"random", "random_disk", "grid", "hex"}));
     cmd.add_option("--population", population, "catsim (synthetic CatSim stand-in), fixed, or catalog")
@@ -76,6 +85,8 @@ struct FieldCommon {
     r.size = size;
     r.seed = seed;
     r.rotation = rotation;
+    r.twin = twin;
+    r.shear_sign = shear_sign;
     r.layout = layout;
     r.population = population;
     r.catalog_path = catalog;

@@ -18,6 +18,8 @@ v1::SimulateFieldRequest to_proto(const pipeline::SimulationRequest& r) {
   f->set_size(r.size);
   f->set_seed(r.seed);
   f->set_rotation(r.rotation);
+  f->set_twin(r.twin == "shape" ? v1::TWIN_SHAPE : v1::TWIN_SCENE);
+  f->set_shear_sign(r.shear_sign);
   f->set_layout(r.layout == "grid"          ? v1::LAYOUT_GRID
                 : r.layout == "hex"         ? v1::LAYOUT_HEX
                 : r.layout == "random_disk" ? v1::LAYOUT_RANDOM_DISK

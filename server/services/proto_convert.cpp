@@ -71,6 +71,13 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
   }
   r.seed = f.seed();
   r.rotation = f.rotation();
+  switch (f.twin()) {
+    case v1::TWIN_UNSPECIFIED:
+    case v1::TWIN_SCENE: r.twin = "scene"; break;
+    case v1::TWIN_SHAPE: r.twin = "shape"; break;
+    default: bad("field.twin: unknown value " + std::to_string(f.twin()));
+  }
+  r.shear_sign = or_default(f.shear_sign(), 1);
   switch (f.layout()) {
     case v1::LAYOUT_UNSPECIFIED:
     case v1::LAYOUT_RANDOM: r.layout = "random"; break;

@@ -134,6 +134,37 @@ TEST_F(SimulationServiceTest, BadFieldValuesAreInvalidArgumentNamingTheField) {
   EXPECT_EQ(simulate(server->in_process(), none).status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
 }
 
+TEST_F(SimulationServiceTest, TwinAndShearSignReachTheCoreAndBadOnesAreRefused) {
+  // FieldSpec.twin / shear_sign (21, 22): unset is the scene twin with +1, as before they existed.
+  std::vector<pipeline::SimulationRequest> seen;
+  EXPECT_CALL(*core, simulate(_)).Times(2).WillRepeatedly([&](const pipeline::SimulationRequest& r) {
+    seen.push_back(r);
+    return fake_result(64);
+  });
+  auto r = small_cluster(64);
+  ASSERT_TRUE(simulate(server->in_process(), r).status.ok());
+  r.mutable_field()->set_twin(v1::TWIN_SHAPE);
+  r.mutable_field()->set_rotation(1);
+  r.mutable_field()->set_shear_sign(-1);
+  ASSERT_TRUE(simulate(server->in_process(), r).status.ok());
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].twin, "scene");
+  EXPECT_EQ(seen[0].shear_sign, 1);
+  EXPECT_EQ(seen[1].twin, "shape");
+  EXPECT_EQ(seen[1].shear_sign, -1);
+  EXPECT_EQ(seen[1].rotation, 1);
+
+  r.mutable_field()->set_shear_sign(2);
+  Streamed s = simulate(server->in_process(), r);
+  EXPECT_EQ(s.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.status.error_message(), ::testing::HasSubstr("shear_sign"));
+  r.mutable_field()->set_shear_sign(-1);
+  r.mutable_field()->set_twin(static_cast<v1::Twin>(9));
+  s = simulate(server->in_process(), r);
+  EXPECT_EQ(s.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.status.error_message(), ::testing::HasSubstr("field.twin"));
+}
+
 TEST_F(SimulationServiceTest, WritesUnderTheAllowedRootsOnlyAndNeverOverwritesUnasked) {
   EXPECT_CALL(*core, simulate(_)).WillRepeatedly([](const pipeline::SimulationRequest&) { return fake_result(64); });
   auto r = small_cluster(64);

@@ -36,6 +36,8 @@ sim::FieldOptions field_options(const SimulationRequest& r) {
   f.pixel_scale = r.pixel_scale;
   f.seed = r.seed;
   f.rotation = r.rotation;
+  f.twin = r.twin == "shape" ? sim::TwinKind::kShape : sim::TwinKind::kScene;
+  f.shear_sign = r.shear_sign;
   f.layout.kind = r.layout == "grid"          ? sim::LayoutKind::kGrid
                   : r.layout == "hex"         ? sim::LayoutKind::kHex
                   : r.layout == "random_disk" ? sim::LayoutKind::kRandomDisk
@@ -119,6 +121,8 @@ sim::SourceLensingModel constant_shear_model(const SimulationRequest& o, io::Hea
 void validate_simulation_request(const SimulationRequest& r) {
   require(r.size >= 64 && r.size <= 20000, "size: " + std::to_string(r.size) + " is outside [64, 20000] pixels");
   require(r.rotation == 0 || r.rotation == 1, "rotation: must be 0 or 1");
+  require(one_of(r.twin, {"scene", "shape"}), "twin: '" + r.twin + "' is not scene or shape");
+  require(r.shear_sign == 1 || r.shear_sign == -1, "shear_sign: must be 1 or -1, got " + std::to_string(r.shear_sign));
   require(one_of(r.layout, {"random", "random_disk", "grid", "hex"}), "layout: '" + r.layout + "' is not random, random_disk, grid or hex");
   require(one_of(r.population, {"catsim", "fixed", "catalog"}), "population: '" + r.population + "' is not catsim, fixed or catalog");
   if (r.population == "catalog")

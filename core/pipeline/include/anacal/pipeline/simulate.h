@@ -26,6 +26,8 @@ struct SimulationRequest {
   std::int64_t size = 5000;                // 64 ... 20000 pixels a side
   std::uint64_t seed = 0;
   int rotation = 0;                        // 0, or 1 for the 90-degree twin
+  std::string twin = "scene";              // scene or shape (sim::TwinKind): what rotation 1 turns
+  int shear_sign = 1;                      // 1, or -1: (kappa, -gamma) at the +1 image positions
   std::string layout = "random";           // random, random_disk, grid, hex
   std::string population = "catsim";       // catsim, fixed, catalog
   std::string catalog_path;                // population "catalog": CatSim-format FITS table
