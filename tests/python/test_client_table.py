@@ -17,6 +17,7 @@ from anacal_client import catalog_table
 from anacal_client._convert import message_to_dict
 from anacal_client._proto.anacal.v1 import common_pb2 as c
 from anacal_client._proto.anacal.v1 import measure_pb2
+from anacal_client._proto.anacal.v1 import simulate_pb2
 
 COLUMNS = [("x", c.DATA_TYPE_FLOAT64, "pix"), ("fpfs_m00", c.DATA_TYPE_FLOAT32, "arcsec-2"),
            ("mask_value", c.DATA_TYPE_INT32, ""), ("id", c.DATA_TYPE_INT64, ""),
@@ -202,6 +203,11 @@ class BuilderTests(unittest.TestCase):
         self.assertEqual((req.field.size, req.field.seed, req.field.noise_image, req.field.layout),
                          (256, 5, True, 3))
         self.assertEqual(req.output.format, c.OUTPUT_FORMAT_FITS)
+        req = client.simulate_request("cluster", mass=1e15, rotation=1, twin="shape", shear_sign=-1)
+        self.assertEqual((req.field.rotation, req.field.twin, req.field.shear_sign), (1, simulate_pb2.TWIN_SHAPE, -1))
+        self.assertEqual(client.simulate_request("cluster", twin="scene").field.twin, simulate_pb2.TWIN_SCENE)
+        with self.assertRaisesRegex(ValueError, "twin: unknown value 'both'"):
+            client.simulate_request("cluster", twin="both")
         with self.assertRaisesRegex(ValueError, "unknown simulation option.*sizee"):
             client.simulate_request("cluster", mass=1e15, sizee=10)
         client.close()

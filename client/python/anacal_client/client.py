@@ -504,7 +504,8 @@ class Client:
                          progress: Optional[ProgressCallback] = None, timeout: Optional[float] = None,
                          **options) -> SimulationResult:
         """An NFW cluster field (ClusterSpec: mass, concentration, z_lens, z_source, lens_mode,
-        halo_x, halo_y; FieldSpec: size, seed, noise_image, truth, psf_image, ...).
+        halo_x, halo_y; FieldSpec: size, seed, rotation, twin ("scene" or "shape"), shear_sign
+        (1 or -1), noise_image, truth, psf_image, ...).
         out: an image path (other outputs beside it as <stem>_<name>.fits) or {name: path}."""
         if mass is not None:
             options["mass"] = mass

@@ -155,17 +155,14 @@ TEST_F(ClusterValidationTest, ShardsUnionEqualsTheFullRun) {
   fs::remove_all(dir);
 }
 
-TEST_F(ClusterValidationTest, TwinDoesNotCancelTangentialShapeNoise) {
-  // Turning positions and shapes by 90 degrees about the halo leaves e_T and e_X of every galaxy
-  // unchanged, so adding the twin does not cancel the intrinsic-shape part of g_X (it would if
-  // only the shapes were turned).
+TEST_F(ClusterValidationTest, ExactModeStacksEveryRealisationIntoAPositiveProfile) {
+  // That the validation's (scene) twin keeps each galaxy's intrinsic e_T, and the shape twin
+  // flips it, is tested per source in tests/core/sim/twin_test.cpp (Twin.*).
   const auto s = summarise_cluster_validation(tiny_config(), *full_);
   ASSERT_EQ(s.haloes.size(), 2u);
   const ClusterHaloSummary& h = s.haloes[0];
   EXPECT_EQ(h.mode, ClusterLensMode::kExact);
   EXPECT_EQ(h.realisations, 4);
-  EXPECT_GT(h.g_x_over_g_t, 0.5 * h.g_x_over_g_t_single);
-  EXPECT_LT(h.g_x_over_g_t, 2.0 * h.g_x_over_g_t_single);
   for (const ClusterProfileBin& b : h.profile) {
     EXPECT_GT(b.g_t, 0);
     EXPECT_GT(b.g_true, 0.05);
