@@ -50,8 +50,8 @@ struct FieldOptions {
   // +1, or -1: the same scene lensed with (kappa, -gamma) at the +1 member's image positions (the
   // lens equation is solved with +gamma), so x, y, kappa, mu are identical and gamma, g flip. The
   // noise fields do not depend on it: both signs get the same image noise and renoising noise.
-  // Constant shear: the value flips with the positions of +value (unlike its sign_digit, which
-  // shears the scene); no lensing: nothing to flip.
+  // Constant shear: the value flips, the positions stay those of +value (sign_digit 0 instead
+  // shears the positions too); no lensing: nothing to flip, the field is unchanged.
   int shear_sign = 1;
   bool random_orientation = true;
   double draw_padding_pixels = 200;  // sources whose image lies farther outside are not drawn
