@@ -25,6 +25,7 @@ struct ValidateClusterOptions {
   std::int64_t size = 5000;
   std::string results_dir = "cluster_validation";
   std::string lens_mode = "both";
+  std::string design = "scene";
   std::vector<double> rmin_mpc = validation::ClusterValidationConfig{}.rmin_mpc;
   std::vector<double> cut_radii_mpc = validation::ClusterValidationConfig{}.cut_radii_mpc;
   int bootstrap = validation::ClusterValidationConfig{}.bootstrap_resamples;
@@ -93,6 +94,7 @@ void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& 
                                                                              validation::ClusterLensMode::kNoKappa}
                                   : std::vector<validation::ClusterLensMode>{
                                         validation::cluster_lens_mode_from_string(o.lens_mode)};
+  c.design = validation::cluster_design_from_string(o.design);
   c.rmin_mpc = o.rmin_mpc;
   c.cut_radii_mpc = o.cut_radii_mpc;
   c.bootstrap_resamples = o.bootstrap;
@@ -176,6 +178,11 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--results-dir", o->results_dir, "One result file per realisation (created; resumed from)");
   cmd->add_option("--lens-mode", o->lens_mode, "exact, no-kappa or both")
       ->check(CLI::IsMember({"exact", "no-kappa", "both"}));
+  cmd->add_option("--design", o->design,
+                  "scene (the paper's: a field and its 90-degree twin) or noise-cancelling (4 images: shape twins lensed "
+                  "with +gamma and -gamma; reports the paper's estimator and the odd part (g(+) - g(-))/2)")
+      ->check(CLI::IsMember({"scene", "noise-cancelling"}))
+      ->capture_default_str();
   cmd->add_option("--rmin-mpc", o->rmin_mpc,
                   "Inner scale cuts of the fits, physical Mpc (each a --cut-radii-mpc value or a bin edge)")
       ->delimiter(',')

@@ -166,6 +166,8 @@ v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& 
   p.set_fit_seed(c.fit_seed);
   repeated::assign(p.mutable_cut_radii_mpc(), c.cut_radii_mpc);
   p.set_bootstrap_resamples(c.bootstrap_resamples);
+  p.set_design(c.design == validation::ClusterDesign::kNoiseCancelling ? v1::VALIDATION_DESIGN_NOISE_CANCELLING
+                                                                         : v1::VALIDATION_DESIGN_SCENE);
   return p;
 }
 
@@ -197,6 +199,12 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
   c.fit_seed = p.fit_seed();
   c.cut_radii_mpc = repeated::to_vector(p.cut_radii_mpc());
   c.bootstrap_resamples = p.bootstrap_resamples();
+  switch (p.design()) {
+    case v1::VALIDATION_DESIGN_UNSPECIFIED:
+    case v1::VALIDATION_DESIGN_SCENE: c.design = validation::ClusterDesign::kScene; break;
+    case v1::VALIDATION_DESIGN_NOISE_CANCELLING: c.design = validation::ClusterDesign::kNoiseCancelling; break;
+    default: core::fail(ErrorCode::kInvalidArgument, "config.design: unknown value " + std::to_string(p.design()));
+  }
   return c;
 }
 

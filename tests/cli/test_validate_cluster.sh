@@ -112,6 +112,20 @@ assert 'threshold_units: sigma' in p['estimator']['settings'], p['estimator']['s
 assert p['fingerprint'] != a['fingerprint']
 "
 
+# The noise-cancelling design: 4 images per realisation, the paper's and the odd estimator.
+check "noise-cancelling design" 0 "$cli" -q validate cluster --local --masses 2e15:4 --realisations 1 --size 400 \
+  --bins 8,20,29,38 --rmin-mpc 0 --noise-sigma 0.1 --seed 7 --threads 2 --lens-mode exact --design noise-cancelling \
+  --format json --results-dir "$work/nc"
+pycheck "noise-cancelling: both estimators" "
+import json
+j = json.load(open('$work/out'))
+assert j['design'] == 'noise-cancelling' and j['images_used'] == 4, (j['design'], j['images_used'])
+assert [(h['estimator'], h['headline'], h['images']) for h in j['haloes']] == [('paper', False, 2), ('odd', True, 4)], j['haloes']
+assert {a['estimator'] for a in j['across_masses']} == {'paper', 'odd'}
+assert all('g_t_even' in b for b in j['haloes'][1]['profile'])
+"
+check "bad design" 2 "$cli" validate cluster --local --design brute --results-dir "$work/r"
+
 # Another configuration on the same directory is refused (exit 3), never mixed in.
 check "other configuration" 3 "$cli" validate cluster --local "${common[@]}" --density 300 --results-dir "$work/full"
 expect_grep "other configuration message" "another configuration" "$work/err"

@@ -7,6 +7,7 @@
 #include <limits>
 #include <bit>
 #include <map>
+#include <optional>
 #include <memory>
 
 #include "anacal/analysis/model.h"
@@ -27,6 +28,7 @@ constexpr int kMinJackknife = 3;
 
 struct BinValues {
   std::vector<double> g_t, g_x, g_t_global, err_t, err_x, r_t;
+  std::vector<double> g_t_even;  // odd estimator only (NaN otherwise)
 };
 
 // Bins of a table or a fit, each a run of stored bins: the configured bins, less the stored bins
@@ -104,6 +106,58 @@ analysis::ProfileModel group_model(const analysis::ProfileSums& s, const BinGrou
   } catch (const core::Error&) {
     return analysis::ProfileModel::area_average(g.lo, g.hi);
   }
+}
+
+// One profile sample: the sums of the +gamma images, and for the odd estimator those of the
+// -gamma images (the same galaxies, noise and positions, the shear reversed).
+struct Profile {
+  analysis::ProfileSums plus;
+  std::optional<analysis::ProfileSums> minus;
+  Profile& operator+=(const Profile& o) {
+    plus += o.plus;
+    if (minus) *minus += *o.minus;
+    return *this;
+  }
+  Profile& operator-=(const Profile& o) {
+    plus -= o.plus;
+    if (minus) *minus -= *o.minus;
+    return *this;
+  }
+  friend Profile operator-(Profile a, const Profile& b) { return a -= b; }
+};
+
+// The paper's estimator (plus only), or the odd part of the sums over both signs,
+//   g_odd = (Σe_T(+) − Σe_T(−)) / (ΣR_T(+) + ΣR_T(−)),  g_even = (Σe_T(+) + Σe_T(−)) / (ΣR_T(+) + ΣR_T(−)),
+// (the global-response g_odd divides by n ⟨R_T⟩ of both signs instead), as the constant-shear test
+// combines ±g: the difference of the shears cancels the intrinsic shapes and the shared noise, and
+// the sum of the responses averages them (a difference of per-sign ratios would keep each sign's
+// response noise). The shape-noise errors stay those of the +gamma images (the paper's weights).
+BinValues values(const Profile& p, const BinGroups& g) {
+  BinValues v = values(p.plus, g);
+  v.g_t_even.assign(v.g_t.size(), kNaN);
+  if (!p.minus) return v;
+  const std::vector<analysis::BinSums> bp = merged(p.plus, g), bm = merged(*p.minus, g);
+  const double rp = global_response(p.plus), rm = global_response(*p.minus);
+  double n_p = 0, n_m = 0;
+  for (std::size_t b = 0; b < p.plus.size(); ++b) n_p += p.plus.bin(b).count, n_m += p.minus->bin(b).count;
+  const double global_r = (rp * n_p + rm * n_m) / (n_p + n_m);
+  for (std::size_t b = 0; b < bp.size(); ++b) {
+    const double r = bp[b].r_t.value() + bm[b].r_t.value(), rx = bp[b].r_x.value() + bm[b].r_x.value();
+    const std::int64_t n = bp[b].count + bm[b].count;
+    const bool ok = bp[b].count > 0 && bm[b].count > 0 && r > 0;
+    const double et_odd = bp[b].e_t.value() - bm[b].e_t.value(), et_even = bp[b].e_t.value() + bm[b].e_t.value();
+    v.g_t[b] = ok ? et_odd / r : kNaN;
+    v.g_t_even[b] = ok ? et_even / r : kNaN;
+    v.g_x[b] = ok ? (bp[b].e_x.value() - bm[b].e_x.value()) / rx : kNaN;
+    v.g_t_global[b] = ok ? et_odd / static_cast<double>(n) / global_r : kNaN;
+    v.r_t[b] = n > 0 ? r / static_cast<double>(n) : kNaN;
+  }
+  return v;
+}
+
+// The odd estimator's expectation is g_true over the galaxies of both signs.
+analysis::ProfileModel group_model(const Profile& p, const BinGroups& g) {
+  return p.minus ? group_model(p.plus + *p.minus, g) : group_model(p.plus, g);
 }
 
 // Delete-one jackknife standard errors of f(total − part_k) over the parts.
@@ -284,13 +338,18 @@ bool fit_ok(const fit::FitSummary& s) {
 
 std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& haloes) {
   std::vector<AcrossMasses> result;
+  std::vector<std::string> estimators;
+  for (const ClusterHaloSummary& h : haloes)
+    if (std::find(estimators.begin(), estimators.end(), h.estimator) == estimators.end()) estimators.push_back(h.estimator);
+  for (const std::string& estimator : estimators) {
   // Each fit kind over the masses (exact mode; every halo has the same list of fit kinds).
   const ClusterHaloSummary* first = nullptr;
   for (const ClusterHaloSummary& h : haloes)
-    if (h.mode == ClusterLensMode::kExact && !first) first = &h;
+    if (h.mode == ClusterLensMode::kExact && h.estimator == estimator && !first) first = &h;
   if (first) {
     for (std::size_t k = 0; k < first->fits.size(); ++k) {
       AcrossMasses am;
+      am.estimator = estimator;
       am.response = first->fits[k].response;
       am.concentration = first->fits[k].concentration;
       am.rmin_mpc = first->fits[k].rmin_mpc;
@@ -298,7 +357,7 @@ std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& h
       double sw = 0, swb = 0;
       bool all_weighted = true;
       for (const ClusterHaloSummary& h : haloes) {
-        if (h.mode != ClusterLensMode::kExact || k >= h.fits.size()) continue;
+        if (h.mode != ClusterLensMode::kExact || h.estimator != estimator || k >= h.fits.size()) continue;
         const MassFit& f = h.fits[k];
         if (f.stack_usable && std::isfinite(f.stack_mass_bias)) {
           bias.push_back(f.stack_mass_bias);
@@ -333,6 +392,7 @@ std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& h
       result.push_back(am);
     }
   }
+  }  // estimators
   return result;
 }
 
@@ -363,32 +423,46 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
         if (r.mode == mode && std::fabs(r.mass / th.m200c_msun - 1) < 1e-9 && r.fingerprint == out.fingerprint) rs.push_back(&r);
       if (rs.empty()) continue;
       std::sort(rs.begin(), rs.end(), [](auto* a, auto* b) { return a->realisation < b->realisation; });
+      std::vector<std::string> estimators = {"paper"};
+      if (config.design == ClusterDesign::kNoiseCancelling) estimators.push_back("odd");
+      for (const std::string& estimator : estimators) {
+      const bool odd = estimator == "odd";
       ClusterHaloSummary hs;
       hs.mass = th.m200c_msun;
       hs.concentration = th.c200c;
       hs.mode = mode;
+      hs.estimator = estimator;
+      hs.headline = estimator == estimators.back();
       hs.realisations = static_cast<int>(rs.size());
+      hs.images_all = hs.realisations * cluster_member_count(config);
       const bool jack = hs.realisations >= kMinJackknife;
       hs.covariance = std::string("fits: analytic (measured shape noise + LSS shot x C_kk / fields); errors: ") +
                       (jack ? "delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
                             : "shape noise of the stack (fewer than 3 realisations)");
 
-      std::vector<analysis::ProfileSums> pairs, singles;
+      // paper: the +gamma images (members 0, 1); odd: also the -gamma images (2, 3).
+      const std::size_t used_members = odd ? 4 : 2;
+      std::vector<Profile> pairs, singles;
       std::vector<Hist> by_r, by_k;
       for (const auto* r : rs) {
         hs.realisation_ids.push_back(r->realisation);
-        pairs.push_back(r->members[0].profile + r->members[1].profile);
-        singles.push_back(r->members[0].profile);
-        Hist hr{r->members[0].by_radius}, hk{r->members[0].by_kappa};
-        hr.h += r->members[1].by_radius;
-        hk.h += r->members[1].by_kappa;
+        const auto& m = r->members;
+        pairs.push_back({m[0].profile + m[1].profile,
+                         odd ? std::optional<analysis::ProfileSums>(m[2].profile + m[3].profile) : std::nullopt});
+        singles.push_back({m[0].profile, odd ? std::optional<analysis::ProfileSums>(m[2].profile) : std::nullopt});
+        Hist hr{m[0].by_radius}, hk{m[0].by_kappa};
+        for (std::size_t k = 1; k < used_members; ++k) {
+          hr.h += m[k].by_radius;
+          hk.h += m[k].by_kappa;
+        }
         by_r.push_back(hr);
         by_k.push_back(hk);
-        hs.detections += r->members[0].detections + r->members[1].detections;
+        for (std::size_t k = 0; k < used_members; ++k) hs.detections += m[k].detections;
+        hs.images += static_cast<int>(used_members);
         hs.simulate_seconds += r->simulate_seconds;
         hs.measure_seconds += r->measure_seconds;
       }
-      analysis::ProfileSums stack = pairs.front(), single = singles.front();
+      Profile stack = pairs.front(), single = singles.front();
       Hist hr = by_r.front(), hk = by_k.front();
       for (std::size_t k = 1; k < pairs.size(); ++k) {
         stack += pairs[k];
@@ -399,24 +473,37 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
 
       const BinGroups& full = *full_groups;
       const BinValues v = values(stack, full);
-      std::vector<double> err_t = v.err_t, err_x = v.err_x;
+      std::vector<double> err_t = v.err_t, err_x = v.err_x, err_even(v.g_t.size(), kNaN);
       if (jack) {
-        err_t = jackknife(stack, pairs, [&](const analysis::ProfileSums& s) { return values(s, full).g_t; });
-        err_x = jackknife(stack, pairs, [&](const analysis::ProfileSums& s) { return values(s, full).g_x; });
+        err_t = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t; });
+        err_x = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_x; });
+        if (odd) err_even = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t_even; });
       }
-      hs.global_r_t = global_response(stack);
+      hs.global_r_t = global_response(stack.plus);
 
       // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
       const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
       const lensing::NfwLens lens = halo.lens();
-      const analysis::ProfileModel truth_model = group_model(stack, full);
-      const std::vector<double> g_true = truth_model.predict([&](double theta) {
-        const lensing::RadialLensing rl = lens.radial(theta);
-        return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
-      });
+      const auto truth_of = [&](const Profile& p) {
+        return group_model(p, full).predict([&](double theta) {
+          const lensing::RadialLensing rl = lens.radial(theta);
+          return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
+        });
+      };
+      const std::vector<double> g_true = truth_of(stack);
+      // m = g_t/g_true - 1 with each sample's own truth (its galaxies' positions): a paired error,
+      // so the spread of g_true between realisations does not count as noise.
+      std::vector<double> m_err(g_true.size(), kNaN);
+      if (jack)
+        m_err = jackknife(stack, pairs, [&](const Profile& p) {
+          std::vector<double> m = values(p, full).g_t;
+          const std::vector<double> t = truth_of(p);
+          for (std::size_t b = 0; b < m.size(); ++b) m[b] = m[b] / t[b] - 1;
+          return m;
+        });
 
       const BinValues vs = values(single, full);
-      const std::vector<analysis::BinSums> stack_bins = merged(stack, full);
+      const std::vector<analysis::BinSums> stack_bins = merged(stack.plus, full);
       double sum_gx = 0, sum_gt = 0, sum_gx1 = 0, sum_gt1 = 0;
       std::vector<double> bg, bm, be;
       for (std::size_t b = 0; b < full.lo.size(); ++b) {
@@ -431,9 +518,11 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
         pb.g_x = v.g_x[b];
         pb.g_x_err = err_x[b];
         pb.g_t_global = v.g_t_global[b];
+        pb.g_t_even = v.g_t_even[b];
+        pb.g_t_even_err = err_even[b];
         pb.g_true = g_true[b];
         pb.m = pb.g_t / pb.g_true - 1;
-        pb.m_err = pb.g_t_err / pb.g_true;
+        pb.m_err = jack ? m_err[b] : pb.g_t_err / pb.g_true;
         pb.m_global = pb.g_t_global / pb.g_true - 1;
         pb.r_t = v.r_t[b];
         hs.profile.push_back(pb);
@@ -458,7 +547,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
           hs.bias_usable = false;
         }
       }
-      if (mode == ClusterLensMode::kExact) {
+      if (mode == ClusterLensMode::kExact && hs.headline) {
         all_g.insert(all_g.end(), bg.begin(), bg.end());
         all_m.insert(all_m.end(), bm.begin(), bm.end());
         all_err.insert(all_err.end(), be.begin(), be.end());
@@ -472,13 +561,13 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       // (jackknife: the error) and bootstrap stacks of the realisations (the weight across masses).
       if (mode == ClusterLensMode::kExact) {
         const std::size_t n = pairs.size();
-        std::vector<analysis::ProfileSums> leave_one, resampled;
+        std::vector<Profile> leave_one, resampled;
         if (jack) {
           for (const auto& p : pairs) leave_one.push_back(stack - p);
           const core::CounterRng rng(config.fit_seed, core::stream_key(0x626f6f74ULL, std::bit_cast<std::uint64_t>(th.m200c_msun)));
           std::uint64_t counter = 0;
           for (int r = 0; r < config.bootstrap_resamples; ++r) {
-            analysis::ProfileSums sum = pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
+            Profile sum = pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
             for (std::size_t i = 1; i < n; ++i) sum += pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
             resampled.push_back(std::move(sum));
           }
@@ -490,7 +579,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
             for (double rmin : config.rmin_mpc) {
               const FitBins& fb = fit_bins.at(rmin);
               // One fit of `sums` (`fields` images stacked): the bias, or NaN when unusable.
-              auto fit_sample = [&](const analysis::ProfileSums& sums, double fields, bool sampler, fit::FitSummary* out_s) {
+              auto fit_sample = [&](const Profile& sums, double fields, bool sampler, fit::FitSummary* out_s) {
                 const BinValues vk = values(sums, fb.groups);
                 const FitInput in = fit_input(fb.groups, global ? vk.g_t_global : vk.g_t, vk.err_t, fb.lss, fields);
                 const fit::FitSummary s = run_fit(in, group_model(sums, fb.groups), scaling, th.c200c, c_free, sampler, config);
@@ -505,8 +594,8 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
                 fit::FitSummary s;
                 fit_sample(stack, static_cast<double>(n), config.mcmc_steps > 0, &s);
                 mf.bins_used = static_cast<int>(s.bins_used.size());
-                const std::vector<analysis::BinSums> used = merged(stack, fb.groups);
-                const BinValues vk = values(used, global_response(stack));
+                const std::vector<analysis::BinSums> used = merged(stack.plus, fb.groups);
+                const BinValues vk = values(used, global_response(stack.plus));
                 const FitInput in = fit_input(fb.groups, vk.g_t, vk.err_t, fb.lss, 1.0);
                 if (!in.bins.empty()) mf.first_bin_lo_arcsec = fb.groups.lo[in.bins.front()];
                 for (std::size_t b : in.bins) mf.sources_used += used[b].count;
@@ -522,7 +611,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
               } catch (const core::Error& e) {
                 mf.stack_message = e.what();
               }
-              auto biases = [&](const std::vector<analysis::ProfileSums>& samples, double fields, std::vector<double>* cs) {
+              auto biases = [&](const std::vector<Profile>& samples, double fields, std::vector<double>* cs) {
                 std::vector<double> out_b;
                 for (const auto& sample : samples) {
                   try {
@@ -572,10 +661,14 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
           }
         }
       }
-      out.realisations_used += hs.realisations;
-      out.simulate_seconds += hs.simulate_seconds;
-      out.measure_seconds += hs.measure_seconds;
+      if (hs.headline) {
+        out.realisations_used += hs.realisations;
+        out.images_used += hs.images_all;
+        out.simulate_seconds += hs.simulate_seconds;
+        out.measure_seconds += hs.measure_seconds;
+      }
       out.haloes.push_back(std::move(hs));
+      }  // estimators
     }
   }
   out.bias_points = static_cast<int>(all_g.size());
@@ -595,7 +688,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
     double wr = 0, wr_x = 0, wk = 0, wk_x = 0;
     int n = 0;
     for (const ClusterHaloSummary& h : out.haloes) {
-      if (h.mode != mode) continue;
+      if (h.mode != mode || !h.headline) continue;
       if (!h.response_radius.bins.empty()) {
         const ResponseBin& b = h.response_radius.bins.front();
         if (std::isfinite(b.ratio_to_last) && std::isfinite(b.ratio_to_last_err) && b.ratio_to_last_err > 0) {
@@ -617,7 +710,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
     out.dr_dkappa_err[m] = wk > 0 ? 1 / std::sqrt(wk) : kNaN;
   }
   out.seconds_per_image =
-      out.realisations_used > 0 ? (out.simulate_seconds + out.measure_seconds) / (2.0 * out.realisations_used) : 0.0;
+      out.images_used > 0 ? (out.simulate_seconds + out.measure_seconds) / static_cast<double>(out.images_used) : 0.0;
   out.analysis_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return out;
 }

@@ -127,8 +127,12 @@ ClusterRealisationResult parse_cluster_result(std::string_view text, const Clust
     r.measure_seconds = j.at("measure_seconds").get<double>();
     r.host = j.value("host", "");
     const json& members = j.at("members");
-    if (members.size() != 2) bad(source, "expected 2 members (the field and its twin)");
-    for (std::size_t k = 0; k < 2; ++k) {
+    const std::size_t expected = static_cast<std::size_t>(cluster_member_count(config));
+    if (members.size() != expected)
+      bad(source, "expected " + std::to_string(expected) + " members (the images of one realisation, design " +
+                      std::string(to_string(config.design)) + ")");
+    r.members.resize(expected);
+    for (std::size_t k = 0; k < expected; ++k) {
       const json& m = members[k];
       r.members[k].detections = m.at("detections").get<std::int64_t>();
       r.members[k].sources = m.at("sources").get<std::int64_t>();

@@ -72,16 +72,20 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
     for (const ClusterProfileBin& b : h.profile)
       profile.push_back({{"theta_lo", b.theta_lo}, {"theta_hi", b.theta_hi}, {"theta_mean", b.theta_mean},
                          {"n_sources", b.n_sources}, {"g_t", b.g_t}, {"g_t_err", b.g_t_err}, {"g_x", b.g_x},
-                         {"g_x_err", b.g_x_err}, {"g_t_global", b.g_t_global}, {"g_true", b.g_true}, {"m", b.m},
+                         {"g_x_err", b.g_x_err}, {"g_t_global", b.g_t_global}, {"g_t_even", b.g_t_even},
+                         {"g_t_even_err", b.g_t_even_err}, {"g_true", b.g_true}, {"m", b.m},
                          {"m_err", b.m_err}, {"m_global", b.m_global}, {"r_t", b.r_t}});
     json fits = json::array();
     for (const MassFit& f : h.fits) fits.push_back(fit_json(f));
     haloes.push_back({{"mass", h.mass},
                       {"concentration", h.concentration},
                       {"lens_mode", std::string(to_string(h.mode))},
+                      {"estimator", h.estimator},
+                      {"headline", h.headline},
                       {"realisations", h.realisations},
                       {"realisation_ids", h.realisation_ids},
-                      {"images", 2 * h.realisations},
+                      {"images", h.images},
+                      {"images_all", h.images_all},
                       {"detections", h.detections},
                       {"covariance", h.covariance},
                       {"global_r_t", h.global_r_t},
@@ -99,7 +103,8 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
   }
   json across = json::array();
   for (const AcrossMasses& a : s.across_masses)
-    across.push_back({{"response", a.response},
+    across.push_back({{"estimator", a.estimator},
+                      {"response", a.response},
                       {"concentration", a.concentration},
                       {"rmin_mpc", a.rmin_mpc},
                       {"masses", a.masses},
@@ -125,7 +130,8 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
             {"seed", c.seed},
             {"realisations_requested", c.realisations},
             {"realisations_used", s.realisations_used},
-            {"images_used", 2 * s.realisations_used},
+            {"images_used", s.images_used},
+            {"design", std::string(to_string(c.design))},
             {"rmin_mpc", c.rmin_mpc},
             {"cut_radii_mpc", c.cut_radii_mpc},
             {"estimator",
@@ -155,13 +161,13 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
 
 std::string cluster_summary_text(const ClusterValidationSummary& s, const ClusterRunReport* run) {
   std::ostringstream o;
-  o << "cluster validation: " << s.realisations_used << " realisations (" << 2 * s.realisations_used << " images), "
+  o << "cluster validation: " << s.realisations_used << " realisations (" << s.images_used << " images), "
     << num(s.seconds_per_image, 3) << " s per image";
   if (run) o << "; this run computed " << run->computed << ", resumed " << run->resumed << " in " << num(run->seconds, 3) << " s";
   o << "\n";
   for (const ClusterHaloSummary& h : s.haloes) {
-    o << "M200c " << num(h.mass) << " c " << num(h.concentration) << " [" << to_string(h.mode) << "], " << h.realisations
-      << " realisations, " << h.covariance << "\n";
+    o << "M200c " << num(h.mass) << " c " << num(h.concentration) << " [" << to_string(h.mode) << ", estimator "
+      << h.estimator << "], " << h.realisations << " realisations, " << h.covariance << "\n";
     o << "  theta_lo theta_hi      g_t  g_t_err   g_true        m    m_err m_global   R_mean\n";
     for (const ClusterProfileBin& b : h.profile) {
       char line[200];
@@ -184,7 +190,7 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
         << f.realisations_fitted << " fits)\n";
   }
   for (const AcrossMasses& a : s.across_masses)
-    o << "all masses: " << a.response << " response, c " << a.concentration << ", rmin " << num(a.rmin_mpc)
+    o << "all masses [" << a.estimator << "]: " << a.response << " response, c " << a.concentration << ", rmin " << num(a.rmin_mpc)
       << " Mpc: mean mass bias " << num(100 * a.mean_bias, 3) << " +- " << num(100 * a.mean_bias_err, 3)
       << "%, weighted (1/bootstrap variance) " << num(100 * a.weighted_mean_bias, 3) << " +- "
       << num(100 * a.weighted_mean_bias_err, 3) << "%, scatter between masses " << num(100 * a.bias_scatter, 3) << "% ("

@@ -65,6 +65,20 @@ std::string host_name() {
 
 std::string_view to_string(ClusterLensMode mode) { return mode == ClusterLensMode::kExact ? "exact" : "no-kappa"; }
 
+std::string_view to_string(ClusterDesign design) {
+  return design == ClusterDesign::kScene ? "scene" : "noise-cancelling";
+}
+
+ClusterDesign cluster_design_from_string(std::string_view name) {
+  if (name == "scene") return ClusterDesign::kScene;
+  if (name == "noise-cancelling") return ClusterDesign::kNoiseCancelling;
+  core::fail(ErrorCode::kInvalidArgument, "design '" + std::string(name) + "': expected scene or noise-cancelling");
+}
+
+int cluster_member_count(const ClusterValidationConfig& config) {
+  return config.design == ClusterDesign::kNoiseCancelling ? 4 : 2;
+}
+
 ClusterLensMode cluster_lens_mode_from_string(std::string_view name) {
   if (name == "exact") return ClusterLensMode::kExact;
   if (name == "no-kappa") return ClusterLensMode::kNoKappa;
@@ -98,6 +112,7 @@ void validate_config(const ClusterValidationConfig& c) {
             "scale cut " + short_number(r) + " Mpc is neither a cut radius (cut_radii_mpc) nor a bin edge: add it to the cut "
             "radii (this changes the stored sums, so it is a new run)");
   }
+  require(c.design == ClusterDesign::kScene || c.design == ClusterDesign::kNoiseCancelling, "unknown design");
   require(c.bootstrap_resamples >= 0 && c.bootstrap_resamples <= 100000, "bootstrap resamples must be in [0, 1e5]");
   require(c.mcmc_steps >= 0, "mcmc steps must be >= 0");
 }
@@ -111,6 +126,7 @@ std::string cluster_fingerprint(const ClusterValidationConfig& c) {
   for (double e : c.bin_edges_arcsec) s << g17(e) << ",";
   s << ";kappa=";
   for (double e : c.kappa_edges) s << g17(e) << ",";
+  if (c.design != ClusterDesign::kScene) s << ";design=" << to_string(c.design);
   if (!c.cut_radii_mpc.empty()) {  // absent from v1 fingerprints: those stored the bins alone
     s << ";cuts=";
     for (double r : c.cut_radii_mpc) s << g17(r) << ",";
@@ -221,7 +237,10 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
 
   const analysis::RadialBins bins(stored_profile_edges(config));
   const double centre = 0.5 * static_cast<double>(config.size - 1);  // the halo sits at the patch centre
-  for (int rot = 0; rot < 2; ++rot) {
+  const bool cancelling = config.design == ClusterDesign::kNoiseCancelling;
+  out.members.resize(static_cast<std::size_t>(cluster_member_count(config)));
+  for (std::size_t member = 0; member < out.members.size(); ++member) {
+    const int rot = static_cast<int>(member % 2);
     auto t0 = Clock::now();
     sim::FieldOptions fo;
     fo.nx = fo.ny = config.size;
@@ -229,6 +248,8 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
     fo.layout.density_arcmin2 = config.density_arcmin2;
     fo.seed = out.seed;
     fo.rotation = rot;
+    fo.twin = cancelling ? sim::TwinKind::kShape : sim::TwinKind::kScene;
+    fo.shear_sign = member < 2 ? 1 : -1;  // the image noise is keyed by (seed, rotation): shared by the signs
     fo.noise_sigma = config.noise_sigma;
     fo.threads = threads;
     fo.stop = stop;
@@ -239,6 +260,7 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
     fpfs::ProcessOptions po;
     po.threads = threads;
     po.stop = stop;
+    // Keyed by the rotation only, so the two shear signs share their renoising noise too.
     const fpfs::Renoising renoise = config.renoise && config.noise_sigma > 0
                                         ? fpfs::Renoising::seed(core::stream_key(out.seed, 0x72656e6fULL, rot))
                                         : fpfs::Renoising::none();
@@ -258,7 +280,7 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
       // no-kappa mode shows whether the trend follows kappa (it must not).
       m.by_kappa.add(halo.lens().kappa(t.theta), resp);
     }
-    out.members[rot] = std::move(m);
+    out.members[member] = std::move(m);
     out.measure_seconds += since(t0);
   }
   return out;

@@ -68,8 +68,7 @@ void expect_same_sums(const std::vector<ClusterRealisationResult>& a, const std:
     EXPECT_EQ(a[i].realisation, b[i].realisation);
     EXPECT_EQ(a[i].mode, b[i].mode);
     EXPECT_EQ(a[i].seed, b[i].seed);
-    EXPECT_TRUE(a[i].members[0] == b[i].members[0]) << "realisation " << a[i].realisation;
-    EXPECT_TRUE(a[i].members[1] == b[i].members[1]) << "realisation " << a[i].realisation;
+    EXPECT_TRUE(a[i].members == b[i].members) << "realisation " << a[i].realisation;
   }
 }
 
@@ -242,6 +241,74 @@ TEST_F(ClusterValidationTest, StackFitsHaveRealisationErrors) {
   EXPECT_LT(f.stack_mass_bias_boot_err, 3 * f.stack_mass_bias_err);
   EXPECT_GT(f.stack_mass_bias_boot_err, f.stack_mass_bias_err / 3);
   EXPECT_NE(s.haloes[0].covariance.find("analytic"), std::string::npos);
+}
+
+TEST(ClusterValidationDesign, NoiseCancellingOddProfileCancelsShapeNoise) {
+  // The noise-cancelling design: 4 images per realisation (shape twins x +-gamma, shared noise).
+  // The odd part (Σe(+) - Σe(-))/(ΣR(+) + ΣR(-)) cancels the intrinsic shapes and the pixel noise,
+  // so the mass from it scatters far less over the realisations than the paper's estimator on the
+  // +gamma images of the same fields (measured: 4x less; a design that cancelled nothing would give
+  // about the same). Both estimators are reported, the odd one is the headline, the files hold 4
+  // members, and the even part is consistent with no additive bias.
+  ClusterValidationConfig c;
+  c.haloes = {{1e15, 3.95}};
+  c.realisations = 4;
+  c.modes = {ClusterLensMode::kExact};
+  c.design = ClusterDesign::kNoiseCancelling;
+  c.size = 600;
+  c.noise_sigma = 0.1;
+  c.seed = 7;
+  c.bin_edges_arcsec = {20, 35, 50, 60};
+  c.cut_radii_mpc = {};
+  c.rmin_mpc = {0.0};
+  c.bootstrap_resamples = 20;
+  ClusterValidationConfig scene = c;
+  scene.design = ClusterDesign::kScene;
+  EXPECT_NE(cluster_fingerprint(c), cluster_fingerprint(scene));
+  const fs::path dir = fresh_dir("cancelling");
+  ClusterRunOptions o;
+  o.results_dir = dir.string();
+  o.threads = 2;
+  run_cluster_validation(c, o);
+  const auto results = load_cluster_results(c, o.results_dir);
+  ASSERT_EQ(results.size(), 4u);
+  for (const auto& r : results) {
+    ASSERT_EQ(r.members.size(), 4u);
+    for (const auto& m : r.members) EXPECT_EQ(m.sources, r.members[0].sources);  // one scene
+  }
+  const auto s = summarise_cluster_validation(c, results);
+  ASSERT_EQ(s.haloes.size(), 2u);
+  const ClusterHaloSummary& paper = s.haloes[0];
+  const ClusterHaloSummary& odd = s.haloes[1];
+  EXPECT_EQ(paper.estimator, "paper");
+  EXPECT_EQ(odd.estimator, "odd");
+  EXPECT_FALSE(paper.headline);
+  EXPECT_TRUE(odd.headline);
+  EXPECT_EQ(paper.images, 8);
+  EXPECT_EQ(odd.images, 16);
+  EXPECT_EQ(s.images_used, 16);
+  EXPECT_EQ(s.realisations_used, 4);
+  // fits: {per-bin, global} x {fixed, free} x 1 cut; [2] = global response, c fixed.
+  ASSERT_EQ(odd.fits.size(), 4u);
+  const MassFit& fo = odd.fits[2];
+  const MassFit& fp = paper.fits[2];
+  ASSERT_EQ(fo.response, "global");
+  ASSERT_TRUE(fo.stack_usable && fp.stack_usable) << fo.stack_message << " / " << fp.stack_message;
+  EXPECT_LT(fo.stack_mass_bias_err, 0.5 * fp.stack_mass_bias_err) << fo.stack_mass_bias_err << " vs " << fp.stack_mass_bias_err;
+  for (std::size_t b = 0; b < odd.profile.size(); ++b) {
+    const ClusterProfileBin& pb = odd.profile[b];
+    EXPECT_GT(pb.g_t, 0);
+    ASSERT_TRUE(std::isfinite(pb.g_t_even) && std::isfinite(pb.g_t_even_err)) << "bin " << b;
+    EXPECT_LT(std::fabs(pb.g_t_even), 4 * pb.g_t_even_err + 1e-3) << "bin " << b;
+    EXPECT_TRUE(std::isnan(paper.profile[b].g_t_even));
+  }
+  bool saw_paper = false, saw_odd = false;
+  for (const AcrossMasses& a : s.across_masses) {
+    saw_paper |= a.estimator == "paper";
+    saw_odd |= a.estimator == "odd";
+  }
+  EXPECT_TRUE(saw_paper && saw_odd);
+  fs::remove_all(dir);
 }
 
 TEST_F(ClusterValidationTest, ResultFileRoundTrip) {

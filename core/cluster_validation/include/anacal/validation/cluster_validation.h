@@ -33,6 +33,18 @@
 namespace anacal::validation {
 
 enum class ClusterLensMode { kExact = 0, kNoKappa = 1 };
+
+// How the images of a realisation pair up (issue 13 §2):
+//   scene: the field and its 90-degree twin about the halo (the paper's design; the twin keeps
+//     every source's intrinsic e_T, so shape noise does not cancel);
+//   noise-cancelling: 4 images, the shape twins (each galaxy's intrinsic shape turned by 90 degrees
+//     in place) lensed with (kappa, +gamma) and with (kappa, -gamma) at the same image positions,
+//     the same image noise and renoising noise for the two signs. The odd part of g_T,
+//     (g_T(+) - g_T(-))/2, is the multiplicative response with shape and pixel noise cancelled; the
+//     even part (g_T(+) + g_T(-))/2 any additive tangential bias.
+enum class ClusterDesign { kScene = 0, kNoiseCancelling = 1 };
+std::string_view to_string(ClusterDesign design);                    // "scene", "noise-cancelling"
+ClusterDesign cluster_design_from_string(std::string_view name);     // kInvalidArgument otherwise
 std::string_view to_string(ClusterLensMode mode);                    // "exact", "no-kappa"
 ClusterLensMode cluster_lens_mode_from_string(std::string_view name);  // kInvalidArgument otherwise
 
@@ -40,6 +52,7 @@ struct ClusterValidationConfig {
   std::vector<lensing::TableHalo> haloes{lensing::kPaperTable.begin(), lensing::kPaperTable.end()};
   int realisations = 4;
   std::vector<ClusterLensMode> modes = {ClusterLensMode::kExact};
+  ClusterDesign design = ClusterDesign::kScene;
   std::uint64_t seed = 0;
 
   // The field (simulation.md §1): CatSim stand-in at its density, LSST i band.
@@ -79,6 +92,8 @@ std::string cluster_fingerprint(const ClusterValidationConfig& config);
 // The edges (arcsec) of the stored profile sums: bin_edges_arcsec with every cut radius inside
 // them added (sorted, duplicates within 1e-9 relative merged).
 std::vector<double> stored_profile_edges(const ClusterValidationConfig& config);
+// Images per realisation: 2 (scene) or 4 (noise-cancelling).
+int cluster_member_count(const ClusterValidationConfig& config);
 // The galaxy seed of (halo mass, realisation): the Table index of the mass when it is in the Table
 // (else a hash of its bits), so the same mass gets the same fields in any list of masses; both lens
 // modes share it (paired comparison).
@@ -117,8 +132,10 @@ struct ClusterRealisationResult {
   int realisation = 0;
   ClusterLensMode mode = ClusterLensMode::kExact;
   std::uint64_t seed = 0;
-  std::array<ClusterMemberSums, 2> members;  // rotation 0 and its 90-degree twin
-  double simulate_seconds = 0, measure_seconds = 0;  // both images
+  // scene: rotation 0 and its 90-degree twin; noise-cancelling: shape twins 0, 1 with +gamma,
+  // then 0, 1 with -gamma (cluster_member_count).
+  std::vector<ClusterMemberSums> members;
+  double simulate_seconds = 0, measure_seconds = 0;  // all images
   std::string host;
 };
 
@@ -170,6 +187,7 @@ struct ClusterProfileBin {
   std::int64_t n_sources = 0;
   double g_t = 0, g_t_err = 0, g_x = 0, g_x_err = 0;  // per-bin response, realisation scatter
   double g_t_global = 0;                              // ⟨e_T⟩_b / ⟨R_T⟩ of all bins
+  double g_t_even = 0, g_t_even_err = 0;              // odd estimator: (g_T(+) + g_T(-))/2 (else NaN)
   double g_true = 0;                                  // Σ R_T g_true(θ_i) / Σ R_T (NFW truth of the mode)
   double m = 0, m_err = 0, m_global = 0;              // g_t/g_true - 1
   double r_t = 0;                                     // Σ R_T / n
@@ -214,7 +232,13 @@ struct MassFit {
 struct ClusterHaloSummary {
   double mass = 0, concentration = 0;
   ClusterLensMode mode = ClusterLensMode::kExact;
+  // "paper": the paper's estimator on the +gamma images; "odd": (g_T(+) - g_T(-))/2 over all four
+  // images of the noise-cancelling design. headline: the estimator of the run's summary numbers
+  // (odd when present).
+  std::string estimator = "paper";
+  bool headline = true;
   int realisations = 0;
+  int images = 0, images_all = 0;  // images this estimator used; all images of the realisations
   std::vector<int> realisation_ids;
   std::int64_t detections = 0;
   std::string covariance;  // what the fits and errors used
@@ -234,6 +258,7 @@ struct ClusterHaloSummary {
 // mass bias 0.24 +- 0.26 % ... scatter 0.8 %" reads as the mean over its 9 masses of each mass's
 // bias, that mean's error (scatter / sqrt(9) = 0.27 %), and the scatter between the masses.
 struct AcrossMasses {
+  std::string estimator = "paper";  // "paper" or "odd"
   std::string response, concentration;
   double rmin_mpc = 0;
   int masses = 0;                        // with a usable stack fit
@@ -257,7 +282,8 @@ struct ClusterValidationSummary {
   double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;
   int bias_points = 0;
   bool bias_usable = false;
-  int realisations_used = 0;                   // result files used (each two images)
+  int realisations_used = 0;                   // result files used
+  int images_used = 0;                         // their images (2 or 4 each)
   double simulate_seconds = 0, measure_seconds = 0;  // summed over the files
   double seconds_per_image = 0;
   double analysis_seconds = 0;
