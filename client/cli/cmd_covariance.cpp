@@ -16,6 +16,7 @@
 #include "anacal/cov/gaussian_covariance.h"
 #include "anacal/io/atomic_file.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "fit_remote.h"
 
 namespace anacal::cli {
@@ -109,23 +110,25 @@ void register_covariance(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<CovarianceOptions>();
   CLI::App* cmd = app.add_subcommand(
       "covariance", "Gaussian covariance of the g_T profile for a richness bin (Wu et al. 2019; N_cl, b from Tinker08/10)");
-  cmd->add_option("--richness-bin", o->richness_bin, "Richness bin LO,HI (lambda)")->required()->delimiter(',')->type_name("LO,HI");
+  cmd->add_option("--richness-bin", o->richness_bin, "Richness bin LO,HI (lambda)")->required()->check(number_rule("--richness-bin", config::NumberRule::kNonNegative))->delimiter(',')->type_name("LO,HI");
   cmd->add_option("--bins", o->bins, "Angular bins in arcsec: linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")
       ->capture_default_str();
   cmd->add_option("--z-lens-range", o->z_lens_range, "Halo slab for C_hh and C_hk, ZMIN,ZMAX")
-      ->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
-  cmd->add_option("--z-source", o->z_source, "Source plane redshift")->capture_default_str();
+      ->check(number_rule("--z-lens-range", config::NumberRule::kNonNegative))->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
+  cmd->add_option("--z-source", o->z_source, "Source plane redshift")->check(number_rule("--z-source", config::NumberRule::kPositive))->capture_default_str();
   cmd->add_option("--variant", o->variant, "paper (with C_hk^2, C_kk from z = 0) or codelike (no C_hk^2, C_kk from z = 0.1)")
       ->check(CLI::IsMember({"paper", "codelike"}))->capture_default_str();
-  cmd->add_option("--n-clusters", o->n_clusters, "Cluster count of the bin (with --mean-bias; default: from the mass function)");
-  cmd->add_option("--mean-bias", o->mean_bias, "Mean halo bias of the bin (with --n-clusters)");
+  cmd->add_option("--n-clusters", o->n_clusters, "Cluster count of the bin (with --mean-bias; default: from the mass function)")
+      ->check(number_rule("--n-clusters", config::NumberRule::kPositive));
+  cmd->add_option("--mean-bias", o->mean_bias, "Mean halo bias of the bin (with --n-clusters)")
+      ->check(number_rule("--mean-bias", config::NumberRule::kPositive));
   cmd->add_option("--counts-z-range", o->counts_z_range, "Redshift range of the cluster counts, ZMIN,ZMAX")
-      ->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
+      ->check(number_rule("--counts-z-range", config::NumberRule::kNonNegative))->delimiter(',')->type_name("ZMIN,ZMAX")->capture_default_str();
   cmd->add_option("--counts-z-shells", o->counts_z_shells, "Redshift shells of the cluster counts")->capture_default_str();
-  cmd->add_option("--area", o->area_deg2, "Survey area in deg^2 (f_sky and the counts)")->capture_default_str();
-  cmd->add_option("--n-source", o->n_source, "Source density per arcmin^2")->capture_default_str();
-  cmd->add_option("--sigma-gamma", o->sigma_gamma, "Shape noise per component")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->capture_default_str();
+  cmd->add_option("--area", o->area_deg2, "Survey area in deg^2 (f_sky and the counts)")->check(number_rule("--area", config::NumberRule::kPositive))->capture_default_str();
+  cmd->add_option("--n-source", o->n_source, "Source density per arcmin^2")->check(number_rule("--n-source", config::NumberRule::kPositive))->capture_default_str();
+  cmd->add_option("--sigma-gamma", o->sigma_gamma, "Shape noise per component")->check(number_rule("--sigma-gamma", config::NumberRule::kNonNegative))->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads (0 = all available CPUs)")->check(number_rule("--threads", 0, 1024))->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Output file (CSV: N rows of N values, # header)")->required();
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output");
   cmd->add_option("--format", o->format, "csv (the fit's covariance file) or json (inputs, matrix, sigma, terms)")

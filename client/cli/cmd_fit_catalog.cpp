@@ -19,6 +19,7 @@
 #include "anacal/fit/fit_request.h"
 #include "anacal/io/atomic_file.h"
 #include "cmd_fit_catalog.h"
+#include "settings_options.h"
 #include "fit_options.h"
 #include "fit_remote.h"
 #include "anacal/proto_repeated.h"
@@ -192,19 +193,20 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical at z-lens)")
       ->check(CLI::IsMember({"arcsec", "mpc"}))
       ->capture_default_str();
-  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel (default: the catalogue's PIXSCALE)");
+  cmd->add_option("--pixel-scale", o->pixel_scale, "Arcsec per pixel (default: the catalogue's PIXSCALE)")
+      ->check(number_rule("--pixel-scale", config::NumberRule::kPositive));  // a given 0 is refused, not "the header"
   cmd->add_option("--errors", o->errors,
                   "Profile errors: auto (jackknife for >= 2 units, else shape), shape, jackknife or bootstrap:N")
       ->capture_default_str();
   cmd->add_option("--errors-seed", o->errors_seed, "Bootstrap seed of the profile errors")->capture_default_str();
   cmd->add_option("--group-size", o->group_size, "Consecutive catalogues per jackknife unit (2 keeps 90-degree pairs)")
-      ->check(CLI::Range(1, 1000000))
+      ->check(number_rule("--group-size", 1, 1000000))
       ->capture_default_str();
   cmd->add_option("--sectors", o->sectors, "Azimuthal sectors per unit (jackknife within one catalogue)")
-      ->check(CLI::Range(1, 100000))
+      ->check(number_rule("--sectors", 1, 100000))
       ->capture_default_str();
   cmd->add_option("--subbin-nodes", o->subbin_nodes, "Forward-model nodes per sub-bin")
-      ->check(CLI::Range(1, 32))
+      ->check(number_rule("--subbin-nodes", 1, 32))
       ->capture_default_str();
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
   auto* cov_file = cmd->add_option("--covariance", o->covariance, "N x N covariance CSV of g_t")->check(CLI::ExistingFile);

@@ -441,7 +441,7 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
       ->each([o](const std::string&) { o->noise_variance_given = true; });
   auto* ni = cmd->add_option("--noise-image", o->noise_image, "Pure-noise image for renoising (same shape)");
   auto* ns = cmd->add_option("--noise-seed", o->noise_seed, "Renoise with a generated noise image from this seed")
-                 ->check(CLI::NonNegativeNumber)
+                 ->check(number_rule("--noise-seed", config::NumberRule::kNonNegative))
                  ->excludes(ni);
   cmd->add_flag("--no-renoise", o->no_renoise, "No renoising (no noise-bias correction)")->excludes(ni)->excludes(ns);
   cmd->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec, > 0 (default: from the header)")
@@ -459,7 +459,7 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--dry-run", o->dry_run,
                 "Check inputs, settings and limits and print the estimated peak memory; measure nothing");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")
-      ->check(CLI::Range(0, 1024));
+      ->check(number_rule("--threads", 0, 1024));
   o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_measure(*o, global); });
 }

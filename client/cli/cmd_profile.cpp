@@ -99,7 +99,8 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical, needs --z-lens)")
       ->check(CLI::IsMember({"arcsec", "mpc"}))
       ->capture_default_str();
-  cmd->add_option("--z-lens", o->z_lens, "Lens redshift (for Mpc bins; recorded)");
+  cmd->add_option("--z-lens", o->z_lens, "Lens redshift (for Mpc bins; recorded)")
+      ->check(number_rule("--z-lens", config::NumberRule::kPositive));
   cmd->add_option("--cosmology", o->cosmology, "Cosmology for Mpc bins")->capture_default_str();
   cmd->add_option("--constants", o->constants, "Constants for Mpc bins: lenstronomy or codata")
       ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
@@ -113,17 +114,17 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--seed", o->seed, "Bootstrap seed")->capture_default_str();
   cmd->add_option("--group-size", o->group_size,
                   "Consecutive catalogues per jackknife/bootstrap unit (2 keeps 90-degree pairs together)")
-      ->check(CLI::Range(1, 1000000))
+      ->check(number_rule("--group-size", 1, 1000000))
       ->capture_default_str();
   cmd->add_option("--sectors", o->sectors,
                   "Split every unit into N azimuthal sectors about the centre (jackknife within one catalogue)")
-      ->check(CLI::Range(1, 100000))
+      ->check(number_rule("--sectors", 1, 100000))
       ->capture_default_str();
   cmd->add_option("--covariance-out", o->covariance_out, "Write the N x N covariance of g_t (jackknife/bootstrap) as CSV");
   cmd->add_option("--model-out", o->model_out, "Forward-model node file (default OUTPUT.model)");
   cmd->add_flag("--no-model", o->no_model, "Do not write the forward-model node file");
   cmd->add_option("--subbin-nodes", o->subbin_nodes, "Forward-model nodes per sub-bin")
-      ->check(CLI::Range(1, 32))
+      ->check(number_rule("--subbin-nodes", 1, 32))
       ->capture_default_str();
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
   cmd->add_option("-o,--output", o->output, "Profile CSV")->required()->each([](const std::string& v) {

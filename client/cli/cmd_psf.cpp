@@ -91,13 +91,17 @@ void register_psf(CLI::App& app, const GlobalOptions& global) {
   o->settings.add_to(*render);
   render->add_option("--model", o->model, "moffat or gaussian (default: the configuration's)")
       ->check(CLI::IsMember({"moffat", "gaussian"}));
-  render->add_option("--fwhm", o->fwhm, "FWHM in arcsec (default: the configuration's, 0.8)");
-  // Ranges of --fwhm/--beta are checked by the core (one rule, with a message naming the key).
-  render->add_option("--beta", o->beta, "Moffat beta (default: the configuration's, 2.5)");
-  render->add_option("--size", o->size, "Stamp size N (N x N pixels)")->check(CLI::Range(2, 8192));
+  // Not given = the configuration's value (0 inside); a given 0 is refused by the number rule. The
+  // model's own ranges (e.g. of beta) are the core's to check, with a message naming the key.
+  render->add_option("--fwhm", o->fwhm, "FWHM in arcsec (default: the configuration's, 0.8)")
+      ->check(number_rule("--fwhm", config::NumberRule::kPositive));
+  render->add_option("--beta", o->beta, "Moffat beta (default: the configuration's, 2.5)")
+      ->check(number_rule("--beta", config::NumberRule::kPositive));
+  render->add_option("--size", o->size, "Stamp size N (N x N pixels)")->check(number_rule("--size", 2, 8192));
   render->add_option("--pixel-scale", o->pixel_scale, "Pixel scale in arcsec (default 0.2)")
-      ->check(CLI::PositiveNumber);
+      ->check(number_rule("--pixel-scale", config::NumberRule::kPositive));
   render->add_option("--offset", o->offset, "Sub-pixel offset DX,DY in pixels")
+      ->check(number_rule("--offset", config::NumberRule::kFinite))
       ->delimiter(',')
       ->expected(2)
       ->type_name("DX,DY");

@@ -19,6 +19,7 @@
 #include "anacal/render/renderer.h"
 #include "anacal/sim/noise.h"
 #include "commands.h"
+#include "settings_options.h"
 
 namespace anacal::cli {
 namespace {
@@ -165,24 +166,28 @@ void register_catalog(CLI::App& simulate, const GlobalOptions& global) {
                   "Galaxies: x, y (0-based pixels) and optional flux_disk, hlr_disk, e1_disk, e2_disk, flux_bulge, "
                   "hlr_bulge, e1_bulge, e2_bulge, flux_point, g1, g2, mu")
       ->required();
-  cmd->add_option("--nx", o->nx, "Image width in pixels")->required()->check(CLI::Range(1, 100000));
-  cmd->add_option("--ny", o->ny, "Image height in pixels")->required()->check(CLI::Range(1, 100000));
-  auto* fwhm = cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec (default 0.8)");
-  auto* beta = cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta (default 2.5)");
+  // Numbers follow the CLI's one rule (number_rule: finite, not subnormal, in range; exit 3).
+  using config::NumberRule;
+  cmd->add_option("--nx", o->nx, "Image width in pixels")->required()->check(number_rule("--nx", 1, 100000));
+  cmd->add_option("--ny", o->ny, "Image height in pixels")->required()->check(number_rule("--ny", 1, 100000));
+  auto* fwhm = cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec (default 0.8)")
+                   ->check(number_rule("--psf-fwhm", NumberRule::kPositive));
+  auto* beta = cmd->add_option("--psf-beta", o->psf_beta, "Moffat PSF beta (default 2.5)")
+                   ->check(number_rule("--psf-beta", NumberRule::kFinite));
   cmd->add_option("--psf", o->psf_file, "PSF image (FITS) instead of the Moffat; includes the pixel response")
       ->excludes(fwhm)
       ->excludes(beta);
-  cmd->add_option("--pixel-scale", o->pixel_scale, "arcsec/pixel (default 0.2)")->check(CLI::PositiveNumber);
+  cmd->add_option("--pixel-scale", o->pixel_scale, "arcsec/pixel (default 0.2)")->check(number_rule("--pixel-scale", NumberRule::kPositive));
   cmd->add_option("--method", o->method, "auto (with the pixel response) or no_pixel")
       ->check(CLI::IsMember({"auto", "no_pixel"}));
   cmd->add_option("--stamp", o->stamp, "auto (GalSim's stamp size per galaxy) or full (each galaxy over the whole image: one image-sized FFT per galaxy)")
       ->check(CLI::IsMember({"auto", "full"}));
   auto* sigma = cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band, 0.59574)")
-                    ->check(CLI::NonNegativeNumber);
+                    ->check(number_rule("--noise-sigma", NumberRule::kNonNegative));
   cmd->add_flag("--no-noise", o->no_noise, "Noiseless image")->excludes(sigma);
   cmd->add_option("--seed", o->seed, "Noise seed (default 0)");
   cmd->add_option("--dtype", o->dtype, "float32 (default) or float64 pixels")->check(CLI::IsMember({"float32", "float64"}));
-  cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
   cmd->add_option("-o,--output", o->output, "Image FITS file")->required();
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output");
   cmd->callback([o, &global] { run_catalog(*o, global); });

@@ -8,6 +8,7 @@
 #include "anacal/pipeline/simulate.h"
 #include "anacal/sim/noise.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "simulate_remote.h"
 
 namespace anacal::cli {
@@ -38,7 +39,9 @@ struct FieldCommon {
 
   void add_to(CLI::App& cmd, std::int64_t default_size) {
     size = default_size;
-    cmd.add_option("--size", size, "Image side in pixels")->check(CLI::Range(64, 20000));
+    // Numbers follow the CLI's one rule (number_rule: finite, not subnormal, in range; exit 3).
+    using config::NumberRule;
+    cmd.add_option("--size", size, "Image side in pixels")->check(number_rule("--size", 64, 20000));
     cmd.add_option("--seed", seed, "Galaxy seed (a rotated pair shares it; noise is seeded from it and --rotation)");
     cmd.add_option("--rotation", rotation, "0, or 1 for the 90-degree twin")->check(CLI::IsMember({0, 1}));
     cmd.add_option("--layout", layout, "random, random_disk, grid or hex")
@@ -48,17 +51,19 @@ struct FieldCommon {
     cmd.add_option("--catalog", catalog, "CatSim-format FITS table for --population catalog")->check(CLI::ExistingFile);
     cmd.add_option("--fixed-morphology", fixed_morphology, "fixed population: exp, dev or bd (50/50 bulge + disk)")
         ->check(CLI::IsMember({"exp", "dev", "bd"}));
-    cmd.add_option("--fixed-hlr", fixed_hlr, "fixed population: half-light radius in arcsec")->check(CLI::PositiveNumber);
-    cmd.add_option("--fixed-mag", fixed_mag, "fixed population: magnitude (zero point 30)");
+    cmd.add_option("--fixed-hlr", fixed_hlr, "fixed population: half-light radius in arcsec")
+        ->check(number_rule("--fixed-hlr", NumberRule::kPositive));
+    cmd.add_option("--fixed-mag", fixed_mag, "fixed population: magnitude (zero point 30)")
+        ->check(number_rule("--fixed-mag", NumberRule::kFinite));
     cmd.add_option("--density", density, "Sources per arcmin^2 for random layouts (default 238.3)")
-        ->check(CLI::Range(0.0, 1e5));
-    cmd.add_option("--spacing", spacing, "Grid/hex spacing in arcsec")->check(CLI::PositiveNumber);
+        ->check(number_rule("--density", 0.0, 1e5));
+    cmd.add_option("--spacing", spacing, "Grid/hex spacing in arcsec")->check(number_rule("--spacing", NumberRule::kPositive));
     cmd.add_flag("--pixel-centres", pixel_centres, "Put every source on a pixel centre");
-    cmd.add_option("--pixel-scale", pixel_scale, "arcsec/pixel")->check(CLI::PositiveNumber);
-    cmd.add_option("--psf-fwhm", psf_fwhm, "Moffat PSF FWHM in arcsec")->check(CLI::PositiveNumber);
-    cmd.add_option("--psf-beta", psf_beta, "Moffat PSF beta");
+    cmd.add_option("--pixel-scale", pixel_scale, "arcsec/pixel")->check(number_rule("--pixel-scale", NumberRule::kPositive));
+    cmd.add_option("--psf-fwhm", psf_fwhm, "Moffat PSF FWHM in arcsec")->check(number_rule("--psf-fwhm", NumberRule::kPositive));
+    cmd.add_option("--psf-beta", psf_beta, "Moffat PSF beta")->check(number_rule("--psf-beta", NumberRule::kFinite));
     auto* sigma = cmd.add_option("--noise-sigma", noise_sigma, "Pixel noise sigma (default LSST i band, 0.59574)")
-                      ->check(CLI::NonNegativeNumber);
+                      ->check(number_rule("--noise-sigma", NumberRule::kNonNegative));
     cmd.add_flag("--no-noise", no_noise, "Noiseless image")->excludes(sigma);
     cmd.add_option("--noise-image-out", noise_image_out, "Also write an independent pure-noise image for renoising");
     cmd.add_option("--truth-out", truth_out, "Truth catalogue (FITS)");
@@ -66,7 +71,7 @@ struct FieldCommon {
     cmd.add_option("-o,--output", output, "Image FITS file")->required();
     cmd.add_option("--dtype", dtype, "float32 or float64 pixels")->check(CLI::IsMember({"float32", "float64"}));
     cmd.add_flag("--overwrite", overwrite, "Replace existing outputs");
-    cmd.add_option("--threads", threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
+    cmd.add_option("--threads", threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
     cmd.add_flag("--local", local, "Run in this process instead of on anacald");
   }
 
@@ -163,27 +168,31 @@ void run_field(const FieldCommon& common, const pipeline::SimulationRequest& req
 }  // namespace
 
 void register_simulate_fields(CLI::App& simulate, const GlobalOptions& global) {
+  using config::NumberRule;
   auto c = std::make_shared<ClusterOptions>();
   CLI::App* cluster = simulate.add_subcommand("cluster", "An NFW cluster field (sources lensed by the halo)");
-  cluster->add_option("--mass", c->mass, "M200c in Msun (no h)")->check(CLI::PositiveNumber);
+  cluster->add_option("--mass", c->mass, "M200c in Msun (no h)")
+      ->check(number_rule("--mass", NumberRule::kPositive));
   cluster->add_option("--concentration", c->concentration, "c200c (default: the paper's Table value for that mass)")
-      ->check(CLI::PositiveNumber);
-  cluster->add_option("--z-lens", c->z_lens, "Lens redshift")->check(CLI::PositiveNumber);
-  cluster->add_option("--z-source", c->z_source, "Source redshift")->check(CLI::PositiveNumber);
+      ->check(number_rule("--concentration", NumberRule::kPositive));
+  cluster->add_option("--z-lens", c->z_lens, "Lens redshift")->check(number_rule("--z-lens", NumberRule::kPositive));
+  cluster->add_option("--z-source", c->z_source, "Source redshift")->check(number_rule("--z-source", NumberRule::kPositive));
   cluster->add_option("--lens-mode", c->lens_mode,
                       "exact (default), xlens (lens equation only inside the 50\" box), no-kappa, xlens-no-kappa")
       ->check(CLI::IsMember({"exact", "xlens", "no-kappa", "xlens-no-kappa"}));
-  cluster->add_option("--halo-x", c->centre_x, "Halo centre x offset from the patch centre, arcsec");
-  cluster->add_option("--halo-y", c->centre_y, "Halo centre y offset from the patch centre, arcsec");
+  cluster->add_option("--halo-x", c->centre_x, "Halo centre x offset from the patch centre, arcsec")
+      ->check(number_rule("--halo-x", NumberRule::kFinite));
+  cluster->add_option("--halo-y", c->centre_y, "Halo centre y offset from the patch centre, arcsec")
+      ->check(number_rule("--halo-y", NumberRule::kFinite));
   c->common.add_to(*cluster, 5000);
   cluster->callback([c, &global] { run_field(c->common, c->request(), global); });
 
   auto s = std::make_shared<ConstantShearCliOptions>();
   CLI::App* cs = simulate.add_subcommand("constant-shear", "A constant-shear calibration field");
-  cs->add_option("--g", s->g, "|gamma| of the test shear")->check(CLI::Range(0.0, 0.99));
+  cs->add_option("--g", s->g, "|gamma| of the test shear")->check(number_rule("--g", 0.0, 0.99));
   cs->add_option("--component", s->component, "1 or 2")->check(CLI::IsMember({1, 2}));
   cs->add_option("--sign", s->sign, "+, - or 0")->check(CLI::IsMember({"+", "-", "0"}));
-  cs->add_option("--kappa", s->kappa, "Convergence")->check(CLI::Range(0.0, 0.99));
+  cs->add_option("--kappa", s->kappa, "Convergence")->check(number_rule("--kappa", 0.0, 0.99));
   s->common.add_to(*cs, 4000);
   cs->callback([s, &global] { run_field(s->common, s->request(), global); });
 }

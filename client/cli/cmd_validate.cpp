@@ -12,6 +12,7 @@
 #include "anacal/core/version.h"
 #include "anacal/validation/constant_shear.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "validate_remote.h"
 
 namespace anacal::cli {
@@ -257,20 +258,20 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
   cs->add_option("--kappa", o->kappas, "Comma-separated kappa values (default 0,0.05,0.1)")->delimiter(',');
   cs->add_option("--population", o->population, "isolated, blended or both")->check(CLI::IsMember({"isolated", "blended", "both"}));
   cs->add_option("--groups", o->groups, "Jackknife groups (units of work; default 64, --quick " + std::to_string(kQuickGroups) + ")")
-      ->check(CLI::Range(2, 1000000));
+      ->check(number_rule("--groups", 2, 1000000));
   cs->add_option("--seed", o->seed, "Seed of the galaxies and noise");
-  cs->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
+  cs->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
   cs->add_option("--results-dir", o->results_dir, "Store one file per group here and resume from those already stored");
   cs->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cs->add_flag("--local", o->local, "Run in this process (default: on the anacald servers of --server, needs --results-dir)");
-  cs->add_option("--per-server", o->per_server, "Groups in flight per server")->check(CLI::Range(1, 64));
+  cs->add_option("--per-server", o->per_server, "Groups in flight per server")->check(number_rule("--per-server", 1, 64));
   cs->add_option("--isolated-cells", o->isolated_cells, "Isolated grid cells per side per group (even; 4 rotations per galaxy)")
-      ->check(CLI::Range(2, 4096));
-  cs->add_option("--blended-size", o->blended_size, "Blended image side per group, pixels")->check(CLI::Range(64, 20000));
+      ->check(number_rule("--isolated-cells", 2, 4096));
+  cs->add_option("--blended-size", o->blended_size, "Blended image side per group, pixels")->check(number_rule("--blended-size", 64, 20000));
   cs->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_rule("--noise-sigma", config::NumberRule::kNonNegative));
   cs->add_option("--isolated-mag-max", o->isolated_mag_max, "Isolated catsim population: bins below this magnitude (default 25.5)")
-      ->check(CLI::Range(20.5, 28.5));
+      ->check(number_rule("--isolated-mag-max", 20.5, 28.5));
   cs->add_option("--isolated-population", o->isolated_population,
                  "catsim (the CatSim stand-in, 22.5 <= i < 25.5; the default) or anacal-grid (fpfs.md 9.1's exponentials; "
                  "the --quick default)")

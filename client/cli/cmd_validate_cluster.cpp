@@ -11,6 +11,7 @@
 #include "anacal/lensing/paper_table.h"
 #include "anacal/validation/cluster_validation.h"
 #include "commands.h"
+#include "settings_options.h"
 #include "validate_remote.h"
 
 namespace anacal::cli {
@@ -164,8 +165,8 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--masses", o->masses, "M200c list (Msun), each M (the Table's c) or M:c; default the paper's Table")
       ->delimiter(',');
   cmd->add_option("--realisations", o->realisations, "Realisations per mass (each a field and its twin)")
-      ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--size", o->size, "Field side in pixels (the paper: 5000)")->check(CLI::Range(128, 20000));
+      ->check(number_rule("--realisations", 1, 1000000));
+  cmd->add_option("--size", o->size, "Field side in pixels (the paper: 5000)")->check(number_rule("--size", 128, 20000));
   cmd->add_option("--results-dir", o->results_dir, "One result file per realisation (created; resumed from)");
   cmd->add_option("--lens-mode", o->lens_mode, "exact, no-kappa or both")
       ->check(CLI::IsMember({"exact", "no-kappa", "both"}));
@@ -173,14 +174,14 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")->delimiter(',');
   cmd->add_option("--seed", o->seed, "Base seed (the field of a mass and realisation is fixed by it)");
   cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--density", o->density, "Sources per arcmin^2 (default 238.3)")->check(CLI::PositiveNumber);
+      ->check(number_rule("--noise-sigma", config::NumberRule::kNonNegative));
+  cmd->add_option("--density", o->density, "Sources per arcmin^2 (default 238.3)")->check(number_rule("--density", config::NumberRule::kPositive));
   cmd->add_option("--mcmc-steps", o->mcmc_steps, "Also run the sampler for the stack fits (0 = optimiser only)")
-      ->check(CLI::Range(0, 100000));
-  cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(CLI::Range(0, 1024));
+      ->check(number_rule("--mcmc-steps", 0, 100000));
+  cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
   cmd->add_option("--format", o->format, "json or text")->check(CLI::IsMember({"json", "text"}));
   cmd->add_flag("--local", o->local, "Run the realisations in this process (default: on the anacald servers of --server)");
-  cmd->add_option("--per-server", o->per_server, "Realisations in flight per server")->check(CLI::Range(1, 64));
+  cmd->add_option("--per-server", o->per_server, "Realisations in flight per server")->check(number_rule("--per-server", 1, 64));
   cmd->add_option("--shard", o->shard, "Compute only shard I of N (0-based) of the realisations");
   cmd->add_flag("--analyse-only", o->analyse_only, "Compute nothing; analyse the results already in --results-dir");
   cmd->callback([o, &global] { run_validate_cluster(*o, global); });

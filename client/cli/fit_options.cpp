@@ -1,10 +1,14 @@
 #include "fit_options.h"
 
+#include "settings_options.h"
+
 namespace anacal::cli {
 
 void FitModelOptions::add_redshifts(CLI::App& cmd) {
-  cmd.add_option("--z-lens", z_lens, "Lens redshift")->required();
-  cmd.add_option("--z-source", z_source, "Source redshift (> z-lens)")->required();
+  cmd.add_option("--z-lens", z_lens, "Lens redshift")->required()->check(number_rule("--z-lens", config::NumberRule::kPositive));
+  cmd.add_option("--z-source", z_source, "Source redshift (> z-lens)")
+      ->required()
+      ->check(number_rule("--z-source", config::NumberRule::kPositive));
 }
 
 void FitModelOptions::add_concentration(CLI::App& cmd) {
@@ -19,8 +23,10 @@ void FitModelOptions::add_model(CLI::App& cmd, const std::string& help) {
 }
 
 void FitModelOptions::add_scale_cut(CLI::App& cmd) {
-  auto* mpc = cmd.add_option("--rmin-mpc", rmin_mpc, "Scale cut: use bins with theta_lo >= R (physical Mpc at z-lens)");
-  auto* arcsec = cmd.add_option("--rmin-arcsec", rmin_arcsec, "Scale cut: use bins with theta_lo >= R arcsec");
+  auto* mpc = cmd.add_option("--rmin-mpc", rmin_mpc, "Scale cut: use bins with theta_lo >= R (physical Mpc at z-lens)")
+                  ->check(number_rule("--rmin-mpc", config::NumberRule::kNonNegative));
+  auto* arcsec = cmd.add_option("--rmin-arcsec", rmin_arcsec, "Scale cut: use bins with theta_lo >= R arcsec")
+                     ->check(number_rule("--rmin-arcsec", config::NumberRule::kNonNegative));
   mpc->excludes(arcsec);
   cmd.add_option("--constants", constants, "Constants: lenstronomy or codata")
       ->check(CLI::IsMember({"codata", "codata2018", "astropy", "lenstronomy"}))
@@ -37,7 +43,9 @@ void FitModelOptions::add_sampler(CLI::App& cmd) {
 }
 
 void FitModelOptions::add_run(CLI::App& cmd) {
-  cmd.add_option("--threads", threads, "Threads (0 = all available CPUs)")->capture_default_str();
+  cmd.add_option("--threads", threads, "Threads (0 = all available CPUs)")
+      ->check(number_rule("--threads", 0, 1024))
+      ->capture_default_str();
   cmd.add_flag("--optimize-only", optimize_only, "Only the maximum-posterior optimiser (no MCMC)");
 }
 

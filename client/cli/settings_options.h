@@ -14,6 +14,8 @@ namespace anacal::cli {
 // CLI11 check on a numeric option. A violation is a core::Error (kInvalidArgument, exit 3) naming
 // the option, like a bad --set value; text that is not a number is left to CLI11 (usage, exit 2).
 CLI::Validator number_rule(const std::string& option, config::NumberRule rule);
+// The same with bounds lo <= value <= hi (also for integer options: sizes, counts), exit 3 outside.
+CLI::Validator number_rule(const std::string& option, double lo, double hi);
 
 struct SettingsOptions {
   std::vector<std::string> config_files;

@@ -51,7 +51,7 @@ check render-overwrite 0 "$cli" psf render --offset 0.3,-0.2 --no-pixel --normal
 check render-bad-beta 3 "$cli" psf render --beta 0.5 -o "$work/b.fits"
 expect_grep render-bad-beta-msg 'beta' "$work/err"
 check render-bad-fwhm 3 "$cli" psf render --fwhm -1 -o "$work/b.fits"
-check render-bad-size 2 "$cli" psf render --size 1 -o "$work/b.fits"
+check render-bad-size 3 "$cli" psf render --size 1 -o "$work/b.fits"
 check render-no-dir 3 "$cli" psf render -o "$work/missing/dir/psf.fits"
 expect_no_temp_files
 if [[ -n ${FITSVERIFY:-} && -x ${FITSVERIFY:-} ]]; then

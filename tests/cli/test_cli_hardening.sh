@@ -7,7 +7,8 @@
 #     collide, profile outputs naming a catalogue
 #   * extreme finite pixels (NaN moments with w > 0, g = NaN): rows flagged and zero-weighted
 #   * no usable detection (printed "g1 = -nan"): "no usable detections", exit 0, valid catalogue
-#   * --noise-variance 0 / --pixel-scale 0 (silently replaced by header values), NaN, 1e-320,
+#   * --noise-variance 0 / --pixel-scale 0 (silently replaced by header values), NaN, 1e-320
+#     (also in simulate, psf, profile, shear, fit, covariance and validate: were exit 2 or accepted),
 #     -o '', an over-long path (was INTERNAL, exit 1): exit 3 naming the option or path
 #   * a missing output directory: found before measuring
 # Every command runs under `timeout 20`, so a regression to a hang fails instead of blocking.
@@ -76,6 +77,68 @@ for bad in "--noise-variance 0" "--noise-variance nan" "--noise-variance 1e-320"
   check "number $bad" 3 $t "$cli" measure "$work/field.fits" --local --no-renoise $bad -o "$work/x.fits"
   expect_grep "number $bad msg" "${option}: must be" "$work/err"
 done
+# The other commands' numeric options follow the same rule (they were on CLI11's checks: exit 2,
+# NaN and subnormal values accepted, `--psf-beta`/`--halo-x` unchecked): exit 3, the option named,
+# nothing written.
+sim_cluster=(simulate cluster --local --size 64 -o "$work/n.fits")
+sim_shear=(simulate constant-shear --local --size 64 -o "$work/n.fits")
+sim_cat=(simulate catalog --local --catalog "$work/none.csv" --nx 8 --ny 8 -o "$work/n.fits")
+for bad in "--mass -1" "--mass nan" "--mass 1e-320" "--concentration 0" "--z-lens 0" "--z-source inf" \
+           "--halo-x nan" "--size 10" "--size nan" "--pixel-scale 0" "--psf-fwhm nan" "--psf-beta nan" \
+           "--noise-sigma -1" "--noise-sigma nan" "--density nan" "--spacing 0" "--fixed-hlr 1e-320" \
+           "--fixed-mag inf" "--threads 5000"; do
+  read -r option value <<<"$bad"
+  check "simulate cluster $bad" 3 $t "$cli" "${sim_cluster[@]}" $bad
+  expect_grep "simulate cluster $bad msg" "^anacal-cli: error: ${option}: must be" "$work/err"
+done
+for bad in "--g nan" "--g 1" "--kappa -0.1" "--kappa nan"; do
+  read -r option value <<<"$bad"
+  check "simulate constant-shear $bad" 3 $t "$cli" "${sim_shear[@]}" $bad
+  expect_grep "simulate constant-shear $bad msg" "${option}: must be" "$work/err"
+done
+for bad in "--nx 0" "--pixel-scale nan" "--pixel-scale 0" "--psf-fwhm 0" "--psf-beta inf" "--noise-sigma 1e-320"; do
+  read -r option value <<<"$bad"
+  check "simulate catalog $bad" 3 $t "$cli" "${sim_cat[@]}" $bad
+  expect_grep "simulate catalog $bad msg" "${option}: must be" "$work/err"
+done
+for bad in "--size 1" "--fwhm 0" "--beta nan" "--pixel-scale nan" "--offset nan,0"; do
+  read -r option value <<<"$bad"
+  check "psf render $bad" 3 $t "$cli" psf render -o "$work/n.fits" $bad
+  expect_grep "psf render $bad msg" "${option}: must be" "$work/err"
+done
+check profile-z-lens-0 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 --z-lens 0 \
+  -o "$work/n.csv" --errors none
+expect_grep profile-z-lens-0-msg '--z-lens: must be > 0' "$work/err"
+check profile-sectors-0 3 $t "$cli" profile "$work/cat.fits" --center 512,512 --bins linear:1:100:3 --sectors 0 \
+  -o "$work/n.csv" --errors none
+check shear-groups-1 3 $t "$cli" shear "$work/cat.fits" --jackknife-groups 1
+expect_grep shear-groups-1-msg '--jackknife-groups: must be in \[2, 100000\]' "$work/err"
+: >"$work/empty.csv"  # exists (--profile is checked first); never read
+fit=(fit profile --local --profile "$work/empty.csv" --z-lens 0.25 --z-source 1)
+for bad in "--z-lens nan" "--z-source 1e-320" "--rmin-mpc -1" "--threads -1"; do
+  read -r option value <<<"$bad"
+  check "fit profile $bad" 3 $t "$cli" "${fit[@]}" $bad
+  expect_grep "fit profile $bad msg" "${option}: must be" "$work/err"
+done
+check fit-catalog-scale-0 3 $t "$cli" fit catalog --local "$work/cat.fits" --center 512,512 --z-lens 0.25 --z-source 1 \
+  --pixel-scale 0 --optimize-only
+expect_grep fit-catalog-scale-0-msg '--pixel-scale: must be > 0' "$work/err"
+cov=(covariance --local --richness-bin 20,30 -o "$work/n.csv")
+for bad in "--z-source 0" "--area nan" "--n-source -1" "--sigma-gamma inf" "--n-clusters 0" "--richness-bin nan,3"; do
+  read -r option value <<<"$bad"
+  check "covariance $bad" 3 $t "$cli" "${cov[@]}" $bad
+  expect_grep "covariance $bad msg" "${option}: must be" "$work/err"
+done
+check validate-noise-nan 3 $t "$cli" validate constant-shear --local --noise-sigma nan
+expect_grep validate-noise-nan-msg '--noise-sigma: must be' "$work/err"
+check validate-groups-1 3 $t "$cli" validate constant-shear --local --groups 1
+check validate-cluster-density-nan 3 $t "$cli" validate cluster --local --density nan
+expect_grep validate-cluster-density-nan-msg '--density: must be' "$work/err"
+check measure-threads 3 $t "$cli" measure "$work/field.fits" --local --no-renoise --threads 5000 -o "$work/n.fits"
+expect_grep measure-threads-msg '--threads: must be in \[0, 1024\]' "$work/err"
+# Text that is not a number stays a usage error (exit 2), as everywhere.
+check simulate-mass-text 2 $t "$cli" "${sim_cluster[@]}" --mass abc
+[[ -e "$work/n.fits" || -e "$work/n.csv" ]] && fail "a refused number left an output" || pass
 check set-subnormal 3 $t "$cli" measure "$work/field.fits" "${opts[@]}" --no-renoise \
   --set observation.noise_variance=1e-320 -o "$work/x.fits"
 expect_grep set-subnormal-msg 'observation\.noise_variance.*subnormal' "$work/err"

@@ -37,7 +37,9 @@ assert len(d)>50
 assert np.allclose(d['g2'],-0.05/0.95) and np.allclose(d['g1'],0) and np.allclose(d['mu'],1/(0.95**2-0.05**2))
 "
 check exists 2 "$cli" simulate cluster --local --mass 5e14 --size 600 -o "$work/c0.fits"
-check bad-mass 2 "$cli" simulate cluster --local --mass -1 --size 600 -o "$work/x.fits"
+# A negative mass is a bad value (exit 3, as measure --pixel-scale -1), not a usage error.
+check bad-mass 3 "$cli" simulate cluster --local --mass -1 --size 600 -o "$work/x.fits"
+expect_grep bad-mass-msg "--mass: must be > 0, got -1" "$work/err"
 check no-table-c 3 "$cli" simulate cluster --local --mass 3e14 --size 600 -o "$work/x.fits"
 check bad-zs 3 "$cli" simulate cluster --local --mass 1e15 --z-source 0.2 --size 600 -o "$work/x.fits"
 # Round trip: the simulated field measures with its own PSF and noise image.

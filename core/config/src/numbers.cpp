@@ -30,4 +30,27 @@ void require_number(const std::string& name, double value, NumberRule rule) {
   if (!problem.empty()) core::fail(core::ErrorCode::kInvalidArgument, name + ": " + problem);
 }
 
+namespace {
+
+// Bounds as written in the option's help: 100000, not 1e+05.
+std::string bound_text(double bound) {
+  if (bound == std::trunc(bound) && std::fabs(bound) < 1e15) return std::to_string(static_cast<long long>(bound));
+  return detail::format_double(bound);
+}
+
+}  // namespace
+
+std::string range_text(double lo, double hi) { return "in [" + bound_text(lo) + ", " + bound_text(hi) + "]"; }
+
+std::string number_problem(double value, double lo, double hi) {
+  if (std::string problem = number_problem(value, NumberRule::kFinite); !problem.empty()) return problem;
+  if (value < lo || value > hi) return "must be " + range_text(lo, hi) + ", got " + detail::format_double(value);
+  return {};
+}
+
+void require_number(const std::string& name, double value, double lo, double hi) {
+  const std::string problem = number_problem(value, lo, hi);
+  if (!problem.empty()) core::fail(core::ErrorCode::kInvalidArgument, name + ": " + problem);
+}
+
 }  // namespace anacal::config

@@ -32,6 +32,21 @@ TEST(NumberRule, RequireNumberNamesTheOption) {
   EXPECT_THAT(m, HasSubstr("> 0"));
 }
 
+// Range-checked CLI options (simulate --size, --g, --threads, ...) went through CLI11's checks,
+// which accept NaN (neither < lo nor > hi) and exit 2; they now share this rule (exit 3).
+TEST(NumberRule, RangeRefusesValuesOutsideTheBoundsAndNonFiniteOrSubnormalOnes) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (double bad : {63.0, 20001.0, nan, inf, -inf}) EXPECT_NE(number_problem(bad, 64, 20000), "") << bad;
+  for (double good : {64.0, 600.0, 20000.0}) EXPECT_EQ(number_problem(good, 64, 20000), "") << good;
+  EXPECT_NE(number_problem(1e-320, 0, 1), "");
+  EXPECT_EQ(number_problem(0.0, 0, 0.99), "");
+  EXPECT_EQ(number_problem(10, 64, 100000), "must be in [64, 100000], got 10");
+  EXPECT_EQ(number_problem(1.5, 0, 0.99), "must be in [0, 0.99], got 1.5");
+  const std::string m =
+      error_message([] { require_number("--size", 10, 64, 20000); }, core::ErrorCode::kInvalidArgument);
+  EXPECT_THAT(m, HasSubstr("--size: must be in [64, 20000], got 10"));
+}
+
 TEST(NumberRule, SettingsRefuseSubnormalValuesFromSetAndYaml) {
   EXPECT_THAT(invalid_yaml("", {"observation.noise_variance=1e-320"}), HasSubstr("observation.noise_variance"));
   EXPECT_THAT(invalid_yaml("", {"observation.noise_variance=1e-320"}), HasSubstr("subnormal"));

@@ -19,4 +19,10 @@ std::string number_problem(double value, NumberRule rule);
 // kInvalidArgument "NAME: must be > 0, got 0" naming the option or key, unless `value` obeys `rule`.
 void require_number(const std::string& name, double value, NumberRule rule);
 
+// The same rule with bounds: finite, not subnormal and lo <= value <= hi; else e.g.
+// "must be in [64, 20000], got 10".
+std::string range_text(double lo, double hi);
+std::string number_problem(double value, double lo, double hi);
+void require_number(const std::string& name, double value, double lo, double hi);
+
 }  // namespace anacal::config
