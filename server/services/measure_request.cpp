@@ -14,7 +14,6 @@ namespace {
 
 using core::ErrorCode;
 using core::fail;
-namespace fs = std::filesystem;
 
 std::string num(double v) {
   if (std::isnan(v)) return "none";
@@ -209,8 +208,8 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     if (!env.paths.enabled())
       fail(ErrorCode::kPermissionDenied, "output.server_output_path: this server allows no server paths (no --allowed-root)");
     p.server_output = env.paths.output(output.server_output_path()).string();
-    if (!output.overwrite() && fs::exists(p.server_output))
-      fail(ErrorCode::kAlreadyExists, "output.server_output_path " + p.server_output + " exists (set output.overwrite)");
+    // In the order of the CLI's local checks: an input named as the output first, then the output
+    // path itself (directory, name, "exists" unless overwrite) by io's one check and message.
     std::vector<std::string> read;
     for (const auto& in : p.inputs) read.push_back(in.path);
     if (!req.settings.observation.psf.file.empty() && req.settings.observation.psf.model == "image")
@@ -250,7 +249,8 @@ void write_catalogue(const std::string& path, const io::Table& table, bool ecsv,
 }
 
 void fill_measure_summary(const pipeline::MeasureOutcome& out, const pipeline::MeasureRequest& req,
-                          v1::MeasureSummary& s) {
+                          v1::MeasureSummary& s, const SummaryTextScrub& scrub) {
+  const auto text = [&scrub](const std::string& t) { return scrub ? scrub(t) : t; };
   s.set_nx(out.nx);
   s.set_ny(out.ny);
   s.set_detections(static_cast<std::int64_t>(out.process.detections));
@@ -268,14 +268,14 @@ void fill_measure_summary(const pipeline::MeasureOutcome& out, const pipeline::M
   s.set_noise_variance(out.observation.noise_variance);
   s.set_noise_variance_source(out.observation.noise_variance_source);
   s.set_renoising(fpfs::to_string(out.process.renoising));
-  s.set_psf_description(out.psf_description);
+  s.set_psf_description(text(out.psf_description));
   s.set_settings_sha256(config::settings_sha256(req.settings));
   s.set_threads(out.process.threads);
   auto* t = s.mutable_timings();
   t->set_read_s(out.read_seconds);
   t->set_setup_s(out.setup_seconds);
   t->set_compute_s(out.process.total_seconds);
-  for (const auto& w : out.warnings) s.add_warnings(w);
+  for (const auto& w : out.warnings) s.add_warnings(text(w));
 }
 
 }  // namespace anacal::server

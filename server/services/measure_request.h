@@ -64,8 +64,13 @@ const io::Table& select_columns(const io::Table& table, const google::protobuf::
 // FITS or ECSV, via a temporary name (io's atomic writers).
 void write_catalogue(const std::string& path, const io::Table& table, bool ecsv, bool overwrite);
 
-// The summary both paths report (the dry run fills its own subset).
+// Rewrites a text of the summary that may name input files (MeasureImage: spool paths become the
+// client's file names).
+using SummaryTextScrub = std::function<std::string(std::string)>;
+
+// The summary both paths report (the dry run fills its own subset), filled once: the PSF
+// description and the warnings go through `scrub` when one is given.
 void fill_measure_summary(const pipeline::MeasureOutcome& out, const pipeline::MeasureRequest& request,
-                          v1::MeasureSummary& summary);
+                          v1::MeasureSummary& summary, const SummaryTextScrub& scrub = {});
 
 }  // namespace anacal::server

@@ -485,11 +485,8 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     // ---- summary
     v1::MeasureEvent e = call.event();
     auto* s = e.mutable_summary();
-    fill_measure_summary(out, req, *s);
+    fill_measure_summary(out, req, *s, [&call](std::string text) { return call.scrub(std::move(text)); });
     s->set_request_id(request->request_id());
-    s->set_psf_description(call.scrub(out.psf_description));
-    s->clear_warnings();
-    for (const auto& w : out.warnings) s->add_warnings(call.scrub(w));
     s->mutable_timings()->set_queued_s(queued_s);
     s->mutable_timings()->set_write_s(since(tw));
     s->mutable_timings()->set_total_s(since(call.t0));

@@ -12,6 +12,7 @@ namespace anacal::server::testing {
 namespace {
 
 using ::testing::_;
+using ::testing::HasSubstr;
 using ::testing::Invoke;
 using ::testing::Return;
 namespace fs = std::filesystem;
@@ -301,6 +302,35 @@ TEST(MeasureHandler, CoreErrorsMapThroughTheStatusTableWithoutSpoolPaths) {
   EXPECT_EQ(ev.status.error_message().find(spool_path), std::string::npos);
 }
 
+// The summary of an upload names the client's file, not the spool, in its PSF description and
+// warnings, each warning once (MeasureImage filled the summary, then cleared and re-added them).
+TEST(MeasureHandler, SummaryTextsNameTheClientFileNotTheSpoolOnce) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core);
+  std::string spool_path;
+  EXPECT_CALL(*core, measure(_)).WillOnce(Invoke([&](const pipeline::MeasureRequest& r) {
+    spool_path = r.image_path;
+    pipeline::MeasureOutcome out = fake_outcome(2);
+    out.psf_description = "PSF of " + r.image_path;
+    out.warnings = {r.image_path + ": no PIXSCALE", "plain warning"};
+    return out;
+  }));
+  auto stub = ts.stub();
+  v1::UploadImageResponse up;
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "my_field.fits", &up).ok());
+  v1::MeasureImageRequest req;
+  req.mutable_image()->set_upload_id(up.upload_id());
+  const Events ev = measure(*stub, req);
+  ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
+  ASSERT_NE(ev.summary(), nullptr);
+  const v1::MeasureSummary& s = *ev.summary();
+  ASSERT_FALSE(spool_path.empty());
+  EXPECT_EQ(s.psf_description(), "PSF of my_field.fits");
+  ASSERT_EQ(s.warnings_size(), 2);
+  EXPECT_EQ(s.warnings(0), "my_field.fits: no PIXSCALE");
+  EXPECT_EQ(s.warnings(1), "plain warning");
+}
+
 TEST(Upload, StoresVerifiedFitsAndTheCatalogueNamesTheClientFile) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);
@@ -470,7 +500,11 @@ TEST(MeasureHandler, FitsOutputStreamsTheFileTheCliWouldWrite) {
   ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
   EXPECT_TRUE(fs::exists(ts.root() / "cat.fits"));
   EXPECT_EQ(ev.summary()->server_output_path(), fs::canonical(ts.root() / "cat.fits").string());
-  EXPECT_EQ(measure(*ts.stub(), req).status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  // An existing output without overwrite is io::check_output_path's refusal, with the message the
+  // CLI gives locally (prepare_measure had its own second "exists" check and message).
+  const Events again = measure(*ts.stub(), req);
+  EXPECT_EQ(again.status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(again.status.error_message(), HasSubstr("cat.fits: output file exists (overwrite not requested)"));
 }
 
 // A core that runs until its stop token trips, like the real one between tiles.
