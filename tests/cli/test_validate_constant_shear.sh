@@ -34,7 +34,8 @@ expect_grep "names the file" "group-000000.txt" "$work/err"
 check "no server" 4 "$cli" --server 127.0.0.1:1 validate constant-shear --quick --results-dir "$work/remote"
 expect_grep "says to use --local" "--local" "$work/err"
 check "bad population" 2 "$cli" "${tiny[@]}" --population crowded
-check "one group" 2 "$cli" "${tiny[@]}" --groups 1
+# Below the two groups a jackknife needs is a bad value (the number rule, exit 3), not a usage error.
+check "one group" 3 "$cli" "${tiny[@]}" --groups 1
 check "odd cells" 3 "$cli" validate constant-shear --local --isolated-cells 5 --groups 2
 check "gamma out of range" 3 "$cli" "${tiny[@]}" --g 0.7
 check "bad format" 2 "$cli" "${tiny[@]}" --format yaml
