@@ -13,6 +13,7 @@
 
 #include "anacal/v1/jobs.grpc.pb.h"
 #include "daemon_process.h"
+#include "temp_dir.h"
 
 namespace {
 
@@ -20,12 +21,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 namespace v1 = anacal::v1;
 
-fs::path make_temp_dir(const std::string& tag) {
-  const fs::path d = fs::temp_directory_path() / ("anacald_jobs_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using anacal::testing::TempDir;
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -84,10 +80,10 @@ class Jobs {
   std::unique_ptr<v1::JobService::Stub> stub_;
 };
 
-std::vector<std::string> daemon_args(const fs::path& port_file, const fs::path& results,
-                                     const std::string& exit_timeout = "60") {
-  std::vector<std::string> a = {"--listen", "127.0.0.1:0", "--port-file", port_file.string(), "--threads", "1",
-                                "--exit-timeout", exit_timeout};
+using anacal::testing::ListeningDaemon;
+
+std::vector<std::string> daemon_args(const fs::path& results, const std::string& exit_timeout = "60") {
+  std::vector<std::string> a = {"--threads", "1", "--exit-timeout", exit_timeout};
   if (!results.empty()) {
     a.push_back("--results-dir");
     a.push_back(results.string());
@@ -99,13 +95,14 @@ std::vector<std::string> daemon_args(const fs::path& port_file, const fs::path& 
 // at once), keeps the queued one QUEUED in the journal (before: cancelled), and a restart on the
 // same results directory serves the first and runs the second (before: both NOT_FOUND).
 TEST(AnacaldJobs, TheDrainLetsARunningJobFinishAndAQueuedJobRunsAfterTheRestart) {
-  const fs::path dir = make_temp_dir("drain");
+  const TempDir tmp("anacald-jobs-drain");
+  const fs::path& dir = tmp.path();
   const fs::path results = dir / "results";
   v1::Job running, queued;
   double sigterm_at = 0;
   {
-    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", results));
-    const int port = d.wait_port(dir / "port1");
+    ListeningDaemon d(ANACALD_BINARY, dir / "first", daemon_args(results));
+    const int port = d.port();
     ASSERT_GT(port, 0) << d.log();
     Jobs jobs(port);
     ASSERT_TRUE(jobs.submit(simulation("long", 1600), &running).ok());
@@ -117,8 +114,8 @@ TEST(AnacaldJobs, TheDrainLetsARunningJobFinishAndAQueuedJobRunsAfterTheRestart)
     EXPECT_EQ(d.wait_exit(), 0) << d.log();
     EXPECT_NE(d.log().find("1 queued job(s) kept"), std::string::npos) << d.log();
   }
-  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
-  const int port = e.wait_port(dir / "port2");
+  ListeningDaemon e(ANACALD_BINARY, dir / "second", daemon_args(results));
+  const int port = e.port();
   ASSERT_GT(port, 0) << e.log();
   Jobs jobs(port);
   grpc::Status st;
@@ -133,19 +130,19 @@ TEST(AnacaldJobs, TheDrainLetsARunningJobFinishAndAQueuedJobRunsAfterTheRestart)
   EXPECT_GT(ran.started_unix_s(), sigterm_at);
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
-  fs::remove_all(dir);
 }
 
 // Protects: a job still running at the exit timeout is stopped and journaled as stopped by the
 // shutdown (CANCELLED, UNAVAILABLE), so the restart reports it (before: NOT_FOUND).
 TEST(AnacaldJobs, AJobStoppedAtTheExitTimeoutIsReportedAfterTheRestart) {
-  const fs::path dir = make_temp_dir("timeout");
+  const TempDir tmp("anacald-jobs-timeout");
+  const fs::path& dir = tmp.path();
   const fs::path results = dir / "results";
   v1::Job job;
   {
     // An exit timeout well under the job's run time.
-    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", results, "0.1"));
-    const int port = d.wait_port(dir / "port1");
+    ListeningDaemon d(ANACALD_BINARY, dir / "first", daemon_args(results, "0.1"));
+    const int port = d.port();
     ASSERT_GT(port, 0) << d.log();
     Jobs jobs(port);
     ASSERT_TRUE(jobs.submit(simulation("cut", 1600), &job).ok());
@@ -154,8 +151,8 @@ TEST(AnacaldJobs, AJobStoppedAtTheExitTimeoutIsReportedAfterTheRestart) {
     EXPECT_EQ(d.wait_exit(), 0) << d.log();
     EXPECT_NE(d.log().find("exit timeout reached"), std::string::npos) << d.log();
   }
-  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
-  const int port = e.wait_port(dir / "port2");
+  ListeningDaemon e(ANACALD_BINARY, dir / "second", daemon_args(results));
+  const int port = e.port();
   ASSERT_GT(port, 0) << e.log();
   grpc::Status st;
   const v1::Job after = Jobs(port).get(job.job_id(), &st);
@@ -165,26 +162,26 @@ TEST(AnacaldJobs, AJobStoppedAtTheExitTimeoutIsReportedAfterTheRestart) {
   EXPECT_NE(after.error().message().find("shut down"), std::string::npos) << after.error().message();
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
-  fs::remove_all(dir);
 }
 
 // Protects: a job cut off by SIGKILL is FAILED after the restart, saying why, and the killed
 // daemon's lock on the results directory does not block the new one (before: NOT_FOUND).
 TEST(AnacaldJobs, AJobRunningWhenTheDaemonIsKilledIsFailedAfterTheRestart) {
-  const fs::path dir = make_temp_dir("killed");
+  const TempDir tmp("anacald-jobs-killed");
+  const fs::path& dir = tmp.path();
   const fs::path results = dir / "results";
   v1::Job job;
   {
-    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", results));
-    const int port = d.wait_port(dir / "port1");
+    ListeningDaemon d(ANACALD_BINARY, dir / "first", daemon_args(results));
+    const int port = d.port();
     ASSERT_GT(port, 0) << d.log();
     Jobs jobs(port);
     ASSERT_TRUE(jobs.submit(simulation("killed", 1600), &job).ok());
     ASSERT_EQ(jobs.wait_state(job.job_id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING) << d.log();
     d.kill();
   }
-  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
-  const int port = e.wait_port(dir / "port2");
+  ListeningDaemon e(ANACALD_BINARY, dir / "second", daemon_args(results));
+  const int port = e.port();
   ASSERT_GT(port, 0) << e.log();
   grpc::Status st;
   const v1::Job after = Jobs(port).get(job.job_id(), &st);
@@ -195,18 +192,18 @@ TEST(AnacaldJobs, AJobRunningWhenTheDaemonIsKilledIsFailedAfterTheRestart) {
   EXPECT_NE(e.log().find("1 interrupted"), std::string::npos) << e.log();
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
-  fs::remove_all(dir);
 }
 
 // Protects: without --results-dir the job results stay after exit (before: deleted with the
 // daemon's temporary directory), at the path the log names, and serve a restart pointed there.
 TEST(AnacaldJobs, TheDefaultResultsDirectoryIsKeptWhenItHoldsJobs) {
-  const fs::path dir = make_temp_dir("default");
+  const TempDir tmp("anacald-jobs-default");
+  const fs::path& dir = tmp.path();
   v1::Job job;
   std::string log;
   {
-    anacal::testing::DaemonProcess d(ANACALD_BINARY, dir / "first", daemon_args(dir / "port1", {}));
-    const int port = d.wait_port(dir / "port1");
+    ListeningDaemon d(ANACALD_BINARY, dir / "first", daemon_args({}));
+    const int port = d.port();
     ASSERT_GT(port, 0) << d.log();
     Jobs jobs(port);
     ASSERT_TRUE(jobs.submit(simulation("small", 64), &job).ok());
@@ -221,14 +218,13 @@ TEST(AnacaldJobs, TheDefaultResultsDirectoryIsKeptWhenItHoldsJobs) {
   EXPECT_TRUE(fs::exists(results / job.job_id() / "field.fits")) << log;
   EXPECT_FALSE(fs::exists(results.parent_path() / "spool"));
 
-  anacal::testing::DaemonProcess e(ANACALD_BINARY, dir / "second", daemon_args(dir / "port2", results));
-  const int port = e.wait_port(dir / "port2");
+  ListeningDaemon e(ANACALD_BINARY, dir / "second", daemon_args(results));
+  const int port = e.port();
   ASSERT_GT(port, 0) << e.log();
   EXPECT_EQ(Jobs(port).get(job.job_id()).state(), v1::JOB_STATE_SUCCEEDED) << e.log();
   e.signal(SIGTERM);
   EXPECT_EQ(e.wait_exit(), 0) << e.log();
   fs::remove_all(results.parent_path());
-  fs::remove_all(dir);
 }
 
 }  // namespace

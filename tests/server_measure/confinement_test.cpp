@@ -77,7 +77,7 @@ TEST(MeasureConfinement, PsfFileInSettingsWithNoAllowedRootIsRefused) {
   TestServer ts(core, [](ServiceEnv& env) { env.paths = PathPolicy(); });
   EXPECT_CALL(*core, measure(_)).Times(0);
   auto stub = ts.stub();
-  const fs::path local = ts.dir.path / "img.fits";
+  const fs::path local = ts.dir.path() / "img.fits";
   io::write_image(local.string(), core::ImageD(16, 16, 1.0), io::Header());
   v1::UploadImageResponse up;
   ASSERT_TRUE(upload(*stub, read_bytes(local), "img.fits", &up).ok());

@@ -293,7 +293,7 @@ TEST(MeasureHandler, CoreErrorsMapThroughTheStatusTableWithoutSpoolPaths) {
   }));
   auto stub = ts.stub();
   v1::UploadImageResponse up;
-  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "my_field.fits", &up).ok());
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "my_field.fits", &up).ok());
   v1::MeasureImageRequest req;
   req.mutable_image()->set_upload_id(up.upload_id());
   const Events ev = measure(*stub, req);
@@ -317,7 +317,7 @@ TEST(MeasureHandler, SummaryTextsNameTheClientFileNotTheSpoolOnce) {
   }));
   auto stub = ts.stub();
   v1::UploadImageResponse up;
-  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "my_field.fits", &up).ok());
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "my_field.fits", &up).ok());
   v1::MeasureImageRequest req;
   req.mutable_image()->set_upload_id(up.upload_id());
   const Events ev = measure(*stub, req);
@@ -335,7 +335,7 @@ TEST(Upload, StoresVerifiedFitsAndTheCatalogueNamesTheClientFile) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);
+  const std::string bytes = tiny_fits(ts.dir.path());
   v1::UploadImageResponse up;
   const grpc::Status st = upload(*stub, bytes, "/home/me/field_7.fits", &up, {}, -1, 1000);
   ASSERT_TRUE(st.ok()) << st.error_message();
@@ -383,7 +383,7 @@ TEST(Upload, ChecksumSizeFormatAndLimitFailuresLeaveNothingBehind) {
     env.limits.chunk_bytes = 4096;
   });
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);  // 5760 bytes
+  const std::string bytes = tiny_fits(ts.dir.path());  // 5760 bytes
   ASSERT_EQ(bytes.size() % 2880, 0u);
   EXPECT_EQ(upload(*stub, bytes, "a.fits", nullptr, std::string(64, '0'), -1, 4096).error_code(), grpc::StatusCode::DATA_LOSS);
   EXPECT_EQ(upload(*stub, bytes.substr(0, 3000), "a.fits", nullptr, {}, static_cast<std::int64_t>(bytes.size()), 4096)
@@ -419,7 +419,7 @@ TEST(Upload, TrailerCarriesTheChecksum) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);
+  const std::string bytes = tiny_fits(ts.dir.path());
   const std::string sha = core::sha256_hex(bytes);
   const std::string upper = [&] {
     std::string u = sha;
@@ -444,7 +444,7 @@ TEST(Upload, ExpiredUploadsAreGone) {
   TestServer ts(core, [](ServiceEnv& env) { env.limits.upload_ttl_s = 0; });
   auto stub = ts.stub();
   v1::UploadImageResponse up;
-  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "a.fits", &up).ok());
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "a.fits", &up).ok());
   EXPECT_CALL(*core, measure(_)).Times(0);
   v1::MeasureImageRequest req;
   req.mutable_image()->set_upload_id(up.upload_id());
@@ -480,13 +480,13 @@ TEST(MeasureHandler, FitsOutputStreamsTheFileTheCliWouldWrite) {
     EXPECT_EQ(sha, core::sha256_hex(bytes));
     ASSERT_TRUE(ev.summary());
     if (format == v1::OUTPUT_FORMAT_FITS) {
-      const fs::path got = ts.dir.path / "got.fits";
+      const fs::path got = ts.dir.path() / "got.fits";
       std::ofstream(got, std::ios::binary) << bytes;
       const io::Table t = io::read_fits_table(got.string());
       EXPECT_EQ(t.as_double("fpfs_w"), outcome.catalogue.as_double("fpfs_w"));
       EXPECT_EQ(t.header().get_double("SNR_MIN"), 12.0);
       // The same bytes as writing the table locally, apart from the DATE card and checksums.
-      const fs::path local = ts.dir.path / "local.fits";
+      const fs::path local = ts.dir.path() / "local.fits";
       io::write_fits_table(local.string(), outcome.catalogue);
       EXPECT_EQ(read_bytes(local).size(), bytes.size());
     } else {

@@ -138,7 +138,7 @@ TEST_F(Loopback, UploadedImageMeasuresLikeTheServerPath) {
     std::string data;
     for (const auto& e : ev.all)
       if (e.has_file()) data += e.file().data();
-    const fs::path p = server_->dir.path / name;
+    const fs::path p = server_->dir.path() / name;
     std::ofstream(p, std::ios::binary) << data;
     return io::read_fits_table(p.string());
   };

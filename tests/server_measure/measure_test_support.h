@@ -15,6 +15,7 @@
 #include "anacal/core/sha256.h"
 #include "anacal/io/fits_image.h"
 #include "measurement_service.h"
+#include "temp_dir.h"
 
 namespace anacal::server::testing {
 
@@ -25,18 +26,7 @@ class MockCore : public MeasurementCore {
   pipeline::MemoryEstimate next_estimate;  // what the handler sees before the work
 };
 
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    std::random_device rd;
-    path = std::filesystem::temp_directory_path() / ("anacal-measure-test-" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-};
+using anacal::testing::TempDir;  // tests/support/temp_dir.h
 
 struct TestServer {
   TempDir dir;
@@ -48,13 +38,13 @@ struct TestServer {
   // `configure` may change env before the service is built.
   template <typename F>
   explicit TestServer(std::shared_ptr<MeasurementCore> core, F&& configure, bool tcp = false) {
-    env.spool_dir = dir.path / "spool";
-    env.results_dir = dir.path / "results";
+    env.spool_dir = dir.path() / "spool";
+    env.results_dir = dir.path() / "results";
     std::filesystem::create_directories(env.spool_dir);
     std::filesystem::create_directories(env.results_dir);
-    std::filesystem::create_directories(dir.path / "root");
-    std::filesystem::create_directories(dir.path / "outside");
-    env.paths = PathPolicy({dir.path / "root"});
+    std::filesystem::create_directories(dir.path() / "root");
+    std::filesystem::create_directories(dir.path() / "outside");
+    env.paths = PathPolicy({dir.path() / "root"});
     env.admission = std::make_shared<Admission>(2, 4, 2);
     env.cpus = 2;
     configure(env);
@@ -78,8 +68,8 @@ struct TestServer {
     return server->InProcessChannel(args);
   }
   std::unique_ptr<v1::MeasurementService::Stub> stub() { return v1::MeasurementService::NewStub(channel()); }
-  std::filesystem::path root() const { return dir.path / "root"; }
-  std::filesystem::path outside() const { return dir.path / "outside"; }
+  std::filesystem::path root() const { return dir.path() / "root"; }
+  std::filesystem::path outside() const { return dir.path() / "outside"; }
 };
 
 inline std::string read_bytes(const std::filesystem::path& p) {

@@ -41,8 +41,8 @@ const std::string kId = "0123456789abcdef0123456789abcdef";
 // expiry ran only inside reserve/find/DeleteUpload, so an idle server kept every upload).
 TEST(UploadSpool, ExpiresOnATimerWithoutAnotherSpoolCall) {
   TempDir dir;
-  UploadSpool spool(dir.path, 1 << 20, /*ttl_s=*/0.05);
-  const fs::path file = dir.path / (kId + ".fits");
+  UploadSpool spool(dir.path(), 1 << 20, /*ttl_s=*/0.05);
+  const fs::path file = dir.path() / (kId + ".fits");
   write_file(file, 2880);
   spool.reserve("ipv4:127.0.0.1", 2880);
   spool.add("ipv4:127.0.0.1", kId, "a.fits", file, 2880, std::string(64, '0'));
@@ -56,8 +56,8 @@ TEST(UploadSpool, ExpiresOnATimerWithoutAnotherSpoolCall) {
 // nor loses a later, shorter deadline.
 TEST(UploadSpool, StopsPromptlyWithEntriesPending) {
   TempDir dir;
-  auto spool = std::make_unique<UploadSpool>(dir.path, 1 << 20, 3600);
-  const fs::path file = dir.path / (kId + ".fits");
+  auto spool = std::make_unique<UploadSpool>(dir.path(), 1 << 20, 3600);
+  const fs::path file = dir.path() / (kId + ".fits");
   write_file(file, 10);
   spool->reserve("c", 10);
   spool->add("c", kId, "a.fits", file, 10, std::string(64, '0'));
@@ -108,10 +108,10 @@ TEST(UploadSpool, SpoolFileNames) {
 // (mis)configured with the same spool directory: the second one is refused instead.
 TEST(UploadSpool, ASecondSpoolOnTheSameDirectoryIsRefused) {
   TempDir dir;
-  UploadSpool first(dir.path, 1 << 20, 60);
+  UploadSpool first(dir.path(), 1 << 20, 60);
   try {
-    UploadSpool second(dir.path, 1 << 20, 60);
-    ADD_FAILURE() << "a second spool on " << dir.path << " was accepted";
+    UploadSpool second(dir.path(), 1 << 20, 60);
+    ADD_FAILURE() << "a second spool on " << dir.path() << " was accepted";
   } catch (const core::Error& e) {
     EXPECT_EQ(e.code(), core::ErrorCode::kFailedPrecondition);
     EXPECT_NE(std::string(e.what()).find("another anacald"), std::string::npos) << e.what();
@@ -123,7 +123,7 @@ TEST(UploadSpool, ASecondSpoolOnTheSameDirectoryIsRefused) {
 // deleting or expiring its uploads gives its quota back.
 TEST(UploadSpool, PerClientQuota) {
   TempDir dir;
-  UploadSpool spool(dir.path, 10000, 3600, 4000);
+  UploadSpool spool(dir.path(), 10000, 3600, 4000);
   spool.reserve("token:aaaa", 3000);
   try {
     spool.reserve("token:aaaa", 1500);
@@ -134,7 +134,7 @@ TEST(UploadSpool, PerClientQuota) {
     EXPECT_NE(std::string(e.what()).find("token:aaaa"), std::string::npos) << e.what();
   }
   spool.reserve("token:bbbb", 4000);  // another client is not affected
-  const fs::path file = dir.path / (kId + ".fits");
+  const fs::path file = dir.path() / (kId + ".fits");
   write_file(file, 3000);
   spool.add("token:aaaa", kId, "a.fits", file, 3000, std::string(64, '0'));
   EXPECT_EQ(spool.bytes_held("token:aaaa"), 3000);
@@ -155,7 +155,7 @@ TEST(UploadSpool, UploadImageAnswersResourceExhaustedNamingTheQuota) {
     env.limits.max_spool_bytes_per_client = 12000;
   });
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits_bytes(ts.dir.path);  // 5760 bytes
+  const std::string bytes = tiny_fits_bytes(ts.dir.path());  // 5760 bytes
   v1::UploadImageResponse first;
   ASSERT_TRUE(upload(*stub, bytes, "a.fits", &first).ok());
   ASSERT_TRUE(upload(*stub, bytes, "b.fits", nullptr).ok());

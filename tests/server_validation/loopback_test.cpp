@@ -35,16 +35,13 @@ fs::path fresh_dir(const std::string& tag) {
 class Daemon {
  public:
   explicit Daemon(const fs::path& dir)
-      : port_file_(dir / "port"),
-        process_(ANACALD_BINARY, dir,
-                 {"--listen", "127.0.0.1:0", "--port-file", port_file_.string(), "--threads", "1", "--spool-dir",
-                  (dir / "spool").string(), "--results-dir", (dir / "results").string()}) {}
-  std::string address() { return "127.0.0.1:" + std::to_string(process_.wait_port(port_file_)); }
+      : process_(ANACALD_BINARY, dir,
+                 {"--threads", "1", "--spool-dir", (dir / "spool").string(), "--results-dir", (dir / "results").string()}) {}
+  std::string address() const { return process_.address(); }
   void kill() { process_.kill(); }
 
  private:
-  fs::path port_file_;
-  anacal::testing::DaemonProcess process_;
+  anacal::testing::ListeningDaemon process_;
 };
 
 cli::RemoteTargets two_servers(Daemon& a, Daemon& b) {

@@ -103,4 +103,23 @@ class DaemonProcess {
   int status_ = -1;
 };
 
+// anacald started to listen on 127.0.0.1 at a kernel-picked port (its port file DIR/port), and that
+// port waited for: the start block the loopback tests repeated. port() is -1 when the daemon
+// exited before listening or 20 s passed (log() says why).
+class ListeningDaemon : public DaemonProcess {
+ public:
+  ListeningDaemon(const std::string& binary, const std::filesystem::path& dir, std::vector<std::string> args)
+      : DaemonProcess(binary, dir, listen_args(dir, std::move(args))), port_(wait_port(dir / "port")) {}
+
+  int port() const { return port_; }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  static std::vector<std::string> listen_args(const std::filesystem::path& dir, std::vector<std::string> args) {
+    args.insert(args.begin(), {"--listen", "127.0.0.1:0", "--port-file", (dir / "port").string()});
+    return args;
+  }
+  int port_;
+};
+
 }  // namespace anacal::testing

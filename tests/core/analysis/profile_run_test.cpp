@@ -15,21 +15,15 @@
 #include "anacal/core/error.h"
 #include "anacal/core/random.h"
 #include "anacal/io/table.h"
+#include "temp_dir.h"
 
 namespace anacal::analysis {
 namespace {
 
-struct RunDir {
-  std::filesystem::path path;
-  RunDir() : path(std::filesystem::temp_directory_path() / ("anacal_profile_run_" + std::to_string(::getpid()))) {
-    std::filesystem::create_directories(path);
-  }
-  ~RunDir() { std::filesystem::remove_all(path); }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using anacal::testing::TempDir;  // tests/support/temp_dir.h
 
 // A catalogue of n sources scattered over a 600 × 600 px image with tangential-ish shapes.
-std::string write_catalogue(const RunDir& dir, const std::string& name, int n, std::uint64_t seed) {
+std::string write_catalogue(const TempDir& dir, const std::string& name, int n, std::uint64_t seed) {
   core::Rng rng(seed);
   std::vector<double> x, y, e1, e2, de1, de2, w, dw1, dw2;
   for (int i = 0; i < n; ++i) {
@@ -73,7 +67,7 @@ ProfileRequest request(const std::vector<std::string>& cats) {
 }
 
 TEST(ProfileRun, EqualsTheDirectSums) {
-  RunDir dir;
+  TempDir dir;
   const std::vector<std::string> cats = {write_catalogue(dir, "a.fits", 400, 1), write_catalogue(dir, "b.fits", 400, 2)};
   ProfileRequest q = request(cats);
   q.sectors = 3;
@@ -128,7 +122,7 @@ TEST(ProfileRun, SettingsAreCheckedBeforeReading) {
 }
 
 TEST(ProfileRun, WritesTheFilesAndTheModelReadsBackExactly) {
-  RunDir dir;
+  TempDir dir;
   const std::vector<std::string> cats = {write_catalogue(dir, "a.fits", 500, 3), write_catalogue(dir, "b.fits", 500, 4)};
   const ProfileRun run = run_profile(request(cats));
   ProfileOutputs out;

@@ -15,6 +15,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/random.h"
 #include "anacal/lensing/nfw.h"
+#include "temp_dir.h"
 
 namespace anacal::analysis {
 namespace {
@@ -423,14 +424,7 @@ TEST(SourceColumns, SectorsAddUpAndGiveJackknifeErrors) {
   EXPECT_EQ(code_of([&] { catalogue_sector_sums(s, {2499.5, 2499.5}, bins, 0); }), ErrorCode::kInvalidArgument);
 }
 
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() : path(std::filesystem::temp_directory_path() / ("anacal_profile_" + std::to_string(::getpid()))) {
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() { std::filesystem::remove_all(path); }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using anacal::testing::TempDir;  // tests/support/temp_dir.h
 
 TEST(ProfileFiles, ProfileAndCovarianceRoundTrip) {
   TempDir dir;

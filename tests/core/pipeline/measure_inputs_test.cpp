@@ -12,26 +12,13 @@
 #include "anacal/core/error.h"
 #include "anacal/io/fits_image.h"
 #include "anacal/pipeline/measure.h"
+#include "temp_dir.h"
 
 namespace anacal::pipeline {
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "anacal-measure-inputs-XXXXXX").string();
-    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+// A fresh directory per test (tests/support/temp_dir.h).
+using anacal::testing::TempDir;
 
 core::ErrorCode code_of(const std::function<void()>& f, std::string* message = nullptr) {
   try {

@@ -8,6 +8,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/validation/constant_shear.h"
+#include "temp_dir.h"
 
 namespace anacal::validation {
 namespace {
@@ -26,15 +27,7 @@ ConstantShearConfig tiny_isolated() {
   return c;
 }
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("anacal_validation_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(reinterpret_cast<std::uintptr_t>(this)));
-    fs::remove_all(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
+using anacal::testing::TempDir;  // tests/support/temp_dir.h
 
 RunOptions with_threads(int threads) {
   RunOptions r;
@@ -118,16 +111,16 @@ TEST(ConstantShear, ResumeFromStoredResultsGivesIdenticalNumbers) {
   ConstantShearConfig c = tiny_isolated();
   RunOptions ro;
   ro.threads = 2;
-  ro.results_dir = dir.path.string();
+  ro.results_dir = dir.path().string();
   const ConstantShearSummary first = run_constant_shear(c, ro);
   EXPECT_EQ(first.groups_computed, 3);
-  for (int g = 0; g < 3; ++g) EXPECT_TRUE(fs::exists(dir.path / group_file_name(g)));
+  for (int g = 0; g < 3; ++g) EXPECT_TRUE(fs::exists(dir.path() / group_file_name(g)));
 
   const ConstantShearSummary again = run_constant_shear(c, ro);
   EXPECT_EQ(again.groups_resumed, 3);
   EXPECT_EQ(again.groups_computed, 0);
   // An interrupted run: one group lost, recomputed on resume.
-  fs::remove(dir.path / group_file_name(1));
+  fs::remove(dir.path() / group_file_name(1));
   const ConstantShearSummary resumed = run_constant_shear(c, ro);
   EXPECT_EQ(resumed.groups_computed, 1);
   for (const ConstantShearSummary* s : {&again, &resumed}) {
