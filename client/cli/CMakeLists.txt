@@ -33,7 +33,7 @@ target_include_directories(anacal-cli PRIVATE "${cli_health_gen}")
 set_source_files_properties("${cli_health_gen}/grpc/health/v1/health.pb.cc"
   "${cli_health_gen}/grpc/health/v1/health.grpc.pb.cc" PROPERTIES COMPILE_OPTIONS "-w")
 target_include_directories(anacal_cli_remote PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(anacal_cli_remote PUBLIC anacal::proto anacal::common anacal::io CLI11::CLI11 gRPC::grpc++
+target_link_libraries(anacal_cli_remote PUBLIC anacal::proto anacal::common anacal::io anacal::config CLI11::CLI11 gRPC::grpc++
   PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(anacal-cli PRIVATE anacal_cli_remote)
 

@@ -254,8 +254,12 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
       "constant-shear", "+g/-g constant-shear test (shared noise, 4 rotations, random sub-pixel centres): m, c, m = a + b g^2");
   cs->add_flag("--quick", o->quick,
                "g 0.02, kappa 0, " + std::to_string(kQuickGroups) + " groups, isolated anacal-grid galaxies (about 4 minutes on 2 idle cores; sigma_m <= 2e-3 isolated forced)");
-  cs->add_option("--g", o->gammas, "Comma-separated |gamma| values (default 0.02,0.08,0.14)")->delimiter(',');
-  cs->add_option("--kappa", o->kappas, "Comma-separated kappa values (default 0,0.05,0.1)")->delimiter(',');
+  cs->add_option("--g", o->gammas, "Comma-separated |gamma| values (default 0.02,0.08,0.14)")
+      ->check(number_rule("--g", config::NumberRule::kFinite))
+      ->delimiter(',');
+  cs->add_option("--kappa", o->kappas, "Comma-separated kappa values (default 0,0.05,0.1)")
+      ->check(number_rule("--kappa", config::NumberRule::kFinite))
+      ->delimiter(',');
   cs->add_option("--population", o->population, "isolated, blended or both")->check(CLI::IsMember({"isolated", "blended", "both"}));
   cs->add_option("--groups", o->groups, "Jackknife groups (units of work; default 64, --quick " + std::to_string(kQuickGroups) + ")")
       ->check(number_rule("--groups", 2, 1000000));

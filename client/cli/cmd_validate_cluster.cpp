@@ -170,8 +170,12 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--results-dir", o->results_dir, "One result file per realisation (created; resumed from)");
   cmd->add_option("--lens-mode", o->lens_mode, "exact, no-kappa or both")
       ->check(CLI::IsMember({"exact", "no-kappa", "both"}));
-  cmd->add_option("--rmin-mpc", o->rmin_mpc, "Inner scale cuts of the fits, physical Mpc")->delimiter(',');
-  cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")->delimiter(',');
+  cmd->add_option("--rmin-mpc", o->rmin_mpc, "Inner scale cuts of the fits, physical Mpc")
+      ->check(number_rule("--rmin-mpc", config::NumberRule::kNonNegative))
+      ->delimiter(',');
+  cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")
+      ->check(number_rule("--bins", config::NumberRule::kNonNegative))
+      ->delimiter(',');
   cmd->add_option("--seed", o->seed, "Base seed (the field of a mass and realisation is fixed by it)");
   cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
       ->check(number_rule("--noise-sigma", config::NumberRule::kNonNegative));

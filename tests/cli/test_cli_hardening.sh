@@ -132,6 +132,16 @@ done
 check validate-noise-nan 3 $t "$cli" validate constant-shear --local --noise-sigma nan
 expect_grep validate-noise-nan-msg '--noise-sigma: must be' "$work/err"
 check validate-groups-1 3 $t "$cli" validate constant-shear --local --groups 1
+# A subnormal kappa ran the whole validation (exit 0).
+check validate-kappa-subnormal 3 $t "$cli" validate constant-shear --local --groups 2 --kappa 0,1e-320
+expect_grep validate-kappa-subnormal-msg '--kappa: must be a normal number' "$work/err"
+check validate-cluster-rmin-nan 3 $t "$cli" validate cluster --local --rmin-mpc 0.1,nan
+expect_grep validate-cluster-rmin-nan-msg '--rmin-mpc: must be a finite number' "$work/err"
+# The global --deadline: NaN was taken as a deadline, 1e-320 was a usage error with a 300-digit bound.
+for bad in "--deadline nan" "--deadline 1e-320" "--deadline 0"; do
+  check "global $bad" 3 $t "$cli" $bad --server 127.0.0.1:1 health
+  expect_grep "global $bad msg" "^anacal-cli: error: --deadline: must be" "$work/err"
+done
 check validate-cluster-density-nan 3 $t "$cli" validate cluster --local --density nan
 expect_grep validate-cluster-density-nan-msg '--density: must be' "$work/err"
 check measure-threads 3 $t "$cli" measure "$work/field.fits" --local --no-renoise --threads 5000 -o "$work/n.fits"

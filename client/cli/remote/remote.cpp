@@ -18,6 +18,7 @@
 
 #include "anacal/io/atomic_file.h"
 #include "anacal/v1/common.pb.h"
+#include "remote/number_rule.h"
 
 namespace anacal::cli::remote {
 namespace {
@@ -85,7 +86,7 @@ void add_remote_options(CLI::App& app, RemoteOptions& o) {
   app.add_option("--progress", o.progress, "Progress display: auto (bar on a terminal, else log lines), bar, log, json")
       ->check(CLI::IsMember({"auto", "bar", "log", "json"}));
   app.add_option("--deadline", o.deadline_s, "Per-call deadline in seconds (default: generous, per command)")
-      ->check(CLI::PositiveNumber)
+      ->check(number_rule("--deadline", config::NumberRule::kPositive))
       ->type_name("S");
 }
 
