@@ -12,6 +12,7 @@ namespace anacal::server::testing {
 namespace {
 
 using ::testing::_;
+using ::testing::HasSubstr;
 using ::testing::Invoke;
 using ::testing::Return;
 namespace fs = std::filesystem;
@@ -292,7 +293,7 @@ TEST(MeasureHandler, CoreErrorsMapThroughTheStatusTableWithoutSpoolPaths) {
   }));
   auto stub = ts.stub();
   v1::UploadImageResponse up;
-  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "my_field.fits", &up).ok());
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "my_field.fits", &up).ok());
   v1::MeasureImageRequest req;
   req.mutable_image()->set_upload_id(up.upload_id());
   const Events ev = measure(*stub, req);
@@ -301,11 +302,40 @@ TEST(MeasureHandler, CoreErrorsMapThroughTheStatusTableWithoutSpoolPaths) {
   EXPECT_EQ(ev.status.error_message().find(spool_path), std::string::npos);
 }
 
+// The summary of an upload names the client's file, not the spool, in its PSF description and
+// warnings, each warning once (MeasureImage filled the summary, then cleared and re-added them).
+TEST(MeasureHandler, SummaryTextsNameTheClientFileNotTheSpoolOnce) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core);
+  std::string spool_path;
+  EXPECT_CALL(*core, measure(_)).WillOnce(Invoke([&](const pipeline::MeasureRequest& r) {
+    spool_path = r.image_path;
+    pipeline::MeasureOutcome out = fake_outcome(2);
+    out.psf_description = "PSF of " + r.image_path;
+    out.warnings = {r.image_path + ": no PIXSCALE", "plain warning"};
+    return out;
+  }));
+  auto stub = ts.stub();
+  v1::UploadImageResponse up;
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "my_field.fits", &up).ok());
+  v1::MeasureImageRequest req;
+  req.mutable_image()->set_upload_id(up.upload_id());
+  const Events ev = measure(*stub, req);
+  ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
+  ASSERT_NE(ev.summary(), nullptr);
+  const v1::MeasureSummary& s = *ev.summary();
+  ASSERT_FALSE(spool_path.empty());
+  EXPECT_EQ(s.psf_description(), "PSF of my_field.fits");
+  ASSERT_EQ(s.warnings_size(), 2);
+  EXPECT_EQ(s.warnings(0), "my_field.fits: no PIXSCALE");
+  EXPECT_EQ(s.warnings(1), "plain warning");
+}
+
 TEST(Upload, StoresVerifiedFitsAndTheCatalogueNamesTheClientFile) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);
+  const std::string bytes = tiny_fits(ts.dir.path());
   v1::UploadImageResponse up;
   const grpc::Status st = upload(*stub, bytes, "/home/me/field_7.fits", &up, {}, -1, 1000);
   ASSERT_TRUE(st.ok()) << st.error_message();
@@ -353,7 +383,7 @@ TEST(Upload, ChecksumSizeFormatAndLimitFailuresLeaveNothingBehind) {
     env.limits.chunk_bytes = 4096;
   });
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);  // 5760 bytes
+  const std::string bytes = tiny_fits(ts.dir.path());  // 5760 bytes
   ASSERT_EQ(bytes.size() % 2880, 0u);
   EXPECT_EQ(upload(*stub, bytes, "a.fits", nullptr, std::string(64, '0'), -1, 4096).error_code(), grpc::StatusCode::DATA_LOSS);
   EXPECT_EQ(upload(*stub, bytes.substr(0, 3000), "a.fits", nullptr, {}, static_cast<std::int64_t>(bytes.size()), 4096)
@@ -389,7 +419,7 @@ TEST(Upload, TrailerCarriesTheChecksum) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core);
   auto stub = ts.stub();
-  const std::string bytes = tiny_fits(ts.dir.path);
+  const std::string bytes = tiny_fits(ts.dir.path());
   const std::string sha = core::sha256_hex(bytes);
   const std::string upper = [&] {
     std::string u = sha;
@@ -414,7 +444,7 @@ TEST(Upload, ExpiredUploadsAreGone) {
   TestServer ts(core, [](ServiceEnv& env) { env.limits.upload_ttl_s = 0; });
   auto stub = ts.stub();
   v1::UploadImageResponse up;
-  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path), "a.fits", &up).ok());
+  ASSERT_TRUE(upload(*stub, tiny_fits(ts.dir.path()), "a.fits", &up).ok());
   EXPECT_CALL(*core, measure(_)).Times(0);
   v1::MeasureImageRequest req;
   req.mutable_image()->set_upload_id(up.upload_id());
@@ -450,13 +480,13 @@ TEST(MeasureHandler, FitsOutputStreamsTheFileTheCliWouldWrite) {
     EXPECT_EQ(sha, core::sha256_hex(bytes));
     ASSERT_TRUE(ev.summary());
     if (format == v1::OUTPUT_FORMAT_FITS) {
-      const fs::path got = ts.dir.path / "got.fits";
+      const fs::path got = ts.dir.path() / "got.fits";
       std::ofstream(got, std::ios::binary) << bytes;
       const io::Table t = io::read_fits_table(got.string());
       EXPECT_EQ(t.as_double("fpfs_w"), outcome.catalogue.as_double("fpfs_w"));
       EXPECT_EQ(t.header().get_double("SNR_MIN"), 12.0);
       // The same bytes as writing the table locally, apart from the DATE card and checksums.
-      const fs::path local = ts.dir.path / "local.fits";
+      const fs::path local = ts.dir.path() / "local.fits";
       io::write_fits_table(local.string(), outcome.catalogue);
       EXPECT_EQ(read_bytes(local).size(), bytes.size());
     } else {
@@ -470,7 +500,11 @@ TEST(MeasureHandler, FitsOutputStreamsTheFileTheCliWouldWrite) {
   ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
   EXPECT_TRUE(fs::exists(ts.root() / "cat.fits"));
   EXPECT_EQ(ev.summary()->server_output_path(), fs::canonical(ts.root() / "cat.fits").string());
-  EXPECT_EQ(measure(*ts.stub(), req).status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  // An existing output without overwrite is io::check_output_path's refusal, with the message the
+  // CLI gives locally (prepare_measure had its own second "exists" check and message).
+  const Events again = measure(*ts.stub(), req);
+  EXPECT_EQ(again.status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(again.status.error_message(), HasSubstr("cat.fits: output file exists (overwrite not requested)"));
 }
 
 // A core that runs until its stop token trips, like the real one between tiles.
