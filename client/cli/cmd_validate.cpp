@@ -44,6 +44,9 @@ struct ValidateOptions {
   double noise_sigma = -1;
   double isolated_mag_max = 0;
   std::string isolated_population;  // "" = the default (catsim; anacal-grid with --quick)
+  std::string blended_positions = "sheared";
+  bool unit_weight = false;
+  double threshold_noise_sigma = 0;
   SettingsOptions settings;         // the estimator: --preset, --config, --set (fpfs.* only)
 };
 
@@ -67,6 +70,9 @@ validation::ConstantShearConfig make_config(const ValidateOptions& o) {
   if (o.blended_size > 0) c.blended_size = o.blended_size;
   if (o.noise_sigma >= 0) c.noise_sigma = o.noise_sigma;
   if (o.isolated_mag_max > 0) c.isolated_mag_max = o.isolated_mag_max;
+  c.blended_positions = validation::blended_positions_from_string(o.blended_positions);
+  c.unit_weight = o.unit_weight;
+  c.threshold_noise_sigma = o.threshold_noise_sigma;
   c.seed = o.seed;
   c.fpfs = o.settings.build_fpfs_only("validate constant-shear");
   validation::validate(c);
@@ -162,6 +168,8 @@ nlohmann::json summary_json(const validation::ConstantShearConfig& c, const vali
                  {"isolated_mag_min", c.isolated_mag_min}, {"isolated_mag_max", c.isolated_mag_max},
                  {"isolated_population", c.isolated_anacal_grid ? "anacal-grid" : "catsim"}, {"blended_size", c.blended_size},
                  {"blended_density", c.blended_density}, {"margin_pixels", c.margin_pixels},
+                 {"blended_positions", validation::to_string(c.blended_positions)}, {"unit_weight", c.unit_weight},
+                 {"threshold_noise_sigma", c.threshold_noise_sigma},
                  {"rotations", 4}, {"shear_component", 1}, {"fpfs_preset", c.fpfs.preset}};
   return j;
 }
@@ -282,6 +290,16 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
                  "catsim (the CatSim stand-in, 22.5 <= i < 25.5; the default) or anacal-grid (fpfs.md 9.1's exponentials; "
                  "the --quick default)")
       ->check(CLI::IsMember({"catsim", "anacal-grid"}));
+  cs->add_option("--blended-positions", o->blended_positions,
+                 "sheared (the default: the lensed scene, sources move with the shear, the paper's blends) or fixed "
+                 "(the same image positions in the +g and -g images, only the shapes sheared)")
+      ->check(CLI::IsMember({"sheared", "fixed"}));
+  cs->add_flag("--unit-weight", o->unit_weight,
+               "Ablation: every measured row counts with w = 1 and dw/dg = 0 (no selection weight)");
+  cs->add_option("--threshold-noise-sigma", o->threshold_noise_sigma,
+                 "Pixel noise sigma the estimator's thresholds assume (default 0 = the image noise): one selection "
+                 "for a noise scan")
+      ->check(number_rule("--threshold-noise-sigma", config::NumberRule::kNonNegative));
   o->settings.add_to(*cs);
   cs->callback([o, &global] { run_constant_shear(*o, global); });
 }

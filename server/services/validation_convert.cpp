@@ -88,6 +88,10 @@ v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig
   p.set_blended_size(c.blended_size);
   p.set_blended_density(c.blended_density);
   p.set_margin_pixels(c.margin_pixels);
+  p.set_blended_positions(c.blended_positions == validation::BlendedPositions::kFixed ? v1::VALIDATION_BLENDED_POSITIONS_FIXED
+                                                                                   : v1::VALIDATION_BLENDED_POSITIONS_SHEARED);
+  p.set_unit_weight(c.unit_weight);
+  p.set_threshold_noise_sigma(c.threshold_noise_sigma);
   return p;
 }
 
@@ -122,6 +126,15 @@ validation::ConstantShearConfig from_proto(const v1::ConstantShearValidationConf
   c.blended_size = p.blended_size();
   c.blended_density = p.blended_density();
   c.margin_pixels = p.margin_pixels();
+  switch (p.blended_positions()) {
+    // Unspecified is the default (sheared), so clients that predate the field keep their meaning.
+    case v1::VALIDATION_BLENDED_POSITIONS_UNSPECIFIED:
+    case v1::VALIDATION_BLENDED_POSITIONS_SHEARED: c.blended_positions = validation::BlendedPositions::kSheared; break;
+    case v1::VALIDATION_BLENDED_POSITIONS_FIXED: c.blended_positions = validation::BlendedPositions::kFixed; break;
+    default: unspecified("config.blended_positions");
+  }
+  c.unit_weight = p.unit_weight();
+  c.threshold_noise_sigma = p.threshold_noise_sigma();
   return c;
 }
 

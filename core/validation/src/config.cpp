@@ -43,6 +43,14 @@ Population population_from_string(std::string_view name) {
   invalid("unknown population '" + std::string(name) + "' (isolated or blended)");
 }
 
+std::string_view to_string(BlendedPositions p) { return p == BlendedPositions::kSheared ? "sheared" : "fixed"; }
+
+BlendedPositions blended_positions_from_string(std::string_view name) {
+  if (name == "sheared") return BlendedPositions::kSheared;
+  if (name == "fixed") return BlendedPositions::kFixed;
+  invalid("unknown blended positions '" + std::string(name) + "' (sheared or fixed)");
+}
+
 void validate(const ConstantShearConfig& c) {
   check_list(c.gammas, "gamma", 0.0, true, 0.5);
   check_list(c.kappas, "kappa", 0.0, false, 0.5);
@@ -68,6 +76,10 @@ void validate(const ConstantShearConfig& c) {
   if (c.blended_size < std::max(c.fpfs.npix, 2 * c.margin_pixels + 64))
     invalid("blended images must be at least " + std::to_string(std::max(c.fpfs.npix, 2 * c.margin_pixels + 64)) + " px");
   if (!(c.blended_density > 0) || !std::isfinite(c.blended_density)) invalid("blended density must be > 0");
+  if (c.blended_positions != BlendedPositions::kSheared && c.blended_positions != BlendedPositions::kFixed)
+    invalid("blended positions must be sheared or fixed");
+  if (!(c.threshold_noise_sigma >= 0) || !std::isfinite(c.threshold_noise_sigma))
+    invalid("the threshold noise sigma must be finite and >= 0 (0 = the image noise)");
   if (c.isolated_cells > 4096 || c.blended_size > 20000) invalid("group images are limited to 20000 px on a side");
   config::Settings s;
   s.fpfs = c.fpfs;
@@ -85,6 +97,10 @@ std::string fingerprint(const ConstantShearConfig& c) {
   text += "isolated " + std::to_string(c.isolated_cells) + " " + std::to_string(c.cell_pixels) + " " + exact(c.isolated_mag_min) + " " + exact(c.isolated_mag_max) + " " + exact(c.isolated_hlr_min) + " " + std::to_string(c.isolated_anacal_grid) + "\n";
   text += "blended " + std::to_string(c.blended_size) + " " + exact(c.blended_density) + " " + std::to_string(c.margin_pixels) + "\n";
   text += config::dump_yaml(s, false);
+  // Later options, written only when not at their default (stored results keep their fingerprint).
+  if (c.blended_positions != BlendedPositions::kSheared) text += "blended_positions " + std::string(to_string(c.blended_positions)) + "\n";
+  if (c.unit_weight) text += "unit_weight 1\n";
+  if (c.threshold_noise_sigma > 0) text += "threshold_noise_sigma " + exact(c.threshold_noise_sigma) + "\n";
   return core::sha256_hex(text);
 }
 

@@ -99,6 +99,46 @@ sim::SourceProfile anacal_grid_galaxy(core::Rng& rng, double mag_min) {
 
 }  // namespace
 
+BlendedPlacement place_blended(const ConstantShearConfig& config, const EntryKey& e, std::span<const double> bx,
+                               std::span<const double> by) {
+  if (bx.size() != by.size()) core::fail(ErrorCode::kInvalidArgument, "constant shear: source x and y lists differ in length");
+  const std::int64_t side = config.blended_size;
+  const double s0 = static_cast<double>(side - 2 * config.margin_pixels);  // source square, pixels
+  const double scale = config.pixel_scale;
+  const double centre = (static_cast<double>(side) - 1) / 2;
+  BlendedPlacement out;
+  // Both images must hold every kept source margin_pixels inside: shrink the source square by
+  // the largest stretch of theta = sqrt(mu) S(g) beta (the fixed positions stretch less).
+  const sim::SourceLensing l0 = shear_model(e, 0).apply(0, 0);
+  const double g = std::hypot(l0.g1, l0.g2);
+  const double stretch = std::sqrt(l0.mu) * (1 + g) / std::sqrt(1 - g * g);
+  const double half = s0 / 2 / stretch;
+  for (std::size_t k = 0; k < bx.size(); ++k)
+    if (std::fabs(bx[k]) < half && std::fabs(by[k]) < half) out.kept.push_back(k);
+  const bool fixed = config.blended_positions == BlendedPositions::kFixed;
+  // kFixed: the mean of the +g and -g positions, sqrt(mu/(1 - g^2)) beta (mu and |g| are the same
+  // for both signs), so only the shapes differ between the images.
+  const double isotropic = std::sqrt(l0.mu / (1 - g * g));
+  for (int s = 0; s < 2; ++s) {
+    const sim::SourceLensingModel model = shear_model(e, s);
+    out.lensed[s].resize(out.kept.size());
+    out.x[s].resize(out.kept.size());
+    out.y[s].resize(out.kept.size());
+    for (std::size_t q = 0; q < out.kept.size(); ++q) {
+      const double sx = bx[out.kept[q]] * scale, sy = by[out.kept[q]] * scale;
+      sim::SourceLensing& l = out.lensed[s][q];
+      l = model.apply(sx, sy);
+      if (fixed) {
+        l.theta_x = isotropic * sx;
+        l.theta_y = isotropic * sy;
+      }
+      out.x[s][q] = centre + l.theta_x / scale;
+      out.y[s][q] = centre + l.theta_y / scale;
+    }
+  }
+  return out;
+}
+
 struct GroupRunner::Impl {
   ConstantShearConfig config;
   std::string fingerprint;
@@ -116,7 +156,9 @@ struct GroupRunner::Impl {
     eo.fpfs = c.fpfs;
     eo.psf = psf::make_psf_image(ps, c.fpfs.npix, c.pixel_scale).psf.image;
     eo.pixel_scale = c.pixel_scale;
-    eo.noise_variance = c.noise_sigma > 0 ? c.noise_sigma * c.noise_sigma : c.noiseless_threshold_variance;
+    eo.noise_variance = c.threshold_noise_sigma > 0 ? c.threshold_noise_sigma * c.threshold_noise_sigma
+                        : c.noise_sigma > 0          ? c.noise_sigma * c.noise_sigma
+                                                     : c.noiseless_threshold_variance;
     eo.mag_zero = 30.0;
     return eo;
   }
@@ -147,8 +189,19 @@ struct GroupRunner::Impl {
     fpfs::ProcessOptions po;
     po.threads = threads;
     po.stop = stop;
-    out.forced.add(sign, estimator.process(image, renoise, &centres, po).rows);
-    out.detect.add(sign, estimator.process(image, renoise, nullptr, po).rows);
+    out.forced.add(sign, weighted(estimator.process(image, renoise, &centres, po).rows));
+    out.detect.add(sign, weighted(estimator.process(image, renoise, nullptr, po).rows));
+  }
+
+  // config.unit_weight: w = 1, dw/dg = 0 on every measured row (flagged rows keep w = 0).
+  std::vector<fpfs::FpfsRow> weighted(std::vector<fpfs::FpfsRow> rows) const {
+    if (config.unit_weight)
+      for (fpfs::FpfsRow& r : rows) {
+        const bool measured = r.flag == 0;
+        r.w = measured ? 1.0 : 0.0;
+        r.dw_dg1 = r.dw_dg2 = 0;
+      }
+    return rows;
   }
 
   void run_isolated(int group, const std::vector<EntryKey>& entries, std::vector<EntrySums>& out, int threads,
@@ -201,7 +254,6 @@ struct GroupRunner::Impl {
     const std::int64_t side = config.blended_size;
     const double s0 = static_cast<double>(side - 2 * config.margin_pixels);  // source square, pixels
     const double scale = config.pixel_scale;
-    const double centre = (static_cast<double>(side) - 1) / 2;
     const std::uint64_t key = core::stream_key(group_seed(group), kBlendedStream);
     core::Rng rng(key, 1);
     const double area = (s0 * scale / 60) * (s0 * scale / 60);
@@ -223,24 +275,15 @@ struct GroupRunner::Impl {
     for (const EntryKey& e : entries) {
       EntrySums sums;
       sums.key = e;
-      // Both images must hold every kept source margin_pixels inside: shrink the source square by
-      // the largest stretch of theta = sqrt(mu) S(g) beta.
-      const sim::SourceLensing l0 = shear_model(e, 0).apply(0, 0);
-      const double g = std::hypot(l0.g1, l0.g2);
-      const double stretch = std::sqrt(l0.mu) * (1 + g) / std::sqrt(1 - g * g);
-      const double half = s0 / 2 / stretch;
-      std::vector<std::size_t> kept;
-      for (std::size_t k = 0; k < n; ++k)
-        if (std::fabs(bx[k]) < half && std::fabs(by[k]) < half) kept.push_back(k);
+      const BlendedPlacement place = place_blended(config, e, bx, by);
+      const std::vector<std::size_t>& kept = place.kept;
       sums.galaxies = static_cast<std::int64_t>(kept.size()) * kRotations;
       for (int s = 0; s < 2; ++s) {
-        const sim::SourceLensingModel model = shear_model(e, s);
-        std::vector<sim::SourceLensing> lensed(kept.size());
+        const std::vector<sim::SourceLensing>& lensed = place.lensed[s];
         std::vector<fpfs::Position> centres(kept.size());
         for (std::size_t q = 0; q < kept.size(); ++q) {
-          lensed[q] = model.apply(bx[kept[q]] * scale, by[kept[q]] * scale);
-          centres[q].x = centre + lensed[q].theta_x / scale;
-          centres[q].y = centre + lensed[q].theta_y / scale;
+          centres[q].x = place.x[s][q];
+          centres[q].y = place.y[s][q];
         }
         for (int r = 0; r < kRotations; ++r) {
           check_stop(stop);

@@ -11,10 +11,14 @@
 //
 //   isolated: a grid of cell_pixels cells (the 64-px FPFS stamps abut, never overlap); the 4
 //             rotations of a galaxy sit in 4 cells; each galaxy is lensed about its own centre.
-//   blended:  a random layout at the CatSim density; the whole scene is mapped by the lens,
-//             theta = sqrt(mu) S(g) beta about the image centre (neighbours shear together); the
-//             source square shrinks with the stretch so both images hold every source; one image
-//             per rotation, each with its own noise.
+//   blended:  a random layout at the CatSim density; by default (BlendedPositions::kSheared, the
+//             paper's blends) the whole scene is mapped by the lens, theta = sqrt(mu) S(g) beta
+//             about the image centre (neighbours shear together, so a source moves between the +g
+//             and -g images and the shared noise and its neighbours' light no longer sit at the
+//             same place relative to it); kFixed keeps every source at the pair's mean position
+//             sqrt(mu/(1 - g^2)) beta in both images and shears only the shapes. The source square
+//             shrinks with the stretch so both images hold every source; one image per rotation,
+//             each with its own noise.
 //
 // Group results are pure functions of (config fingerprint, group index, entry), independent of
 // the thread count, and are stored one small file per group so that an interrupted run resumes.
@@ -29,6 +33,7 @@
 
 #include "anacal/config/settings.h"
 #include "anacal/sim/noise.h"
+#include "anacal/sim/source_lensing.h"
 #include "anacal/validation/bias_sums.h"
 
 namespace anacal::validation {
@@ -36,6 +41,16 @@ namespace anacal::validation {
 enum class Population { kIsolated = 0, kBlended = 1 };
 std::string_view to_string(Population population);  // "isolated", "blended"
 Population population_from_string(std::string_view name);  // kInvalidArgument otherwise
+
+// Where the blended sources sit in the +g and -g images (see the file comment).
+//   kSheared: the lensed scene, theta = sqrt(mu) S(+-g) beta: tests the estimator on blends that
+//             shear together (the paper's blends; neighbour positions respond to the shear too).
+//   kFixed:   the same image positions in both images, only the shapes sheared: the shared noise
+//             and the neighbours' light cancel in the +g/-g difference, so it tests the shape
+//             response in crowded fields at a far smaller noise, not the blends' shear response.
+enum class BlendedPositions { kSheared = 0, kFixed = 1 };
+std::string_view to_string(BlendedPositions positions);  // "sheared", "fixed"
+BlendedPositions blended_positions_from_string(std::string_view name);  // kInvalidArgument otherwise
 
 struct ConstantShearConfig {
   std::vector<double> gammas = {0.02, 0.08, 0.14};  // |gamma| of component 1
@@ -71,6 +86,16 @@ struct ConstantShearConfig {
   int blended_size = 1024;
   double blended_density = 238.3;
   int margin_pixels = 48;
+  BlendedPositions blended_positions = BlendedPositions::kSheared;
+
+  // Ablations of the estimator (docs/validation.md, "Constant-shear appendix").
+  // unit_weight: every measured row counts with w = 1 and dw/dg = 0 (no selection weight; rows
+  // flagged non-finite stay out), so m and b are those of the ellipticity e alone.
+  bool unit_weight = false;
+  // > 0: the estimator's thresholds (sigma0, sigma_v) assume this pixel noise sigma whatever
+  // noise_sigma is, so a noise scan keeps one selection; 0: the image's noise (noiseless images:
+  // noiseless_threshold_variance).
+  double threshold_noise_sigma = 0;
 };
 
 // kInvalidArgument naming the option: empty lists, |gamma| outside (0, 0.5), kappa outside [0, 0.5),
@@ -78,7 +103,8 @@ struct ConstantShearConfig {
 void validate(const ConstantShearConfig& config);
 
 // SHA-256 of everything a group's numbers depend on except the entry lists and the group count
-// (so a run can be extended with more groups or entries and reuse what is stored).
+// (so a run can be extended with more groups or entries and reuse what is stored). Options added
+// later enter only when not at their default, so results stored before they existed still resume.
 std::string fingerprint(const ConstantShearConfig& config);
 
 struct EntryKey {
@@ -88,6 +114,18 @@ struct EntryKey {
   friend bool operator==(const EntryKey&, const EntryKey&) = default;
 };
 std::vector<EntryKey> entries_of(const ConstantShearConfig& config);  // population, kappa, gamma order
+
+// The blended scene of one entry as the runner draws it: the indices of the sources kept inside
+// both images and, per sign (0 = +g, 1 = -g), each kept source's lensing and image position
+// (pixels, 0-based, in a blended_size^2 image). `bx`, `by`: source-plane positions in pixels from
+// the image centre.
+struct BlendedPlacement {
+  std::vector<std::size_t> kept;
+  std::vector<sim::SourceLensing> lensed[2];
+  std::vector<double> x[2], y[2];
+};
+BlendedPlacement place_blended(const ConstantShearConfig& config, const EntryKey& entry, std::span<const double> bx,
+                               std::span<const double> by);
 
 struct EntrySums {
   EntryKey key;
