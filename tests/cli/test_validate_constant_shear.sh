@@ -29,6 +29,24 @@ for k in ['m', 'm_err', 'c', 'c_err', 'm_detect', 'm_detect_err', 'a', 'b']:
 check "text" 0 "$cli" -q "${tiny[@]}" --g 0.02 --noise-sigma 0
 expect_grep "text table" "isolated +0.0200 +0.0000" "$work/out"
 expect_grep "text has forced and detect" "detect" "$work/out"
+# Position-fixed blended pairs and the ablations reach the run (JSON config, fingerprint) and are
+# refused when malformed; the same run with the default positions has another fingerprint.
+blend=(validate constant-shear --local --population blended --blended-size 160 --groups 2 --threads 2 --g 0.02 --kappa 0 --noise-sigma 0 --format json)
+check "blended sheared" 0 "$cli" -q "${blend[@]}"
+cp "$work/out" "$work/sheared.json"
+check "blended fixed" 0 "$cli" -q "${blend[@]}" --blended-positions fixed --unit-weight --threshold-noise-sigma 0.5
+pycheck "fixed positions and ablations in the summary" "
+import json
+a, b = json.load(open('$work/sheared.json')), json.load(open('$work/out'))
+assert a['config']['blended_positions'] == 'sheared' and not a['config']['unit_weight'], a['config']
+assert b['config']['blended_positions'] == 'fixed' and b['config']['unit_weight'] is True, b['config']
+assert b['config']['threshold_noise_sigma'] == 0.5
+assert a['fingerprint'] != b['fingerprint'] and a['galaxies'] == b['galaxies']
+e = b['entries'][0]['forced']
+assert e['w_positive_plus'] == e['rows_plus'], e  # w = 1 on every forced row
+"
+check "bad blended positions" 2 "$cli" "${blend[@]}" --blended-positions moved
+check "negative threshold sigma" 3 "$cli" "${blend[@]}" --threshold-noise-sigma -1
 check "another seed into the same directory" 3 "$cli" -q "${tiny[@]}" --seed 5 --results-dir "$work/res"
 expect_grep "names the file" "group-000000.txt" "$work/err"
 check "no server" 4 "$cli" --server 127.0.0.1:1 validate constant-shear --quick --results-dir "$work/remote"

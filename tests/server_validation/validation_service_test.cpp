@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 
+#include "anacal/core/error.h"
 #include "anacal/v1/validate.grpc.pb.h"
 #include "tiny_configs.h"
 #include "validation_convert.h"
@@ -145,6 +146,23 @@ TEST_F(InProcess, BadConfigurationsAreInvalidArgument) {
   }
 }
 
+// blended_positions: a request that predates the field (0, unspecified) means the scene-sheared
+// default, as the CLI's; a value outside the enum is a bad request, never silently sheared.
+TEST(ValidationConvert, BlendedPositionsUnspecifiedIsShearedAndUnknownIsRejected) {
+  v1::ConstantShearValidationConfig p = server::to_proto(tiny_constant_shear(2));
+  p.set_blended_positions(v1::VALIDATION_BLENDED_POSITIONS_UNSPECIFIED);
+  EXPECT_EQ(server::from_proto(p).blended_positions, validation::BlendedPositions::kSheared);
+  EXPECT_EQ(validation::fingerprint(server::from_proto(p)), validation::fingerprint(tiny_constant_shear(2)));
+  p.set_blended_positions(static_cast<v1::ValidationBlendedPositions>(7));
+  try {
+    server::from_proto(p);
+    ADD_FAILURE() << "an unknown blended_positions value was accepted";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("blended_positions"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ValidationConvert, RoundTripKeepsEveryField) {
   validation::ConstantShearConfig c = tiny_constant_shear(5);
   c.populations = {validation::Population::kBlended, validation::Population::kIsolated};
@@ -153,6 +171,9 @@ TEST(ValidationConvert, RoundTripKeepsEveryField) {
   c.fpfs.sigma_shapelets1 = 0.7;
   c.noise_sigma = 0;
   c.isolated_anacal_grid = true;
+  c.blended_positions = validation::BlendedPositions::kFixed;
+  c.unit_weight = true;
+  c.threshold_noise_sigma = 0.4;
   const validation::ConstantShearConfig back = server::from_proto(server::to_proto(c));
   EXPECT_EQ(validation::fingerprint(back), validation::fingerprint(c));
   EXPECT_EQ(back.populations, c.populations);
@@ -161,6 +182,9 @@ TEST(ValidationConvert, RoundTripKeepsEveryField) {
   EXPECT_EQ(back.fpfs.threshold_units, config::ThresholdUnits::kSigma);
   EXPECT_EQ(back.fpfs.sigma_shapelets1, 0.7);
   EXPECT_TRUE(back.isolated_anacal_grid);
+  EXPECT_EQ(back.blended_positions, validation::BlendedPositions::kFixed);
+  EXPECT_TRUE(back.unit_weight);
+  EXPECT_EQ(back.threshold_noise_sigma, 0.4);
 
   validation::ClusterValidationConfig k = tiny_cluster(3);
   k.mcmc_steps = 10;

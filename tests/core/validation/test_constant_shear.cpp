@@ -215,5 +215,121 @@ TEST(ConstantShear, RejectsBadOptions) {
   EXPECT_NE(fingerprint(a), fingerprint(b));
 }
 
+
+// Position-fixed blended pairs (BlendedPositions::kFixed) must put every source at the same pixel
+// in the +g and -g images, so that the shared noise and the neighbours sit at the same place
+// relative to it; only the shapes carry +-g. The default (kSheared) moves the sources with the
+// lensed scene. The runner draws its blended images from exactly these placements.
+TEST(ConstantShear, FixedBlendedPositionsAreTheSameInBothImages) {
+  ConstantShearConfig c;
+  c.populations = {Population::kBlended};
+  const EntryKey e{Population::kBlended, 0.02, 0.05};
+  const std::vector<double> bx = {0, 400, -300, 10, 455}, by = {0, -350, 200, 1, 0};  // the last is outside
+  c.blended_positions = BlendedPositions::kFixed;
+  const BlendedPlacement fixed = place_blended(c, e, bx, by);
+  c.blended_positions = BlendedPositions::kSheared;
+  const BlendedPlacement sheared = place_blended(c, e, bx, by);
+  ASSERT_EQ(fixed.kept, (std::vector<std::size_t>{0, 1, 2, 3}));
+  EXPECT_EQ(sheared.kept, fixed.kept);  // the same galaxies in both designs
+  for (std::size_t q = 0; q < fixed.kept.size(); ++q) {
+    EXPECT_EQ(fixed.x[0][q], fixed.x[1][q]) << q;
+    EXPECT_EQ(fixed.y[0][q], fixed.y[1][q]) << q;
+    // The fixed position is the mean of the scene-sheared pair's, and the shapes still get +-g.
+    EXPECT_NEAR(fixed.x[0][q], (sheared.x[0][q] + sheared.x[1][q]) / 2, 1e-9) << q;
+    EXPECT_NEAR(fixed.y[0][q], (sheared.y[0][q] + sheared.y[1][q]) / 2, 1e-9) << q;
+    EXPECT_GT(fixed.lensed[0][q].g1, 0);
+    EXPECT_EQ(fixed.lensed[1][q].g1, -fixed.lensed[0][q].g1);
+    EXPECT_EQ(fixed.lensed[0][q].mu, fixed.lensed[1][q].mu);
+    EXPECT_EQ(fixed.lensed[0][q].g1, sheared.lensed[0][q].g1);
+  }
+  // Scene-sheared: a source 400 px out moves by 2 g sqrt(mu/(1-g^2)) 400 ~ 18 px between the images.
+  EXPECT_GT(std::fabs(sheared.x[0][1] - sheared.x[1][1]), 10.0);
+  EXPECT_EQ(sheared.x[0][0], sheared.x[1][0]);  // the centre stays
+  EXPECT_EQ(code_of([&] { place_blended(c, e, bx, std::vector<double>{0}); }), core::ErrorCode::kInvalidArgument);
+}
+
+// A tiny blended run in both designs: the same galaxies (equal counts), different numbers.
+TEST(ConstantShear, FixedAndShearedBlendedRunsDiffer) {
+  ConstantShearConfig c;
+  c.gammas = {0.02};
+  c.kappas = {0.0};
+  c.populations = {Population::kBlended};
+  c.blended_size = 256;
+  c.noise_sigma = 0;
+  const GroupRunner sheared_runner(c);
+  c.blended_positions = BlendedPositions::kFixed;
+  const GroupRunner fixed_runner(c);
+  const std::vector<EntryKey> keys = entries_of(c);
+  const GroupResult a = sheared_runner.run(0, keys), b = fixed_runner.run(0, keys);
+  ASSERT_EQ(a.entries.size(), 1u);
+  ASSERT_EQ(b.entries.size(), 1u);
+  EXPECT_EQ(a.entries[0].galaxies, b.entries[0].galaxies);
+  EXPECT_NE(a.entries[0].forced, b.entries[0].forced);
+  EXPECT_NE(a.fingerprint, b.fingerprint);
+}
+
+// Results stored before the later options existed must keep resuming: the default configuration
+// keeps its fingerprint (computed before BlendedPositions, unit_weight and threshold_noise_sigma
+// were added), and each option changes it when set.
+TEST(ConstantShear, LaterOptionsChangeTheFingerprintOnlyWhenSet) {
+  const ConstantShearConfig base = tiny_isolated();
+  EXPECT_EQ(fingerprint(base), "6ef2d077e1d8bfa3f618bf0ff26dd3a1bdfbddd7adc8d5c2affb276c0eacd5e5");
+  ConstantShearConfig fixed = base, unit = base, threshold = base;
+  fixed.blended_positions = BlendedPositions::kFixed;
+  unit.unit_weight = true;
+  threshold.threshold_noise_sigma = 0.3;
+  EXPECT_NE(fingerprint(fixed), fingerprint(base));
+  EXPECT_NE(fingerprint(unit), fingerprint(base));
+  EXPECT_NE(fingerprint(threshold), fingerprint(base));
+  EXPECT_NE(fingerprint(unit), fingerprint(threshold));
+  EXPECT_EQ(blended_positions_from_string("fixed"), BlendedPositions::kFixed);
+  EXPECT_EQ(to_string(BlendedPositions::kSheared), "sheared");
+  EXPECT_EQ(code_of([] { blended_positions_from_string("moved"); }), core::ErrorCode::kInvalidArgument);
+  threshold.threshold_noise_sigma = -1;
+  EXPECT_EQ(code_of([&] { validate(threshold); }), core::ErrorCode::kInvalidArgument);
+}
+
+// w = 1 ablation: every forced row carries weight (none dropped by the selection), the numbers
+// differ from the weighted estimator's, and noiseless the shear is still recovered.
+TEST(ConstantShear, UnitWeightCountsEveryMeasuredRow) {
+  ConstantShearConfig c = tiny_isolated();
+  c.noise_sigma = 0;
+  c.isolated_mag_max = 25.5;  // faint galaxies too, some of which the weight drops
+  c.isolated_cells = 8;
+  const std::vector<EntryKey> keys = entries_of(c);
+  const GroupResult weighted = GroupRunner(c).run(0, keys);
+  c.unit_weight = true;
+  const GroupResult unit = GroupRunner(c).run(0, keys);
+  const PairSums& w = weighted.entries[0].forced;
+  const PairSums& u = unit.entries[0].forced;
+  EXPECT_EQ(u.w_positive[0], u.rows[0]);
+  EXPECT_EQ(u.w_positive[1], u.rows[1]);
+  EXPECT_LT(w.w_positive[0], w.rows[0]);
+  EXPECT_NE(u, w);
+  EXPECT_LT(std::fabs(bias_from_sums(u, keys[0].g_true()).m), 5e-3);
+}
+
+// The noise scan's premise: --noise-sigma changes only the noise amplitude, not the galaxies, and
+// threshold_noise_sigma sets the selection the estimator uses. Noiseless images measured with the
+// thresholds of sigma = LSST (the noiseless default) give the same sums as with the default; a
+// vanishing noise with the same thresholds gives nearly the same numbers (same galaxies).
+TEST(ConstantShear, NoiseSigmaKeepsTheGalaxiesAndThresholdSigmaSetsTheSelection) {
+  ConstantShearConfig c = tiny_isolated();
+  c.noise_sigma = 0;
+  const std::vector<EntryKey> keys = entries_of(c);
+  const GroupResult noiseless = GroupRunner(c).run(0, keys);
+  c.threshold_noise_sigma = sim::kLsstIBandNoiseSigma;
+  EXPECT_EQ(GroupRunner(c).run(0, keys).entries, noiseless.entries);
+  c.noise_sigma = 1e-9;
+  const GroupResult faint_noise = GroupRunner(c).run(0, keys);
+  EXPECT_EQ(faint_noise.entries[0].forced.rows, noiseless.entries[0].forced.rows);
+  EXPECT_EQ(faint_noise.entries[0].forced.w_positive, noiseless.entries[0].forced.w_positive);
+  const double g = keys[0].g_true();
+  EXPECT_NEAR(bias_from_sums(faint_noise.entries[0].forced, g).m, bias_from_sums(noiseless.entries[0].forced, g).m, 1e-5);
+  c.noise_sigma = 0;
+  c.threshold_noise_sigma = 5;  // a far higher M00 cut: the selection changes
+  EXPECT_NE(GroupRunner(c).run(0, keys).entries, noiseless.entries);
+}
+
 }  // namespace
 }  // namespace anacal::validation
