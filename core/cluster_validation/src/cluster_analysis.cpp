@@ -8,6 +8,7 @@
 #include <bit>
 #include <map>
 #include <optional>
+#include <tuple>
 #include <memory>
 
 #include "anacal/analysis/model.h"
@@ -325,6 +326,19 @@ fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& groups
   return fit::fit_profile(d, model, o);
 }
 
+// Delete-one jackknife error of a difference whose two leave-one-out series leave out the same
+// realisations (NaN unless both are complete and equally long).
+double paired_jackknife_error(const std::vector<double>& a, const std::vector<double>& b) {
+  const std::size_t n = a.size();
+  if (n < static_cast<std::size_t>(kMinJackknife) || b.size() != n) return kNaN;
+  double mean = 0;
+  for (std::size_t k = 0; k < n; ++k) mean += a[k] - b[k];
+  mean /= static_cast<double>(n);
+  double ss = 0;
+  for (std::size_t k = 0; k < n; ++k) ss += std::pow(a[k] - b[k] - mean, 2);
+  return std::sqrt(static_cast<double>(n - 1) / static_cast<double>(n) * ss);
+}
+
 struct FitBins {
   BinGroups groups;
   std::vector<double> lss;
@@ -409,6 +423,9 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
   const analysis::RadialBins stored(stored_profile_edges(config));
   const auto full_groups = std::make_shared<const BinGroups>(bin_groups(stored, config.bin_edges_arcsec, 0.0));
   std::map<double, FitBins> fit_bins;
+  // Per (mass, estimator, mode): each realisation's response histogram over radius, for the
+  // exact-minus-no-kappa comparison paired by realisation.
+  std::map<std::tuple<double, std::string, ClusterLensMode>, std::map<int, Hist>> radius_hists;
   if (std::find(config.modes.begin(), config.modes.end(), ClusterLensMode::kExact) != config.modes.end())
     for (double rmin : config.rmin_mpc) {
       FitBins fb{bin_groups(stored, config.bin_edges_arcsec, rmin * scaling.arcsec_per_mpc()), {}};
@@ -554,6 +571,10 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       }
 
       hs.response_radius = trend(hr, by_r, /*reference_last=*/true);
+      {
+        auto& per_realisation = radius_hists[{th.m200c_msun, estimator, mode}];
+        for (std::size_t k = 0; k < rs.size(); ++k) per_realisation.emplace(rs[k]->realisation, by_r[k]);
+      }
       hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
 
       // NFW fits, exact mode only (the no-kappa fields are not NFW lensing). Every fit kind is
@@ -649,6 +670,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
                   double mean = 0, sd = 0;
                   mean_sd(jk, mean, sd);
                   mf.stack_mass_bias_err = sd * static_cast<double>(n - 1) / std::sqrt(static_cast<double>(n));
+                  mf.leave_one_out_bias = jk;
                 }
                 const std::vector<double> bs = biases(resampled, static_cast<double>(n), nullptr);
                 if (bs.size() >= 2 && bs.size() * 10 >= resampled.size() * 9) {
@@ -659,6 +681,18 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
               hs.fits.push_back(std::move(mf));
             }
           }
+        }
+        // Global minus per-bin response, paired: the same realisations left out of both fits.
+        const std::size_t kinds = hs.fits.size() / 2;  // per-bin kinds first, then the global ones
+        for (std::size_t k = 0; k < kinds; ++k) {
+          const MassFit& a = hs.fits[k];
+          const MassFit& g = hs.fits[kinds + k];
+          ResponseChoiceDifference d;
+          d.concentration = a.concentration;
+          d.rmin_mpc = a.rmin_mpc;
+          d.difference = g.stack_usable && a.stack_usable ? g.stack_mass_bias - a.stack_mass_bias : kNaN;
+          d.difference_err = paired_jackknife_error(g.leave_one_out_bias, a.leave_one_out_bias);
+          hs.global_minus_per_bin.push_back(d);
         }
       }
       if (hs.headline) {
@@ -683,6 +717,41 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
     }
   }
   out.across_masses = across_masses(out.haloes);
+  // Exact minus no-kappa response ratio, jackknifed over the realisations both modes have.
+  for (ClusterHaloSummary& h : out.haloes) {
+    h.response_ratio_minus_no_kappa = h.response_ratio_minus_no_kappa_err = kNaN;
+    if (h.mode != ClusterLensMode::kExact) continue;
+    const auto ex = radius_hists.find({h.mass, h.estimator, ClusterLensMode::kExact});
+    const auto nk = radius_hists.find({h.mass, h.estimator, ClusterLensMode::kNoKappa});
+    if (ex == radius_hists.end() || nk == radius_hists.end()) continue;
+    std::vector<Hist> a, b;
+    for (const auto& [id, hist] : ex->second)
+      if (const auto it = nk->second.find(id); it != nk->second.end()) a.push_back(hist), b.push_back(it->second);
+    h.response_pairs = static_cast<int>(a.size());
+    if (a.empty()) continue;
+    Hist ta = a.front(), tb = b.front();
+    for (std::size_t k = 1; k < a.size(); ++k) ta.h += a[k].h, tb.h += b[k].h;
+    const std::vector<double> ma = means(ta);
+    int ref = -1;
+    for (int bin = static_cast<int>(ma.size()) - 1; bin >= 0 && ref < 0; --bin)
+      if (ta.h.count[bin] > 0 && tb.h.count[bin] > 0) ref = bin;
+    if (ref <= 0) continue;
+    auto diff = [ref](const Hist& x, const Hist& y) {
+      const std::vector<double> mx = means(x), my = means(y);
+      return mx[0] / mx[ref] - my[0] / my[ref];
+    };
+    h.response_ratio_minus_no_kappa = diff(ta, tb);
+    if (a.size() < static_cast<std::size_t>(kMinJackknife)) continue;
+    std::vector<double> loo, zeros;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      Hist ra = ta, rb = tb;
+      ra -= a[k];
+      rb -= b[k];
+      loo.push_back(diff(ra, rb));
+      zeros.push_back(0.0);
+    }
+    h.response_ratio_minus_no_kappa_err = paired_jackknife_error(loo, zeros);
+  }
   for (int m = 0; m < 2; ++m) {
     const ClusterLensMode mode = m == 0 ? ClusterLensMode::kExact : ClusterLensMode::kNoKappa;
     double wr = 0, wr_x = 0, wk = 0, wk_x = 0;

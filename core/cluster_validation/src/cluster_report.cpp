@@ -77,6 +77,12 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                          {"m_err", b.m_err}, {"m_global", b.m_global}, {"r_t", b.r_t}});
     json fits = json::array();
     for (const MassFit& f : h.fits) fits.push_back(fit_json(f));
+    json differences = json::array();
+    for (const ResponseChoiceDifference& d : h.global_minus_per_bin)
+      differences.push_back({{"concentration", d.concentration},
+                             {"rmin_mpc", d.rmin_mpc},
+                             {"mass_bias_difference", d.difference},
+                             {"mass_bias_difference_err", d.difference_err}});
     haloes.push_back({{"mass", h.mass},
                       {"concentration", h.concentration},
                       {"lens_mode", std::string(to_string(h.mode))},
@@ -98,6 +104,11 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"response_vs_radius", trend_json(h.response_radius, "theta")},
                       {"response_vs_kappa", trend_json(h.response_kappa, "kappa")},
                       {"fits", fits},
+                      {"global_minus_per_bin", differences},
+                      {"response_ratio_minus_no_kappa",
+                       {{"value", h.response_ratio_minus_no_kappa},
+                        {"err", h.response_ratio_minus_no_kappa_err},
+                        {"paired_realisations", h.response_pairs}}},
                       {"simulate_seconds", h.simulate_seconds},
                       {"measure_seconds", h.measure_seconds}});
   }
@@ -183,6 +194,9 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
       o << "  response inner/outer bin " << num(rr.bins.front().ratio_to_last) << " +- "
         << num(rr.bins.front().ratio_to_last_err) << "; dR/dkappa " << num(h.response_kappa.slope) << " +- "
         << num(h.response_kappa.slope_err) << "\n";
+    if (h.mode == ClusterLensMode::kExact && h.response_pairs > 0)
+      o << "  response ratio exact - no-kappa " << num(h.response_ratio_minus_no_kappa) << " +- "
+        << num(h.response_ratio_minus_no_kappa_err) << " (paired over " << h.response_pairs << " realisations)\n";
     for (const MassFit& f : h.fits)
       o << "  fit " << f.response << " response, c " << f.concentration << ", rmin " << num(f.rmin_mpc) << " Mpc: stack "
         << num(100 * f.stack_mass_bias, 3) << " +- " << num(100 * f.stack_mass_bias_err, 3) << "%, realisations " << num(100 * f.mean_mass_bias, 3) << " +- "

@@ -311,6 +311,32 @@ TEST(ClusterValidationDesign, NoiseCancellingOddProfileCancelsShapeNoise) {
   fs::remove_all(dir);
 }
 
+TEST_F(ClusterValidationTest, PairedQuantitiesGetPairedErrors) {
+  // Global- vs per-bin-response masses and exact vs no-kappa response ratios come from the same
+  // realisations (the same galaxies), so their differences are jackknifed together. For the two
+  // mass fits of the same fields the paired error is below the two errors added in quadrature
+  // (which would count the shared shape noise twice).
+  const auto s = summarise_cluster_validation(tiny_config(), *full_);
+  const ClusterHaloSummary& ex = s.haloes[0];
+  ASSERT_EQ(ex.mode, ClusterLensMode::kExact);
+  ASSERT_EQ(ex.global_minus_per_bin.size(), ex.fits.size() / 2);
+  const ResponseChoiceDifference& d = ex.global_minus_per_bin[0];
+  const MassFit& per_bin = ex.fits[0];
+  const MassFit& global = ex.fits[ex.fits.size() / 2];
+  ASSERT_EQ(global.response, "global");
+  ASSERT_EQ(global.concentration, per_bin.concentration);
+  ASSERT_EQ(global.rmin_mpc, per_bin.rmin_mpc);
+  EXPECT_DOUBLE_EQ(d.difference, global.stack_mass_bias - per_bin.stack_mass_bias);
+  ASSERT_TRUE(std::isfinite(d.difference_err));
+  EXPECT_LT(d.difference_err, std::hypot(global.stack_mass_bias_err, per_bin.stack_mass_bias_err));
+  EXPECT_EQ(ex.response_pairs, 4);
+  const ClusterHaloSummary& nk = s.haloes[1];
+  ASSERT_TRUE(std::isfinite(ex.response_ratio_minus_no_kappa_err));
+  EXPECT_NEAR(ex.response_ratio_minus_no_kappa,
+              ex.response_radius.bins.front().ratio_to_last - nk.response_radius.bins.front().ratio_to_last, 1e-12);
+  EXPECT_GT(ex.response_ratio_minus_no_kappa_err, 0);
+}
+
 TEST_F(ClusterValidationTest, ResultFileRoundTrip) {
   const ClusterValidationConfig c = tiny_config();
   const ClusterRealisationResult& r = full_->front();

@@ -222,11 +222,19 @@ struct MassFit {
   // Errors of the stack's bias over the realisations (>= 3, else NaN): delete-one jackknife of the
   // stack fit (the error), and the bootstrap's standard deviation (the weight across masses).
   double stack_mass_bias_err = 0, stack_mass_bias_boot_err = 0;
+  std::vector<double> leave_one_out_bias;  // the jackknife's fits, in realisation order (complete or empty)
   // Per realisation: mean of M/M_true - 1, its scatter and the error of the mean.
   int realisations_fitted = 0;
   double mean_mass_bias = 0, mass_bias_scatter = 0, mean_mass_bias_err = 0;
   double mean_concentration = 0, concentration_scatter = 0;
   std::vector<double> realisation_mass_bias;
+};
+
+// A paired difference of two fit kinds on the same realisations (jackknife of the difference).
+struct ResponseChoiceDifference {
+  std::string concentration;
+  double rmin_mpc = 0;
+  double difference = 0, difference_err = 0;  // global-response minus per-bin-response mass bias
 };
 
 struct ClusterHaloSummary {
@@ -251,6 +259,11 @@ struct ClusterHaloSummary {
   bool bias_usable = false;
   ResponseTrend response_radius, response_kappa;
   std::vector<MassFit> fits;  // exact mode only
+  std::vector<ResponseChoiceDifference> global_minus_per_bin;  // exact mode, per (c, cut)
+  // Exact mode, paired with the no-kappa run of the same realisations (same galaxies): the
+  // innermost-to-outermost response ratio of exact minus that of no-kappa (NaN without a pair).
+  double response_ratio_minus_no_kappa = 0, response_ratio_minus_no_kappa_err = 0;
+  int response_pairs = 0;
   double simulate_seconds = 0, measure_seconds = 0;
 };
 
