@@ -38,6 +38,22 @@ with tempfile.TemporaryDirectory() as work:
         assert open(f, "rb").read(8) == PNG, f
     assert not [n for n in os.listdir(outdir) if ".tmp" in n], os.listdir(outdir)
 
+    # The noise-cancelling design: the figures of the headline (odd) estimator by default, the paper's
+    # on request; an estimator the summary does not have is a clear error.
+    nc = os.path.join(work, "nc.json")
+    with open(nc, "w") as out:
+        subprocess.run([cli, "-q", "validate", "cluster", "--local", "--masses", "2e15:4", "--realisations", "1",
+                        "--size", "400", "--noise-sigma", "0.1", "--bins", "8", "20", "38", "--rmin-mpc", "0",
+                        "--lens-mode", "exact", "--design", "noise-cancelling", "--threads", "2",
+                        "--results-dir", os.path.join(work, "nc"), "--format", "json"], check=True, stdout=out)
+    assert len(plots.cluster_figures(nc, os.path.join(work, "nc_odd"), rmin=0)) == 5
+    assert len(plots.cluster_figures(nc, os.path.join(work, "nc_paper"), rmin=0, estimator="paper")) == 5
+    try:
+        plots.cluster_figures(nc, os.path.join(work, "nc_x"), estimator="nonsense")
+        raise AssertionError("an unknown estimator was drawn")
+    except ValueError as e:
+        assert "nonsense" in str(e), e
+
     cs = {"groups": 4, "entries": [
         {"population": pop, "gamma": g, "kappa": 0.0, "g_true": g, "galaxies": 100,
          "forced": {"m": 0.001 * i, "m_err": 0.002}, "detect": {"m": 0.002 * i, "m_err": 0.004}}

@@ -56,18 +56,23 @@ def _err(values):
     return values if any(math.isfinite(v) for v in values) else None
 
 
-def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: float = 0.2) -> List[str]:
+def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: float = 0.2,
+                    estimator: Optional[str] = None) -> List[str]:
     """profile.png, shear_bias.png, response.png, mass_bias.png, masses.png from a
     `validate cluster --format json` summary. The profile and response plots use the halo of
-    `reference_mass` (or the first); the others use every exact-mode halo."""
+    `reference_mass` (or the first); the others use every exact-mode halo. `estimator` ("paper" or
+    "odd"; default: the summary's headline one) picks which estimator's haloes are drawn."""
     import numpy as np
     plt = _pyplot()
     d = _load(summary)
     os.makedirs(outdir, exist_ok=True)
-    exact = [h for h in d["haloes"] if h["lens_mode"] == "exact"]
+    if estimator is None:
+        estimator = next((h.get("estimator", "paper") for h in d["haloes"] if h.get("headline", True)), "paper")
+    chosen = [h for h in d["haloes"] if h.get("estimator", "paper") == estimator]
+    exact = [h for h in chosen if h["lens_mode"] == "exact"]
     if not exact:
-        raise ValueError("the summary has no exact-mode halo")
-    nokappa = {h["mass"]: h for h in d["haloes"] if h["lens_mode"] == "no-kappa"}
+        raise ValueError(f"the summary has no exact-mode halo for the {estimator} estimator")
+    nokappa = {h["mass"]: h for h in chosen if h["lens_mode"] == "no-kappa"}
     ref = min(exact, key=lambda h: abs(np.log(h["mass"] / reference_mass)))
     written: List[str] = []
 
@@ -79,8 +84,11 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
     ax.plot(t, [_nan(b["g_t_global"]) for b in prof], "s", mfc="none", label="g_T, global response")
     ax.plot(t, [_nan(b["g_true"]) for b in prof], "k-", label="true reduced shear (NFW)")
     ax.errorbar(t, [_nan(b["g_x"]) for b in prof], _err(b["g_x_err"] for b in prof), fmt="x", label="g_X")
+    if any(b.get("g_t_even") is not None for b in prof):  # the odd estimator's even part
+        ax.errorbar(t, [_nan(b.get("g_t_even")) for b in prof], _err(b.get("g_t_even_err") for b in prof), fmt="d",
+                    mfc="none", label="even part (g_T(+) + g_T(-))/2")
     ax.set(xlabel="theta [arcsec]", ylabel="shear",
-           title=f"M200c = {ref['mass']:.3g} Msun, {ref['realisations']} realisations x 2")
+           title=f"M200c = {ref['mass']:.3g} Msun, {ref.get('images', 2 * ref['realisations'])} images ({estimator})")
     ax.axhline(0, color="grey", lw=0.5)
     ax.legend()
     _save(fig, outdir, "profile.png", written)
@@ -127,7 +135,7 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
 
     # Mass bias vs the inner cut: the mean over the masses (error: scatter / sqrt(masses)).
     fig, ax = plt.subplots(figsize=(6, 4))
-    across = d.get("across_masses", [])
+    across = [a for a in d.get("across_masses", []) if a.get("estimator", "paper") == estimator]
     for conc in ("fixed", "free"):
         for resp, style in (("per-bin", "o-"), ("global", "s--")):
             rows = sorted((a for a in across if a["concentration"] == conc and a["response"] == resp),
@@ -154,12 +162,12 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
             s = f["stack"]
             m_true.append(h["mass"])
             m_fit.append(h["mass"] * (1 + s["mass_bias"]))
-            sc = _nan(f["realisations"]["mean_mass_bias_err"])
+            sc = _nan(s.get("mass_bias_err", f["realisations"]["mean_mass_bias_err"]))
             m_err.append(100 * sc)
         m_true = np.array(m_true)
         a1.plot(m_true * shift, m_fit, style, mfc="none", label=f"stack, c {conc}")
         a2.errorbar(m_true * shift, 100 * (np.array(m_fit) / m_true - 1), _err(m_err), fmt=style, mfc="none",
-                    capsize=2, label=f"c {conc} (error: realisation scatter / sqrt(N))")
+                    capsize=2, label=f"c {conc} (error: jackknife over realisations)")
     lim = [min(h["mass"] for h in exact) / 1.5, max(h["mass"] for h in exact) * 1.5]
     a1.plot(lim, lim, "k-", lw=0.5)
     a1.set(xscale="log", yscale="log", xlabel="true M200c [Msun]", ylabel="fitted M200c [Msun]",
