@@ -44,6 +44,7 @@ struct CatalogFitCliOptions {
   double pixel_scale = 0;
   std::string errors = "auto";
   int group_size = 1, sectors = 1;
+  std::string twins = "none";
   std::uint64_t errors_seed = 1;
   int subbin_nodes = 8;
   bool allow_outside_center = false;
@@ -77,6 +78,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   q.pixel_scale = o.pixel_scale;
   q.errors = o.errors;
   q.group_size = o.group_size, q.sectors = o.sectors;
+  q.twins = o.twins;
   q.seed = o.errors_seed;
   q.subbin_nodes = o.subbin_nodes;
   q.allow_outside_center = o.allow_outside_center;
@@ -204,6 +206,9 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--sectors", o->sectors, "Azimuthal sectors per unit (jackknife within one catalogue)")
       ->check(number_rule("--sectors", 1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--twins", o->twins, "Catalogues are twin pairs (rotation 0, 1), each pair in one unit: scene = positions and shapes turned by 90 deg (sectors turned with them), shape = shapes turned in place")
+      ->check(CLI::IsMember({"none", "scene", "shape"}))
       ->capture_default_str();
   cmd->add_option("--subbin-nodes", o->subbin_nodes, "Forward-model nodes per sub-bin")
       ->check(number_rule("--subbin-nodes", 1, 32))

@@ -29,6 +29,7 @@ struct ProfileOptions {
   std::string errors = "auto";
   int group_size = 1;
   int sectors = 1;
+  std::string twins = "none";
   std::uint64_t seed = 1;
   std::string covariance_out;
   std::vector<std::string> sums_in;
@@ -57,6 +58,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   q.errors = o.errors;
   q.group_size = o.group_size;
   q.sectors = o.sectors;
+  q.twins = o.twins;
   q.seed = o.seed;
   q.sums_files = o.sums_in;
   q.subbin_nodes = o.subbin_nodes;
@@ -119,6 +121,9 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--sectors", o->sectors,
                   "Split every unit into N azimuthal sectors about the centre (jackknife within one catalogue)")
       ->check(number_rule("--sectors", 1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--twins", o->twins, "Catalogues are twin pairs (rotation 0, 1), each pair in one unit: scene = positions and shapes turned by 90 deg (sectors turned with them), shape = shapes turned in place")
+      ->check(CLI::IsMember({"none", "scene", "shape"}))
       ->capture_default_str();
   cmd->add_option("--covariance-out", o->covariance_out, "Write the N x N covariance of g_t (jackknife/bootstrap) as CSV");
   cmd->add_option("--model-out", o->model_out, "Forward-model node file (default OUTPUT.model)");

@@ -70,11 +70,25 @@ ProfileRun prepare_profile(const ProfileRequest& o) {
     core::fail(ErrorCode::kInvalidArgument, "--pixel-scale must be finite and > 0 (got " + full(o.pixel_scale) + ")");
   if (o.group_size < 1 || o.sectors < 1)
     core::fail(ErrorCode::kInvalidArgument, "--group-size and --sectors must be >= 1");
-  if (o.catalogues.size() % static_cast<std::size_t>(o.group_size) != 0)
-    core::fail(ErrorCode::kInvalidArgument, "--group-size " + std::to_string(o.group_size) + " does not divide the " +
-                                                std::to_string(o.catalogues.size()) + " catalogues");
-  run.errors_text = o.errors == "auto" ? (run.units() > 1 ? "jackknife" : "shape") : o.errors;
-  run.errors = ErrorOptions::parse(run.errors_text, o.seed);
+  if (o.twins != "none" && o.twins != "scene" && o.twins != "shape")
+    core::fail(ErrorCode::kInvalidArgument, "--twins '" + o.twins + "': expected none, scene or shape");
+  if (o.twins != "none") {
+    if (o.catalogues.empty())
+      core::fail(ErrorCode::kInvalidArgument, "--twins " + o.twins + " needs catalogues (rotation 0, rotation 1 pairs)");
+    if (o.group_size % 2 != 0 && o.group_size != 1)
+      core::fail(ErrorCode::kInvalidArgument, "--twins " + o.twins + " keeps each twin pair in one unit: --group-size " +
+                                                  std::to_string(o.group_size) + " must be even (or 1, taken as 2)");
+    if (o.catalogues.size() % 2 != 0)
+      core::fail(ErrorCode::kInvalidArgument, "--twins " + o.twins + " takes the catalogues in pairs (rotation 0, " +
+                                                  "rotation 1): got " + std::to_string(o.catalogues.size()) + " catalogues");
+    if (o.group_size == 1) run.request.group_size = 2;
+  }
+  const ProfileRequest& q = run.request;
+  if (q.catalogues.size() % static_cast<std::size_t>(q.group_size) != 0)
+    core::fail(ErrorCode::kInvalidArgument, "--group-size " + std::to_string(q.group_size) + " does not divide the " +
+                                                std::to_string(q.catalogues.size()) + " catalogues");
+  run.errors_text = q.errors == "auto" ? (run.units() > 1 ? "jackknife" : "shape") : q.errors;
+  run.errors = ErrorOptions::parse(run.errors_text, q.seed);
   return run;
 }
 
@@ -83,7 +97,8 @@ void compute_profile(ProfileRun& run) {
   const LensCenter center = o.center.value_or(LensCenter{});
   const std::optional<double> pixel_scale = o.pixel_scale != 0 ? std::optional<double>(o.pixel_scale) : std::nullopt;
   // One resampling unit per group of consecutive catalogues (e.g. 2 for a 90° pair) and
-  // azimuthal sector: unit (g, k) sums sector k of every catalogue of group g.
+  // azimuthal sector: unit (g, k) sums sector k of every catalogue of group g. A scene twin's
+  // sectors turn with its scene, so sector k holds the twins of the first member's sector k.
   run.parts.clear();
   run.names.clear();
   run.rows = run.outside = 0;
@@ -94,7 +109,9 @@ void compute_profile(ProfileRun& run) {
     const SourceColumns src = SourceColumns::from_table(io::read_fits_table(path), path, pixel_scale);
     scales.insert(src.pixel_scale);
     run.rows += static_cast<std::int64_t>(src.size());
-    std::vector<ProfileSums> sums = catalogue_sector_sums(src, center, run.bins, o.sectors, run.grid, o.allow_outside_center);
+    const int quarter_turns = o.twins == "scene" && i % 2 == 1 ? 1 : 0;
+    std::vector<ProfileSums> sums =
+        catalogue_sector_sums(src, center, run.bins, o.sectors, run.grid, o.allow_outside_center, quarter_turns);
     for (std::size_t k = 0; k < nsec; ++k) {
       run.outside += sums[k].outside();
       if (i % group == 0) {
@@ -143,6 +160,9 @@ void compute_profile(ProfileRun& run) {
   meta.emplace_back("num_catalogues", std::to_string(o.catalogues.size()));
   meta.emplace_back("group_size", std::to_string(o.group_size));
   meta.emplace_back("sectors", std::to_string(o.sectors));
+  if (o.twins != "none")
+    meta.emplace_back("twins", o.twins == "scene" ? "scene (pairs in one unit; the second's sectors turned by +90 deg)"
+                                                  : "shape (pairs in one unit)");
   if (!o.sums_files.empty()) {
     std::string files;
     for (const auto& f : o.sums_files) files += (files.empty() ? "" : ", ") + file_name(f);

@@ -88,15 +88,23 @@ ProfileSums catalogue_sums(const SourceColumns& sources, LensCenter center, cons
 }
 
 std::vector<ProfileSums> catalogue_sector_sums(const SourceColumns& sources, LensCenter center, const RadialBins& bins,
-                                               int sectors, const ModelGridOptions& grid, bool allow_outside_center) {
+                                               int sectors, const ModelGridOptions& grid, bool allow_outside_center,
+                                               int sector_quarter_turns) {
   if (sectors < 1 || sectors > 100000)
     core::fail(core::ErrorCode::kInvalidArgument, "profile: sectors must be in [1, 100000] (got " + std::to_string(sectors) + ")");
   check_center(sources, center, allow_outside_center);
   const ProfileSums empty(bins, grid);
   std::vector<ProfileSums> out(static_cast<std::size_t>(sectors), empty);  // all share one grid
   const std::vector<TangentialSource> t = tangential_sources(sources, center);
+  const int turns_back = ((sector_quarter_turns % 4) + 4) % 4;
   for (std::size_t i = 0; i < t.size(); ++i) {
-    double phi = std::atan2(sources.y[i] - center.y, sources.x[i] - center.x);
+    double dx = sources.x[i] - center.x, dy = sources.y[i] - center.y;
+    for (int q = 0; q < turns_back; ++q) {  // -90° each: (dx, dy) -> (dy, -dx)
+      const double turned = dx;
+      dx = dy;
+      dy = -turned;
+    }
+    double phi = std::atan2(dy, dx);
     if (phi < 0) phi += 2 * std::numbers::pi;
     auto k = static_cast<std::size_t>(phi / (2 * std::numbers::pi) * sectors);
     if (k >= out.size()) k = out.size() - 1;  // φ rounding up to 2π

@@ -30,6 +30,11 @@ struct ProfileRequest {
   std::string errors = "auto";  // auto (jackknife for >= 2 units, else shape) | none | shape | jackknife | bootstrap:N
   int group_size = 1;  // consecutive catalogues per resampling unit
   int sectors = 1;     // azimuthal sectors per unit
+  // none | scene | shape: the catalogues are twin pairs (rotation 0, rotation 1 of core/sim), a
+  // galaxy's shape noise repeated in its twin, so each pair is in one unit (group_size 1 becomes
+  // 2; it must be even) and, for `scene` (positions turned by +90° about the centre), the second
+  // catalogue's sectors are turned with it, so that a galaxy and its twin share a unit.
+  std::string twins = "none";
   std::uint64_t seed = 1;  // bootstrap
   std::vector<std::string> sums_files;  // exact sums of earlier runs, added as units
   int subbin_nodes = 8;

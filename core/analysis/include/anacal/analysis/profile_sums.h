@@ -70,9 +70,14 @@ ProfileSums catalogue_sums(const SourceColumns& sources, LensCenter center, cons
 // 2πk/N <= φ < 2π(k + 1)/N, φ in [0, 2π) from +x): resampling units inside one catalogue that
 // each cover every radius. They add up exactly to catalogue_sums. kInvalidArgument for
 // sectors < 1.
+// `sector_quarter_turns` q turns the sectors with the catalogue by q × 90° counter-clockwise
+// (φ measured from +x turned by q quarter turns): the scene twin of a catalogue (core/sim
+// rotation 1, turned by +90° about the halo) with q = 1 puts each galaxy's twin in the sector
+// of the galaxy. The position is turned back exactly (swap and negate), so an exact twin lands
+// in the same sector bit for bit, whatever N.
 std::vector<ProfileSums> catalogue_sector_sums(const SourceColumns& sources, LensCenter center,
                                                const RadialBins& bins, int sectors,
                                                const ModelGridOptions& grid = {},
-                                               bool allow_outside_center = false);
+                                               bool allow_outside_center = false, int sector_quarter_turns = 0);
 
 }  // namespace anacal::analysis
