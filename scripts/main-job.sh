@@ -41,8 +41,11 @@ for rot in 0 1; do
   "$cli" measure "$out/field$rot.fits" --server-path --psf "$out/psf.fits" --noise-image "$out/noise$rot.fits" \
     -o "$out/field${rot}_anacal.fits" --overwrite
 done
+# The jackknife units: a galaxy and its twin repeat one shape noise, so they share a unit (--twins
+# scene turns field1's sectors with its scene). 64 pair-units for the 13 bins fitted: with 16 the
+# 13 x 13 jackknife covariance is nearly singular and its inverse understates the error.
 "$cli" fit catalog "$out/field0_anacal.fits" "$out/field1_anacal.fits" --center "$centre" \
-  --z-lens 0.25 --z-source 1.0 --rmin-mpc 0.2 --concentration relation --sectors 16 \
+  --z-lens 0.25 --z-source 1.0 --rmin-mpc 0.2 --concentration relation --sectors 64 --twins scene \
   -o "$out/profile.csv" --overwrite --format json >"$out/fit.json"
 
 "${PYTHON:-/usr/bin/python3}" - "$out/fit.json" "$mass" "$(($(date +%s) - start))" <<'PY'

@@ -15,8 +15,9 @@ for rot in 0 1; do
 done
 cats=("$work/cat0.fits" "$work/cat1.fits")
 # The halo sits on the patch centre, pixel (600 − 1)/2; 3 bins inside the 60" half-width, 8 jackknife
-# units (pairs kept together); c fixed to the truth (the field is too small to constrain it).
-prof=(--center 299.5,299.5 --bins linear:25:60:3 --group-size 2 --sectors 8)
+# units (each galaxy with its 90° scene twin: --twins scene); c fixed to the truth (the field is too
+# small to constrain it).
+prof=(--center 299.5,299.5 --bins linear:25:60:3 --twins scene --sectors 8)
 quick=(--walkers 16 --steps 1500 --burn 500 --seed 3 --threads 2 --concentration fixed:4)
 base=(--z-lens 0.25 --z-source 1.0)
 
@@ -32,6 +33,8 @@ assert abs(j['log10_mass']['median'] - 15.0) < 0.3, j['log10_mass']
 assert j['log10_mass']['p16'] < j['log10_mass']['median'] < j['log10_mass']['p84']
 assert j['dof'] == 2 and j['samples'] == 16 * 1000 and j['concentration_model'] == 'fixed:4'"
 expect_ok profile-written test -s "$work/p.csv" -a -s "$work/p.csv.model"
+expect_grep profile-twins '^# twins: scene' "$work/p.csv"
+expect_grep profile-twins-group '^# group_size: 2$' "$work/p.csv"
 
 # The same three steps by hand: the numbers are identical.
 check profile 0 "$cli" profile "${cats[@]}" "${prof[@]}" --z-lens 0.25 --covariance-out "$work/cov.csv" -o "$work/p2.csv"
@@ -69,6 +72,9 @@ check both-covariances 2 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "$
   --richness-bin 120,200
 check richness-one 3 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --richness-bin 120 --optimize-only
 expect_grep richness-one-msg 'richness-bin needs two' "$work/err"
+check twins-bad 2 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" --twins rotated --optimize-only
+check twins-odd 3 "$cli" fit catalog --local "$work/cat0.fits" --center 299.5,299.5 --twins scene "${base[@]}" --optimize-only
+expect_grep twins-odd-msg 'twins scene takes the catalogues in pairs .*got 1 catalogues' "$work/err"
 check cov-size 3 "$cli" fit catalog --local "${cats[@]}" --center 299.5,299.5 --bins linear:25:60:2 --group-size 2 --sectors 8 \
   "${base[@]}" --covariance "$work/cov.csv" --optimize-only
 expect_grep cov-size-msg 'cov.csv: the covariance has 3 rows, the profile has 2 bins' "$work/err"

@@ -13,7 +13,7 @@ for rot in 0 1; do
 done
 # The halo sits on the patch centre, pixel (1500 − 1)/2.
 check profile 0 "$cli" profile "$work/cat0.fits" "$work/cat1.fits" --center 749.5,749.5 --bins linear:30:150:4 \
-  --group-size 2 --sectors 8 -o "$work/profile.csv"
+  --twins scene --sectors 8 -o "$work/profile.csv"
 check model 0 "$cli" model nfw "${halo[@]}" --theta 40,70,100,130 --format csv
 cp "$work/out" "$work/nfw.csv"
 expect_ok signs "$py" -c "
