@@ -23,6 +23,12 @@ BandInverse::BandInverse(int n) : n_(n) {
   if (!columns_plan_ || !row_plan_) core::fail(core::ErrorCode::kInternal, "FFTW could not plan the " + std::to_string(n) + "-point band inverse");
 }
 
+BandInverse::~BandInverse() {
+  std::lock_guard lock(core::fftw_planner_mutex());
+  fftw_destroy_plan(static_cast<fftw_plan>(columns_plan_));
+  fftw_destroy_plan(static_cast<fftw_plan>(row_plan_));
+}
+
 const BandInverse& BandInverse::get(int n) {
   static std::map<int, std::unique_ptr<BandInverse>> cache;  // plans live for the process
   std::lock_guard lock(core::fftw_planner_mutex());

@@ -17,6 +17,9 @@ class BandInverse {
   // Cached plans for an n x n grid (n even). Thread-safe.
   static const BandInverse& get(int n);
 
+  ~BandInverse();  // destroys the plans (the cache lives until exit)
+  BandInverse(const BandInverse&) = delete;
+  BandInverse& operator=(const BandInverse&) = delete;
   int n() const { return n_; }
   int nkx() const { return n_ / 2 + 1; }
   // In place on `half` (n rows of nkx values, row-major, FFTW-aligned): the complex transform
