@@ -430,7 +430,10 @@ class Dockerfile(unittest.TestCase):
             self.skipTest("no built binary to run ldd on")
         for binary in binaries:
             missing = {}
-            for lib, pkg in linked_packages(binary).items():
+            linked = linked_packages(binary)
+            if any(lib.startswith(("libasan.", "libubsan.", "libtsan.")) for lib in linked):
+                self.skipTest("a sanitizer build (scripts/sanitize.sh): its binaries are not the image's")
+            for lib, pkg in linked.items():
                 if pkg not in closure:
                     missing[lib] = pkg
             self.assertFalse(missing, f"{os.path.basename(binary)} links libraries the runtime stage lacks: {missing}")
