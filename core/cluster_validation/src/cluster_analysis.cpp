@@ -356,56 +356,56 @@ std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& h
   for (const ClusterHaloSummary& h : haloes)
     if (std::find(estimators.begin(), estimators.end(), h.estimator) == estimators.end()) estimators.push_back(h.estimator);
   for (const std::string& estimator : estimators) {
-  // Each fit kind over the masses (exact mode; every halo has the same list of fit kinds).
-  const ClusterHaloSummary* first = nullptr;
-  for (const ClusterHaloSummary& h : haloes)
-    if (h.mode == ClusterLensMode::kExact && h.estimator == estimator && !first) first = &h;
-  if (first) {
-    for (std::size_t k = 0; k < first->fits.size(); ++k) {
-      AcrossMasses am;
-      am.estimator = estimator;
-      am.response = first->fits[k].response;
-      am.concentration = first->fits[k].concentration;
-      am.rmin_mpc = first->fits[k].rmin_mpc;
-      std::vector<double> bias, real_mean;
-      double sw = 0, swb = 0;
-      bool all_weighted = true;
-      for (const ClusterHaloSummary& h : haloes) {
-        if (h.mode != ClusterLensMode::kExact || h.estimator != estimator || k >= h.fits.size()) continue;
-        const MassFit& f = h.fits[k];
-        if (f.stack_usable && std::isfinite(f.stack_mass_bias)) {
-          bias.push_back(f.stack_mass_bias);
-          const double e = f.stack_mass_bias_boot_err;
-          if (std::isfinite(e) && e > 0) {
-            sw += 1 / (e * e);
-            swb += f.stack_mass_bias / (e * e);
-          } else {
-            all_weighted = false;
+    // Each fit kind over the masses (exact mode; every halo has the same list of fit kinds).
+    const ClusterHaloSummary* first = nullptr;
+    for (const ClusterHaloSummary& h : haloes)
+      if (h.mode == ClusterLensMode::kExact && h.estimator == estimator && !first) first = &h;
+    if (first) {
+      for (std::size_t k = 0; k < first->fits.size(); ++k) {
+        AcrossMasses am;
+        am.estimator = estimator;
+        am.response = first->fits[k].response;
+        am.concentration = first->fits[k].concentration;
+        am.rmin_mpc = first->fits[k].rmin_mpc;
+        std::vector<double> bias, real_mean;
+        double sw = 0, swb = 0;
+        bool all_weighted = true;
+        for (const ClusterHaloSummary& h : haloes) {
+          if (h.mode != ClusterLensMode::kExact || h.estimator != estimator || k >= h.fits.size()) continue;
+          const MassFit& f = h.fits[k];
+          if (f.stack_usable && std::isfinite(f.stack_mass_bias)) {
+            bias.push_back(f.stack_mass_bias);
+            const double e = f.stack_mass_bias_boot_err;
+            if (std::isfinite(e) && e > 0) {
+              sw += 1 / (e * e);
+              swb += f.stack_mass_bias / (e * e);
+            } else {
+              all_weighted = false;
+            }
           }
+          if (f.realisations_fitted > 0 && std::isfinite(f.mean_mass_bias)) real_mean.push_back(f.mean_mass_bias);
         }
-        if (f.realisations_fitted > 0 && std::isfinite(f.mean_mass_bias)) real_mean.push_back(f.mean_mass_bias);
+        am.weighted_mean_bias = all_weighted && sw > 0 ? swb / sw : kNaN;
+        am.weighted_mean_bias_err = all_weighted && sw > 0 ? 1 / std::sqrt(sw) : kNaN;
+        am.masses = static_cast<int>(bias.size());
+        auto mean = [](const std::vector<double>& x) {
+          double s = 0;
+          for (double v : x) s += v;
+          return x.empty() ? kNaN : s / static_cast<double>(x.size());
+        };
+        am.mean_bias = mean(bias);
+        am.mean_of_realisations = mean(real_mean);
+        am.bias_scatter = kNaN;
+        am.mean_bias_err = kNaN;
+        if (bias.size() >= 2) {
+          double ss = 0;
+          for (double v : bias) ss += (v - am.mean_bias) * (v - am.mean_bias);
+          am.bias_scatter = std::sqrt(ss / static_cast<double>(bias.size() - 1));
+          am.mean_bias_err = am.bias_scatter / std::sqrt(static_cast<double>(bias.size()));
+        }
+        result.push_back(am);
       }
-      am.weighted_mean_bias = all_weighted && sw > 0 ? swb / sw : kNaN;
-      am.weighted_mean_bias_err = all_weighted && sw > 0 ? 1 / std::sqrt(sw) : kNaN;
-      am.masses = static_cast<int>(bias.size());
-      auto mean = [](const std::vector<double>& x) {
-        double s = 0;
-        for (double v : x) s += v;
-        return x.empty() ? kNaN : s / static_cast<double>(x.size());
-      };
-      am.mean_bias = mean(bias);
-      am.mean_of_realisations = mean(real_mean);
-      am.bias_scatter = kNaN;
-      am.mean_bias_err = kNaN;
-      if (bias.size() >= 2) {
-        double ss = 0;
-        for (double v : bias) ss += (v - am.mean_bias) * (v - am.mean_bias);
-        am.bias_scatter = std::sqrt(ss / static_cast<double>(bias.size() - 1));
-        am.mean_bias_err = am.bias_scatter / std::sqrt(static_cast<double>(bias.size()));
-      }
-      result.push_back(am);
     }
-  }
   }  // estimators
   return result;
 }
@@ -443,265 +443,265 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       std::vector<std::string> estimators = {"paper"};
       if (config.design == ClusterDesign::kNoiseCancelling) estimators.push_back("odd");
       for (const std::string& estimator : estimators) {
-      const bool odd = estimator == "odd";
-      ClusterHaloSummary hs;
-      hs.mass = th.m200c_msun;
-      hs.concentration = th.c200c;
-      hs.mode = mode;
-      hs.estimator = estimator;
-      hs.headline = estimator == estimators.back();
-      hs.realisations = static_cast<int>(rs.size());
-      hs.images_all = hs.realisations * cluster_member_count(config);
-      const bool jack = hs.realisations >= kMinJackknife;
-      hs.covariance = std::string("fits: analytic (measured shape noise + LSS shot x C_kk / fields); errors: ") +
-                      (jack ? "delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
-                            : "shape noise of the stack (fewer than 3 realisations)");
+        const bool odd = estimator == "odd";
+        ClusterHaloSummary hs;
+        hs.mass = th.m200c_msun;
+        hs.concentration = th.c200c;
+        hs.mode = mode;
+        hs.estimator = estimator;
+        hs.headline = estimator == estimators.back();
+        hs.realisations = static_cast<int>(rs.size());
+        hs.images_all = hs.realisations * cluster_member_count(config);
+        const bool jack = hs.realisations >= kMinJackknife;
+        hs.covariance = std::string("fits: analytic (measured shape noise + LSS shot x C_kk / fields); errors: ") +
+                        (jack ? "delete-one jackknife over " + std::to_string(hs.realisations) + " realisations"
+                              : "shape noise of the stack (fewer than 3 realisations)");
 
-      // paper: the +gamma images (members 0, 1); odd: also the -gamma images (2, 3).
-      const std::size_t used_members = odd ? 4 : 2;
-      std::vector<Profile> pairs, singles;
-      std::vector<Hist> by_r, by_k;
-      for (const auto* r : rs) {
-        hs.realisation_ids.push_back(r->realisation);
-        const auto& m = r->members;
-        pairs.push_back({m[0].profile + m[1].profile,
-                         odd ? std::optional<analysis::ProfileSums>(m[2].profile + m[3].profile) : std::nullopt});
-        singles.push_back({m[0].profile, odd ? std::optional<analysis::ProfileSums>(m[2].profile) : std::nullopt});
-        Hist hr{m[0].by_radius}, hk{m[0].by_kappa};
-        for (std::size_t k = 1; k < used_members; ++k) {
-          hr.h += m[k].by_radius;
-          hk.h += m[k].by_kappa;
+        // paper: the +gamma images (members 0, 1); odd: also the -gamma images (2, 3).
+        const std::size_t used_members = odd ? 4 : 2;
+        std::vector<Profile> pairs, singles;
+        std::vector<Hist> by_r, by_k;
+        for (const auto* r : rs) {
+          hs.realisation_ids.push_back(r->realisation);
+          const auto& m = r->members;
+          pairs.push_back({m[0].profile + m[1].profile,
+                           odd ? std::optional<analysis::ProfileSums>(m[2].profile + m[3].profile) : std::nullopt});
+          singles.push_back({m[0].profile, odd ? std::optional<analysis::ProfileSums>(m[2].profile) : std::nullopt});
+          Hist hr{m[0].by_radius}, hk{m[0].by_kappa};
+          for (std::size_t k = 1; k < used_members; ++k) {
+            hr.h += m[k].by_radius;
+            hk.h += m[k].by_kappa;
+          }
+          by_r.push_back(hr);
+          by_k.push_back(hk);
+          for (std::size_t k = 0; k < used_members; ++k) hs.detections += m[k].detections;
+          hs.images += static_cast<int>(used_members);
+          hs.simulate_seconds += r->simulate_seconds;
+          hs.measure_seconds += r->measure_seconds;
         }
-        by_r.push_back(hr);
-        by_k.push_back(hk);
-        for (std::size_t k = 0; k < used_members; ++k) hs.detections += m[k].detections;
-        hs.images += static_cast<int>(used_members);
-        hs.simulate_seconds += r->simulate_seconds;
-        hs.measure_seconds += r->measure_seconds;
-      }
-      Profile stack = pairs.front(), single = singles.front();
-      Hist hr = by_r.front(), hk = by_k.front();
-      for (std::size_t k = 1; k < pairs.size(); ++k) {
-        stack += pairs[k];
-        single += singles[k];
-        hr.h += by_r[k].h;
-        hk.h += by_k[k].h;
-      }
-
-      const BinGroups& full = *full_groups;
-      const BinValues v = values(stack, full);
-      std::vector<double> err_t = v.err_t, err_x = v.err_x, err_even(v.g_t.size(), kNaN);
-      if (jack) {
-        err_t = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t; });
-        err_x = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_x; });
-        if (odd) err_even = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t_even; });
-      }
-      hs.global_r_t = global_response(stack.plus);
-
-      // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
-      const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
-      const lensing::NfwLens lens = halo.lens();
-      const auto truth_of = [&](const Profile& p) {
-        return group_model(p, full).predict([&](double theta) {
-          const lensing::RadialLensing rl = lens.radial(theta);
-          return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
-        });
-      };
-      const std::vector<double> g_true = truth_of(stack);
-      // m = g_t/g_true - 1 with each sample's own truth (its galaxies' positions): a paired error,
-      // so the spread of g_true between realisations does not count as noise.
-      std::vector<double> m_err(g_true.size(), kNaN);
-      if (jack)
-        m_err = jackknife(stack, pairs, [&](const Profile& p) {
-          std::vector<double> m = values(p, full).g_t;
-          const std::vector<double> t = truth_of(p);
-          for (std::size_t b = 0; b < m.size(); ++b) m[b] = m[b] / t[b] - 1;
-          return m;
-        });
-
-      const BinValues vs = values(single, full);
-      const std::vector<analysis::BinSums> stack_bins = merged(stack.plus, full);
-      double sum_gx = 0, sum_gt = 0, sum_gx1 = 0, sum_gt1 = 0;
-      std::vector<double> bg, bm, be;
-      for (std::size_t b = 0; b < full.lo.size(); ++b) {
-        ClusterProfileBin pb;
-        const analysis::BinSums& s = stack_bins[b];
-        pb.theta_lo = full.lo[b];
-        pb.theta_hi = full.hi[b];
-        pb.theta_mean = s.r_t.value() > 0 ? s.r_t_theta.value() / s.r_t.value() : kNaN;
-        pb.n_sources = s.count;
-        pb.g_t = v.g_t[b];
-        pb.g_t_err = err_t[b];
-        pb.g_x = v.g_x[b];
-        pb.g_x_err = err_x[b];
-        pb.g_t_global = v.g_t_global[b];
-        pb.g_t_even = v.g_t_even[b];
-        pb.g_t_even_err = err_even[b];
-        pb.g_true = g_true[b];
-        pb.m = pb.g_t / pb.g_true - 1;
-        pb.m_err = jack ? m_err[b] : pb.g_t_err / pb.g_true;
-        pb.m_global = pb.g_t_global / pb.g_true - 1;
-        pb.r_t = v.r_t[b];
-        hs.profile.push_back(pb);
-        if (std::isfinite(pb.g_t) && std::isfinite(pb.g_x)) sum_gx += std::fabs(pb.g_x), sum_gt += std::fabs(pb.g_t);
-        if (std::isfinite(vs.g_t[b]) && std::isfinite(vs.g_x[b])) sum_gx1 += std::fabs(vs.g_x[b]), sum_gt1 += std::fabs(vs.g_t[b]);
-        if (std::isfinite(pb.m) && std::isfinite(pb.m_err) && pb.m_err > 0 && pb.g_true > 0) {
-          bg.push_back(pb.g_true);
-          bm.push_back(pb.m);
-          be.push_back(pb.m_err);
+        Profile stack = pairs.front(), single = singles.front();
+        Hist hr = by_r.front(), hk = by_k.front();
+        for (std::size_t k = 1; k < pairs.size(); ++k) {
+          stack += pairs[k];
+          single += singles[k];
+          hr.h += by_r[k].h;
+          hk.h += by_k[k].h;
         }
-      }
-      hs.g_x_over_g_t = sum_gt > 0 ? sum_gx / sum_gt : kNaN;
-      hs.g_x_over_g_t_single = sum_gt1 > 0 ? sum_gx1 / sum_gt1 : kNaN;
-      hs.bias_points = static_cast<int>(bg.size());
-      if (bg.size() >= 2) {
-        try {
-          const fit::BiasFitSummary bf = fit::fit_shear_bias(bg, bm, be, "cluster shear bias");
-          hs.bias_a = bf.a, hs.bias_b = bf.b, hs.bias_a_err = bf.sigma_a(), hs.bias_b_err = bf.sigma_b();
-          hs.bias_chi2 = bf.chi2;
-          hs.bias_usable = bf.usable;
-        } catch (const core::Error&) {
-          hs.bias_usable = false;
-        }
-      }
-      if (mode == ClusterLensMode::kExact && hs.headline) {
-        all_g.insert(all_g.end(), bg.begin(), bg.end());
-        all_m.insert(all_m.end(), bm.begin(), bm.end());
-        all_err.insert(all_err.end(), be.begin(), be.end());
-      }
 
-      hs.response_radius = trend(hr, by_r, /*reference_last=*/true);
-      {
-        auto& per_realisation = radius_hists[{th.m200c_msun, estimator, mode}];
-        for (std::size_t k = 0; k < rs.size(); ++k) per_realisation.emplace(rs[k]->realisation, by_r[k]);
-      }
-      hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
-
-      // NFW fits, exact mode only (the no-kappa fields are not NFW lensing). Every fit kind is
-      // fitted on the same samples: the stack, each realisation, the stack less each realisation
-      // (jackknife: the error) and bootstrap stacks of the realisations (the weight across masses).
-      if (mode == ClusterLensMode::kExact) {
-        const std::size_t n = pairs.size();
-        std::vector<Profile> leave_one, resampled;
+        const BinGroups& full = *full_groups;
+        const BinValues v = values(stack, full);
+        std::vector<double> err_t = v.err_t, err_x = v.err_x, err_even(v.g_t.size(), kNaN);
         if (jack) {
-          for (const auto& p : pairs) leave_one.push_back(stack - p);
-          const core::CounterRng rng(config.fit_seed, core::stream_key(0x626f6f74ULL, std::bit_cast<std::uint64_t>(th.m200c_msun)));
-          std::uint64_t counter = 0;
-          for (int r = 0; r < config.bootstrap_resamples; ++r) {
-            Profile sum = pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
-            for (std::size_t i = 1; i < n; ++i) sum += pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
-            resampled.push_back(std::move(sum));
+          err_t = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t; });
+          err_x = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_x; });
+          if (odd) err_even = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t_even; });
+        }
+        hs.global_r_t = global_response(stack.plus);
+
+        // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
+        const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
+        const lensing::NfwLens lens = halo.lens();
+        const auto truth_of = [&](const Profile& p) {
+          return group_model(p, full).predict([&](double theta) {
+            const lensing::RadialLensing rl = lens.radial(theta);
+            return mode == ClusterLensMode::kExact ? rl.g_t : rl.gamma_t;
+          });
+        };
+        const std::vector<double> g_true = truth_of(stack);
+        // m = g_t/g_true - 1 with each sample's own truth (its galaxies' positions): a paired error,
+        // so the spread of g_true between realisations does not count as noise.
+        std::vector<double> m_err(g_true.size(), kNaN);
+        if (jack)
+          m_err = jackknife(stack, pairs, [&](const Profile& p) {
+            std::vector<double> m = values(p, full).g_t;
+            const std::vector<double> t = truth_of(p);
+            for (std::size_t b = 0; b < m.size(); ++b) m[b] = m[b] / t[b] - 1;
+            return m;
+          });
+
+        const BinValues vs = values(single, full);
+        const std::vector<analysis::BinSums> stack_bins = merged(stack.plus, full);
+        double sum_gx = 0, sum_gt = 0, sum_gx1 = 0, sum_gt1 = 0;
+        std::vector<double> bg, bm, be;
+        for (std::size_t b = 0; b < full.lo.size(); ++b) {
+          ClusterProfileBin pb;
+          const analysis::BinSums& s = stack_bins[b];
+          pb.theta_lo = full.lo[b];
+          pb.theta_hi = full.hi[b];
+          pb.theta_mean = s.r_t.value() > 0 ? s.r_t_theta.value() / s.r_t.value() : kNaN;
+          pb.n_sources = s.count;
+          pb.g_t = v.g_t[b];
+          pb.g_t_err = err_t[b];
+          pb.g_x = v.g_x[b];
+          pb.g_x_err = err_x[b];
+          pb.g_t_global = v.g_t_global[b];
+          pb.g_t_even = v.g_t_even[b];
+          pb.g_t_even_err = err_even[b];
+          pb.g_true = g_true[b];
+          pb.m = pb.g_t / pb.g_true - 1;
+          pb.m_err = jack ? m_err[b] : pb.g_t_err / pb.g_true;
+          pb.m_global = pb.g_t_global / pb.g_true - 1;
+          pb.r_t = v.r_t[b];
+          hs.profile.push_back(pb);
+          if (std::isfinite(pb.g_t) && std::isfinite(pb.g_x)) sum_gx += std::fabs(pb.g_x), sum_gt += std::fabs(pb.g_t);
+          if (std::isfinite(vs.g_t[b]) && std::isfinite(vs.g_x[b])) sum_gx1 += std::fabs(vs.g_x[b]), sum_gt1 += std::fabs(vs.g_t[b]);
+          if (std::isfinite(pb.m) && std::isfinite(pb.m_err) && pb.m_err > 0 && pb.g_true > 0) {
+            bg.push_back(pb.g_true);
+            bm.push_back(pb.m);
+            be.push_back(pb.m_err);
           }
         }
-        auto bias_of = [&](const fit::FitSummary& s) { return std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1; };
-        for (const char* response : {"per-bin", "global"}) {
-          const bool global = std::string(response) == "global";
-          for (const bool c_free : {false, true}) {
-            for (double rmin : config.rmin_mpc) {
-              const FitBins& fb = fit_bins.at(rmin);
-              // One fit of `sums` (`fields` images stacked): the bias, or NaN when unusable.
-              auto fit_sample = [&](const Profile& sums, double fields, bool sampler, fit::FitSummary* out_s) {
-                const BinValues vk = values(sums, fb.groups);
-                const FitInput in = fit_input(fb.groups, global ? vk.g_t_global : vk.g_t, vk.err_t, fb.lss, fields);
-                const fit::FitSummary s = run_fit(in, group_model(sums, fb.groups), scaling, th.c200c, c_free, sampler, config);
-                if (out_s) *out_s = s;
-                return fit_ok(s) ? bias_of(s) : kNaN;
-              };
-              MassFit mf;
-              mf.response = response;
-              mf.concentration = c_free ? "free" : "fixed";
-              mf.rmin_mpc = rmin;
-              try {
-                fit::FitSummary s;
-                fit_sample(stack, static_cast<double>(n), config.mcmc_steps > 0, &s);
-                mf.bins_used = static_cast<int>(s.bins_used.size());
-                const std::vector<analysis::BinSums> used = merged(stack.plus, fb.groups);
-                const BinValues vk = values(used, global_response(stack.plus));
-                const FitInput in = fit_input(fb.groups, vk.g_t, vk.err_t, fb.lss, 1.0);
-                if (!in.bins.empty()) mf.first_bin_lo_arcsec = fb.groups.lo[in.bins.front()];
-                for (std::size_t b : in.bins) mf.sources_used += used[b].count;
-                mf.stack_usable = fit_ok(s);
-                mf.stack_message = s.message;
-                mf.stack_log10_mass = s.log10_mass.best_fit;
-                mf.stack_mass_bias = bias_of(s);
-                mf.stack_concentration = s.concentration.best_fit;
-                mf.stack_chi2 = s.chi2;
-                mf.stack_dof = s.dof;
-                mf.stack_mass_bias_lo = std::pow(10.0, s.log10_mass.p16) / th.m200c_msun - 1;
-                mf.stack_mass_bias_hi = std::pow(10.0, s.log10_mass.p84) / th.m200c_msun - 1;
-              } catch (const core::Error& e) {
-                mf.stack_message = e.what();
-              }
-              auto biases = [&](const std::vector<Profile>& samples, double fields, std::vector<double>* cs) {
-                std::vector<double> out_b;
-                for (const auto& sample : samples) {
-                  try {
-                    fit::FitSummary s;
-                    const double b = fit_sample(sample, fields, false, &s);
-                    if (!std::isfinite(b)) continue;
-                    out_b.push_back(b);
-                    if (cs) cs->push_back(s.concentration.best_fit);
-                  } catch (const core::Error&) {
-                  }
-                }
-                return out_b;
-              };
-              std::vector<double> cs;
-              mf.realisation_mass_bias = biases(pairs, 1.0, &cs);
-              mf.realisations_fitted = static_cast<int>(mf.realisation_mass_bias.size());
-              auto mean_sd = [](const std::vector<double>& x, double& mean, double& sd) {
-                mean = sd = kNaN;
-                if (x.empty()) return;
-                mean = 0;
-                for (double y : x) mean += y;
-                mean /= static_cast<double>(x.size());
-                if (x.size() < 2) return;
-                double ss = 0;
-                for (double y : x) ss += (y - mean) * (y - mean);
-                sd = std::sqrt(ss / static_cast<double>(x.size() - 1));
-              };
-              mean_sd(mf.realisation_mass_bias, mf.mean_mass_bias, mf.mass_bias_scatter);
-              mean_sd(cs, mf.mean_concentration, mf.concentration_scatter);
-              mf.mean_mass_bias_err = mf.mass_bias_scatter / std::sqrt(static_cast<double>(mf.realisations_fitted));
-              mf.stack_mass_bias_err = mf.stack_mass_bias_boot_err = kNaN;
-              if (jack) {
-                const std::vector<double> jk = biases(leave_one, static_cast<double>(n - 1), nullptr);
-                if (jk.size() == n) {  // a failed leave-one-out fit would bias the jackknife: no error then
-                  double mean = 0, sd = 0;
-                  mean_sd(jk, mean, sd);
-                  mf.stack_mass_bias_err = sd * static_cast<double>(n - 1) / std::sqrt(static_cast<double>(n));
-                  mf.leave_one_out_bias = jk;
-                }
-                const std::vector<double> bs = biases(resampled, static_cast<double>(n), nullptr);
-                if (bs.size() >= 2 && bs.size() * 10 >= resampled.size() * 9) {
-                  double mean = 0;
-                  mean_sd(bs, mean, mf.stack_mass_bias_boot_err);
-                }
-              }
-              hs.fits.push_back(std::move(mf));
+        hs.g_x_over_g_t = sum_gt > 0 ? sum_gx / sum_gt : kNaN;
+        hs.g_x_over_g_t_single = sum_gt1 > 0 ? sum_gx1 / sum_gt1 : kNaN;
+        hs.bias_points = static_cast<int>(bg.size());
+        if (bg.size() >= 2) {
+          try {
+            const fit::BiasFitSummary bf = fit::fit_shear_bias(bg, bm, be, "cluster shear bias");
+            hs.bias_a = bf.a, hs.bias_b = bf.b, hs.bias_a_err = bf.sigma_a(), hs.bias_b_err = bf.sigma_b();
+            hs.bias_chi2 = bf.chi2;
+            hs.bias_usable = bf.usable;
+          } catch (const core::Error&) {
+            hs.bias_usable = false;
+          }
+        }
+        if (mode == ClusterLensMode::kExact && hs.headline) {
+          all_g.insert(all_g.end(), bg.begin(), bg.end());
+          all_m.insert(all_m.end(), bm.begin(), bm.end());
+          all_err.insert(all_err.end(), be.begin(), be.end());
+        }
+
+        hs.response_radius = trend(hr, by_r, /*reference_last=*/true);
+        {
+          auto& per_realisation = radius_hists[{th.m200c_msun, estimator, mode}];
+          for (std::size_t k = 0; k < rs.size(); ++k) per_realisation.emplace(rs[k]->realisation, by_r[k]);
+        }
+        hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
+
+        // NFW fits, exact mode only (the no-kappa fields are not NFW lensing). Every fit kind is
+        // fitted on the same samples: the stack, each realisation, the stack less each realisation
+        // (jackknife: the error) and bootstrap stacks of the realisations (the weight across masses).
+        if (mode == ClusterLensMode::kExact) {
+          const std::size_t n = pairs.size();
+          std::vector<Profile> leave_one, resampled;
+          if (jack) {
+            for (const auto& p : pairs) leave_one.push_back(stack - p);
+            const core::CounterRng rng(config.fit_seed, core::stream_key(0x626f6f74ULL, std::bit_cast<std::uint64_t>(th.m200c_msun)));
+            std::uint64_t counter = 0;
+            for (int r = 0; r < config.bootstrap_resamples; ++r) {
+              Profile sum = pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
+              for (std::size_t i = 1; i < n; ++i) sum += pairs[static_cast<std::size_t>(rng.uniform(counter++) * static_cast<double>(n))];
+              resampled.push_back(std::move(sum));
             }
           }
+          auto bias_of = [&](const fit::FitSummary& s) { return std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1; };
+          for (const char* response : {"per-bin", "global"}) {
+            const bool global = std::string(response) == "global";
+            for (const bool c_free : {false, true}) {
+              for (double rmin : config.rmin_mpc) {
+                const FitBins& fb = fit_bins.at(rmin);
+                // One fit of `sums` (`fields` images stacked): the bias, or NaN when unusable.
+                auto fit_sample = [&](const Profile& sums, double fields, bool sampler, fit::FitSummary* out_s) {
+                  const BinValues vk = values(sums, fb.groups);
+                  const FitInput in = fit_input(fb.groups, global ? vk.g_t_global : vk.g_t, vk.err_t, fb.lss, fields);
+                  const fit::FitSummary s = run_fit(in, group_model(sums, fb.groups), scaling, th.c200c, c_free, sampler, config);
+                  if (out_s) *out_s = s;
+                  return fit_ok(s) ? bias_of(s) : kNaN;
+                };
+                MassFit mf;
+                mf.response = response;
+                mf.concentration = c_free ? "free" : "fixed";
+                mf.rmin_mpc = rmin;
+                try {
+                  fit::FitSummary s;
+                  fit_sample(stack, static_cast<double>(n), config.mcmc_steps > 0, &s);
+                  mf.bins_used = static_cast<int>(s.bins_used.size());
+                  const std::vector<analysis::BinSums> used = merged(stack.plus, fb.groups);
+                  const BinValues vk = values(used, global_response(stack.plus));
+                  const FitInput in = fit_input(fb.groups, vk.g_t, vk.err_t, fb.lss, 1.0);
+                  if (!in.bins.empty()) mf.first_bin_lo_arcsec = fb.groups.lo[in.bins.front()];
+                  for (std::size_t b : in.bins) mf.sources_used += used[b].count;
+                  mf.stack_usable = fit_ok(s);
+                  mf.stack_message = s.message;
+                  mf.stack_log10_mass = s.log10_mass.best_fit;
+                  mf.stack_mass_bias = bias_of(s);
+                  mf.stack_concentration = s.concentration.best_fit;
+                  mf.stack_chi2 = s.chi2;
+                  mf.stack_dof = s.dof;
+                  mf.stack_mass_bias_lo = std::pow(10.0, s.log10_mass.p16) / th.m200c_msun - 1;
+                  mf.stack_mass_bias_hi = std::pow(10.0, s.log10_mass.p84) / th.m200c_msun - 1;
+                } catch (const core::Error& e) {
+                  mf.stack_message = e.what();
+                }
+                auto biases = [&](const std::vector<Profile>& samples, double fields, std::vector<double>* cs) {
+                  std::vector<double> out_b;
+                  for (const auto& sample : samples) {
+                    try {
+                      fit::FitSummary s;
+                      const double b = fit_sample(sample, fields, false, &s);
+                      if (!std::isfinite(b)) continue;
+                      out_b.push_back(b);
+                      if (cs) cs->push_back(s.concentration.best_fit);
+                    } catch (const core::Error&) {
+                    }
+                  }
+                  return out_b;
+                };
+                std::vector<double> cs;
+                mf.realisation_mass_bias = biases(pairs, 1.0, &cs);
+                mf.realisations_fitted = static_cast<int>(mf.realisation_mass_bias.size());
+                auto mean_sd = [](const std::vector<double>& x, double& mean, double& sd) {
+                  mean = sd = kNaN;
+                  if (x.empty()) return;
+                  mean = 0;
+                  for (double y : x) mean += y;
+                  mean /= static_cast<double>(x.size());
+                  if (x.size() < 2) return;
+                  double ss = 0;
+                  for (double y : x) ss += (y - mean) * (y - mean);
+                  sd = std::sqrt(ss / static_cast<double>(x.size() - 1));
+                };
+                mean_sd(mf.realisation_mass_bias, mf.mean_mass_bias, mf.mass_bias_scatter);
+                mean_sd(cs, mf.mean_concentration, mf.concentration_scatter);
+                mf.mean_mass_bias_err = mf.mass_bias_scatter / std::sqrt(static_cast<double>(mf.realisations_fitted));
+                mf.stack_mass_bias_err = mf.stack_mass_bias_boot_err = kNaN;
+                if (jack) {
+                  const std::vector<double> jk = biases(leave_one, static_cast<double>(n - 1), nullptr);
+                  if (jk.size() == n) {  // a failed leave-one-out fit would bias the jackknife: no error then
+                    double mean = 0, sd = 0;
+                    mean_sd(jk, mean, sd);
+                    mf.stack_mass_bias_err = sd * static_cast<double>(n - 1) / std::sqrt(static_cast<double>(n));
+                    mf.leave_one_out_bias = jk;
+                  }
+                  const std::vector<double> bs = biases(resampled, static_cast<double>(n), nullptr);
+                  if (bs.size() >= 2 && bs.size() * 10 >= resampled.size() * 9) {
+                    double mean = 0;
+                    mean_sd(bs, mean, mf.stack_mass_bias_boot_err);
+                  }
+                }
+                hs.fits.push_back(std::move(mf));
+              }
+            }
+          }
+          // Global minus per-bin response, paired: the same realisations left out of both fits.
+          const std::size_t kinds = hs.fits.size() / 2;  // per-bin kinds first, then the global ones
+          for (std::size_t k = 0; k < kinds; ++k) {
+            const MassFit& a = hs.fits[k];
+            const MassFit& g = hs.fits[kinds + k];
+            ResponseChoiceDifference d;
+            d.concentration = a.concentration;
+            d.rmin_mpc = a.rmin_mpc;
+            d.difference = g.stack_usable && a.stack_usable ? g.stack_mass_bias - a.stack_mass_bias : kNaN;
+            d.difference_err = paired_jackknife_error(g.leave_one_out_bias, a.leave_one_out_bias);
+            hs.global_minus_per_bin.push_back(d);
+          }
         }
-        // Global minus per-bin response, paired: the same realisations left out of both fits.
-        const std::size_t kinds = hs.fits.size() / 2;  // per-bin kinds first, then the global ones
-        for (std::size_t k = 0; k < kinds; ++k) {
-          const MassFit& a = hs.fits[k];
-          const MassFit& g = hs.fits[kinds + k];
-          ResponseChoiceDifference d;
-          d.concentration = a.concentration;
-          d.rmin_mpc = a.rmin_mpc;
-          d.difference = g.stack_usable && a.stack_usable ? g.stack_mass_bias - a.stack_mass_bias : kNaN;
-          d.difference_err = paired_jackknife_error(g.leave_one_out_bias, a.leave_one_out_bias);
-          hs.global_minus_per_bin.push_back(d);
+        if (hs.headline) {
+          out.realisations_used += hs.realisations;
+          out.images_used += hs.images_all;
+          out.simulate_seconds += hs.simulate_seconds;
+          out.measure_seconds += hs.measure_seconds;
         }
-      }
-      if (hs.headline) {
-        out.realisations_used += hs.realisations;
-        out.images_used += hs.images_all;
-        out.simulate_seconds += hs.simulate_seconds;
-        out.measure_seconds += hs.measure_seconds;
-      }
-      out.haloes.push_back(std::move(hs));
+        out.haloes.push_back(std::move(hs));
       }  // estimators
     }
   }
