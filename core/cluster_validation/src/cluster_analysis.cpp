@@ -326,17 +326,25 @@ fit::FitSummary run_fit(const FitInput& in, const analysis::ProfileModel& groups
   return fit::fit_profile(d, model, o);
 }
 
-// Delete-one jackknife error of a difference whose two leave-one-out series leave out the same
-// realisations (NaN unless both are complete and equally long).
-double paired_jackknife_error(const std::vector<double>& a, const std::vector<double>& b) {
-  const std::size_t n = a.size();
-  if (n < static_cast<std::size_t>(kMinJackknife) || b.size() != n) return kNaN;
+// Delete-one jackknife error from the leave-one-out values (NaN for fewer than kMinJackknife).
+double jackknife_error(const std::vector<double>& loo) {
+  const std::size_t n = loo.size();
+  if (n < static_cast<std::size_t>(kMinJackknife)) return kNaN;
   double mean = 0;
-  for (std::size_t k = 0; k < n; ++k) mean += a[k] - b[k];
+  for (double x : loo) mean += x;
   mean /= static_cast<double>(n);
   double ss = 0;
-  for (std::size_t k = 0; k < n; ++k) ss += std::pow(a[k] - b[k] - mean, 2);
+  for (double x : loo) ss += (x - mean) * (x - mean);
   return std::sqrt(static_cast<double>(n - 1) / static_cast<double>(n) * ss);
+}
+
+// The same for a difference whose two leave-one-out series leave out the same realisations (NaN
+// unless both are complete and equally long).
+double paired_jackknife_error(const std::vector<double>& a, const std::vector<double>& b) {
+  if (b.size() != a.size()) return kNaN;
+  std::vector<double> d(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) d[k] = a[k] - b[k];
+  return jackknife_error(d);
 }
 
 struct FitBins {
@@ -667,9 +675,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
                 if (jack) {
                   const std::vector<double> jk = biases(leave_one, static_cast<double>(n - 1), nullptr);
                   if (jk.size() == n) {  // a failed leave-one-out fit would bias the jackknife: no error then
-                    double mean = 0, sd = 0;
-                    mean_sd(jk, mean, sd);
-                    mf.stack_mass_bias_err = sd * static_cast<double>(n - 1) / std::sqrt(static_cast<double>(n));
+                    mf.stack_mass_bias_err = jackknife_error(jk);
                     mf.leave_one_out_bias = jk;
                   }
                   const std::vector<double> bs = biases(resampled, static_cast<double>(n), nullptr);
@@ -742,15 +748,14 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
     };
     h.response_ratio_minus_no_kappa = diff(ta, tb);
     if (a.size() < static_cast<std::size_t>(kMinJackknife)) continue;
-    std::vector<double> loo, zeros;
+    std::vector<double> loo;
     for (std::size_t k = 0; k < a.size(); ++k) {
       Hist ra = ta, rb = tb;
       ra -= a[k];
       rb -= b[k];
       loo.push_back(diff(ra, rb));
-      zeros.push_back(0.0);
     }
-    h.response_ratio_minus_no_kappa_err = paired_jackknife_error(loo, zeros);
+    h.response_ratio_minus_no_kappa_err = jackknife_error(loo);
   }
   for (int m = 0; m < 2; ++m) {
     const ClusterLensMode mode = m == 0 ? ClusterLensMode::kExact : ClusterLensMode::kNoKappa;
