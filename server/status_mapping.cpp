@@ -1,5 +1,8 @@
 #include "status_mapping.h"
 
+#include <exception>
+#include <new>
+
 namespace anacal::server {
 
 grpc::StatusCode to_grpc_code(core::ErrorCode code) {
@@ -33,5 +36,33 @@ grpc::Status to_grpc_status(const core::Status& status) {
 }
 
 grpc::Status to_grpc_status(const core::Error& error) { return to_grpc_status(core::Status::FromError(error)); }
+
+grpc::Status status_of_current_exception(const ExceptionPolicy& p) {
+  const std::string& log_what = p.log_what.empty() ? p.call : p.log_what;
+  const auto status = [&](core::ErrorCode code, std::string message) {
+    return to_grpc_status(core::Status{code, p.scrub ? p.scrub(std::move(message)) : std::move(message)});
+  };
+  if (p.stopped) {
+    // Cancel, deadline and shutdown explain whatever error they made the work throw.
+    if (p.logger) p.logger->info("{} stopped: {}", log_what, p.stopped->what());
+    return to_grpc_status(*p.stopped);
+  }
+  try {
+    throw;
+  } catch (const core::Error& e) {
+    if (p.logger) p.logger->warn("{} failed: {}", log_what, e.what());
+    return status(e.code(), e.what());
+  } catch (const std::bad_alloc& e) {
+    if (p.logger) p.logger->error("{}: internal error: out of memory", log_what);
+    if (p.bad_alloc_is_resource_exhausted) return status(core::ErrorCode::kResourceExhausted, p.call + ": out of memory");
+    return status(core::ErrorCode::kInternal, p.call + ": " + e.what());
+  } catch (const std::exception& e) {
+    if (p.logger) p.logger->error("{}: internal error: {}", log_what, e.what());
+    return status(core::ErrorCode::kInternal, p.call + ": " + e.what());
+  } catch (...) {
+    if (p.logger) p.logger->error("{}: internal error: an exception of unknown type", log_what);
+    return status(core::ErrorCode::kInternal, p.call + ": internal error");
+  }
+}
 
 }  // namespace anacal::server

@@ -1,4 +1,6 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+# exit_codes.cpp goes into anacal_cli_remote (below): the gRPC code table ends in exit_code_for().
+list(REMOVE_ITEM cli_sources "${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.cpp")
 add_executable(anacal-cli ${cli_sources})
 target_link_libraries(anacal-cli PRIVATE anacal::io anacal::psf anacal::config anacal::pipeline CLI11::CLI11
   nlohmann_json::nlohmann_json spdlog::spdlog gRPC::grpc++ protobuf::libprotobuf)
@@ -24,7 +26,7 @@ add_custom_command(
   DEPENDS /usr/share/grpc-proto/grpc/health/v1/health.proto
   COMMENT "protoc grpc/health/v1/health.proto (client)")
 file(GLOB cli_remote_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/remote/*.cpp")
-add_library(anacal_cli_remote STATIC ${cli_remote_sources})
+add_library(anacal_cli_remote STATIC ${cli_remote_sources} "${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.cpp")
 # The health stubs go into the executable only, so tests linking both anacal_cli_remote and the
 # server's health stubs never register health.proto twice.
 target_sources(anacal-cli PRIVATE

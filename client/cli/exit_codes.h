@@ -1,6 +1,6 @@
 #pragma once
 // anacal-cli exit codes (docs/cli.md). They map one-to-one from the core error codes here and
-// from gRPC status codes in the service client, so Slurm retries are scriptable.
+// from gRPC status codes (through their core codes, remote/remote.h), so Slurm retries are scriptable.
 #include "anacal/core/error.h"
 
 namespace anacal::cli {

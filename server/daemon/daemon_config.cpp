@@ -455,11 +455,11 @@ ParsedCommandLine parse_command_line(int argc, const char* const* argv, const En
   std::string config_file;
   bool version = false;
   std::map<std::string, Values> flag_values;
-  bool insecure_flag = false;
+  std::map<std::string, bool> flag_bools;  // each boolean flag its own variable
   app.add_option("--config", config_file, "YAML daemon config (keys = flag names with '-' -> '_')");
   for (const auto& f : fields()) {
     if (f.kind == Kind::kBool) {
-      app.add_flag(flag_name(f.key), insecure_flag, f.help);
+      app.add_flag(flag_name(f.key), flag_bools[f.key], f.help);
       continue;
     }
     auto* opt = app.add_option(flag_name(f.key), flag_values[f.key], f.help)->expected(1);
@@ -514,7 +514,7 @@ ParsedCommandLine parse_command_line(int argc, const char* const* argv, const En
     }
     for (const auto& f : fields()) {
       if (f.kind == Kind::kBool) {
-        if (app.count(flag_name(f.key)) > 0) apply(c, f, Values{insecure_flag ? "true" : "false"}, "flag " + flag_name(f.key));
+        if (app.count(flag_name(f.key)) > 0) apply(c, f, Values{flag_bools[f.key] ? "true" : "false"}, "flag " + flag_name(f.key));
         continue;
       }
       if (app.count(flag_name(f.key)) == 0) continue;

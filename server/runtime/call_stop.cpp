@@ -52,16 +52,8 @@ std::optional<core::Error> CallStop::stop_error() const {
 
 grpc::Status status_of_current_exception(const std::shared_ptr<spdlog::logger>& logger, const CallStop& stop,
                                          const std::string& log_what, const std::string& status_what) {
-  try {
-    throw;
-  } catch (const core::Error& e) {
-    const auto why = stop.stop_error();
-    if (logger) logger->warn("{}: {}", log_what, why ? why->what() : e.what());
-    return to_grpc_status(why ? *why : e);
-  } catch (const std::exception& e) {
-    if (logger) logger->error("{}: internal error: {}", log_what, e.what());
-    return to_grpc_status(core::Error(core::ErrorCode::kInternal, status_what + ": " + e.what()));
-  }
+  return status_of_current_exception(
+      ExceptionPolicy{.call = status_what, .log_what = log_what, .logger = logger, .stopped = stop.stop_error()});
 }
 
 }  // namespace anacal::server

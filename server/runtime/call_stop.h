@@ -49,9 +49,8 @@ class CallStop {
   std::jthread watcher_;
 };
 
-// For a handler's catch block: the status of the exception in flight, the call's stop reason
-// first (cancel, deadline, shutdown explain the error they caused). A core::Error is logged as a
-// warning "LOG_WHAT: message"; anything else as an internal error, answered INTERNAL with
+// For a handler's catch block: server::status_of_current_exception(ExceptionPolicy) with the
+// call's stop reason, logging "LOG_WHAT failed: message" and answering INTERNAL errors with
 // "STATUS_WHAT: message". `logger` may be null.
 grpc::Status status_of_current_exception(const std::shared_ptr<spdlog::logger>& logger, const CallStop& stop,
                                          const std::string& log_what, const std::string& status_what);

@@ -175,11 +175,8 @@ grpc::Status InfoServiceImpl::GetServerInfo(grpc::ServerContext*, const anacal::
     r->set_uptime_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - env_.started).count());
     r->set_requests_served(env_.requests_served ? env_.requests_served->load() : 0);
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    return to_grpc_status(e);
-  } catch (const std::exception& e) {
-    if (env_.logger) env_.logger->error("GetServerInfo: {}", e.what());
-    return to_grpc_status(core::Error(core::ErrorCode::kInternal, std::string("GetServerInfo: ") + e.what()));
+  } catch (...) {
+    return status_of_current_exception({.call = "GetServerInfo", .logger = env_.logger});
   }
 }
 

@@ -256,8 +256,8 @@ grpc::Status JobServiceImpl::SubmitJob(grpc::ServerContext*, const v1::SubmitJob
     queue_.push_back(r);
     *response = r->job;
     if (env_.logger) env_.logger->info("SubmitJob {}: {} job {}", request->request_id(), kind, r->job.job_id());
-  } catch (const core::Error& e) {
-    return to_grpc_status(e);
+  } catch (...) {
+    return status_of_current_exception({.call = "SubmitJob"});
   }
   changed_.notify_all();
   return grpc::Status::OK;
@@ -269,8 +269,8 @@ grpc::Status JobServiceImpl::GetJob(grpc::ServerContext*, const v1::GetJobReques
     purge_expired_locked();
     *response = find_locked(request->job_id())->job;
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    return to_grpc_status(e);
+  } catch (...) {
+    return status_of_current_exception({.call = "GetJob"});
   }
 }
 
@@ -306,8 +306,8 @@ grpc::Status JobServiceImpl::CancelJob(grpc::ServerContext*, const v1::CancelJob
     }
     changed_.notify_all();
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    return to_grpc_status(e);
+  } catch (...) {
+    return status_of_current_exception({.call = "CancelJob"});
   }
 }
 
@@ -341,8 +341,8 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::Wa
       if (!writer->Write(event)) return grpc::Status(grpc::StatusCode::CANCELLED, "the client went away");
       if (terminal(event.job().state())) return grpc::Status::OK;
     }
-  } catch (const core::Error& e) {
-    return to_grpc_status(e);
+  } catch (...) {
+    return status_of_current_exception({.call = "WatchJob"});
   }
 }
 
@@ -398,8 +398,8 @@ void JobServiceImpl::run(Record& r, Admission::Slot slot) {
   try {
     execute(r, stop.token(), slot ? slot.threads() : 0);
     if (const auto why = stop.stop_error()) throw *why;
-  } catch (const core::Error& e) {
-    auto why = stop.stop_error();
+  } catch (...) {
+    std::optional<core::Error> why = stop.stop_error();
     bool shutting_down = false;
     {
       std::lock_guard lock(mutex_);
@@ -408,14 +408,10 @@ void JobServiceImpl::run(Record& r, Admission::Slot slot) {
     // The daemon's exit timeout (env.shutdown) or shutdown() stopped it: report that as the server's doing.
     if (why && (shutting_down || stop.reason() == CallStop::Reason::kServerShutdown))
       why = core::Error(ErrorCode::kUnavailable, "the server shut down and stopped the job before it finished; submit it again");
-    const core::Error& err = why ? *why : e;
     state = why ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED;
-    code = to_grpc_status(err).error_code();
-    message = to_grpc_status(err).error_message();
-  } catch (const std::exception& e) {
-    state = v1::JOB_STATE_FAILED;
-    code = grpc::StatusCode::INTERNAL;
-    message = std::string("internal error: ") + e.what();
+    const grpc::Status status = status_of_current_exception({.call = "internal error", .stopped = why});
+    code = status.error_code();
+    message = status.error_message();
   }
   // Journaled before the slot goes back, so a drained daemon exits only after the record is on disk.
   std::lock_guard lock(mutex_);

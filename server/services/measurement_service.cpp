@@ -162,50 +162,23 @@ MeasurementServiceImpl::MeasurementServiceImpl(const ServiceEnv& env, std::share
 grpc::Status MeasurementServiceImpl::UploadImage(grpc::ServerContext* context,
                                                  grpc::ServerReader<v1::UploadImageRequest>* reader,
                                                  v1::UploadImageResponse* response) {
-  std::int64_t reserved = 0;
-  fs::path part;
   const std::string client = client_identity(*context);
   try {
-    const std::string id = random_id();
-    part = env_.spool_dir / ("." + id + ".part");
+    PendingUpload pending(spool_, client, random_id());
     const UploadRules rules{env_.limits.max_upload_bytes, env_.limits.chunk_bytes};
     const ReceivedUpload got = receive_upload(
         [&](v1::UploadImageRequest& m) { return reader->Read(&m); }, [&] { return context->IsCancelled(); },
-        [&](std::int64_t total) {
-          spool_.reserve(client, total);
-          reserved = total;
-        },
-        rules, part);
-    const std::int64_t total = got.bytes;
-    const std::string& name = got.file_name;
-    const std::string& digest = got.sha256;
-    const fs::path final_path = env_.spool_dir / (id + ".fits");
-    fs::rename(part, final_path);
-    part.clear();
-    spool_.add(client, id, name, final_path, total, digest);
-    reserved = 0;  // the entry owns the bytes now
-    response->set_upload_id(id);
-    response->set_bytes(total);
-    response->set_sha256(digest);
+        [&](std::int64_t total) { pending.reserve(total); }, rules, pending.path());
+    pending.commit(got.file_name, got.bytes, got.sha256);
+    response->set_upload_id(pending.id());
+    response->set_bytes(got.bytes);
+    response->set_sha256(got.sha256);
     response->set_expires_in_s(env_.limits.upload_ttl_s);
-    if (env_.logger) env_.logger->info("upload {} ({}, {} bytes) stored for {}", id, name, total, client);
+    if (env_.logger)
+      env_.logger->info("upload {} ({}, {} bytes) stored for {}", pending.id(), got.file_name, got.bytes, client);
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    if (!part.empty()) {
-      std::error_code ec;
-      fs::remove(part, ec);
-    }
-    if (reserved) spool_.unreserve(client, reserved);
-    if (env_.logger) env_.logger->warn("UploadImage failed: {}", e.what());
-    return to_grpc_status(e);
-  } catch (const std::exception& e) {
-    if (!part.empty()) {
-      std::error_code ec;
-      fs::remove(part, ec);
-    }
-    if (reserved) spool_.unreserve(client, reserved);
-    if (env_.logger) env_.logger->error("UploadImage: {}", e.what());
-    return to_grpc_status(core::Error(ErrorCode::kInternal, std::string("UploadImage: ") + e.what()));
+  } catch (...) {
+    return status_of_current_exception({.call = "UploadImage", .logger = env_.logger});
   }
 }
 
@@ -497,21 +470,13 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
       env_.logger->info("[{}] MeasureImage {}: {} rows, {:.3f} s", rid, prepared.image.display_name, table.num_rows(),
                         since(call.t0));
     return grpc::Status::OK;
-  } catch (const core::Error& e) {
-    if (stop.stopped()) {
-      if (auto err = stop.stop_error()) {
-        if (env_.logger) env_.logger->info("[{}] MeasureImage stopped: {}", rid, err->what());
-        return to_grpc_status(*err);
-      }
-    }
-    const std::string message = call.scrub(e.what());
-    if (env_.logger) env_.logger->warn("[{}] MeasureImage failed: {}", rid, e.what());
-    return to_grpc_status(core::Error(e.code(), message));
-  } catch (const std::bad_alloc&) {
-    return to_grpc_status(core::Error(ErrorCode::kResourceExhausted, "MeasureImage: out of memory"));
-  } catch (const std::exception& e) {
-    if (env_.logger) env_.logger->error("[{}] MeasureImage: {}", rid, e.what());
-    return to_grpc_status(core::Error(ErrorCode::kInternal, std::string("MeasureImage: ") + e.what()));
+  } catch (...) {
+    return status_of_current_exception({.call = "MeasureImage",
+                                        .log_what = "[" + rid + "] MeasureImage",
+                                        .logger = env_.logger,
+                                        .stopped = stop.stop_error(),
+                                        .scrub = [&call](std::string text) { return call.scrub(std::move(text)); },
+                                        .bad_alloc_is_resource_exhausted = true});
   }
 }
 

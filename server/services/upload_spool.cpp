@@ -262,4 +262,28 @@ UploadSpool::Leftovers UploadSpool::remove_leftovers() {
   return removed;
 }
 
+PendingUpload::PendingUpload(UploadSpool& spool, std::string client, std::string id)
+    : spool_(spool), client_(std::move(client)), id_(std::move(id)), path_(spool.dir() / ("." + id_ + ".part")) {}
+
+PendingUpload::~PendingUpload() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove(path_, ec);
+  if (reserved_) spool_.unreserve(client_, reserved_);
+}
+
+void PendingUpload::reserve(std::int64_t bytes) {
+  spool_.reserve(client_, bytes);
+  reserved_ += bytes;
+}
+
+std::shared_ptr<UploadSpool::Entry> PendingUpload::commit(std::string file_name, std::int64_t bytes, std::string sha256) {
+  const fs::path final_path = spool_.dir() / (id_ + ".fits");
+  fs::rename(path_, final_path);
+  path_ = final_path;  // until add() returns, this file is still ours to remove
+  auto entry = spool_.add(client_, id_, std::move(file_name), final_path, bytes, std::move(sha256));
+  committed_ = true;
+  return entry;
+}
+
 }  // namespace anacal::server

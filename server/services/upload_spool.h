@@ -97,4 +97,29 @@ class UploadSpool {
   std::jthread expiry_;  // last: stopped and joined before the members it uses go
 };
 
+// One upload being received into `spool`: until commit(), the destructor removes its file (the
+// `.<id>.part`, or wherever moved_to() said it went) and gives its reservation back, so every exit
+// path of UploadImage (an error, an exception of any type, a failed rename) leaves the spool clean.
+class PendingUpload {
+ public:
+  PendingUpload(UploadSpool& spool, std::string client, std::string id);
+  ~PendingUpload();
+  PendingUpload(const PendingUpload&) = delete;
+  PendingUpload& operator=(const PendingUpload&) = delete;
+
+  const std::string& id() const { return id_; }
+  const std::filesystem::path& path() const { return path_; }  // `<spool>/.<id>.part` at first
+  void reserve(std::int64_t bytes);  // UploadSpool::reserve for the client; given back unless committed
+  // Renames the received file to `<spool>/<id>.fits` and hands it and the reservation (`bytes`,
+  // what reserve() was given) to a spool entry; from here on the entry owns both.
+  std::shared_ptr<UploadSpool::Entry> commit(std::string file_name, std::int64_t bytes, std::string sha256);
+
+ private:
+  UploadSpool& spool_;
+  std::string client_, id_;
+  std::filesystem::path path_;
+  std::int64_t reserved_ = 0;
+  bool committed_ = false;
+};
+
 }  // namespace anacal::server

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "exit_codes.h"
 #include "remote/remote.h"
 
 namespace anacal::cli::remote {
@@ -62,6 +63,26 @@ TEST(RemoteExitCodes, FollowTheDocumentedTable) {
   EXPECT_EQ(exit_code_for_grpc(StatusCode::ALREADY_EXISTS), 2);
   for (auto c : {StatusCode::DEADLINE_EXCEEDED, StatusCode::UNIMPLEMENTED, StatusCode::INTERNAL, StatusCode::UNKNOWN})
     EXPECT_EQ(exit_code_for_grpc(c), 1) << grpc_code_name(c);
+}
+
+// Protects: the one client table has a row for every gRPC status code, and the exit code is the
+// core code's (gRPC code -> ErrorCode -> exit code), so the two can never disagree again.
+TEST(RemoteExitCodes, TheTableMapsEveryGrpcCodeThroughItsCoreCode) {
+  for (int c = grpc::StatusCode::OK; c <= grpc::StatusCode::UNAUTHENTICATED; ++c) {
+    const auto code = static_cast<grpc::StatusCode>(c);
+    EXPECT_TRUE(grpc_code_known(code)) << c;
+    EXPECT_EQ(std::string(grpc_code_name(code)) == "UNKNOWN", code == grpc::StatusCode::UNKNOWN) << c;
+    EXPECT_EQ(exit_code_for_grpc(code), exit_code_for(error_code_for_grpc(code))) << grpc_code_name(code);
+    EXPECT_EQ(RemoteError(code, "x").exit_code(), exit_code_for(RemoteError(code, "x").code())) << grpc_code_name(code);
+  }
+  EXPECT_EQ(error_code_for_grpc(grpc::StatusCode::OK), core::ErrorCode::kOk);
+  EXPECT_EQ(error_code_for_grpc(grpc::StatusCode::UNAUTHENTICATED), core::ErrorCode::kUnavailable);
+  EXPECT_EQ(error_code_for_grpc(grpc::StatusCode::OUT_OF_RANGE), core::ErrorCode::kInvalidArgument);
+  // A code from a newer gRPC (or a corrupt job record) reads as UNKNOWN: failed, exit 1.
+  const auto unheard_of = static_cast<grpc::StatusCode>(99);
+  EXPECT_FALSE(grpc_code_known(unheard_of));
+  EXPECT_STREQ(grpc_code_name(unheard_of), "UNKNOWN");
+  EXPECT_EQ(exit_code_for_grpc(unheard_of), kExitFailed);
 }
 
 TEST(RemoteCheck, ThrowsARemoteErrorNamingCallServerAndCode) {

@@ -3,7 +3,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
+#include <sstream>
 
 #include "anacal/core/error.h"
 #include "anacal/core/threads.h"
@@ -220,6 +222,48 @@ TEST(ListenAddress, LoopbackAndUnix) {
   EXPECT_THROW(parse_listen_address("10.0.0.2:70000"), core::Error);
   EXPECT_THROW(parse_listen_address("10.0.0.2"), core::Error);
   EXPECT_THROW(parse_listen_address("unix:"), core::Error);
+}
+
+}  // namespace
+}  // namespace anacal::server
+
+namespace anacal::server {
+namespace {
+
+// The boolean keys, as the dump writes them (a bare true/false; strings are quoted).
+std::map<std::string, std::string> boolean_values(const DaemonConfig& c) {
+  std::map<std::string, std::string> out;
+  std::istringstream dump(dump_yaml(c));
+  for (std::string line; std::getline(dump, line);) {
+    const auto colon = line.find(": ");
+    if (colon == std::string::npos) continue;
+    const std::string value = line.substr(colon + 2);
+    if (value == "true" || value == "false") out[line.substr(0, colon)] = value;
+  }
+  return out;
+}
+
+// Protects: every boolean flag binds its own variable. Before, all were bound to one shared bool,
+// so two boolean flags on one command line both took the value of the last one given.
+TEST(DaemonConfig, BooleanFlagsGivenTogetherEachTakeTheirOwnValue) {
+  const auto defaults = parse({});
+  ASSERT_TRUE(defaults.config) << defaults.output;
+  const auto keys = boolean_values(*defaults.config);
+  ASSERT_FALSE(keys.empty());
+  for (int first : {0, 1}) {  // each flag the opposite of the one before it, both ways round
+    std::vector<std::string> args;
+    std::map<std::string, std::string> expected;
+    int i = first;
+    for (const auto& [key, value] : keys) {
+      std::string flag = "--" + key;
+      std::replace(flag.begin() + 2, flag.end(), '_', '-');
+      expected[key] = i++ % 2 ? "true" : "false";
+      args.push_back(flag + "=" + expected[key]);
+    }
+    const auto r = parse(args);
+    ASSERT_TRUE(r.config) << r.output;
+    EXPECT_EQ(boolean_values(*r.config), expected);
+  }
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 
 #include "anacal/io/atomic_file.h"
 #include "anacal/v1/common.pb.h"
+#include "exit_codes.h"
 #include "remote/number_rule.h"
 
 namespace anacal::cli::remote {
@@ -147,80 +148,53 @@ std::shared_ptr<grpc::Channel> make_channel(const RemoteOptions& options) {
   return grpc::CreateCustomChannel(t.uri, creds, args);
 }
 
-int exit_code_for_grpc(grpc::StatusCode code) {
-  using grpc::StatusCode;
-  switch (code) {
-    case StatusCode::OK: return 0;
-    case StatusCode::CANCELLED: return 130;
-    case StatusCode::INVALID_ARGUMENT:
-    case StatusCode::NOT_FOUND:
-    case StatusCode::PERMISSION_DENIED:
-    case StatusCode::FAILED_PRECONDITION:
-    case StatusCode::OUT_OF_RANGE:
-    case StatusCode::DATA_LOSS: return 3;
-    case StatusCode::UNAVAILABLE:
-    case StatusCode::UNAUTHENTICATED: return 4;
-    case StatusCode::RESOURCE_EXHAUSTED: return 5;
-    case StatusCode::ALREADY_EXISTS: return 2;
-    case StatusCode::DEADLINE_EXCEEDED:
-    case StatusCode::UNIMPLEMENTED:
-    case StatusCode::ABORTED:
-    case StatusCode::INTERNAL:
-    case StatusCode::UNKNOWN:
-    default: return 1;
-  }
-}
-
-const char* grpc_code_name(grpc::StatusCode code) {
-  using grpc::StatusCode;
-  switch (code) {
-    case StatusCode::OK: return "OK";
-    case StatusCode::CANCELLED: return "CANCELLED";
-    case StatusCode::UNKNOWN: return "UNKNOWN";
-    case StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case StatusCode::ABORTED: return "ABORTED";
-    case StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case StatusCode::INTERNAL: return "INTERNAL";
-    case StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
-  }
-}
-
 namespace {
-// The core code closest to a gRPC code, so code that only knows core::Error still sees the kind.
-ErrorCode core_code_for(grpc::StatusCode code) {
-  using grpc::StatusCode;
-  switch (code) {
-    case StatusCode::OK: return ErrorCode::kOk;
-    case StatusCode::CANCELLED: return ErrorCode::kCancelled;
-    case StatusCode::INVALID_ARGUMENT:
-    case StatusCode::OUT_OF_RANGE: return ErrorCode::kInvalidArgument;
-    case StatusCode::NOT_FOUND: return ErrorCode::kNotFound;
-    case StatusCode::ALREADY_EXISTS: return ErrorCode::kAlreadyExists;
-    case StatusCode::PERMISSION_DENIED: return ErrorCode::kPermissionDenied;
-    case StatusCode::FAILED_PRECONDITION: return ErrorCode::kFailedPrecondition;
-    case StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
-    case StatusCode::DATA_LOSS: return ErrorCode::kDataLoss;
-    case StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
-    case StatusCode::UNIMPLEMENTED: return ErrorCode::kUnimplemented;
-    case StatusCode::UNAVAILABLE:
-    case StatusCode::UNAUTHENTICATED: return ErrorCode::kUnavailable;
-    default: return ErrorCode::kInternal;
-  }
+// The ONE client code table: every gRPC status code, its name, and the core code closest to it
+// (so code that only knows core::Error still sees the kind); exit_code_for() takes it from there.
+struct GrpcCodeRow {
+  grpc::StatusCode grpc;
+  const char* name;
+  ErrorCode core;
+};
+constexpr GrpcCodeRow kGrpcCodes[] = {
+    {grpc::StatusCode::OK, "OK", ErrorCode::kOk},
+    {grpc::StatusCode::CANCELLED, "CANCELLED", ErrorCode::kCancelled},
+    {grpc::StatusCode::UNKNOWN, "UNKNOWN", ErrorCode::kInternal},
+    {grpc::StatusCode::INVALID_ARGUMENT, "INVALID_ARGUMENT", ErrorCode::kInvalidArgument},
+    {grpc::StatusCode::DEADLINE_EXCEEDED, "DEADLINE_EXCEEDED", ErrorCode::kDeadlineExceeded},
+    {grpc::StatusCode::NOT_FOUND, "NOT_FOUND", ErrorCode::kNotFound},
+    {grpc::StatusCode::ALREADY_EXISTS, "ALREADY_EXISTS", ErrorCode::kAlreadyExists},
+    {grpc::StatusCode::PERMISSION_DENIED, "PERMISSION_DENIED", ErrorCode::kPermissionDenied},
+    {grpc::StatusCode::RESOURCE_EXHAUSTED, "RESOURCE_EXHAUSTED", ErrorCode::kResourceExhausted},
+    {grpc::StatusCode::FAILED_PRECONDITION, "FAILED_PRECONDITION", ErrorCode::kFailedPrecondition},
+    {grpc::StatusCode::ABORTED, "ABORTED", ErrorCode::kInternal},
+    {grpc::StatusCode::OUT_OF_RANGE, "OUT_OF_RANGE", ErrorCode::kInvalidArgument},
+    {grpc::StatusCode::UNIMPLEMENTED, "UNIMPLEMENTED", ErrorCode::kUnimplemented},
+    {grpc::StatusCode::INTERNAL, "INTERNAL", ErrorCode::kInternal},
+    {grpc::StatusCode::UNAVAILABLE, "UNAVAILABLE", ErrorCode::kUnavailable},
+    {grpc::StatusCode::DATA_LOSS, "DATA_LOSS", ErrorCode::kDataLoss},
+    {grpc::StatusCode::UNAUTHENTICATED, "UNAUTHENTICATED", ErrorCode::kUnavailable},
+};
+
+// A code outside the table (a newer gRPC, or a number in a job record) reads as UNKNOWN.
+const GrpcCodeRow& row_of(grpc::StatusCode code) {
+  for (const auto& row : kGrpcCodes)
+    if (row.grpc == code) return row;
+  return kGrpcCodes[2];
 }
 }  // namespace
 
+bool grpc_code_known(grpc::StatusCode code) {
+  for (const auto& row : kGrpcCodes)
+    if (row.grpc == code) return true;
+  return false;
+}
+ErrorCode error_code_for_grpc(grpc::StatusCode code) { return row_of(code).core; }
+int exit_code_for_grpc(grpc::StatusCode code) { return exit_code_for(error_code_for_grpc(code)); }
+const char* grpc_code_name(grpc::StatusCode code) { return row_of(code).name; }
+
 RemoteError::RemoteError(grpc::StatusCode grpc_code, const std::string& message)
-    : core::Error(core_code_for(grpc_code), message), grpc_code_(grpc_code) {}
+    : core::Error(error_code_for_grpc(grpc_code), message), grpc_code_(grpc_code) {}
 
 void check(const grpc::Status& status, const std::string& what, const RemoteOptions& options) {
   if (status.ok()) return;
@@ -267,7 +241,7 @@ Call::Call(const RemoteOptions& options, std::chrono::seconds default_deadline) 
       if (!w->cv.wait_for(lock, std::chrono::seconds(5), [w] { return w->done; })) {
         std::fputs("anacal-cli: the call did not end within 5 s after cancelling; exiting\n", stderr);
         io::remove_temp_outputs();  // _Exit runs no destructors: no half-written output may stay
-        std::_Exit(130);
+        std::_Exit(kExitInterrupted);
       }
     }
   });

@@ -7,7 +7,7 @@
 //   * Call:             a ClientContext with a deadline and the bearer token, and Ctrl-C handling:
 //                       SIGINT -> TryCancel(), then up to 5 s for the server to confirm, exit 130.
 //   * check():          a non-OK grpc::Status -> RemoteError carrying the CLI exit code from
-//                       exit_code_for_grpc(), the ONE gRPC-code -> exit-code mapping (docs/cli.md).
+//                       exit_code_for_grpc(), the ONE gRPC-code -> ErrorCode -> exit-code table (docs/cli.md).
 //   * ProgressDisplay:  renders anacal.v1 Progress/LogRecord events (bar on a TTY, timed log lines
 //                       otherwise, or one JSON object per event).
 #include <grpcpp/grpcpp.h>
@@ -46,12 +46,15 @@ Target target(const RemoteOptions& options);
 
 std::shared_ptr<grpc::Channel> make_channel(const RemoteOptions& options);
 
-// The ONE mapping from gRPC status codes to anacal-cli exit codes (docs/cli.md, "Exit codes"):
-// OK 0; CANCELLED 130; INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED, FAILED_PRECONDITION,
-// DATA_LOSS, OUT_OF_RANGE 3; UNAVAILABLE, UNAUTHENTICATED 4; RESOURCE_EXHAUSTED 5;
-// ALREADY_EXISTS 2; DEADLINE_EXCEEDED, UNIMPLEMENTED, INTERNAL, UNKNOWN, ABORTED 1.
+// The ONE client code table (docs/cli.md, "Exit codes"): gRPC code -> core ErrorCode
+// (error_code_for_grpc) -> exit code (exit_code_for, exit_codes.h). So: OK 0; CANCELLED 130;
+// INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED, FAILED_PRECONDITION, DATA_LOSS, OUT_OF_RANGE 3;
+// UNAVAILABLE, UNAUTHENTICATED 4; RESOURCE_EXHAUSTED 5; ALREADY_EXISTS 2; DEADLINE_EXCEEDED,
+// UNIMPLEMENTED, INTERNAL, UNKNOWN, ABORTED 1. Codes outside the table read as UNKNOWN.
+core::ErrorCode error_code_for_grpc(grpc::StatusCode code);
 int exit_code_for_grpc(grpc::StatusCode code);
 const char* grpc_code_name(grpc::StatusCode code);
+bool grpc_code_known(grpc::StatusCode code);  // whether the table has a row for `code`
 
 // A failed call: the message names the call, the server and the gRPC code.
 class RemoteError : public core::Error {
