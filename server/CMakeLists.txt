@@ -7,7 +7,7 @@ target_link_libraries(anacal_server_status PUBLIC anacal::common gRPC::grpc++ sp
 add_library(anacal_server_runtime STATIC runtime/admission.cpp runtime/call_stop.cpp runtime/path_policy.cpp
   runtime/client_identity.cpp runtime/memory_budget.cpp runtime/stream_guard.cpp)
 target_include_directories(anacal_server_runtime PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/runtime")
-target_link_libraries(anacal_server_runtime PUBLIC anacal_server_status anacal::config spdlog::spdlog gRPC::grpc++)
+target_link_libraries(anacal_server_runtime PUBLIC anacal_server_status anacal_proto anacal::config spdlog::spdlog gRPC::grpc++)
 
 # InfoService (server/services/info_service.*).
 add_library(anacal_service_info STATIC services/info_service.cpp)

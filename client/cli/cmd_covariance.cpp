@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/cov/covariance_file.h"
 #include "anacal/cov/covariance_request.h"
@@ -91,7 +92,7 @@ void run_covariance(const CovarianceOptions& o, const GlobalOptions& global) {
 
   const auto t0 = std::chrono::steady_clock::now();
   const cov::CovarianceResult r = cov::gaussian_covariance(c);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = core::seconds_since(t0);
   write_text(o.output, o.format == "json" ? cov::covariance_json(r) : cov::covariance_csv(r), o.overwrite);
 
   std::ostringstream msg;

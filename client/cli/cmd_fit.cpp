@@ -11,6 +11,7 @@
 
 #include "anacal/analysis/profile_io.h"
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/fit/bias_fit.h"
 #include "anacal/fit/fit_io.h"
@@ -27,12 +28,6 @@ namespace {
 using core::ErrorCode;
 
 [[noreturn]] void bad(const std::string& message) { core::fail(ErrorCode::kInvalidArgument, message); }
-
-std::string full(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 // ---- fit profile -----------------------------------------------------------------------------
 
@@ -66,7 +61,7 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
 
   if (global.verbose)
     note(global, "fit profile: " + o.profile + (o.covariance.empty() ? " (sigma per bin)" : " with " + o.covariance) +
-                     ", z " + full(o.fit.z_lens) + " -> " + full(o.fit.z_source) + ", " + o.fit.cosmology + ", " +
+                     ", z " + core::format_significant(o.fit.z_lens, 17) + " -> " + core::format_significant(o.fit.z_source, 17) + ", " + o.fit.cosmology + ", " +
                      std::string(cosmology::to_string(cosmology::parse_constant_set(o.fit.constants, "--constants"))) +
                      " constants, model " + o.fit.model + ", concentration " + o.fit.concentration);
   if (!o.local) {  // anacald's FitService runs the same core function and returns the same report

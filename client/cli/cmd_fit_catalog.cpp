@@ -13,6 +13,7 @@
 
 #include "anacal/analysis/profile_run.h"
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/cov/covariance_request.h"
 #include "anacal/fit/fit_io.h"
 #include "anacal/fit/fit_report.h"
@@ -28,12 +29,6 @@ namespace anacal::cli {
 namespace {
 
 using core::ErrorCode;
-
-std::string shortest(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 struct CatalogFitCliOptions {
   // Profile.
@@ -117,7 +112,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     cov::CovarianceRequest c;
     c.richness_lo = o.richness_bin[0], c.richness_hi = o.richness_bin[1];
     std::string edges;
-    for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + shortest(e);
+    for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + core::format_shortest(e);
     c.bins = "edges:" + edges;  // the profile's bins in arcsec, exactly
     c.z_source = o.fit.z_source;
     c.variant = o.variant;
@@ -133,10 +128,10 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
       n_clusters = cr.n_clusters();
     }
     fit::validate_covariance(r.data.covariance, "the richness-bin covariance");
-    r.covariance_label = "richness bin " + shortest(c.richness_lo) + "," + shortest(c.richness_hi);
-    covariance_source = "Gaussian covariance of richness bin [" + shortest(c.richness_lo) + ", " +
-                        shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.fit.z_source) +
-                        ", N_cl " + shortest(n_clusters) + ")";
+    r.covariance_label = "richness bin " + core::format_shortest(c.richness_lo) + "," + core::format_shortest(c.richness_hi);
+    covariance_source = "Gaussian covariance of richness bin [" + core::format_shortest(c.richness_lo) + ", " +
+                        core::format_shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + core::format_shortest(o.fit.z_source) +
+                        ", N_cl " + core::format_shortest(n_clusters) + ")";
   } else if (resampled) {
     // K units give a covariance of rank <= K - 1: refuse it before the Cholesky does.
     const fit::ProfileFitOptions fo = fit::profile_fit_options(r);

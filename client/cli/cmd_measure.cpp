@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -18,12 +17,14 @@
 #include "anacal/core/error.h"
 #include "anacal/core/chunk_worker.h"
 #include "anacal/core/input_file.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/measure.h"
 #include "anacal/v1/measure.grpc.pb.h"
+#include "anacal/wire_limits.h"
 #include "commands.h"
 #include "remote/remote.h"
 #include "settings_options.h"
@@ -65,13 +66,6 @@ std::string megabytes(std::int64_t bytes) {
   return s.str();
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
 // The dedicated options as --set overrides, applied after the user's --set (so they win), except
 // the PSF file, which the caller sets on the typed settings (a file name is never re-quoted into
 // settings text) or sends as an upload or a server path.
@@ -80,12 +74,12 @@ std::vector<std::string> dedicated_overrides(const MeasureOptions& o) {
   auto add = [&](const std::string& key, const std::string& value) { out.push_back(key + "=" + value); };
   if (o.psf_file.empty() && (o.psf_fwhm_given || o.psf_beta_given)) {
     add("observation.psf.model", "moffat");
-    if (o.psf_fwhm_given) add("observation.psf.fwhm", num(o.psf_fwhm));
-    if (o.psf_beta_given) add("observation.psf.beta", num(o.psf_beta));
+    if (o.psf_fwhm_given) add("observation.psf.fwhm", core::format_significant(o.psf_fwhm, 17));
+    if (o.psf_beta_given) add("observation.psf.beta", core::format_significant(o.psf_beta, 17));
   }
-  if (o.noise_variance_given) add("observation.noise_variance", num(o.noise_variance));
-  if (o.pixel_scale_given) add("observation.pixel_scale", num(o.pixel_scale));
-  if (o.mag_zero_given) add("observation.mag_zero", num(o.mag_zero));
+  if (o.noise_variance_given) add("observation.noise_variance", core::format_significant(o.noise_variance, 17));
+  if (o.pixel_scale_given) add("observation.pixel_scale", core::format_significant(o.pixel_scale, 17));
+  if (o.mag_zero_given) add("observation.mag_zero", core::format_significant(o.mag_zero, 17));
   return out;
 }
 
@@ -141,8 +135,6 @@ void check_output_before_work(const MeasureOptions& o, const OutputTarget& targe
 
 // ---- remote -------------------------------------------------------------------------------------
 
-constexpr std::size_t kUploadChunk = 1 << 20;  // the server's default chunk_bytes
-
 // Uploads one file: the header, 1 MiB chunks hashed as they go, and the SHA-256 in the trailer
 // (one pass over the file); returns the upload id.
 std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& path, const GlobalOptions& global,
@@ -170,7 +162,7 @@ std::string upload_file(v1::MeasurementService::Stub& stub, const std::string& p
     while (open) {
       std::string& buf = *chunk.mutable_chunk();  // read straight into the message
       buf = hasher.recycled();
-      buf.resize(kUploadChunk);
+      buf.resize(wire::kChunkBytes);
       const std::size_t n = in.read(buf.data(), buf.size());
       if (n == 0) break;
       buf.resize(n);
@@ -332,7 +324,6 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
     file.close();
     atomic->commit();
   }
-  for (const auto& w : summary.warnings()) (void)w;  // already shown as log events
   note(global, summary_line(o.image, summary.nx(), summary.ny(), summary.detections(), summary.w_positive(), summary.g1(),
                             summary.g2(), summary.sigma0(), summary.renoising(), summary.threads(),
                             summary.timings().total_s(), target.path) +
@@ -378,7 +369,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   }
   if (req.settings.observation.psf.model != "image" && !o.psf_fwhm_given && !o.psf_beta_given)
     note(global, "PSF: the configured model (" + req.settings.observation.psf.model +
-                     " fwhm=" + num(req.settings.observation.psf.fwhm) + "); give --psf or --psf-fwhm/--psf-beta for your data");
+                     " fwhm=" + core::format_significant(req.settings.observation.psf.fwhm, 17) + "); give --psf or --psf-fwhm/--psf-beta for your data");
 
   const OutputTarget target = output_target(o);
   const std::string& format = target.format;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/cosmology/cosmology.h"
 #include "anacal/halo/concentration.h"
@@ -56,11 +57,6 @@ void add_constants_option(CLI::App& cmd, std::string& constants, const std::stri
 }
 
 // Full precision: %.17g round-trips every double.
-std::string full(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 // ---- model nfw -------------------------------------------------------------------------------
 
@@ -87,10 +83,10 @@ void run_nfw(const NfwOptions& o, const GlobalOptions& global) {
   const lensing::NfwHalo halo(o.mass, o.concentration, o.z_lens, o.z_source, cosmology::Cosmology::planck18(), constants);
   const lensing::NfwHaloParams& p = halo.params();
   if (global.verbose) {
-    note(global, "NFW M200c " + full(p.m200c_msun) + " Msun, c " + full(p.concentration) + ", z " + full(p.z_lens) +
-                     " -> " + full(p.z_source) + " (planck18, " + std::string(cosmology::to_string(constants)) +
-                     " constants): theta_s " + full(p.theta_s_arcsec) + "\", kappa_s " + full(p.kappa_s) +
-                     ", alpha_Rs " + full(p.alpha_rs_arcsec) + "\"");
+    note(global, "NFW M200c " + core::format_significant(p.m200c_msun, 17) + " Msun, c " + core::format_significant(p.concentration, 17) + ", z " + core::format_significant(p.z_lens, 17) +
+                     " -> " + core::format_significant(p.z_source, 17) + " (planck18, " + std::string(cosmology::to_string(constants)) +
+                     " constants): theta_s " + core::format_significant(p.theta_s_arcsec, 17) + "\", kappa_s " + core::format_significant(p.kappa_s, 17) +
+                     ", alpha_Rs " + core::format_significant(p.alpha_rs_arcsec, 17) + "\"");
   }
 
   // Evaluate at (θ cos φ, θ sin φ) through the Cartesian components and rotate back, so the
@@ -137,8 +133,8 @@ void run_nfw(const NfwOptions& o, const GlobalOptions& global) {
   }
   std::cout << "theta,kappa,gamma_t,g_t,mu,alpha\n";
   for (const Row& r : rows) {
-    std::cout << full(r.theta) << ',' << full(r.kappa) << ',' << full(r.gamma_t) << ',' << full(r.g_t) << ','
-              << full(r.mu) << ',' << full(r.alpha) << '\n';
+    std::cout << core::format_significant(r.theta, 17) << ',' << core::format_significant(r.kappa, 17) << ',' << core::format_significant(r.gamma_t, 17) << ',' << core::format_significant(r.g_t, 17) << ','
+              << core::format_significant(r.mu, 17) << ',' << core::format_significant(r.alpha, 17) << '\n';
   }
 }
 
@@ -184,7 +180,7 @@ void run_distances(const DistancesOptions& o) {
     std::cout << j.dump(2) << '\n';
     return;
   }
-  for (const auto& [key, value] : rows) std::cout << key << std::string(22 - std::string(key).size(), ' ') << full(value) << '\n';
+  for (const auto& [key, value] : rows) std::cout << key << std::string(22 - std::string(key).size(), ' ') << core::format_significant(value, 17) << '\n';
 }
 
 void add_distances(CLI::App& model, const GlobalOptions&) {
@@ -226,13 +222,13 @@ void run_concentration(const ConcentrationOptions& o, const GlobalOptions& globa
     if (mdef != halo::MassDefinition::k200c) core::fail(core::ErrorCode::kInvalidArgument, "--relation table is c200c only (--mdef 200c)");
     const double m_msun = unit == halo::MassUnit::kMsun ? o.mass : o.mass / h;
     c = halo::concentration_relation(m_msun, o.z, halo::ConcentrationRelation::kTable);
-    detail = "paper Table, ln M interpolation, M200c " + full(m_msun) + " Msun";
+    detail = "paper Table, ln M interpolation, M200c " + core::format_significant(m_msun, 17) + " Msun";
   } else {
     const double m_h = unit == halo::MassUnit::kMsun ? o.mass * h : o.mass;
     const halo::Ishiyama21Result r = halo::ishiyama21(cosmology, m_h, o.z, mdef);
     c = r.concentration;
-    detail = "ishiyama21 (colossus 1.3.6, planck18, all, fit) M" + o.mdef + " " + full(m_h) + " Msun/h: nu " +
-             full(r.nu) + ", n_eff " + full(r.n_eff) + ", alpha_eff " + full(r.alpha_eff) + ", sigma " + full(r.sigma);
+    detail = "ishiyama21 (colossus 1.3.6, planck18, all, fit) M" + o.mdef + " " + core::format_significant(m_h, 17) + " Msun/h: nu " +
+             core::format_significant(r.nu, 17) + ", n_eff " + core::format_significant(r.n_eff, 17) + ", alpha_eff " + core::format_significant(r.alpha_eff, 17) + ", sigma " + core::format_significant(r.sigma, 17);
   }
   if (global.verbose) note(global, detail);
   const std::string key = "c" + o.mdef;
@@ -248,7 +244,7 @@ void run_concentration(const ConcentrationOptions& o, const GlobalOptions& globa
     std::cout << j.dump(2) << '\n';
     return;
   }
-  std::cout << key << ' ' << full(c) << '\n';  // the last token is the number
+  std::cout << key << ' ' << core::format_significant(c, 17) << '\n';  // the last token is the number
 }
 
 void add_concentration(CLI::App& model, const GlobalOptions& global) {

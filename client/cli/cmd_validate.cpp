@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/threads.h"
 #include "anacal/core/version.h"
 #include "anacal/validation/constant_shear.h"
@@ -180,13 +181,7 @@ std::string pm(double v, double e, int digits = 5) {
   return buf;
 }
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-void print_text(const validation::ConstantShearConfig& c, const validation::ConstantShearSummary& s) {
+void print_text(const validation::ConstantShearSummary& s) {
   std::ostringstream out;
   out << "constant-shear validation: " << s.groups << " groups (" << s.groups_computed << " computed, " << s.groups_resumed
       << " resumed), " << s.seconds << " s\n";
@@ -202,10 +197,9 @@ void print_text(const validation::ConstantShearConfig& c, const validation::Cons
   if (!s.fits.empty()) out << "fits m = a + b g^2 (jackknife errors):\n";
   for (const auto& f : s.fits) {
     out << "  " << validation::to_string(f.population) << ' ' << (f.detect ? "detect" : "forced") << " kappa "
-        << (f.kappa ? number(*f.kappa) : std::string("all")) << ": a = " << pm(f.a, f.a_err) << ", b = " << pm(f.b, f.b_err, 3)
+        << (f.kappa ? core::format_significant(*f.kappa, 6) : std::string("all")) << ": a = " << pm(f.a, f.a_err) << ", b = " << pm(f.b, f.b_err, 3)
         << " (" << f.points << " points)\n";
   }
-  (void)c;
   std::cout << out.str();
 }
 
@@ -247,7 +241,7 @@ void run_constant_shear(const ValidateOptions& o, const GlobalOptions& global) {
   if (o.format == "json")
     std::cout << summary_json(c, s, core::resolve_threads(o.threads)).dump(2) << '\n';
   else
-    print_text(c, s);
+    print_text(s);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/core/version.h"
@@ -127,13 +128,6 @@ bool parse_bool(const std::string& text) {
   throw std::invalid_argument("'" + text + "' is not a boolean (true/false, 1/0, yes/no, on/off)");
 }
 
-std::string format_double(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
 const std::string& last(const Values& v) {
   if (v.empty()) throw std::invalid_argument("no value given");
   return v.back();
@@ -164,7 +158,7 @@ Field int64_field(std::string key, std::int64_t DaemonConfig::*member, bool byte
 Field seconds_field(std::string key, double DaemonConfig::*member, std::string help) {
   return {key, Kind::kSeconds, std::move(help),
           [member](DaemonConfig& c, const Values& v) { c.*member = parse_seconds(last(v)); },
-          [member](const DaemonConfig& c) { return Values{format_double(c.*member)}; }};
+          [member](const DaemonConfig& c) { return Values{core::format_significant(c.*member, 17)}; }};
 }
 Field bool_field(std::string key, bool DaemonConfig::*member, std::string help) {
   return {key, Kind::kBool, std::move(help), [member](DaemonConfig& c, const Values& v) { c.*member = parse_bool(last(v)); },

@@ -14,25 +14,28 @@
 
 namespace anacal::server {
 
+// The limits' defaults are ServerLimits' (one definition); times in seconds.
+inline constexpr ServerLimits kDefaultLimits{};
+
 struct DaemonConfig {
   std::string config_file;  // --config: where the YAML layer came from ("" = none)
   std::vector<std::string> listen = {"127.0.0.1:50051"};
   std::string port_file;
   int threads = 0;  // 0 = CPUs of sched_getaffinity; at most max_threads()
-  int max_queued = 64;
+  int max_queued = kDefaultLimits.max_queued_jobs;
   std::vector<std::string> allowed_roots;
   std::string spool_dir;    // "" = $TMPDIR/anacald-<pid>/spool
   std::string results_dir;  // "" = $TMPDIR/anacald-<pid>/results (kept at exit if it holds jobs)
-  std::int64_t max_pixels = 100'000'000;
-  std::int64_t max_upload_bytes = 2LL << 30;
-  std::int64_t max_spool_bytes = 8LL << 30;
+  std::int64_t max_pixels = kDefaultLimits.max_pixels;
+  std::int64_t max_upload_bytes = kDefaultLimits.max_upload_bytes;
+  std::int64_t max_spool_bytes = kDefaultLimits.max_spool_bytes;
   std::int64_t max_spool_bytes_per_client = 0;  // 0 = max_spool_bytes / 2, at least max_upload_bytes
-  std::int64_t max_message_bytes = 8 << 20;
-  std::int64_t max_request_bytes = 0;  // 0 = physical memory / worker slots
-  double upload_ttl = 3600;   // s
-  double stream_stall = 60;   // s; 0 = never
-  double result_ttl = 86400;  // s
-  double exit_timeout = 60;   // s
+  std::int64_t max_message_bytes = kDefaultLimits.max_message_bytes;
+  std::int64_t max_request_bytes = kDefaultLimits.max_request_bytes;  // 0 = physical memory / worker slots
+  double upload_ttl = kDefaultLimits.upload_ttl_s;
+  double stream_stall = kDefaultLimits.stream_stall_s;  // 0 = never
+  double result_ttl = kDefaultLimits.result_ttl_s;
+  double exit_timeout = kDefaultLimits.exit_timeout_s;
   std::string estimator_config;
   std::vector<std::string> set;  // KEY=VALUE estimator/observation overrides
   std::string tls_cert, tls_key, tls_client_ca;

@@ -4,6 +4,7 @@
 #include <utility>
 #include <string>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 
 namespace anacal::server {
@@ -56,7 +57,7 @@ Admission::Slot Admission::acquire(std::stop_token stop, Clock::time_point deadl
   Slot slot;
   slot.owner_ = this;
   slot.threads_ = std::max(1, cpus_ / running_);
-  slot.queued_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  slot.queued_seconds_ = core::seconds_since(start);
   return slot;
 }
 

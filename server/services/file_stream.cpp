@@ -5,6 +5,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
+#include "anacal/wire_limits.h"
 
 namespace anacal::server {
 
@@ -12,7 +13,7 @@ bool stream_file(const std::string& path, const std::string& name, const std::st
                  const std::function<bool(const v1::FileChunk&)>& emit, std::stop_token stop) {
   std::ifstream in(path, std::ios::binary);
   if (!in) core::fail(core::ErrorCode::kNotFound, path + ": cannot open the output to stream it");
-  if (chunk_bytes == 0) chunk_bytes = 1 << 20;
+  if (chunk_bytes == 0) chunk_bytes = wire::kChunkBytes;
   core::Sha256 sha;
   std::vector<char> buf(chunk_bytes);
   std::int64_t offset = 0;

@@ -3,6 +3,7 @@
 #include <array>
 #include <chrono>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/fit/fit_report.h"
 #include "call_stop.h"
@@ -55,7 +56,7 @@ void run_covariance(FitCore& core, const v1::CovarianceRequest& request, int thr
   response.set_counts_from_halo(c.counts_from_halo);
   response.set_csv(cov::covariance_csv(c));
   response.set_json(cov::covariance_json(c));
-  response.set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  response.set_seconds(core::seconds_since(t0));
 }
 
 void run_fit_profile(FitCore& core, const ServiceEnv& env, const v1::FitProfileRequest& request, int threads,

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "anacal/config/config_builder.h"
+#include "anacal/core/clock.h"
 #include "anacal/core/version.h"
 #include "anacal/cosmology/cosmology.h"
 #include "anacal/halo/linear_power.h"
@@ -172,7 +173,7 @@ grpc::Status InfoServiceImpl::GetServerInfo(grpc::ServerContext*, const anacal::
     r->set_threads(env_.cpus);
     for (const auto& root : env_.paths.roots()) r->add_allowed_roots(root.string());
     r->set_instance_id(instance_id());
-    r->set_uptime_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - env_.started).count());
+    r->set_uptime_s(core::seconds_since(env_.started));
     r->set_requests_served(env_.requests_served ? env_.requests_served->load() : 0);
     return grpc::Status::OK;
   } catch (...) {

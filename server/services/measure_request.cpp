@@ -7,6 +7,7 @@
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/io/atomic_file.h"
 
 namespace anacal::server {
@@ -17,10 +18,7 @@ using core::fail;
 
 std::string num(double v) {
   if (std::isnan(v)) return "none";
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
+  return core::format_significant(v, 17);
 }
 
 bool yaml_sets_preset(const std::string& text) {

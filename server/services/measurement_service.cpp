@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "anacal/config/config_builder.h"
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/sha256.h"
 #include "anacal/io/table.h"
@@ -29,8 +30,6 @@ using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 
 static_assert(std::endian::native == std::endian::little, "raw_le columns are copied from memory");
-
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string random_id() {
   static std::mutex mutex;
@@ -254,7 +253,7 @@ struct MeasureCall {
     p->set_done(done);
     p->set_total(total);
     p->set_rows_emitted(rows);
-    p->set_elapsed_s(since(t0));
+    p->set_elapsed_s(core::seconds_since(t0));
     p->set_eta_s(eta);
     write(e);
   }
@@ -394,7 +393,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
       s->set_threads(req.threads);
       s->set_memory_estimate_bytes(memory.total());
       s->set_settings_sha256(config::settings_sha256(req.settings));
-      s->mutable_timings()->set_total_s(since(call.t0));
+      s->mutable_timings()->set_total_s(core::seconds_since(call.t0));
       call.write(e);
       return grpc::Status::OK;
     }
@@ -461,14 +460,14 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     fill_measure_summary(out, req, *s, [&call](std::string text) { return call.scrub(std::move(text)); });
     s->set_request_id(request->request_id());
     s->mutable_timings()->set_queued_s(queued_s);
-    s->mutable_timings()->set_write_s(since(tw));
-    s->mutable_timings()->set_total_s(since(call.t0));
+    s->mutable_timings()->set_write_s(core::seconds_since(tw));
+    s->mutable_timings()->set_total_s(core::seconds_since(call.t0));
     s->set_memory_estimate_bytes(memory.total());
     s->set_server_output_path(prepared.server_output);
     if (!call.write(e)) call.stopped();
     if (env_.logger)
       env_.logger->info("[{}] MeasureImage {}: {} rows, {:.3f} s", rid, prepared.image.display_name, table.num_rows(),
-                        since(call.t0));
+                        core::seconds_since(call.t0));
     return grpc::Status::OK;
   } catch (...) {
     return status_of_current_exception({.call = "MeasureImage",

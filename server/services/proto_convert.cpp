@@ -3,6 +3,7 @@
 #include <charconv>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/fit/fit_io.h"
 #include "anacal/proto_repeated.h"
 
@@ -12,12 +13,6 @@ namespace {
 using core::ErrorCode;
 
 [[noreturn]] void bad(const std::string& message) { core::fail(ErrorCode::kInvalidArgument, message); }
-
-std::string shortest(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 template <class T>
 T or_default(T value, T fallback) {
@@ -183,7 +178,7 @@ fit::ProfileFitRequest profile_fit_request(const v1::FitProfileRequest& in, cons
   switch (in.concentration()) {
     case v1::CONCENTRATION_MODE_UNSPECIFIED:
     case v1::CONCENTRATION_MODE_FREE: r.concentration = "free"; break;
-    case v1::CONCENTRATION_MODE_FIXED: r.concentration = "fixed:" + shortest(in.fixed_concentration()); break;
+    case v1::CONCENTRATION_MODE_FIXED: r.concentration = "fixed:" + core::format_shortest(in.fixed_concentration()); break;
     case v1::CONCENTRATION_MODE_RELATION: r.concentration = "relation"; break;
     default: bad("concentration: unknown mode " + std::to_string(in.concentration()));
   }

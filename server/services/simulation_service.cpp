@@ -4,6 +4,7 @@
 #include <chrono>
 #include <random>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "call_stop.h"
 #include "file_stream.h"
@@ -97,7 +98,7 @@ v1::SimulateSummary simulation_summary(const pipeline::SimulationResult& r) {
 grpc::Status SimulationServiceImpl::SimulateField(grpc::ServerContext* context, const v1::SimulateFieldRequest* request,
                                                   grpc::ServerWriter<v1::SimulateEvent>* writer) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] { return core::seconds_since(t0); };
   CallStop stop(context, env_.shutdown);
   auto send = [&](v1::SimulateEvent& e) {
     e.set_request_id(request->request_id());

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "call_stop.h"
 #include "status_mapping.h"
@@ -15,8 +16,6 @@ namespace {
 
 using core::ErrorCode;
 using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string host_name() {
   char buf[256] = {};
@@ -47,8 +46,8 @@ grpc::Status admitted(const ServiceEnv& env, grpc::ServerContext* context, const
     response.set_threads(threads);
     response.set_host(host_name());
     response.mutable_timings()->set_queued_s(queued);
-    response.mutable_timings()->set_compute_s(since(t1));
-    response.mutable_timings()->set_total_s(since(t0));
+    response.mutable_timings()->set_compute_s(core::seconds_since(t1));
+    response.mutable_timings()->set_total_s(core::seconds_since(t0));
     return grpc::Status::OK;
   } catch (...) {
     return status_of_current_exception(env.logger, stop, what, what);

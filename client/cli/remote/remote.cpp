@@ -18,6 +18,7 @@
 
 #include "anacal/io/atomic_file.h"
 #include "anacal/v1/common.pb.h"
+#include "anacal/wire_limits.h"
 #include "exit_codes.h"
 #include "remote/number_rule.h"
 
@@ -128,8 +129,8 @@ std::string read_token(const RemoteOptions& options) {
 std::shared_ptr<grpc::Channel> make_channel(const RemoteOptions& options) {
   const Target t = target(options);
   grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(8 << 20);
-  args.SetMaxSendMessageSize(8 << 20);
+  args.SetMaxReceiveMessageSize(wire::kMaxMessageBytes);
+  args.SetMaxSendMessageSize(wire::kMaxMessageBytes);
   // Long silent measurement streams must survive NATs and load balancers (service.md §4).
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 60'000);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/io/atomic_file.h"
 
 namespace anacal::analysis {
@@ -19,9 +20,7 @@ using core::ErrorCode;
 std::string num(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[32];  // shortest representation that reads back to the same double
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+  return core::format_shortest(v);
 }
 
 std::string trim(std::string_view s) {

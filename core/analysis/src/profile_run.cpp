@@ -8,6 +8,7 @@
 
 #include "anacal/analysis/model.h"
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/version.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/cosmology/cosmology.h"
@@ -19,11 +20,6 @@ namespace {
 using core::ErrorCode;
 
 // The shortest text that reads back to the same double.
-std::string full(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 std::string file_name(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
@@ -48,7 +44,7 @@ ProfileRun prepare_profile(const ProfileRequest& o) {
   const BinSpec spec = BinSpec::parse(o.bins);
   const bool have_z = o.z_lens != 0;
   if (have_z && (!std::isfinite(o.z_lens) || o.z_lens <= 0))
-    core::fail(ErrorCode::kInvalidArgument, "--z-lens must be finite and > 0 (got " + full(o.z_lens) + ")");
+    core::fail(ErrorCode::kInvalidArgument, "--z-lens must be finite and > 0 (got " + core::format_shortest(o.z_lens) + ")");
   if (unit == BinUnit::kMpc && !have_z)
     core::fail(ErrorCode::kInvalidArgument, "--bins-unit mpc needs --z-lens to convert the edges to arcsec");
   const cosmology::Cosmology cosmo = cosmology::Cosmology::named(o.cosmology);
@@ -67,7 +63,7 @@ ProfileRun prepare_profile(const ProfileRequest& o) {
                                                     spec.text + ", " + std::to_string(run.grid.nodes_per_subbin) +
                                                     " nodes per sub-bin)");
   if (o.pixel_scale != 0 && (!std::isfinite(o.pixel_scale) || o.pixel_scale <= 0))
-    core::fail(ErrorCode::kInvalidArgument, "--pixel-scale must be finite and > 0 (got " + full(o.pixel_scale) + ")");
+    core::fail(ErrorCode::kInvalidArgument, "--pixel-scale must be finite and > 0 (got " + core::format_shortest(o.pixel_scale) + ")");
   if (o.group_size < 1 || o.sectors < 1)
     core::fail(ErrorCode::kInvalidArgument, "--group-size and --sectors must be >= 1");
   if (o.twins != "none" && o.twins != "scene" && o.twins != "shape")
@@ -137,11 +133,11 @@ void compute_profile(ProfileRun& run) {
   meta.clear();
   meta.emplace_back("anacal_version", core::product_version() + " (git " + core::git_revision() + ")");
   if (!o.catalogues.empty()) {
-    meta.emplace_back("center_x", full(center.x));
-    meta.emplace_back("center_y", full(center.y));
+    meta.emplace_back("center_x", core::format_shortest(center.x));
+    meta.emplace_back("center_y", core::format_shortest(center.y));
     meta.emplace_back("center_unit", "pixel (0-based, x = column)");
   }
-  if (o.z_lens != 0) meta.emplace_back("z_lens", full(o.z_lens));
+  if (o.z_lens != 0) meta.emplace_back("z_lens", core::format_shortest(o.z_lens));
   meta.emplace_back("bins", o.catalogues.empty() && !o.bins_given ? "from the sums files" : BinSpec::parse(o.bins).text);
   meta.emplace_back("bins_unit", o.bins_unit);
   if (parse_bin_unit(o.bins_unit) == BinUnit::kMpc)
@@ -150,8 +146,8 @@ void compute_profile(ProfileRun& run) {
                           std::string(cosmology::to_string(cosmology::parse_constant_set(o.constants, "--constants"))) +
                           " constants");
   std::string edges, scale_list, cats;
-  for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + full(e);
-  for (double s : scales) scale_list += (scale_list.empty() ? "" : ",") + full(s);
+  for (double e : run.bins.edges()) edges += (edges.empty() ? "" : ",") + core::format_shortest(e);
+  for (double s : scales) scale_list += (scale_list.empty() ? "" : ",") + core::format_shortest(s);
   for (const auto& c : o.catalogues) cats += (cats.empty() ? "" : ", ") + file_name(c);
   meta.emplace_back("edges_arcsec", edges);
   meta.emplace_back("pixel_scale", scale_list);
@@ -229,7 +225,7 @@ void write_profile_outputs(const ProfileRun& run, const ProfileOutputs& out) {
   if (!out.model.empty()) {
     Metadata mm = {{"profile", file_name(out.profile)},
                    {"nodes_per_subbin", std::to_string(run.grid.nodes_per_subbin)},
-                   {"max_subbin_ratio", full(run.grid.max_subbin_ratio)}};
+                   {"max_subbin_ratio", core::format_shortest(run.grid.max_subbin_ratio)}};
     write_model_csv(out.model, ProfileModel::from_sums(run.all), mm, out.overwrite);
   }
   if (!out.covariance.empty()) {

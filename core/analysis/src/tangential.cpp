@@ -5,18 +5,12 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 
 namespace anacal::analysis {
 namespace {
 
 using core::ErrorCode;
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
 
 }  // namespace
 
@@ -37,7 +31,7 @@ SourceColumns SourceColumns::from_table(const io::Table& table, const std::strin
     core::fail(ErrorCode::kInvalidArgument, name + ": no PIXSCALE in the header; give the pixel scale (--pixel-scale)");
   }
   if (!std::isfinite(s.pixel_scale) || !(s.pixel_scale > 0))
-    core::fail(ErrorCode::kInvalidArgument, name + ": pixel scale " + fmt(s.pixel_scale) + " must be finite and > 0");
+    core::fail(ErrorCode::kInvalidArgument, name + ": pixel scale " + core::format_significant(s.pixel_scale, 10) + " must be finite and > 0");
   s.x = table.as_double("x");
   s.y = table.as_double("y");
   const auto e1 = table.as_double("fpfs_e1"), de1 = table.as_double("fpfs_de1_dg1");
@@ -86,17 +80,17 @@ void check_center(const SourceColumns& src, LensCenter center, bool allow_outsid
   std::string what;
   if (src.image_nx && src.image_ny) {
     x0 = -0.5, y0 = -0.5, x1 = *src.image_nx - 0.5, y1 = *src.image_ny - 0.5;
-    what = "the image (IMAGENX x IMAGENY = " + fmt(*src.image_nx) + " x " + fmt(*src.image_ny) + ")";
+    what = "the image (IMAGENX x IMAGENY = " + core::format_significant(*src.image_nx, 10) + " x " + core::format_significant(*src.image_ny, 10) + ")";
   } else {
     if (src.size() == 0) return;
     x0 = *std::min_element(src.x.begin(), src.x.end());
     x1 = *std::max_element(src.x.begin(), src.x.end());
     y0 = *std::min_element(src.y.begin(), src.y.end());
     y1 = *std::max_element(src.y.begin(), src.y.end());
-    what = "the extent of the sources [" + fmt(x0) + ", " + fmt(x1) + "] x [" + fmt(y0) + ", " + fmt(y1) + "]";
+    what = "the extent of the sources [" + core::format_significant(x0, 10) + ", " + core::format_significant(x1, 10) + "] x [" + core::format_significant(y0, 10) + ", " + core::format_significant(y1, 10) + "]";
   }
   if (center.x < x0 || center.x > x1 || center.y < y0 || center.y > y1)
-    core::fail(ErrorCode::kInvalidArgument, src.name + ": the lens centre (" + fmt(center.x) + ", " + fmt(center.y) +
+    core::fail(ErrorCode::kInvalidArgument, src.name + ": the lens centre (" + core::format_significant(center.x, 10) + ", " + core::format_significant(center.y, 10) +
                                                 ") lies outside " + what + "; allow it explicitly if intended");
 }
 

@@ -1,6 +1,7 @@
 #include "scalar.h"
 
 #include "anacal/config/numbers.h"
+#include "anacal/core/number_text.h"
 
 #include <algorithm>
 #include <cctype>
@@ -122,10 +123,7 @@ std::string parse_choice(const ScalarValue& value, const std::vector<std::string
 std::string format_double(double value) {
   if (std::isnan(value)) return ".nan";
   if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  char buffer[64];
-  auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  (void)ec;  // 64 bytes always hold the shortest round-trip form of a double
-  return std::string(buffer, end);
+  return core::format_shortest(value);
 }
 
 std::string double_quoted(std::string_view text) {

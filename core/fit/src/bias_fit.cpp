@@ -6,17 +6,12 @@
 #include <string>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 
 namespace anacal::fit {
 namespace {
 
 [[noreturn]] void invalid(const std::string& message) { core::fail(core::ErrorCode::kInvalidArgument, message); }
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.8g", v);
-  return buf;
-}
 
 }  // namespace
 
@@ -34,7 +29,7 @@ BiasFitSummary fit_shear_bias(std::span<const double> g, std::span<const double>
   for (std::size_t i = 0; i < g.size(); ++i) {
     if (!std::isfinite(g[i]) || !std::isfinite(m[i])) invalid(source + ": row " + std::to_string(i) + " is not finite");
     if (!(std::isfinite(sigma[i]) && sigma[i] > 0))
-      invalid(source + ": sigma_m of row " + std::to_string(i) + " must be finite and > 0 (got " + num(sigma[i]) + ")");
+      invalid(source + ": sigma_m of row " + std::to_string(i) + " must be finite and > 0 (got " + core::format_significant(sigma[i], 8) + ")");
     const double w = 1.0 / (sigma[i] * sigma[i]), x = g[i] * g[i];
     s00 += w;
     s01 += w * x;
@@ -72,10 +67,10 @@ std::string BiasFitSummary::brief_report() const {
   std::ostringstream out;
   out << "shear bias m = a + b g^2 (" << points << " points, weighted least squares, absolute sigma): "
       << (usable ? "usable" : "NOT usable") << " (" << message << ")\n"
-      << "  a = " << num(a) << " +- " << num(sigma_a()) << "\n"
-      << "  b = " << num(b) << " +- " << num(sigma_b()) << "\n"
-      << "  cov(a, b) = " << num(cov_ab) << ", corr " << num(cov_ab / std::sqrt(cov_aa * cov_bb)) << "\n"
-      << "  chi2 " << num(chi2) << " for " << dof << " dof\n";
+      << "  a = " << core::format_significant(a, 8) << " +- " << core::format_significant(sigma_a(), 8) << "\n"
+      << "  b = " << core::format_significant(b, 8) << " +- " << core::format_significant(sigma_b(), 8) << "\n"
+      << "  cov(a, b) = " << core::format_significant(cov_ab, 8) << ", corr " << core::format_significant(cov_ab / std::sqrt(cov_aa * cov_bb), 8) << "\n"
+      << "  chi2 " << core::format_significant(chi2, 8) << " for " << dof << " dof\n";
   return out.str();
 }
 

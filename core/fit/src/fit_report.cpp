@@ -6,17 +6,12 @@
 #include <sstream>
 #include <string>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/version.h"
 #include "anacal/cosmology/constants.h"
 
 namespace anacal::fit {
 namespace {
-
-std::string full(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 nlohmann::ordered_json parameter_json(const ParameterSummary& p) {
   nlohmann::ordered_json j;
@@ -106,10 +101,10 @@ std::string bias_fit_text(const BiasFitSummary& r, bool relative_sigma) {
   const double caa = relative_sigma ? r.scaled_cov_aa : r.cov_aa, cab = relative_sigma ? r.scaled_cov_ab : r.cov_ab,
                cbb = relative_sigma ? r.scaled_cov_bb : r.cov_bb;
   std::ostringstream out;
-  out << "a " << full(r.a) << " +- " << full(std::sqrt(caa)) << "\n"
-      << "b " << full(r.b) << " +- " << full(std::sqrt(cbb)) << "\n"
-      << "cov(a,a) " << full(caa) << "\ncov(a,b) " << full(cab) << "\ncov(b,b) " << full(cbb) << "\n"
-      << "chi2 " << full(r.chi2) << " dof " << r.dof << "\n"
+  out << "a " << core::format_significant(r.a, 17) << " +- " << core::format_significant(std::sqrt(caa), 17) << "\n"
+      << "b " << core::format_significant(r.b, 17) << " +- " << core::format_significant(std::sqrt(cbb), 17) << "\n"
+      << "cov(a,a) " << core::format_significant(caa, 17) << "\ncov(a,b) " << core::format_significant(cab, 17) << "\ncov(b,b) " << core::format_significant(cbb, 17) << "\n"
+      << "chi2 " << core::format_significant(r.chi2, 17) << " dof " << r.dof << "\n"
       << "covariance " << (relative_sigma ? "scaled by chi2/dof (relative sigma)" : "absolute sigma") << "\n";
   return out.str();
 }

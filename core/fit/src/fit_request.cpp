@@ -6,6 +6,7 @@
 #include <string>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/cosmology/cosmology.h"
 #include "anacal/fit/integration.h"
@@ -15,12 +16,6 @@ namespace anacal::fit {
 namespace {
 
 [[noreturn]] void bad(const std::string& message) { core::fail(core::ErrorCode::kInvalidArgument, message); }
-
-std::string full(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 // "free", "fixed:C" or "relation".
 void parse_concentration(const std::string& text, ProfileFitOptions& o) {
@@ -65,9 +60,9 @@ std::unique_ptr<BinnedModel> galaxy_model(const ProfileFitRequest& r, const NfwS
 }  // namespace
 
 void check_fit_settings(const ProfileFitRequest& r) {
-  if (!std::isfinite(r.z_lens) || r.z_lens <= 0) bad("--z-lens must be finite and > 0 (got " + full(r.z_lens) + ")");
+  if (!std::isfinite(r.z_lens) || r.z_lens <= 0) bad("--z-lens must be finite and > 0 (got " + core::format_significant(r.z_lens, 17) + ")");
   if (!std::isfinite(r.z_source) || r.z_source <= r.z_lens)
-    bad("--z-source must be finite and > --z-lens (got " + full(r.z_source) + ")");
+    bad("--z-source must be finite and > --z-lens (got " + core::format_significant(r.z_source, 17) + ")");
   cosmology::parse_constant_set(r.constants, "--constants");
   cosmology::Cosmology::named(r.cosmology);
   ProfileFitOptions probe;

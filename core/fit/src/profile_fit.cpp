@@ -10,7 +10,9 @@
 #include <sstream>
 #include <string>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/threads.h"
 #include "anacal/fit/optimizer.h"
 
@@ -20,16 +22,6 @@ namespace {
 constexpr double kMinusInf = -std::numeric_limits<double>::infinity();
 
 [[noreturn]] void invalid(const std::string& message) { core::fail(core::ErrorCode::kInvalidArgument, message); }
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // χ² = |W r|² with W = L⁻¹ (C = L Lᵀ) restricted to the used bins, lower triangular; for σ only,
 // W is diagonal. Precomputing W keeps Eigen out of the sampler's inner loop (n ≈ 15).
@@ -119,8 +111,8 @@ void validate_profile(const ProfileData& d) {
   for (std::size_t b = 0; b < n; ++b) {
     if (!(std::isfinite(d.theta_lo[b]) && std::isfinite(d.theta_hi[b]) && d.theta_lo[b] >= 0 &&
           d.theta_lo[b] < d.theta_hi[b]))
-      invalid(s + ": bin " + std::to_string(b) + " needs finite 0 <= theta_lo < theta_hi (got " + num(d.theta_lo[b]) +
-              ", " + num(d.theta_hi[b]) + ")");
+      invalid(s + ": bin " + std::to_string(b) + " needs finite 0 <= theta_lo < theta_hi (got " + core::format_significant(d.theta_lo[b], 10) +
+              ", " + core::format_significant(d.theta_hi[b], 10) + ")");
     if (!std::isfinite(d.g_t[b])) invalid(s + ": g_t of bin " + std::to_string(b) + " is not finite");
   }
   if (d.covariance.empty()) {
@@ -129,7 +121,7 @@ void validate_profile(const ProfileData& d) {
       invalid(s + ": sigma has " + std::to_string(d.sigma.size()) + " values for " + std::to_string(n) + " bins");
     for (std::size_t b = 0; b < n; ++b)
       if (!(std::isfinite(d.sigma[b]) && d.sigma[b] > 0))
-        invalid(s + ": sigma of bin " + std::to_string(b) + " must be finite and > 0 (got " + num(d.sigma[b]) + ")");
+        invalid(s + ": sigma of bin " + std::to_string(b) + " must be finite and > 0 (got " + core::format_significant(d.sigma[b], 10) + ")");
     return;
   }
   if (d.covariance.size() != n * n)
@@ -178,7 +170,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
       !std::isfinite(o.concentration_max))
     invalid("fit: the prior ranges must be finite with min < max");
   if (o.mode == ConcentrationMode::kFixed && !(std::isfinite(o.fixed_concentration) && o.fixed_concentration > 0))
-    invalid("fit: the fixed concentration must be finite and > 0 (got " + num(o.fixed_concentration) + ")");
+    invalid("fit: the fixed concentration must be finite and > 0 (got " + core::format_significant(o.fixed_concentration, 10) + ")");
   if (o.rmin_arcsec > 0 && o.rmin_mpc > 0) invalid("fit: give the scale cut in arcsec or in Mpc, not both");
   if (!(o.rmin_arcsec >= 0) || !(o.rmin_mpc >= 0)) invalid("fit: the scale cut must be >= 0");
   double cut = o.rmin_arcsec;
@@ -193,7 +185,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
   s.bins_used = bins_after_scale_cut(data, cut);
   const int nfree = o.mode == ConcentrationMode::kFree ? 2 : 1;
   if (static_cast<int>(s.bins_used.size()) < nfree + 1)
-    invalid(data.source + ": the scale cut at " + num(cut) + " arcsec leaves " + std::to_string(s.bins_used.size()) +
+    invalid(data.source + ": the scale cut at " + core::format_significant(cut, 10) + " arcsec leaves " + std::to_string(s.bins_used.size()) +
             " bins, fewer than the " + std::to_string(nfree + 1) + " needed");
   const Whitener wh = make_whitener(data, s.bins_used);
   if (o.mode == ConcentrationMode::kRelation && !(o.relation && o.relation->c_of_m))
@@ -201,7 +193,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
   const ConcentrationRelation relation = o.relation ? *o.relation : ConcentrationRelation{};
   switch (o.mode) {
     case ConcentrationMode::kFree: s.concentration_model = "free"; break;
-    case ConcentrationMode::kFixed: s.concentration_model = "fixed:" + num(o.fixed_concentration); break;
+    case ConcentrationMode::kFixed: s.concentration_model = "fixed:" + core::format_significant(o.fixed_concentration, 10); break;
     case ConcentrationMode::kRelation: s.concentration_model = relation.name; break;
   }
 
@@ -258,7 +250,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
   OptimizerResult best = maximize_nelder_mead(log_prob, start, step);
   s.optimizer_evaluations = best.evaluations;
   s.optimizer_converged = best.converged;
-  s.optimizer_seconds = seconds_since(t_opt);
+  s.optimizer_seconds = core::seconds_since(t_opt);
 
   s.walkers = o.sampler.walkers;
   s.steps = o.sampler.steps;
@@ -275,7 +267,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
     const std::vector<double> widths(nfree, o.initial_ball_width);
     const std::vector<double> init = initial_ball(log_prob, best.x, widths, o.sampler.walkers, o.sampler.seed);
     s.chain = run_ensemble_sampler(log_prob, nfree, init, o.sampler);
-    s.sampler_seconds = seconds_since(t_mc);
+    s.sampler_seconds = core::seconds_since(t_mc);
     const SamplerResult& r = s.chain;
     s.acceptance = r.acceptance;
     s.mean_acceptance = r.mean_acceptance();
@@ -333,13 +325,13 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
   if (!std::isfinite(s.chi2)) s.message = "chi2 at the best fit is not finite";
   else if (at_edge) s.message = "the best fit lies at the edge of the prior";
   else if (!o.run_sampler) s.message = "optimiser only (no sampler run)";
-  else if (!s.converged) s.message = "chain shorter than " + num(o.converged_tau_factor) + " autocorrelation times";
+  else if (!s.converged) s.message = "chain shorter than " + core::format_significant(o.converged_tau_factor, 10) + " autocorrelation times";
   else if (!(s.mean_acceptance >= o.min_acceptance && s.mean_acceptance <= o.max_acceptance))
-    s.message = "mean acceptance " + num(s.mean_acceptance) + " outside [" + num(o.min_acceptance) + ", " +
-                num(o.max_acceptance) + "]";
+    s.message = "mean acceptance " + core::format_significant(s.mean_acceptance, 10) + " outside [" + core::format_significant(o.min_acceptance, 10) + ", " +
+                core::format_significant(o.max_acceptance, 10) + "]";
   else s.message = "ok";
   s.usable = s.message == "ok";
-  s.total_seconds = seconds_since(t_start);
+  s.total_seconds = core::seconds_since(t_start);
   return s;
 }
 
@@ -347,27 +339,27 @@ std::string FitSummary::brief_report() const {
   std::ostringstream out;
   out << "NFW fit (" << concentration_model << "): " << (usable ? "usable" : "NOT usable") << " (" << message << ")\n";
   auto line = [&](const ParameterSummary& p) {
-    out << "  " << p.name << ": best " << num(p.best_fit);
+    out << "  " << p.name << ": best " << core::format_significant(p.best_fit, 10);
     if (samples > 0 && (p.free || mode == ConcentrationMode::kRelation))
-      out << ", median " << num(p.median) << " +" << num(p.p84 - p.median) << " -" << num(p.median - p.p16);
+      out << ", median " << core::format_significant(p.median, 10) << " +" << core::format_significant(p.p84 - p.median, 10) << " -" << core::format_significant(p.median - p.p16, 10);
     if (!p.free) out << (mode == ConcentrationMode::kFixed ? " (fixed)" : " (from c(M))");
     out << "\n";
   };
   line(log10_mass);
   line(concentration);
-  out << "  chi2 " << num(chi2) << " for " << dof << " dof (chi2/dof " << num(chi2_per_dof) << "), "
+  out << "  chi2 " << core::format_significant(chi2, 10) << " for " << dof << " dof (chi2/dof " << core::format_significant(chi2_per_dof, 10) << "), "
       << bins_used.size() << " bins";
-  if (scale_cut_arcsec > 0) out << " with theta_lo >= " << num(scale_cut_arcsec) << " arcsec";
+  if (scale_cut_arcsec > 0) out << " with theta_lo >= " << core::format_significant(scale_cut_arcsec, 10) << " arcsec";
   out << "\n";
   if (samples > 0) {
     out << "  sampler: " << walkers << " walkers x " << steps << " steps (burn " << burn << ", thin " << thin
         << ", seed " << seed << ", " << threads << " threads), " << samples << " samples, acceptance "
-        << num(mean_acceptance) << ", tau";
-    for (double t : autocorr_time) out << " " << num(t);
-    out << " steps, " << (converged ? "converged" : "NOT converged") << ", N_eff " << num(effective_samples) << "\n";
+        << core::format_significant(mean_acceptance, 10) << ", tau";
+    for (double t : autocorr_time) out << " " << core::format_significant(t, 10);
+    out << " steps, " << (converged ? "converged" : "NOT converged") << ", N_eff " << core::format_significant(effective_samples, 10) << "\n";
   }
-  out << "  time: optimiser " << num(optimizer_seconds) << " s (" << optimizer_evaluations << " evaluations), sampler "
-      << num(sampler_seconds) << " s, total " << num(total_seconds) << " s\n";
+  out << "  time: optimiser " << core::format_significant(optimizer_seconds, 10) << " s (" << optimizer_evaluations << " evaluations), sampler "
+      << core::format_significant(sampler_seconds, 10) << " s, total " << core::format_significant(total_seconds, 10) << " s\n";
   return out.str();
 }
 

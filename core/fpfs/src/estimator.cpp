@@ -6,8 +6,10 @@
 #include <cstring>
 #include <sstream>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/threads.h"
 #include "anacal/fpfs/noise_image.h"
 #include "anacal/fpfs/psf_fourier.h"
@@ -18,23 +20,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 [[noreturn]] void invalid(const std::string& message) { core::fail(core::ErrorCode::kInvalidArgument, message); }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 void require_finite_positive(double v, const std::string& what) {
-  if (!(v > 0) || !std::isfinite(v)) invalid(what + " must be positive and finite, got " + num(v));
+  if (!(v > 0) || !std::isfinite(v)) invalid(what + " must be positive and finite, got " + core::format_significant(v, 10));
 }
 
 void require_finite(double v, const std::string& what) {
-  if (!std::isfinite(v)) invalid(what + " must be finite, got " + num(v));
+  if (!std::isfinite(v)) invalid(what + " must be finite, got " + core::format_significant(v, 10));
 }
 
 // NaN and Inf are the doubles whose exponent bits are all set; the bit test vectorises.
@@ -57,7 +50,7 @@ void validate_settings(const config::FpfsSettings& s) {
     invalid("fpfs.npix must be even and in [16, " + std::to_string(PatchGrid::kPatch) + "] (the detection patch), got " +
             std::to_string(s.npix));
   require_finite_positive(s.sigma_shapelets, "fpfs.sigma_shapelets");
-  if (!(s.kmax_thres > 0 && s.kmax_thres < 1)) invalid("fpfs.kmax_thres must be in (0, 1), got " + num(s.kmax_thres));
+  if (!(s.kmax_thres > 0 && s.kmax_thres < 1)) invalid("fpfs.kmax_thres must be in (0, 1), got " + core::format_significant(s.kmax_thres, 10));
   if (s.bound < 0) invalid("fpfs.bound must be >= 0, got " + std::to_string(s.bound));
   require_finite(s.sigma_shapelets1, "fpfs.sigma_shapelets1");
   require_finite(s.sigma_shapelets2, "fpfs.sigma_shapelets2");
@@ -81,7 +74,7 @@ void validate_psf(const core::ImageD& psf, int npix) {
   if (const std::size_t bad = count_nonfinite(psf)) invalid("PSF image has " + std::to_string(bad) + " non-finite pixels");
   double sum = 0;
   for (double v : psf.values()) sum += v;
-  if (!(sum > 0)) invalid("PSF image sum must be > 0, got " + num(sum));
+  if (!(sum > 0)) invalid("PSF image sum must be > 0, got " + core::format_significant(sum, 10));
 }
 
 }  // namespace
@@ -218,14 +211,14 @@ Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
   d.omega_v = c.omega_v * s2;
   d.min_wdet = s.pthres - 0.04 - 0.02;
   if (std::abs(d.min_wdet) < 1e-10) d.min_wdet = 0;
-  if (d.min_wdet < 0) invalid("fpfs.pthres must be >= 0.06 (the candidate cut is pthres - 0.06), got " + num(s.pthres));
+  if (d.min_wdet < 0) invalid("fpfs.pthres must be >= 0.06 (the candidate cut is pthres - 0.06), got " + core::format_significant(s.pthres, 10));
   d.bound = s.bound;
 
   detector_.emplace(options_.psf, scale, s.sigma_shapelets, base_.summary.kmax.klim, true);
   // Plan the FFTs now rather than inside the first (timed, threaded) process() call.
   core::Fft2D::get(n, n);
   core::Fft2D::get(PatchGrid::kPatch, PatchGrid::kPatch);
-  sum.setup_seconds = seconds_since(t0);
+  sum.setup_seconds = core::seconds_since(t0);
 }
 
 void Estimator::check_image(const core::ImageD& image, const core::ImageD* noise) const {
@@ -285,7 +278,7 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
     const bool finite = std::isfinite(p.y) && std::isfinite(p.x);
     const double yr = finite ? std::round(p.y) : 0, xr = finite ? std::round(p.x) : 0;
     if (!finite || yr < 0 || yr >= static_cast<double>(image.ny()) || xr < 0 || xr >= static_cast<double>(image.nx())) {
-      invalid("forced position " + std::to_string(k) + " (y = " + num(p.y) + ", x = " + num(p.x) +
+      invalid("forced position " + std::to_string(k) + " (y = " + core::format_significant(p.y, 10) + ", x = " + core::format_significant(p.x, 10) +
               ") is outside the " + size_text(image) + " image");
     }
   }
@@ -388,23 +381,23 @@ Result Estimator::process(const core::ImageD& image, const Renoising& renoising,
     generated = generate_noise_image(image.ny(), image.nx(), options_.noise_variance, summary.seed, threads,
                                      options.progress);
     noise = &generated;
-    summary.noise_seconds = seconds_since(tn);
+    summary.noise_seconds = core::seconds_since(tn);
   }
 
   const auto td = Clock::now();
   std::vector<Position> detections;
   if (!forced) detections = detect_checked(image, noise, threads, options.stop, summary.patches, options.progress);
-  summary.detection_seconds = seconds_since(td);
+  summary.detection_seconds = core::seconds_since(td);
 
   const auto tm = Clock::now();
   Result result = measure_checked(image, noise, forced ? *forced : detections, threads, options);
-  summary.measurement_seconds = seconds_since(tm);
+  summary.measurement_seconds = core::seconds_since(tm);
   summary.detections = result.summary.detections;
   summary.w_positive = result.summary.w_positive;
   summary.flagged = result.summary.flagged;
   summary.threads = threads;
   summary.estimator = summary_;
-  summary.total_seconds = seconds_since(t0);
+  summary.total_seconds = core::seconds_since(t0);
   result.summary = summary;
   return result;
 }

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "anacal/config/config_builder.h"
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/input_file.h"
 #include "anacal/core/sha256.h"
@@ -27,7 +28,6 @@ std::string card_text(std::string_view text) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // The SHA-256 of an opened input on its own thread, or `known` (a digest the caller verified).
 // Destroyed before get(), it stops the hashing at the next chunk and joins (std::jthread).
@@ -184,7 +184,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (noise_sha_task) noise_sha = noise_sha_task->get();
   out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
   out.warnings = out.observation.warnings;
-  out.read_seconds = since(t0);
+  out.read_seconds = core::seconds_since(t0);
 
   const auto t1 = Clock::now();
   const psf::PsfProduct psf = psf::make_psf_image(req.settings.observation.psf, req.settings.fpfs.npix,
@@ -201,7 +201,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   eo.mag_zero = req.settings.observation.mag_zero;
   const fpfs::Estimator estimator(std::move(eo));
   out.estimator = estimator.summary();
-  out.setup_seconds = since(t1);
+  out.setup_seconds = core::seconds_since(t1);
 
   fpfs::Renoising renoising = fpfs::Renoising::none();
   if (req.renoise == RenoiseMode::kNoiseImage) renoising = fpfs::Renoising::image(noise.pixels);
@@ -222,7 +222,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
-  out.total_seconds = since(t0);
+  out.total_seconds = core::seconds_since(t0);
   return out;
 }
 

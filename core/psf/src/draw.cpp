@@ -12,6 +12,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
+#include "anacal/core/limits.h"
 
 namespace anacal::psf {
 namespace {
@@ -33,7 +34,7 @@ int positive_mod(long long a, int n) {
 void validate(const Profile& profile, const DrawOptions& o) {
   std::ostringstream msg;
   if (o.nx < 1 || o.ny < 1) msg << "image size must be at least 1x1, got " << o.nx << "x" << o.ny;
-  else if (static_cast<long long>(o.nx) * o.ny > 100'000'000LL) {
+  else if (static_cast<long long>(o.nx) * o.ny > core::kMaxPixels) {
     core::fail(ErrorCode::kResourceExhausted,
                "draw: image of " + std::to_string(o.nx) + "x" + std::to_string(o.ny) + " pixels exceeds the 1e8-pixel limit");
   } else if (!std::isfinite(o.pixel_scale) || o.pixel_scale <= 0) msg << "pixel_scale must be finite and > 0, got " << o.pixel_scale;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/psf/gaussian.h"
 
 namespace anacal::render {
@@ -15,21 +16,14 @@ namespace {
   core::fail(core::ErrorCode::kInvalidArgument, std::string(where) + ": " + what);
 }
 
-std::string num(double v) {
-  std::ostringstream out;
-  out.precision(10);
-  out << v;
-  return out.str();
-}
-
 void check_component(std::string_view where, const char* name, double flux, double hlr, double e1, double e2) {
-  if (flux < 0) bad(where, std::string("flux_") + name + " must be >= 0, got " + num(flux));
-  if (hlr < 0) bad(where, std::string("hlr_") + name + " must be >= 0, got " + num(hlr));
+  if (flux < 0) bad(where, std::string("flux_") + name + " must be >= 0, got " + core::format_significant(flux, 10));
+  if (hlr < 0) bad(where, std::string("hlr_") + name + " must be >= 0, got " + core::format_significant(hlr, 10));
   if (flux > 0 && hlr == 0) bad(where, std::string("hlr_") + name + " must be > 0 when flux_" + name + " > 0");
   const double e = std::hypot(e1, e2);
   if (!(e < 1)) {
-    bad(where, std::string("|e_") + name + "| = " + num(e) + " must be < 1 (e1_" + name + " = " + num(e1) + ", e2_" +
-                   name + " = " + num(e2) + ")");
+    bad(where, std::string("|e_") + name + "| = " + core::format_significant(e, 10) + " must be < 1 (e1_" + name + " = " + core::format_significant(e1, 10) + ", e2_" +
+                   name + " = " + core::format_significant(e2, 10) + ")");
   }
 }
 
@@ -42,13 +36,13 @@ void validate(const GalaxySpec& g, std::string_view where) {
       {"e1_bulge", g.e1_bulge}, {"e2_bulge", g.e2_bulge}, {"flux_point", g.flux_point}, {"g1", g.g1},
       {"g2", g.g2},         {"mu", g.mu}};
   for (const auto& [name, value] : fields)
-    if (!std::isfinite(value)) bad(where, std::string(name) + " must be finite, got " + num(value));
+    if (!std::isfinite(value)) bad(where, std::string(name) + " must be finite, got " + core::format_significant(value, 10));
   check_component(where, "disk", g.flux_disk, g.hlr_disk, g.e1_disk, g.e2_disk);
   check_component(where, "bulge", g.flux_bulge, g.hlr_bulge, g.e1_bulge, g.e2_bulge);
-  if (g.flux_point < 0) bad(where, "flux_point must be >= 0, got " + num(g.flux_point));
+  if (g.flux_point < 0) bad(where, "flux_point must be >= 0, got " + core::format_significant(g.flux_point, 10));
   const double shear = std::hypot(g.g1, g.g2);
-  if (!(shear < 1)) bad(where, "|g| = " + num(shear) + " must be < 1 (g1 = " + num(g.g1) + ", g2 = " + num(g.g2) + ")");
-  if (!(g.mu > 0)) bad(where, "mu must be > 0, got " + num(g.mu));
+  if (!(shear < 1)) bad(where, "|g| = " + core::format_significant(shear, 10) + " must be < 1 (g1 = " + core::format_significant(g.g1, 10) + ", g2 = " + core::format_significant(g.g2, 10) + ")");
+  if (!(g.mu > 0)) bad(where, "mu must be > 0, got " + core::format_significant(g.mu, 10));
 }
 
 KProfilePtr make_galaxy(const GalaxySpec& g, const GSParams& gsparams) {

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/psf/gaussian.h"
 #include "anacal/psf/moffat.h"
 #include "anacal/render/devaucouleurs_ft.h"
@@ -87,13 +88,6 @@ DevNumbers dev_numbers(const GSParams& g) {
   return n;
 }
 
-std::string fmt(double v) {
-  std::ostringstream out;
-  out.precision(10);
-  out << v;
-  return out.str();
-}
-
 }  // namespace
 
 // --- KProfile defaults: one kvalue per point.
@@ -161,7 +155,7 @@ double Exponential::xvalue(double x, double y) const {
   return flux_ / (2.0 * kPi * r0_ * r0_) * std::exp(-std::hypot(x, y) / r0_);
 }
 
-std::string Exponential::describe() const { return "exponential hlr=" + fmt(hlr_) + " flux=" + fmt(flux_); }
+std::string Exponential::describe() const { return "exponential hlr=" + core::format_significant(hlr_, 10) + " flux=" + core::format_significant(flux_, 10); }
 
 // --- de Vaucouleurs
 
@@ -222,7 +216,7 @@ double DeVaucouleurs::xvalue(double x, double y) const {
   return flux_ / (2.0 * kPi * 4.0 * std::tgamma(8.0) * r0_ * r0_) * std::exp(-std::sqrt(std::sqrt(rr)));
 }
 
-std::string DeVaucouleurs::describe() const { return "devaucouleurs hlr=" + fmt(hlr_) + " flux=" + fmt(flux_); }
+std::string DeVaucouleurs::describe() const { return "devaucouleurs hlr=" + core::format_significant(hlr_, 10) + " flux=" + core::format_significant(flux_, 10); }
 
 // --- Sum
 

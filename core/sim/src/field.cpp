@@ -7,6 +7,7 @@
 #include <string>
 #include <thread>
 
+#include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/random.h"
 #include "anacal/core/threads.h"
@@ -17,7 +18,6 @@ namespace anacal::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Independent random streams of one galaxy seed: the pair members share all of them.
 enum Stream : std::uint64_t { kLayoutStream = 1, kPopulationStream = 2, kOrientationStream = 3 };
@@ -107,7 +107,7 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
     // The scene twin: source positions turned by 90 degrees about the lens (or patch) centre, before lensing.
     if (scene_twin) rotate_quarter_turns(t.beta_x, t.beta_y, lensing.rotation_centre_x(), lensing.rotation_centre_y(), 1);
   }
-  out.layout_seconds = since(t0);
+  out.layout_seconds = core::seconds_since(t0);
   check_stop(o.stop);
 
   // 2. Lensing: image positions and (kappa, gamma, g, mu) per source.
@@ -128,7 +128,7 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
       t.drawn = t.flag == 0 && t.profile.flux() > 0;
     }
   });
-  out.lensing_seconds = since(t1);
+  out.lensing_seconds = core::seconds_since(t1);
   check_stop(o.stop);
 
   // 3. Rendering, in catalogue order (render_catalog adds stamps deterministically).
@@ -156,7 +156,7 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
   }
   out.image = core::ImageD(o.nx, o.ny);
   out.drawn = render::render_catalog(specs, renderer, render::StampMode::kAuto, out.image, threads).drawn;
-  out.render_seconds = since(t2);
+  out.render_seconds = core::seconds_since(t2);
   check_stop(o.stop);
 
   // 4. Noise: the image noise and, for renoising, an independent field with the same sigma. Keyed
@@ -167,8 +167,8 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
     out.noise_image.emplace(o.nx, o.ny);
     add_white_noise(*out.noise_image, {o.noise_sigma, o.seed, static_cast<std::uint64_t>(o.rotation), NoiseField::kRenoise}, threads);
   }
-  out.noise_seconds = since(t3);
-  out.total_seconds = since(t0);
+  out.noise_seconds = core::seconds_since(t3);
+  out.total_seconds = core::seconds_since(t0);
   return out;
 }
 

@@ -13,6 +13,7 @@
 #include <variant>
 
 #include "anacal/core/image.h"
+#include "anacal/core/limits.h"
 #include "anacal/io/header.h"
 
 namespace anacal::io {
@@ -39,7 +40,7 @@ class HduSelector {
   std::variant<std::monostate, int, std::string> which_;
 };
 
-inline constexpr std::int64_t kDefaultMaxPixels = 100'000'000;  // 4 x 5000^2 (service.md §4)
+inline constexpr std::int64_t kDefaultMaxPixels = core::kMaxPixels;
 
 struct ImageReadOptions {
   HduSelector hdu = HduSelector::first_image();
