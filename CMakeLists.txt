@@ -38,8 +38,9 @@ if(ANACAL_SANITIZE)
   add_link_options(-fsanitize=${ANACAL_SANITIZE} -fno-sanitize-recover=all)
 endif()
 
-# Reference data sits beside the checkout (../shared); tests find it relative to the source tree.
-get_filename_component(ANACAL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+# Reference data (outputs of GalSim, AnaCal, lenstronomy, colossus, astropy) lives in the repository,
+# so a clone with nothing beside it passes its tests.
+set(ANACAL_REFERENCE_DIR "${PROJECT_SOURCE_DIR}/tests/data/reference")
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)

@@ -4,7 +4,7 @@ target_link_libraries(bench_fits PRIVATE anacal::io benchmark::benchmark)
 
 add_executable(bench_fpfs bench_fpfs.cpp)
 target_link_libraries(bench_fpfs PRIVATE anacal::fpfs anacal::psf anacal::io anacal::sim anacal::render benchmark::benchmark)
-target_compile_definitions(bench_fpfs PRIVATE ANACAL_SHARED_DIR="${ANACAL_SHARED_DIR}")
+target_compile_definitions(bench_fpfs PRIVATE ANACAL_REFERENCE_DIR="${ANACAL_REFERENCE_DIR}")
 
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE anacal::render benchmark::benchmark)

@@ -23,7 +23,7 @@ namespace {
 
 using namespace anacal;
 
-const std::string kRef = std::string(ANACAL_SHARED_DIR) + "/reference/fpfs/isolated_exp/";
+const std::string kRef = std::string(ANACAL_REFERENCE_DIR) + "/fpfs/isolated_exp/";
 
 core::ImageD tile(const core::ImageD& in, int times) {
   core::ImageD out(in.nx() * times, in.ny() * times);

@@ -7,7 +7,7 @@
 set -eu
 build=${1:?build dir}; repeats=${2:-3}
 cli=$build/client/cli/anacal-cli; anacald=$build/server/anacald
-ref=${ANACAL_SHARED_DIR:-$(cd "$(dirname "$0")/../.." && pwd)/shared}/reference/fpfs/isolated_exp
+ref=${ANACAL_REFERENCE_DIR:-$(cd "$(dirname "$0")/.." && pwd)/tests/data/reference}/fpfs/isolated_exp
 work=$(mktemp -d); daemon=
 trap '[[ -n $daemon ]] && kill $daemon 2>/dev/null; rm -rf "$work"' EXIT
 /usr/bin/python3 -c "

@@ -14,7 +14,7 @@ function(anacal_core_library name)
 endfunction()
 
 # anacal_gtest(NAME DIR DEPS ...): one GoogleTest executable from tests/<dir>/*.cpp, registered with
-# CTest test by test. Tests get ANACAL_SHARED_DIR and ANACAL_SOURCE_DIR as compile definitions.
+# CTest test by test. Tests get ANACAL_REFERENCE_DIR (tests/data/reference) and ANACAL_SOURCE_DIR as compile definitions.
 function(anacal_gtest name dir)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/${dir}/*.cpp")
@@ -26,6 +26,6 @@ function(anacal_gtest name dir)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")
   target_compile_definitions(${name} PRIVATE
-    ANACAL_SHARED_DIR="${ANACAL_SHARED_DIR}" ANACAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    ANACAL_REFERENCE_DIR="${ANACAL_REFERENCE_DIR}" ANACAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${dir}")
 endfunction()

@@ -16,8 +16,8 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
-# Reference data (../shared) is not in the build context, so the test suites are not built here;
-# CI runs them on the same package set (scripts/setup-debian.sh).
+# The test suites are not built here (the image ships the binaries); CI runs them on the same
+# package set (scripts/setup-debian.sh).
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/anacal \
       -DANACAL_BUILD_TESTS=OFF -DANACAL_BUILD_BENCH=OFF \
  && cmake --build build -j"$(nproc)" \

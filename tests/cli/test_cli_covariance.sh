@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # anacal-cli covariance: the reference case end to end, the CSV the fit reads, JSON, options, errors.
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/lensing
+ref=${ANACAL_REFERENCE_DIR:?}/lensing
 
 check "covariance [120,200]" 0 "$cli" covariance --local --richness-bin 120,200 -o "$work/cov.csv"
 expect_grep "header richness" '^# richness_bin: 120,200$' "$work/cov.csv"

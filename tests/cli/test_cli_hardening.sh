@@ -14,7 +14,7 @@
 # Every command runs under `timeout 20`, so a regression to a hang fails instead of blocking.
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/fpfs/isolated_exp
+ref=${ANACAL_REFERENCE_DIR:?}/fpfs/isolated_exp
 t="timeout 20"
 
 cp "$ref/image.fits" "$work/field.fits"

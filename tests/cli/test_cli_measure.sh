@@ -2,7 +2,7 @@
 # anacal-cli measure / shear on the reference data: defaults, outputs, errors and exit codes.
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/fpfs
+ref=${ANACAL_REFERENCE_DIR:?}/fpfs
 
 cp "$ref/isolated_exp/image.fits" "$work/field.fits"
 # Pixel scale (PIXSCALE) and noise variance (NOISEVAR) come from the header; the PSF from --psf.

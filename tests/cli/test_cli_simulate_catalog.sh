@@ -3,7 +3,7 @@
 # noise determinism, the image PSF, catalogue errors and exit codes.
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-shared=${ANACAL_SHARED_DIR:?ANACAL_SHARED_DIR must point at the shared directory}
+ref=${ANACAL_REFERENCE_DIR:?ANACAL_REFERENCE_DIR must point at tests/data/reference}
 sim() { "$cli" simulate catalog --local "$@"; }
 
 # gal_009: e = (0.3, -0.1), g = (0.15, 0.10), mu = 1.3, centroid (31.87, 31.29), hlr 0.2".
@@ -14,7 +14,7 @@ EOF
 check ref-stamp 0 sim --catalog "$work/g9.csv" --nx 64 --ny 64 --no-noise --stamp full --dtype float64 -o "$work/g9.fits"
 pycheck ref-stamp-pixels "
 import numpy as np; from astropy.io import fits
-a = fits.getdata('$work/g9.fits'); b = fits.getdata('$shared/reference/galsim/stamps/gal_009_exp_hlr0.2.fits')
+a = fits.getdata('$work/g9.fits'); b = fits.getdata('$ref/galsim/stamps/gal_009_exp_hlr0.2.fits')
 d = np.abs(a - b).max() / b.max(); print(d); assert d < 1e-10, d
 h = fits.getheader('$work/g9.fits')
 for k, v in [('SIMKIND', 'catalog'), ('METHOD', 'auto'), ('STAMP', 'full'), ('PSFMODEL', 'moffat'), ('NDRAWN', 1)]:
@@ -57,7 +57,7 @@ check psf-image 0 "$cli" psf render --size 128 -o "$work/psf.fits"
 check with-psf-image 0 sim --catalog "$work/g9.csv" --nx 64 --ny 64 --no-noise --stamp full --psf "$work/psf.fits" -o "$work/g9i.fits"
 pycheck psf-image-close "
 import numpy as np; from astropy.io import fits
-a = fits.getdata('$work/g9i.fits').astype(float); b = fits.getdata('$shared/reference/galsim/stamps/gal_009_exp_hlr0.2.fits')
+a = fits.getdata('$work/g9i.fits').astype(float); b = fits.getdata('$ref/galsim/stamps/gal_009_exp_hlr0.2.fits')
 d = np.abs(a - b).max() / b.max(); print(d); assert d < 1e-4, d
 assert fits.getheader('$work/g9i.fits')['PSFMODEL'] == 'image'
 "

@@ -1,9 +1,27 @@
 #!/usr/bin/env bash
-# The shared reference checker, FPFS part: anacal-cli measure on the three AnaCal 0.7.1 datasets
-# (same detections, every fpfs_* column within rel 1e-6 / abs 1e-9, shear within 1e-6).
+# anacal-cli measure, end to end (CLI options -> FITS catalogue), agrees with AnaCal 0.7.1 on the
+# three reference datasets of tests/data/reference/fpfs: the same detections, every fpfs_* column
+# within rel 1e-6 / abs 1e-9 and the shear within 1e-6 (rule in reference_catalogue_check.py).
+# The core-level comparison is tests/core/fpfs/reference_test.cpp; this one covers the CLI path.
 set -u
-out=$("${ANACAL_SHARED_DIR:?}/tools/check-reference" "${ANACAL_CLI:?}" fpfs); rc=$?
-echo "$out"
-n_ok=$(grep -c ': ok' <<<"$out"); n_bad=$(grep -vc ': ok' <<<"$out")
-echo "$n_ok passed, $n_bad failed"
-exit $rc
+cli=${ANACAL_CLI:?}; ref=${ANACAL_REFERENCE_DIR:?}/fpfs
+here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+py=/usr/bin/python3; passed=0; failed=0
+for ds in isolated_exp isolated_exp_noiseless no_renoise; do
+  d=$ref/$ds
+  image=$d/image.fits; [[ -f $image ]] || image=$ref/isolated_exp/image.fits
+  noise=(--noise-image "$ref/isolated_exp/noise.fits"); [[ $ds == no_renoise ]] && noise=(--no-renoise)
+  variance=$($py -c "import json,sys; print(json.load(open(sys.argv[1]))['anacal']['noise_variance'])" "$d/meta.json")
+  if ! "$cli" measure "$image" --local --psf "$d/psf.fits" "${noise[@]}" --noise-variance "$variance" \
+      --pixel-scale 0.2 -o "$work/$ds.fits" >"$work/$ds.log" 2>&1; then
+    echo "FAIL $ds: measure failed: $(tail -n 1 "$work/$ds.log")"; failed=$((failed + 1)); continue
+  fi
+  if out=$($py "$here/reference_catalogue_check.py" "$work/$ds.fits" "$d/anacal_catalog.csv" "$d/anacal_summary.json"); then
+    echo "ok $ds: $(tail -n 1 <<<"$out")"; passed=$((passed + 1))
+  else
+    echo "FAIL $ds:"; sed 's/^/  /' <<<"$out"; failed=$((failed + 1))
+  fi
+done
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]

@@ -6,7 +6,7 @@
 # input never replaces it.
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/fpfs/isolated_exp
+ref=${ANACAL_REFERENCE_DIR:?}/fpfs/isolated_exp
 anacald=${ANACALD:-$(dirname "$cli")/../../server/anacald}
 [[ -x $anacald ]] || { echo "anacald not built ($anacald)"; exit 77; }
 

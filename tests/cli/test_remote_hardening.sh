@@ -8,7 +8,7 @@
 #   * a FITS file truncated after its first HDU (exit 0 locally, 3 remotely): 3 both ways
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/fpfs/isolated_exp
+ref=${ANACAL_REFERENCE_DIR:?}/fpfs/isolated_exp
 anacald=${ANACALD:-$(dirname "$cli")/../../server/anacald}
 [[ -x $anacald ]] || { echo "anacald not built ($anacald)"; exit 77; }
 t="timeout 20"

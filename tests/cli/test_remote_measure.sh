@@ -4,7 +4,7 @@
 # --progress json, and Ctrl-C (exit 130, the server keeps serving).
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
-ref=${ANACAL_SHARED_DIR:?}/reference/fpfs/isolated_exp
+ref=${ANACAL_REFERENCE_DIR:?}/fpfs/isolated_exp
 anacald=${ANACALD:-$(dirname "$cli")/../../server/anacald}
 [[ -x $anacald ]] || { echo "anacald not built ($anacald)"; exit 77; }
 

@@ -10,7 +10,7 @@ import numpy as np
 from astropy.io import fits
 
 cli = os.environ["ANACAL_CLI"]
-ref = os.path.join(os.environ["ANACAL_SHARED_DIR"], "reference", "galsim")
+ref = os.path.join(os.environ["ANACAL_REFERENCE_DIR"], "galsim")
 manifest = json.load(open(os.path.join(ref, "manifest.json")))
 passed = failed = 0
 

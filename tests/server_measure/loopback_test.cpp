@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 // A 192x192 crop of the reference field (keeps PIXSCALE and NOISEVAR).
 fs::path tiny_field(const fs::path& dir, int size = 192, const std::string& name = "field.fits") {
-  const std::string ref = std::string(ANACAL_SHARED_DIR) + "/reference/fpfs/isolated_exp/image.fits";
+  const std::string ref = std::string(ANACAL_REFERENCE_DIR) + "/fpfs/isolated_exp/image.fits";
   const io::FitsImage full = io::read_image(ref);
   core::ImageD crop(size, size);
   const int offset = size <= 900 ? 100 : 0;

@@ -13,12 +13,12 @@
 
 namespace anacal::testing {
 
-inline std::string shared_path(const std::string& relative) { return std::string(ANACAL_SHARED_DIR) + "/" + relative; }
+inline std::string reference_path(const std::string& relative) { return std::string(ANACAL_REFERENCE_DIR) + "/" + relative; }
 
-inline core::ImageD read_reference(const std::string& relative) { return io::read_image(shared_path(relative)).pixels; }
+inline core::ImageD read_reference(const std::string& relative) { return io::read_image(reference_path(relative)).pixels; }
 
 inline nlohmann::json galsim_manifest() {
-  std::ifstream in(shared_path("reference/galsim/manifest.json"));
+  std::ifstream in(reference_path("galsim/manifest.json"));
   return nlohmann::json::parse(in);
 }
 

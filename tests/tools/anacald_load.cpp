@@ -7,7 +7,7 @@
 // Not a timed test: it counts answers; every call has a generous deadline only so that a hang
 // shows up as DEADLINE_EXCEEDED (a failure) instead of blocking forever.
 //
-// Usage: anacald_load ANACALD SHARED_DIR CLIENTS ROUNDS   (exit 0 = all checks passed)
+// Usage: anacald_load ANACALD REFERENCE_DIR CLIENTS ROUNDS   (exit 0 = all checks passed)
 #include <grpcpp/grpcpp.h>
 
 #include <atomic>
@@ -54,8 +54,8 @@ struct Tally {
 };
 
 // A crop of the reference field (keeps PIXSCALE and NOISEVAR), as the loopback tests use.
-void write_field(const fs::path& shared, const fs::path& path, int size) {
-  const anacal::io::FitsImage full = anacal::io::read_image((shared / "reference/fpfs/isolated_exp/image.fits").string());
+void write_field(const fs::path& reference, const fs::path& path, int size) {
+  const anacal::io::FitsImage full = anacal::io::read_image((reference / "fpfs/isolated_exp/image.fits").string());
   anacal::core::ImageD crop(size, size);
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) crop(y, x) = full.pixels(y + 100, x + 100);
@@ -165,17 +165,17 @@ void client(int index, const std::string& target, const std::string& bytes, cons
 
 int main(int argc, char** argv) {
   if (argc != 5) {
-    std::cerr << "usage: anacald_load ANACALD SHARED_DIR CLIENTS ROUNDS\n";
+    std::cerr << "usage: anacald_load ANACALD REFERENCE_DIR CLIENTS ROUNDS\n";
     return 2;
   }
   const std::string anacald = argv[1];
-  const fs::path shared = argv[2];
+  const fs::path reference = argv[2];
   const int clients = std::stoi(argv[3]), rounds = std::stoi(argv[4]);
   const fs::path dir = fs::temp_directory_path() / ("anacald_load_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "root");
   const fs::path image = dir / "root" / "field.fits";
-  write_field(shared, image, 192);
+  write_field(reference, image, 192);
   const std::string bytes = read_bytes(image);
   const fs::path spool = dir / "spool", port_file = dir / "port";
   // A small spool so that the quota is reached: all clients share 127.0.0.1, i.e. one quota.

@@ -17,7 +17,7 @@ using ::testing::HasSubstr;
 using testing::error_message;
 
 nlohmann::json reference_fpfs_config() {
-  const std::string path = std::string(ANACAL_SHARED_DIR) + "/reference/fpfs/isolated_exp/meta.json";
+  const std::string path = std::string(ANACAL_REFERENCE_DIR) + "/fpfs/isolated_exp/meta.json";
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << path;
   return nlohmann::json::parse(in).at("anacal").at("fpfs_config");

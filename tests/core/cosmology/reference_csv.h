@@ -1,5 +1,5 @@
 #pragma once
-// Reads the reference CSV files of ../shared/reference/lensing (plain comma-separated, one header
+// Reads the reference CSV files of tests/data/reference/lensing (plain comma-separated, one header
 // line, no quoting) into rows addressable by column name. Shared by the cosmology and lensing tests.
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 namespace anacal::testing {
 
 inline std::string lensing_reference(const std::string& file) {
-  return std::string(ANACAL_SHARED_DIR) + "/reference/lensing/" + file;
+  return std::string(ANACAL_REFERENCE_DIR) + "/lensing/" + file;
 }
 
 class CsvRow {

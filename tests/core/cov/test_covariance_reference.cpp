@@ -14,7 +14,7 @@
 namespace anacal::cov {
 namespace {
 
-const std::string kDir = std::string(ANACAL_SHARED_DIR) + "/reference/lensing/";
+const std::string kDir = std::string(ANACAL_REFERENCE_DIR) + "/lensing/";
 
 const nlohmann::json& reference() {
   static const nlohmann::json j = [] {

@@ -22,7 +22,7 @@ const halo::HaloCosmology& lss() {
 }
 
 TEST(Limber, ReferenceSamples) {
-  std::ifstream f(std::string(ANACAL_SHARED_DIR) + "/reference/lensing/cov_gT_independent_lam120_200.json");
+  std::ifstream f(std::string(ANACAL_REFERENCE_DIR) + "/lensing/cov_gT_independent_lam120_200.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   const double b = j["mean_bias"].get<double>();
   const LimberSpectra spectra(lss(), LimberSetup{});

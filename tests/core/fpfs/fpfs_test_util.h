@@ -15,7 +15,7 @@
 namespace anacal::fpfs::testing {
 
 inline std::string reference_path(const std::string& relative) {
-  return std::string(ANACAL_SHARED_DIR) + "/reference/fpfs/" + relative;
+  return std::string(ANACAL_REFERENCE_DIR) + "/fpfs/" + relative;
 }
 
 inline core::ImageD read_reference_image(const std::string& relative) {

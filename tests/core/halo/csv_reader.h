@@ -49,7 +49,7 @@ inline CsvTable read_csv(const std::string& path, bool header = true) {
 }
 
 inline std::string lensing_reference(const std::string& file) {
-  return std::string(ANACAL_SHARED_DIR) + "/reference/lensing/" + file;
+  return std::string(ANACAL_REFERENCE_DIR) + "/lensing/" + file;
 }
 
 }  // namespace anacal::halo::testing

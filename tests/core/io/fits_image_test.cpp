@@ -418,8 +418,8 @@ TEST(PixelScale, FromPixscaleCdAndCdelt) {
 }
 
 TEST(ReferenceFiles, GalsimPsfStamp) {
-  const std::string path = ANACAL_SHARED_DIR "/reference/galsim/stamps/psf_auto_centered.fits";
-  std::ifstream mf(ANACAL_SHARED_DIR "/reference/galsim/manifest.json");
+  const std::string path = ANACAL_REFERENCE_DIR "/galsim/stamps/psf_auto_centered.fits";
+  std::ifstream mf(ANACAL_REFERENCE_DIR "/galsim/manifest.json");
   ASSERT_TRUE(mf) << "reference manifest missing";
   const auto manifest = nlohmann::json::parse(mf);
   nlohmann::json entry;
@@ -451,7 +451,7 @@ TEST(ReferenceFiles, GalsimPsfStamp) {
 }
 
 TEST(ReferenceFiles, FpfsSimulatedImage) {
-  const std::string path = ANACAL_SHARED_DIR "/reference/fpfs/isolated_exp/image.fits";
+  const std::string path = ANACAL_REFERENCE_DIR "/fpfs/isolated_exp/image.fits";
   const auto r = read_image(path);
   EXPECT_EQ(r.pixels.nx(), 1024);
   EXPECT_EQ(r.pixels.ny(), 1024);

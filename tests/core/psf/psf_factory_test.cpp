@@ -68,7 +68,7 @@ TEST(MakeProfile, RejectsImageUnknownAndBadValuesNamingTheKey) {
 TEST(MakePsfImage, MoffatIsTheFpfsReferencePsf) {
   const config::PsfSettings s;
   const PsfProduct p = make_psf_image(s, 64, 0.2);
-  const core::ImageD ref = testing::read_reference("reference/fpfs/isolated_exp/psf.fits");
+  const core::ImageD ref = testing::read_reference("fpfs/isolated_exp/psf.fits");
   EXPECT_LE(testing::max_rel_peak_diff(p.psf.image, ref), 1e-6);
   EXPECT_NEAR(testing::sum(p.psf.image), 1.0, 1e-14);
   EXPECT_NEAR(p.psf.input_sum, 0.99902, 1e-5);
@@ -95,8 +95,8 @@ TEST(MakePsfImage, GaussianIsNormalisedAndCentred) {
 TEST(MakePsfImage, ReadsAndPreparesAnImage) {
   config::PsfSettings s;
   s.model = "image";
-  s.file = testing::shared_path("reference/fpfs/isolated_exp/psf.fits");
-  const core::ImageD ref = testing::read_reference("reference/fpfs/isolated_exp/psf.fits");
+  s.file = testing::reference_path("fpfs/isolated_exp/psf.fits");
+  const core::ImageD ref = testing::read_reference("fpfs/isolated_exp/psf.fits");
   for (const char* hdu : {"", "0"}) {
     s.hdu = hdu;
     const PsfProduct p = make_psf_image(s, 64, 0.2);

@@ -10,7 +10,7 @@ using anacal::testing::Moments;
 using anacal::testing::moments;
 using anacal::testing::peak;
 using anacal::testing::read_reference;
-using anacal::testing::shared_path;
+using anacal::testing::reference_path;
 using anacal::testing::sum;
 
 }  // namespace anacal::psf::testing

@@ -29,7 +29,7 @@ class ReferenceStamp : public ::testing::TestWithParam<StampCase> {};
 
 TEST_P(ReferenceStamp, MatchesGalSimPixelsAndMoments) {
   const StampCase& c = GetParam();
-  const core::ImageD ref = read_reference("reference/galsim/" + c.file);
+  const core::ImageD ref = read_reference("galsim/" + c.file);
   ASSERT_EQ(ref.nx(), 64);
   ASSERT_EQ(ref.ny(), 64);
 
@@ -79,7 +79,7 @@ INSTANTIATE_TEST_SUITE_P(GalSim, ReferenceStamp,
 
 // The FPFS reference psf.fits is GalSim's 'auto' Moffat centred on pixel (32, 32), divided by its sum.
 TEST(FpfsReferencePsf, EqualsIndexCentredAutoDrawNormalised) {
-  const core::ImageD ref = read_reference("reference/fpfs/isolated_exp/psf.fits");
+  const core::ImageD ref = read_reference("fpfs/isolated_exp/psf.fits");
   ASSERT_EQ(ref.nx(), 64);
   ASSERT_EQ(ref.ny(), 64);
   core::ImageD mine = draw(Moffat::from_fwhm(2.5, 0.8), {64, 64, 0.2, DrawMethod::kAuto, StampCentre::kIndex});

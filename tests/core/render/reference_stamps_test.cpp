@@ -53,7 +53,7 @@ TEST(ReferenceStamps, AllExponentialsMatchGalSimPixelsAndMoments) {
     ASSERT_NE(gal, nullptr);
     core::ImageD mine(s["nx"].get<int>(), s["ny"].get<int>());
     renderer.draw_full(*gal, spec.x, spec.y, mine);
-    const core::ImageD ref = read_reference("reference/galsim/" + file);
+    const core::ImageD ref = read_reference("galsim/" + file);
     const double diff = max_rel_peak_diff(mine, ref);
     EXPECT_LE(diff, kPixelTolerance);
     double& w = worst[spec.hlr_disk];

@@ -14,7 +14,7 @@ using anacal::testing::Moments;
 using anacal::testing::moments;
 using anacal::testing::peak;
 using anacal::testing::read_reference;
-using anacal::testing::shared_path;
+using anacal::testing::reference_path;
 
 // The reference PSF: untruncated Moffat beta 2.5, FWHM 0.8".
 inline std::shared_ptr<const psf::Profile> reference_psf() {
