@@ -38,6 +38,7 @@ std::string full(double v) {
 
 struct ProfileFitCliOptions {
   std::string profile, covariance;
+  std::size_t covariance_units = 0;  // > 0: the covariance is a resampling estimate over this many units
   FitModelOptions fit{"area-average"};
   std::string model_file;
   std::string format = "text";
@@ -46,6 +47,7 @@ struct ProfileFitCliOptions {
 
 void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global) {
   fit::ProfileFitRequest r;
+  fit::ReportNotes notes;
   r.profile_label = o.profile;
   r.covariance_label = o.covariance;
   o.fit.apply(r);
@@ -55,6 +57,9 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
   if (!o.covariance.empty()) {
     r.data.covariance = fit::read_covariance_csv(o.covariance, r.data.g_t.size());
     r.data.source = o.profile + " with " + o.covariance;
+    if (o.covariance_units > 0) {
+      notes.emplace_back("hartlap_factor", full(fit::apply_hartlap_correction(r, o.covariance_units, o.covariance)));
+    }
   } else if (r.data.sigma.empty()) {
     bad(o.profile + ": no g_t_err (or sigma) column; give --covariance");
   }
@@ -70,13 +75,13 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
                      std::string(cosmology::to_string(cosmology::parse_constant_set(o.fit.constants, "--constants"))) +
                      " constants, model " + o.fit.model + ", concentration " + o.fit.concentration);
   if (!o.local) {  // anacald's FitService runs the same core function and returns the same report
-    const v1::FitProfileResponse resp = fit_profile_remote(r, global);
+    const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
     if (!resp.usable()) note(global, "fit profile: the fit is not usable: " + resp.message());
     return;
   }
   const fit::FitSummary s = fit::run_profile_fit(r);
-  std::cout << (o.format == "json" ? fit::fit_summary_json(s, r) : fit::fit_summary_text(s));
+  std::cout << (o.format == "json" ? fit::fit_summary_json(s, r, notes) : fit::fit_summary_text(s, notes));
   if (!s.usable) note(global, "fit profile: the fit is not usable: " + s.message);
 }
 
@@ -86,7 +91,13 @@ void add_fit_profile(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--profile", o->profile, "Profile CSV: theta_lo, theta_hi, g_t and g_t_err (or sigma)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--covariance", o->covariance, "N x N covariance CSV of g_t (replaces g_t_err)")->check(CLI::ExistingFile);
+  CLI::Option* covariance =
+      cmd->add_option("--covariance", o->covariance, "N x N covariance CSV of g_t (replaces g_t_err)")->check(CLI::ExistingFile);
+  cmd->add_option("--covariance-units", o->covariance_units,
+                  "The covariance is a jackknife/bootstrap estimate over K units: divide it by the Hartlap factor "
+                  "(K - p - 2)/(K - 1), p = bins fitted (`fit catalog` does this for the profile's own covariance)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 40))
+      ->needs(covariance);
   o->fit.add_redshifts(*cmd);
   o->fit.add_concentration(*cmd);
   o->fit.add_sampler(*cmd);

@@ -109,6 +109,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   const bool resampled = run.errors.method == analysis::ErrorMethod::kJackknife ||
                          run.errors.method == analysis::ErrorMethod::kBootstrap;
   std::string covariance_source;
+  double hartlap = 1;
   if (!o.covariance.empty()) {
     r.data.covariance = fit::read_covariance_csv(o.covariance, nbins);
     r.covariance_label = o.covariance;
@@ -138,21 +139,21 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                         shortest(c.richness_hi) + ") (" + o.variant + ", z_source " + shortest(o.fit.z_source) +
                         ", N_cl " + shortest(n_clusters) + ")";
   } else if (resampled) {
-    // K units give a covariance of rank <= K - 1: refuse it before the Cholesky does.
-    const fit::ProfileFitOptions fo = fit::profile_fit_options(r);
-    const double cut = fo.rmin_mpc > 0 ? fo.rmin_mpc * fo.arcsec_per_mpc : fo.rmin_arcsec;
-    const std::size_t used = fit::bins_after_scale_cut(r.data, cut).size();
-    if (run.parts.size() <= used)
-      core::fail(ErrorCode::kInvalidArgument,
-                 "the profile's " + analysis::to_string(run.errors.method) + " covariance over " +
-                     std::to_string(run.parts.size()) + " units has rank < " + std::to_string(used) +
-                     " (the bins fitted): use more catalogues or --sectors, or give --covariance or --richness-bin");
+    // K units estimate the covariance with K - 1 degrees of freedom: its inverse is corrected by
+    // the Hartlap factor, which also refuses K <= bins + 2 (K <= bins is singular).
+    const std::size_t units = run.parts.size();
+    const std::string what = "the profile's " + analysis::to_string(run.errors.method) + " covariance";
     r.data.covariance = run.profile.cov_t;
+    try {
+      hartlap = fit::apply_hartlap_correction(r, units, what);
+    } catch (const core::Error& e) {
+      core::fail(e.code(), std::string(e.what()) + ": use more catalogues or --sectors, or give --covariance or --richness-bin");
+    }
     r.data.source = r.profile_label + " (its " + analysis::to_string(run.errors.method) + " covariance over " +
-                    std::to_string(run.parts.size()) + " units)";
+                    std::to_string(units) + " units)";
     r.covariance_label = "profile " + analysis::to_string(run.errors.method);
     covariance_source = "the profile's own " + analysis::to_string(run.errors.method) + " covariance (" +
-                        std::to_string(run.parts.size()) + " units)";
+                        std::to_string(units) + " units, divided by the Hartlap factor " + shortest(hartlap) + ")";
   } else {
     covariance_source = "none: the profile's " + analysis::to_string(run.errors.method) +
                         " sigma per bin (one resampling unit; use --sectors or more catalogues for a jackknife)";
@@ -166,10 +167,11 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   note(global, "fit catalog: " + std::to_string(nbins) + " bins, " + std::to_string(run.binned) + " of " +
                    std::to_string(run.rows) + " sources in bins, " + std::to_string(run.parts.size()) +
                    " unit(s); covariance: " + covariance_source);
-  const fit::ReportNotes notes = {{"covariance_source", covariance_source},
-                                  {"catalogues", cats},
-                                  {"center", o.center},
-                                  {"profile_errors", analysis::to_string(run.errors.method)}};
+  fit::ReportNotes notes = {{"covariance_source", covariance_source},
+                            {"catalogues", cats},
+                            {"center", o.center},
+                            {"profile_errors", analysis::to_string(run.errors.method)}};
+  if (hartlap != 1) notes.emplace_back("hartlap_factor", shortest(hartlap));
   if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());

@@ -23,12 +23,14 @@ base=(--z-lens 0.25 --z-source 1.0)
 
 check catalog-json 0 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" "${quick[@]}" --format json -o "$work/p.csv"
 cp "$work/out" "$work/catalog.json"
-expect_grep catalog-note 'covariance: the profile.s own jackknife covariance \(8 units\)' "$work/err"
+expect_grep catalog-note 'covariance: the profile.s own jackknife covariance \(8 units, divided by the Hartlap factor 0.42857' "$work/err"
+# The jackknife covariance of 3 bins over 8 units is divided by the Hartlap factor (8 - 3 - 2)/(8 - 1).
 pycheck catalog-values "
 import json; j = json.load(open('$work/catalog.json'))
 print(j['log10_mass'], j['concentration'], j['chi2'])
 assert j['model'] == 'galaxies' and j['profile_errors'] == 'jackknife', j
-assert 'jackknife covariance (8 units)' in j['covariance_source'], j['covariance_source']
+assert 'jackknife covariance (8 units' in j['covariance_source'], j['covariance_source']
+assert abs(float(j['hartlap_factor']) - 3 / 7) < 1e-15, j['hartlap_factor']
 assert abs(j['log10_mass']['median'] - 15.0) < 0.3, j['log10_mass']
 assert j['log10_mass']['p16'] < j['log10_mass']['median'] < j['log10_mass']['p84']
 assert j['dof'] == 2 and j['samples'] == 16 * 1000 and j['concentration_model'] == 'fixed:4'"
@@ -36,14 +38,26 @@ expect_ok profile-written test -s "$work/p.csv" -a -s "$work/p.csv.model"
 expect_grep profile-twins '^# twins: scene' "$work/p.csv"
 expect_grep profile-twins-group '^# group_size: 2$' "$work/p.csv"
 
-# The same three steps by hand: the numbers are identical.
+# The same three steps by hand (the covariance's 8 units given): the numbers are identical.
 check profile 0 "$cli" profile "${cats[@]}" "${prof[@]}" --z-lens 0.25 --covariance-out "$work/cov.csv" -o "$work/p2.csv"
-check fit-profile 0 "$cli" fit profile --local --profile "$work/p2.csv" --covariance "$work/cov.csv" --model galaxies "${base[@]}" \
-  "${quick[@]}" --format json
+check fit-profile 0 "$cli" fit profile --local --profile "$work/p2.csv" --covariance "$work/cov.csv" --covariance-units 8 \
+  --model galaxies "${base[@]}" "${quick[@]}" --format json
 pycheck three-steps-identical "
 import json; a = json.load(open('$work/catalog.json')); b = json.load(open('$work/out'))
 for k in ('log10_mass', 'concentration', 'best_fit', 'chi2', 'acceptance', 'autocorr_time', 'bins_used'):
-    assert a[k] == b[k], (k, a[k], b[k])"
+    assert a[k] == b[k], (k, a[k], b[k])
+assert a['hartlap_factor'] == b['hartlap_factor'] or float(a['hartlap_factor']) == float(b['hartlap_factor'])"
+# Without the units the covariance is taken as exact: a smaller mass error than with the correction.
+check fit-profile-raw 0 "$cli" fit profile --local --profile "$work/p2.csv" --covariance "$work/cov.csv" \
+  --model galaxies "${base[@]}" "${quick[@]}" --format json
+pycheck hartlap-widens "
+import json; a = json.load(open('$work/catalog.json')); b = json.load(open('$work/out'))
+w = lambda j: j['log10_mass']['p84'] - j['log10_mass']['p16']
+assert 'hartlap_factor' not in b and w(a) > 1.2 * w(b), (w(a), w(b))"
+check units-need-cov 2 "$cli" fit profile --local --profile "$work/p2.csv" --covariance-units 8 "${base[@]}" --optimize-only
+check units-too-few 3 "$cli" fit profile --local --profile "$work/p2.csv" --covariance "$work/cov.csv" --covariance-units 5 \
+  "${base[@]}" --optimize-only --concentration fixed:4
+expect_grep units-too-few-msg 'cov.csv over 5 units cannot be inverted for the 3 bins fitted' "$work/err"
 pycheck same-profile-file "
 strip = lambda f: [l for l in open(f) if not l.startswith('#')]
 assert strip('$work/p.csv') == strip('$work/p2.csv')"
@@ -80,6 +94,6 @@ check cov-size 3 "$cli" fit catalog --local "${cats[@]}" --center 299.5,299.5 --
 expect_grep cov-size-msg 'cov.csv: the covariance has 3 rows, the profile has 2 bins' "$work/err"
 # 2 jackknife units for 3 bins: a rank-1 covariance, refused with a hint.
 check jackknife-rank 3 "$cli" fit catalog --local "${cats[@]}" --center 299.5,299.5 --bins linear:30:60:3 "${base[@]}" --optimize-only
-expect_grep jackknife-rank-msg 'jackknife covariance over 2 units has rank < 3 .*--sectors' "$work/err"
+expect_grep jackknife-rank-msg 'jackknife covariance over 2 units cannot be inverted for the 3 bins fitted .*--sectors' "$work/err"
 expect_no_temp_files
 finish

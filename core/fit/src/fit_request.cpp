@@ -110,4 +110,19 @@ FitSummary run_profile_fit(const ProfileFitRequest& r) {
   return fit_profile(r.data, *model, fo);
 }
 
+double apply_hartlap_correction(ProfileFitRequest& r, std::size_t units, const std::string& what) {
+  const ProfileFitOptions fo = profile_fit_options(r);
+  const double cut = fo.rmin_mpc > 0 ? fo.rmin_mpc * fo.arcsec_per_mpc : fo.rmin_arcsec;
+  const std::size_t used = bins_after_scale_cut(r.data, cut).size();
+  if (units <= used + 2)
+    bad(what + " over " + std::to_string(units) + " units cannot be inverted for the " + std::to_string(used) +
+        " bins fitted (the Hartlap correction needs more than bins + 2 units)");
+  if (r.data.covariance.size() != r.data.g_t.size() * r.data.g_t.size())
+    bad(what + ": the covariance is not " + std::to_string(r.data.g_t.size()) + " x " +
+        std::to_string(r.data.g_t.size()));
+  const double factor = static_cast<double>(units - used - 2) / static_cast<double>(units - 1);
+  for (double& c : r.data.covariance) c /= factor;
+  return factor;
+}
+
 }  // namespace anacal::fit

@@ -163,3 +163,32 @@ TEST(AreaAverages, FitAndAnalysisShareNodes) {
 
 }  // namespace
 }  // namespace anacal::fit
+
+namespace anacal::fit {
+namespace {
+
+// A resampled covariance is divided by the Hartlap factor (K - p - 2)/(K - 1), p counting the
+// bins that survive the scale cut (not all bins), and K <= p + 2 is refused naming the source.
+TEST(HartlapCorrection, DividesByTheFactorOfTheBinsFitted) {
+  ProfileFitRequest r = mock_request();
+  const std::size_t n = r.data.g_t.size();
+  r.data.covariance.assign(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) r.data.covariance[i * n + i] = 1e-4 * (1 + i);
+  const std::vector<double> raw = r.data.covariance;
+  ProfileFitRequest all = r;
+  EXPECT_DOUBLE_EQ(apply_hartlap_correction(all, 40, "cov.csv"), (40.0 - 15 - 2) / 39);
+  for (std::size_t i = 0; i < n * n; ++i) EXPECT_EQ(all.data.covariance[i], raw[i] / ((40.0 - 15 - 2) / 39));
+  // A cut at 150": the bins with theta_lo >= 150 are 5..14 (10 bins).
+  ProfileFitRequest cut = r;
+  cut.rmin_arcsec = 150;
+  EXPECT_DOUBLE_EQ(apply_hartlap_correction(cut, 40, "cov.csv"), (40.0 - 10 - 2) / 39);
+  ProfileFitRequest few = r;
+  EXPECT_NE(error_of([&] { apply_hartlap_correction(few, 17, "cov.csv"); })
+                .find("cov.csv over 17 units cannot be inverted for the 15 bins fitted"),
+            std::string::npos);
+  EXPECT_EQ(few.data.covariance, raw);  // untouched when refused
+  EXPECT_DOUBLE_EQ(apply_hartlap_correction(few, 18, "cov.csv"), 1.0 / 17);
+}
+
+}  // namespace
+}  // namespace anacal::fit

@@ -43,4 +43,10 @@ ProfileFitOptions profile_fit_options(const ProfileFitRequest& request);
 // profile's, within 1e-9 of theta_hi), fit_profile.
 FitSummary run_profile_fit(const ProfileFitRequest& request);
 
+// A covariance estimated from `units` resampling units (jackknife or bootstrap) has a biased
+// inverse: E[Ĉ⁻¹] = C⁻¹ (K − 1)/(K − p − 2) for p bins (Hartlap, Simon & Schneider 2007). This
+// divides request.data.covariance by that factor, p being the bins left after the request's scale
+// cut, and returns the factor. kInvalidArgument (naming `what`) unless units > p + 2.
+double apply_hartlap_correction(ProfileFitRequest& request, std::size_t units, const std::string& what);
+
 }  // namespace anacal::fit
