@@ -220,7 +220,6 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // the server's files (the server checks its own output against them).
   check_output_before_work(o, target, o.server_path ? std::vector<std::string>{}
                                                     : std::vector<std::string>{o.image, o.psf_file, o.noise_image});
-  const std::vector<std::string> overrides = dedicated_overrides(o);  // checked before uploads
   if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
     pipeline::check_fits_input(o.image, "image");
     if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
@@ -253,12 +252,25 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   req.mutable_image()->set_hdu(o.hdu);
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
-  if (!o.settings.preset.empty()) est->add_overrides("preset=" + o.settings.preset);
   for (const auto& s : o.settings.overrides) est->add_overrides(s);
-  for (const auto& s : overrides) est->add_overrides(s);
+  // The dedicated options as the typed fields the Python client sets (they win over --set there,
+  // as here); only --config and --set travel as text.
+  if (o.settings.preset == "anacal071")
+    est->set_preset(v1::ESTIMATOR_PRESET_ANACAL_071);
+  else if (o.settings.preset == "paper_table1")
+    est->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+  else if (!o.settings.preset.empty())
+    est->add_overrides("preset=" + o.settings.preset);  // the server names what it knows
+  if (o.noise_variance_given) est->set_noise_variance(o.noise_variance);
+  if (o.pixel_scale_given) est->set_pixel_scale(o.pixel_scale);
+  if (o.mag_zero_given) est->set_mag_zero(o.mag_zero);
   if (!o.psf_file.empty()) {
     req.mutable_psf()->set_model(v1::PSF_MODEL_IMAGE);
     source(o.psf_file, req.mutable_psf()->mutable_image());
+  } else if (o.psf_fwhm_given || o.psf_beta_given) {
+    req.mutable_psf()->set_model(v1::PSF_MODEL_MOFFAT);
+    if (o.psf_fwhm_given) req.mutable_psf()->set_fwhm(o.psf_fwhm);  // 0 = the server's value
+    if (o.psf_beta_given) req.mutable_psf()->set_beta(o.psf_beta);
   }
   if (!o.noise_image.empty()) {
     req.set_renoise(v1::RENOISE_MODE_NOISE_IMAGE);

@@ -1,9 +1,8 @@
 #include "measure_request.h"
 
-#include <yaml-cpp/yaml.h>
+#include <google/protobuf/descriptor.h>
 
 #include <cmath>
-#include <sstream>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
@@ -15,48 +14,6 @@ namespace {
 using core::ErrorCode;
 using core::fail;
 
-std::string num(double v) {
-  if (std::isnan(v)) return "none";
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
-bool yaml_sets_preset(const std::string& text) {
-  try {
-    const YAML::Node node = YAML::Load(text);
-    return node.IsMap() && node["preset"];
-  } catch (const YAML::Exception&) {
-    return false;  // ConfigBuilder reports the syntax error with its origin
-  }
-}
-
-bool override_sets_preset(const std::string& assignment) {
-  std::string key = assignment.substr(0, assignment.find('='));
-  while (!key.empty() && key.back() == ' ') key.pop_back();
-  while (!key.empty() && key.front() == ' ') key.erase(key.begin());
-  return key == "preset";
-}
-
-// The dump of `s` without the preset and the fpfs block, for requests that choose a preset.
-std::string dump_without_fpfs(const config::Settings& s) {
-  std::istringstream in(config::dump_yaml(s, /*with_comments=*/false));
-  std::string out;
-  bool skipping = false;
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("preset:", 0) == 0) continue;
-    if (line.rfind("fpfs:", 0) == 0) {
-      skipping = true;
-      continue;
-    }
-    if (skipping && (line.empty() || line[0] == ' ')) continue;
-    skipping = false;
-    out += line + "\n";
-  }
-  return out;
-}
-
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
@@ -64,37 +21,55 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 }  // namespace
 
 config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& e) {
-  std::vector<std::string> typed;
-  auto add = [&](const char* key, const std::string& value) { typed.push_back(std::string(key) + "=" + value); };
-  if (e.preset() == v1::ESTIMATOR_PRESET_ANACAL_071) add("preset", "anacal071");
-  if (e.preset() == v1::ESTIMATOR_PRESET_PAPER_TABLE1) add("preset", "paper_table1");
-  if (e.has_npix()) add("fpfs.npix", std::to_string(e.npix()));
-  if (e.has_sigma_shapelets()) add("fpfs.sigma_shapelets", num(e.sigma_shapelets()));
-  if (e.has_kmax_thres()) add("fpfs.kmax_thres", num(e.kmax_thres()));
-  if (e.has_bound()) add("fpfs.bound", std::to_string(e.bound()));
-  if (e.has_fthres()) add("fpfs.fthres", num(e.fthres()));
-  if (e.has_pthres()) add("fpfs.pthres", num(e.pthres()));
-  if (e.has_snr_min()) add("fpfs.snr_min", num(e.snr_min()));
-  if (e.has_r2_min()) add("fpfs.r2_min", num(e.r2_min()));
-  if (e.has_omega_r2()) add("fpfs.omega_r2", num(e.omega_r2()));
-  if (e.has_v_min()) add("fpfs.v_min", num(e.v_min()));
-  if (e.has_omega_v()) add("fpfs.omega_v", num(e.omega_v()));
-  if (e.has_c0()) add("fpfs.c0", num(e.c0()));
-  if (e.has_m00_max()) add("fpfs.m00_max", std::isnan(e.m00_max()) || e.m00_max() < 0 ? "none" : num(e.m00_max()));
-  if (e.has_mag_zero()) add("observation.mag_zero", num(e.mag_zero()));
-  if (e.has_noise_variance()) add("observation.noise_variance", num(e.noise_variance()));
-  if (e.has_pixel_scale()) add("observation.pixel_scale", num(e.pixel_scale()));
-
-  bool preset = e.preset() != v1::ESTIMATOR_PRESET_UNSPECIFIED;
-  for (const auto& y : e.yaml()) preset = preset || yaml_sets_preset(y);
-  for (const auto& o : e.overrides()) preset = preset || override_sets_preset(o);
-
-  config::ConfigBuilder builder;
-  builder.add_yaml_text(preset ? dump_without_fpfs(defaults) : config::dump_yaml(defaults, false), "server defaults");
+  config::ConfigBuilder builder = config::ConfigBuilder::from_settings(defaults, "server defaults");
   for (int i = 0; i < e.yaml_size(); ++i) builder.add_yaml_text(e.yaml(i), "estimator.yaml[" + std::to_string(i) + "]");
   for (const auto& o : e.overrides()) builder.add_override(o);
-  for (const auto& o : typed) builder.add_override(o);
+  if (e.preset() == v1::ESTIMATOR_PRESET_ANACAL_071) builder.add_override("preset=anacal071", "estimator.preset");
+  if (e.preset() == v1::ESTIMATOR_PRESET_PAPER_TABLE1) builder.add_override("preset=paper_table1", "estimator.preset");
+  // The typed fields last (they win, as anacal-cli's dedicated options over --set), each to the
+  // settings key of its name, by reflection: a field added to EstimatorConfig maps without code
+  // here, and one that names no key fails every request and the test that lists the fields.
+  const google::protobuf::Reflection& reflection = *e.GetReflection();
+  for (const EstimatorField& f : estimator_fields()) {
+    if (!reflection.HasField(e, f.field)) continue;
+    const std::string origin = "estimator." + f.field->name();
+    switch (f.field->cpp_type()) {
+      case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
+        builder.set_integer(f.key, reflection.GetInt32(e, f.field), origin);
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE: {
+        double v = reflection.GetDouble(e, f.field);
+        if (f.negative_means_none && v < 0) v = std::nan("");  // m00_max: NaN or negative = no upper cut
+        builder.set_number(f.key, v, origin);
+        break;
+      }
+      default:
+        fail(ErrorCode::kInternal, "EstimatorConfig." + f.field->name() + " has a type the settings mapping lacks");
+    }
+  }
   return builder.build();
+}
+
+const std::vector<EstimatorField>& estimator_fields() {
+  static const std::vector<EstimatorField> fields = [] {
+    const std::vector<std::string> keys = config::known_keys();
+    const google::protobuf::Descriptor& d = *v1::EstimatorConfig::descriptor();
+    std::vector<EstimatorField> out;
+    for (int i = 0; i < d.field_count(); ++i) {
+      const google::protobuf::FieldDescriptor* f = d.field(i);
+      if (f->is_repeated() || f->name() == "preset") continue;  // yaml, overrides, the preset enum: above
+      std::vector<std::string> match;
+      for (const std::string& k : keys)
+        if (k == f->name() || ends_with(k, "." + f->name()))
+          match.push_back(k);
+      if (match.size() != 1)
+        fail(ErrorCode::kInternal, "EstimatorConfig." + f->name() + " matches " + std::to_string(match.size()) +
+                                       " settings keys (needs exactly one)");
+      out.push_back({f, match[0], f->name() == "m00_max"});
+    }
+    return out;
+  }();
+  return fields;
 }
 
 void confine_settings_paths(config::Settings& s, const config::Settings& defaults, const PathPolicy& paths) {

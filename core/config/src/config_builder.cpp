@@ -3,6 +3,8 @@
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -238,6 +240,40 @@ void ConfigBuilder::add_override(std::string_view assignment, std::string_view o
   entries_.push_back({spec.key, encode(scalar), origin});
 }
 
+ConfigBuilder ConfigBuilder::from_settings(const Settings& base, std::string base_origin) {
+  ConfigBuilder builder;
+  builder.has_base_ = true;
+  builder.base_ = base;
+  builder.base_origin_ = std::move(base_origin);
+  return builder;
+}
+
+void ConfigBuilder::add_scalar(std::string_view key_view, int form, std::string text, std::string_view origin_view) {
+  const std::string key = trim(key_view);
+  const std::string origin(origin_view);
+  auto canonical = detail::resolve_key(key, true, origin);
+  if (!canonical) unknown_key(key, origin, longest_known_section(key), true);
+  const KeySpec& spec = *detail::find_key(*canonical);
+  const ScalarValue scalar{static_cast<ScalarValue::Form>(form), std::move(text)};
+  check_type(spec, scalar, origin);
+  entries_.push_back({spec.key, encode(scalar), origin});
+}
+
+void ConfigBuilder::set_number(std::string_view key, double value, std::string_view origin) {
+  if (std::isnan(value)) return add_scalar(key, static_cast<int>(ScalarValue::Form::kNull), "", origin);
+  char buf[64];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);  // shortest text that reads back exactly
+  add_scalar(key, static_cast<int>(ScalarValue::Form::kPlain), std::string(buf, end), origin);
+}
+
+void ConfigBuilder::set_integer(std::string_view key, std::int64_t value, std::string_view origin) {
+  add_scalar(key, static_cast<int>(ScalarValue::Form::kPlain), std::to_string(value), origin);
+}
+
+void ConfigBuilder::set_string(std::string_view key, std::string_view value, std::string_view origin) {
+  add_scalar(key, static_cast<int>(ScalarValue::Form::kQuoted), std::string(value), origin);
+}
+
 std::vector<std::string> ConfigBuilder::keys() const {
   std::vector<std::string> out;
   for (const auto& entry : entries_) out.push_back(entry.key);
@@ -245,7 +281,7 @@ std::vector<std::string> ConfigBuilder::keys() const {
 }
 
 Settings ConfigBuilder::build() const {
-  Settings settings;
+  Settings settings = has_base_ ? base_ : Settings{};
   std::map<std::string, std::string> origin_of;
 
   const Entry* preset = nullptr;
@@ -280,7 +316,7 @@ Settings ConfigBuilder::build() const {
     auto origin = [&](const std::string& key) -> std::string {
       if (auto it = origin_of.find(key); it != origin_of.end()) return it->second;
       if (key.rfind("fpfs.", 0) == 0 && !preset_origin.empty()) return preset_origin;
-      return "default";
+      return base_origin_;
     };
     invalid(detail::problem_message(*problem->spec, settings, origin));
   }

@@ -376,3 +376,62 @@ TEST(Validate, NamesTheFirstOffendingKey) {
 
 }  // namespace
 }  // namespace anacal::config
+
+namespace anacal::config {
+namespace {
+
+using ::testing::HasSubstr;
+
+// Layering over given settings (a server's defaults) needs no dump and re-parse: the base values
+// are kept to the last bit, a preset still resets the whole fpfs block (the base's too), and a
+// problem in a base value is reported with the base's name.
+TEST(FromSettings, KeepsTheBaseAndAPresetResetsItsFpfsBlock) {
+  Settings base;
+  base.fpfs.snr_min = 0.1 + 0.2;  // not the shortest text of any decimal
+  base.fpfs.npix = 48;
+  base.observation.mag_zero = 27.1;
+  const Settings kept = ConfigBuilder::from_settings(base, "server defaults").build();
+  EXPECT_EQ(kept.fpfs.snr_min, 0.1 + 0.2);
+  EXPECT_EQ(kept.fpfs.npix, 48);
+  EXPECT_EQ(settings_sha256(kept), settings_sha256(base));
+
+  ConfigBuilder preset = ConfigBuilder::from_settings(base, "server defaults");
+  preset.add_override("preset=paper_table1");
+  const Settings p = preset.build();
+  EXPECT_EQ(p.fpfs.preset, "paper_table1");
+  EXPECT_EQ(p.fpfs.npix, fpfs_preset("paper_table1").npix);   // base's fpfs block gone
+  EXPECT_EQ(p.fpfs.snr_min, fpfs_preset("paper_table1").snr_min);
+  EXPECT_EQ(p.observation.mag_zero, 27.1);                     // the rest of base kept
+}
+
+// Typed values: exact (no decimal rounding), checked like a --set and named by their origin,
+// NaN = none for an optional key, and in order with the other entries (the last one wins).
+TEST(TypedValues, AreExactCheckedAndOrdered) {
+  ConfigBuilder b;
+  b.add_override("snr_min=5");
+  b.set_number("snr_min", 0.1 + 0.2, "estimator.snr_min");
+  b.set_integer("fpfs.npix", 48, "estimator.npix");
+  b.set_number("m00_max", std::nan(""), "estimator.m00_max");
+  b.set_string("observation.psf.file", "a \"quoted\"\nname.fits", "psf");
+  const Settings s = b.build();
+  EXPECT_EQ(s.fpfs.snr_min, 0.1 + 0.2);
+  EXPECT_EQ(s.fpfs.npix, 48);
+  EXPECT_FALSE(s.fpfs.m00_max.has_value());
+  EXPECT_EQ(s.observation.psf.file, "a \"quoted\"\nname.fits");
+
+  ConfigBuilder later;
+  later.set_number("snr_min", 7, "typed");
+  later.add_override("snr_min=9");
+  EXPECT_EQ(later.build().fpfs.snr_min, 9);
+
+  ConfigBuilder bad;
+  const std::string wrong_type = testing::error_message([&] { bad.set_number("fpfs.npix", 48.5, "estimator.npix"); },
+                                                        core::ErrorCode::kInvalidArgument);
+  EXPECT_THAT(wrong_type, HasSubstr("fpfs.npix (estimator.npix)"));
+  const std::string unknown = testing::error_message([&] { bad.set_integer("no_such_key", 1, "estimator.x"); },
+                                                     core::ErrorCode::kInvalidArgument);
+  EXPECT_THAT(unknown, HasSubstr("no_such_key"));
+}
+
+}  // namespace
+}  // namespace anacal::config

@@ -5,6 +5,7 @@
 // ("fpfs.snr_min", "observation.psf.fwhm") or bare when unambiguous ("snr_min", "fwhm").
 // Unknown keys, wrong types and out-of-range values are kInvalidArgument errors that name the key
 // and its source (file:line or --set).
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,10 +16,22 @@ namespace anacal::config {
 
 class ConfigBuilder {
  public:
+  // Layers over the built-in defaults.
+  ConfigBuilder() = default;
+  // Layers over `base` (e.g. a server's configured defaults), named `base_origin` in messages. A
+  // preset given to the builder still resets the whole fpfs block, base's included.
+  static ConfigBuilder from_settings(const Settings& base, std::string base_origin);
+
   void add_yaml_file(const std::string& path);  // kNotFound if missing
   void add_yaml_text(std::string_view text, std::string_view origin);
   // "key=value"; value parsed as YAML scalar. Errors name `origin` (default "--set key=value").
   void add_override(std::string_view assignment, std::string_view origin = {});
+  // Typed values for a key (canonical or bare when unambiguous), with a --set's type and range
+  // checks and its precedence (in order with the other entries); nothing is printed and re-parsed.
+  // A NaN number means "none" (no value) for the optional keys. The origin names the source.
+  void set_number(std::string_view key, double value, std::string_view origin);
+  void set_integer(std::string_view key, std::int64_t value, std::string_view origin);
+  void set_string(std::string_view key, std::string_view value, std::string_view origin);
   Settings build() const;  // validated
   // The canonical dotted keys given so far (files and overrides, in order; "preset" for a preset),
   // e.g. for a command that uses only part of the settings and must refuse the rest.
@@ -30,7 +43,11 @@ class ConfigBuilder {
     std::string value;
     std::string origin;
   };
+  void add_scalar(std::string_view key, int form, std::string text, std::string_view origin);
   std::vector<Entry> entries_;
+  bool has_base_ = false;
+  Settings base_;
+  std::string base_origin_ = "default";
 };
 
 // Throws kInvalidArgument naming the first offending key.
