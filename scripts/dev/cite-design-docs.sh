@@ -8,9 +8,11 @@
 # and /* */ comments, Python comments and docstrings, # comments of shell, CMake and YAML), never
 # string literals, so help texts and messages stay as they are. docs/design/ itself (whose bare
 # names are its own siblings) and tests/data/ are left alone. Idempotent: a name already preceded
-# by a path is not matched again.
+# by a path is not matched again. Citations of a section that docs/design/X.md has no heading for
+# are reported on stderr.
 #   scripts/dev/cite-design-docs.sh            rewrite the tracked files in place, list what changed
-#   scripts/dev/cite-design-docs.sh --check    change nothing; exit 1 if something would change
+#   scripts/dev/cite-design-docs.sh --check    change nothing; exit 1 if something would change or
+#                                              a cited section is missing
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mode=apply
@@ -179,7 +181,41 @@ for path in changed:
     print(path)
 verb = "would change" if MODE == "check" else "changed"
 print(f"cite-design-docs: {verb} {len(changed)} file(s)", file=sys.stderr)
-sys.exit(1 if MODE == "check" and changed else 0)
+
+# Every cited section must exist: a "## N." / "### N.M" heading (or a range "## N–M.") in the doc.
+HEADING = re.compile(r"^#{2,4} ([0-9]+(?:\.[0-9]+)*)(?:[–-]([0-9]+(?:\.[0-9]+)*))?\.? ", re.M)
+CITED = re.compile(r"(?:docs/)?design/(" + NAMES + r")\.md((?: ?,? ?§[0-9]+(?:\.[0-9]+)*(?:[–-][0-9.]+)?)+)")
+sections = {}
+for name in ("fpfs", "lensing", "service", "simulation"):
+    found = set()
+    try:
+        text = open(f"docs/design/{name}.md", encoding="utf-8").read()
+    except OSError:
+        text = ""
+    for m in HEADING.finditer(text):
+        found.add(m.group(1))
+        if m.group(2):  # "12–13" or "7.2–7.3": every number in between
+            lo, hi = m.group(1).split("."), m.group(2).split(".")
+            for k in range(int(lo[-1]), int(hi[-1]) + 1):
+                found.add(".".join(lo[:-1] + [str(k)]))
+    sections[name] = found
+missing = []
+for path in paths:
+    if path == SELF or path.startswith("tests/data/") or not os.path.isfile(path):
+        continue
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except UnicodeDecodeError:
+        continue
+    for m in CITED.finditer(text):
+        for sec in re.findall(r"§([0-9]+(?:\.[0-9]+)*)", m.group(2)):
+            if sec not in sections[m.group(1)]:
+                line = text.count("\n", 0, m.start()) + 1
+                missing.append(f"{path}:{line}: {m.group(1)}.md §{sec} has no heading in docs/design/{m.group(1)}.md")
+for text in missing:
+    print("cite-design-docs: " + text, file=sys.stderr)
+sys.exit(1 if MODE == "check" and (changed or missing) else 0)
 PY
 )
 git ls-files -z | /usr/bin/python3 -c "$script" "$mode"
