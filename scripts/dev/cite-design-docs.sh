@@ -2,13 +2,15 @@
 # Points the code's citations of the design specs at the copies in the repository (issue 14 item 8):
 #   in code comments     fpfs.md §10            -> docs/design/fpfs.md §10
 #                        ../shared/design/X.md  -> docs/design/X.md
-#   in docs/**/*.md      lensing.md §7.4        -> design/lensing.md §7.4 (relative to the file)
-#                        ../shared/design/X.md, /work/shared/design/X.md -> design/X.md
+#   in Markdown          lensing.md §7.4        -> design/lensing.md §7.4 (relative to the file:
+#                        ../shared/design/X.md     ../design/X.md from docs/sub/, ../../../docs/design/X.md
+#                                                  from tests/data/reference/, ...)
 # for X in fpfs, lensing, service, simulation. Only comments are touched in code (C++ and proto //
 # and /* */ comments, Python comments and docstrings, # comments of shell, CMake and YAML), never
 # string literals, so help texts and messages stay as they are. docs/design/ itself (whose bare
-# names are its own siblings) and tests/data/ are left alone. Idempotent: a name already preceded
-# by a path is not matched again. Citations of a section that docs/design/X.md has no heading for
+# names are its own siblings) and the data files under tests/data/ are left alone (their READMEs
+# are Markdown and are rewritten). Idempotent: a name already preceded by a path is not matched
+# again. Citations of a section that docs/design/X.md has no heading for
 # are reported on stderr.
 #   scripts/dev/cite-design-docs.sh            rewrite the tracked files in place, list what changed
 #   scripts/dev/cite-design-docs.sh --check    change nothing; exit 1 if something would change or
@@ -30,7 +32,6 @@ SELF = "scripts/dev/cite-design-docs.sh"
 # A bare name: not part of a longer name or path (so "docs/design/fpfs.md", "fpfs-anacal-notes.md"
 # and "xfpfs.md" never match).
 BARE = re.compile(r"(?<![A-Za-z0-9_./-])(" + NAMES + r")\.md(?![A-Za-z0-9_])")
-BARE_CITED = re.compile(r"(?<![A-Za-z0-9_./-])(" + NAMES + r")\.md(?= §)")
 OUTSIDE = re.compile(r"(?:/work/|(?:\.\./)+)shared/design/(" + NAMES + r")\.md(?![A-Za-z0-9_])")
 
 
@@ -132,10 +133,10 @@ def python_comment_spans(s):
     return spans
 
 
-def rewrite_doc(path, s):
-    design = os.path.relpath("docs/design", os.path.dirname(path))
+def rewrite_markdown(path, s):
+    design = os.path.relpath("docs/design", os.path.dirname(path) or ".")
     s = OUTSIDE.sub(lambda m: design + "/" + m.group(1) + ".md", s)
-    return BARE_CITED.sub(lambda m: design + "/" + m.group(1) + ".md", s)
+    return BARE.sub(lambda m: design + "/" + m.group(1) + ".md", s)
 
 
 C_LIKE = (".h", ".hh", ".hpp", ".c", ".cc", ".cpp", ".cxx", ".proto")
@@ -143,7 +144,9 @@ HASH = (".cmake", ".yaml", ".yml", ".txt", ".toml", ".cfg", ".service")
 paths = [p for p in sys.stdin.buffer.read().decode().split("\0") if p]
 changed = []
 for path in paths:
-    if path == SELF or path.startswith(("docs/design/", "tests/data/")) or not os.path.isfile(path):
+    if path == SELF or path.startswith("docs/design/") or not os.path.isfile(path):
+        continue
+    if path.startswith("tests/data/") and not path.endswith(".md"):
         continue
     name = os.path.basename(path)
     try:
@@ -153,10 +156,8 @@ for path in paths:
         continue  # binary or not UTF-8: no citations to fix
     if "shared/design/" not in s and not BARE.search(s):
         continue
-    if path.startswith("docs/") and path.endswith(".md"):
-        new = rewrite_doc(path, s)
-    elif path.endswith(".md"):
-        continue  # other Markdown: none cites the specs today
+    if path.endswith(".md"):
+        new = rewrite_markdown(path, s)
     elif path.endswith(C_LIKE):
         new = apply_spans(s, c_comment_spans(s))
     elif path.endswith(".py"):
