@@ -9,6 +9,7 @@ Run by CTest with /usr/bin/python3; env: PYTHONPATH=<build>/python, ANACALD (set
 target exists; until then the whole file is skipped, exit 77), ANACAL_CLI.
 """
 import hashlib
+import io
 import os
 import shutil
 import signal
@@ -25,7 +26,7 @@ from astropy.table import Table
 
 from anacal_client import AnacalError, Client
 from anacal_client.daemon import Daemon
-from anacal_client._proto.anacal.v1 import measure_pb2, measure_pb2_grpc
+from anacal_client._proto.anacal.v1 import common_pb2, measure_pb2, measure_pb2_grpc
 
 ANACALD = os.environ.get("ANACALD", "")
 ANACAL_CLI = os.environ.get("ANACAL_CLI", "")
@@ -276,6 +277,43 @@ class DaemonTests(unittest.TestCase):
         self.assertEqual(self.client.get_job(job["job_id"])["state"], "JOB_STATE_SUCCEEDED")
         written = final["result_location"][0] if final.get("result_location") else out
         assert_identical(self, Table.read(written, hdu="CATALOG"), self.local)
+
+    def test_the_same_request_as_a_stream_and_as_a_job_gives_the_same_catalogue(self):
+        # One request path (issue 14): MeasureImage and a measure job build the request with the
+        # same code, so every EstimatorConfig field, a preset and a PSF HDU give the same settings
+        # and the same catalogue bytes both ways.
+        psf_path = os.path.join(self.root, "psf_in_hdu.fits")
+        if not os.path.exists(psf_path):
+            run_cli("psf", "render", "--model", "moffat", "--fwhm", "0.8", "--beta", "2.5", "--size", "64", "--normalize",
+                    "-o", os.path.join(self.tmp, "psf_primary.fits"))
+            stamp = fits.getdata(os.path.join(self.tmp, "psf_primary.fits"))
+            fits.HDUList([fits.PrimaryHDU(), fits.ImageHDU(np.zeros((8, 8))),
+                          fits.ImageHDU(stamp, name="PSF")]).writeto(psf_path)
+        every_field = dict(preset="paper_table1", npix=48, sigma_shapelets=0.5, kmax_thres=1e-11, bound=30,
+                           fthres=7.5, pthres=0.1, snr_min=6.5, r2_min=0.06, omega_r2=4.1, v_min=0.4,
+                           omega_v=0.8, c0=7.1, m00_max=4000.0, mag_zero=30.5, noise_variance=0.3,
+                           pixel_scale=0.2)
+        scalar = [f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields
+                  if f.label != f.LABEL_REPEATED and f.name != "preset"]
+        self.assertEqual(sorted(set(scalar) - set(every_field)), [], "set every EstimatorConfig field here")
+        req = self.client.measure_request(self.image, psf_path, server_path=True, renoise_seed=3,
+                                          output_format="fits", **every_field)
+        req.psf.image.hdu = "PSF"
+        streamed = self.client._run_measure(req, None, 120)
+        job_req = measure_pb2.MeasureImageRequest()
+        job_req.CopyFrom(req)
+        out = os.path.join(self.root, "same_request_job_anacal.fits")
+        job_req.output.server_output_path = out
+        job_req.output.overwrite = True
+        job = self.client.submit_job(job_req)
+        final = self.client.wait_job(job["job_id"], timeout=120)
+        self.assertEqual(final["state"], "JOB_STATE_SUCCEEDED", final)
+        self.assertGreater(streamed.meta["summary"]["detections"], 10)
+        self.assertEqual(final["measure_summary"]["settings_sha256"], streamed.meta["summary"]["settings_sha256"])
+        with fits.open(out) as job_file, fits.open(io.BytesIO(next(iter(streamed.meta["files"].values())))) as s:
+            self.assertEqual(job_file["CATALOG"].data.tobytes(), s["CATALOG"].data.tobytes())
+            for key in ("CONFSHA", "PSFSHA", "IMAGESHA", "NOISEVAR", "PIXSCALE"):
+                self.assertEqual(job_file["CATALOG"].header[key], s["CATALOG"].header[key], key)
 
 
 @unittest.skipIf(SKIP, SKIP)
