@@ -28,7 +28,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMinJackknife = 3;
 
 struct BinValues {
-  std::vector<double> g_t, g_x, g_t_global, err_t, err_x, r_t;
+  std::vector<double> g_t, g_x, g_t_global, g_t_smooth, err_t, err_x, r_t;
   std::vector<double> g_t_even;  // odd estimator only (NaN otherwise)
 };
 
@@ -90,7 +90,47 @@ BinValues values(const std::vector<analysis::BinSums>& bins, double global_r) {
   return v;
 }
 
-BinValues values(const analysis::ProfileSums& s, const BinGroups& g) { return values(merged(s, g), global_response(s)); }
+// The smooth response model of the stored bins of `a` (+ `b`, the other shear sign, if given).
+SmoothResponse smooth_response(const analysis::ProfileSums& a, const analysis::ProfileSums* b) {
+  std::vector<double> theta, mean_r, counts;
+  for (std::size_t f = 0; f < a.size(); ++f) {
+    analysis::BinSums x = a.bin(f);
+    if (b) x += b->bin(f);
+    if (x.count <= 0) continue;
+    const double n = static_cast<double>(x.count);
+    theta.push_back(x.theta.value() / n);
+    mean_r.push_back(x.r_t.value() / n);
+    counts.push_back(n);
+  }
+  return fit_smooth_response(theta, mean_r, counts);
+}
+
+// The model's mean response over each group's sources: Σ_f n_f R(θ_f) / Σ_f n_f.
+std::vector<double> group_smooth_response(const SmoothResponse& model, const analysis::ProfileSums& a,
+                                          const analysis::ProfileSums* b, const BinGroups& g) {
+  std::vector<double> out;
+  for (const auto& [first, last] : g.stored) {
+    double sum = 0, n = 0;
+    for (std::size_t f = first; f < last; ++f) {
+      analysis::BinSums x = a.bin(f);
+      if (b) x += b->bin(f);
+      if (x.count <= 0) continue;
+      sum += static_cast<double>(x.count) * model.at(x.theta.value() / static_cast<double>(x.count));
+      n += static_cast<double>(x.count);
+    }
+    out.push_back(model.usable && n > 0 ? sum / n : kNaN);
+  }
+  return out;
+}
+
+BinValues values(const analysis::ProfileSums& s, const BinGroups& g) {
+  const std::vector<analysis::BinSums> bins = merged(s, g);
+  BinValues v = values(bins, global_response(s));
+  const std::vector<double> r = group_smooth_response(smooth_response(s, nullptr), s, nullptr, g);
+  for (std::size_t b = 0; b < bins.size(); ++b)
+    v.g_t_smooth.push_back(bins[b].count > 0 && r[b] > 0 ? bins[b].e_t.value() / static_cast<double>(bins[b].count) / r[b] : kNaN);
+  return v;
+}
 
 // The galaxies' model of each group (lensing.md §8.1): the stored bins' node weights Σ R_T ℓ_k(θ)
 // together, so a partial bin is averaged over its own galaxies; the area average where a group
@@ -142,6 +182,7 @@ BinValues values(const Profile& p, const BinGroups& g) {
   double n_p = 0, n_m = 0;
   for (std::size_t b = 0; b < p.plus.size(); ++b) n_p += p.plus.bin(b).count, n_m += p.minus->bin(b).count;
   const double global_r = (rp * n_p + rm * n_m) / (n_p + n_m);
+  const std::vector<double> smooth_r = group_smooth_response(smooth_response(p.plus, &*p.minus), p.plus, &*p.minus, g);
   for (std::size_t b = 0; b < bp.size(); ++b) {
     const double r = bp[b].r_t.value() + bm[b].r_t.value(), rx = bp[b].r_x.value() + bm[b].r_x.value();
     const std::int64_t n = bp[b].count + bm[b].count;
@@ -151,6 +192,7 @@ BinValues values(const Profile& p, const BinGroups& g) {
     v.g_t_even[b] = ok ? et_even / r : kNaN;
     v.g_x[b] = ok ? (bp[b].e_x.value() - bm[b].e_x.value()) / rx : kNaN;
     v.g_t_global[b] = ok ? et_odd / static_cast<double>(n) / global_r : kNaN;
+    v.g_t_smooth[b] = ok && smooth_r[b] > 0 ? et_odd / static_cast<double>(n) / smooth_r[b] : kNaN;
     v.r_t[b] = n > 0 ? r / static_cast<double>(n) : kNaN;
   }
   return v;
@@ -358,6 +400,32 @@ bool fit_ok(const fit::FitSummary& s) {
 
 }  // namespace
 
+double SmoothResponse::at(double theta) const { return usable && theta > 0 ? a + b * std::log(theta) : kNaN; }
+
+SmoothResponse fit_smooth_response(const std::vector<double>& theta, const std::vector<double>& r,
+                                   const std::vector<double>& n) {
+  // Weighted least squares of r on x = ln θ, about the weighted mean of x (well conditioned).
+  SmoothResponse s;
+  double sw = 0, sx = 0, sr = 0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    if (!(n[i] > 0) || !(theta[i] > 0) || !std::isfinite(r[i])) continue;
+    sw += n[i], sx += n[i] * std::log(theta[i]), sr += n[i] * r[i];
+  }
+  if (!(sw > 0)) return s;
+  const double xm = sx / sw, rm = sr / sw;
+  double sxx = 0, sxr = 0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    if (!(n[i] > 0) || !(theta[i] > 0) || !std::isfinite(r[i])) continue;
+    const double dx = std::log(theta[i]) - xm;
+    sxx += n[i] * dx * dx, sxr += n[i] * dx * (r[i] - rm);
+  }
+  if (!(sxx > 1e-12 * sw)) return s;  // fewer than two distinct radii
+  s.b = sxr / sxx;
+  s.a = rm - s.b * xm;
+  s.usable = true;
+  return s;
+}
+
 std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& haloes) {
   std::vector<AcrossMasses> result;
   std::vector<std::string> estimators;
@@ -505,6 +573,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
           if (odd) err_even = jackknife(stack, pairs, [&](const Profile& s) { return values(s, full).g_t_even; });
         }
         hs.global_r_t = global_response(stack.plus);
+        hs.smooth_response = smooth_response(stack.plus, stack.minus ? &*stack.minus : nullptr);
 
         // Truth over the detected positions: the NFW reduced shear (exact) or the shear (no-kappa).
         const lensing::NfwHalo halo(th.m200c_msun, th.c200c, config.z_lens, config.z_source);
@@ -543,12 +612,14 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
           pb.g_x = v.g_x[b];
           pb.g_x_err = err_x[b];
           pb.g_t_global = v.g_t_global[b];
+          pb.g_t_smooth = v.g_t_smooth[b];
           pb.g_t_even = v.g_t_even[b];
           pb.g_t_even_err = err_even[b];
           pb.g_true = g_true[b];
           pb.m = pb.g_t / pb.g_true - 1;
           pb.m_err = jack ? m_err[b] : pb.g_t_err / pb.g_true;
           pb.m_global = pb.g_t_global / pb.g_true - 1;
+          pb.m_smooth = pb.g_t_smooth / pb.g_true - 1;
           pb.r_t = v.r_t[b];
           hs.profile.push_back(pb);
           if (std::isfinite(pb.g_t) && std::isfinite(pb.g_x)) sum_gx += std::fabs(pb.g_x), sum_gt += std::fabs(pb.g_t);
@@ -602,15 +673,16 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
             }
           }
           auto bias_of = [&](const fit::FitSummary& s) { return std::pow(10.0, s.log10_mass.best_fit) / th.m200c_msun - 1; };
-          for (const char* response : {"per-bin", "global"}) {
-            const bool global = std::string(response) == "global";
+          for (const char* response : {"per-bin", "global", "smooth"}) {
+            const bool global = std::string(response) == "global", smooth = std::string(response) == "smooth";
             for (const bool c_free : {false, true}) {
               for (double rmin : config.rmin_mpc) {
                 const FitBins& fb = fit_bins.at(rmin);
                 // One fit of `sums` (`fields` images stacked): the bias, or NaN when unusable.
                 auto fit_sample = [&](const Profile& sums, double fields, bool sampler, fit::FitSummary* out_s) {
                   const BinValues vk = values(sums, fb.groups);
-                  const FitInput in = fit_input(fb.groups, global ? vk.g_t_global : vk.g_t, vk.err_t, fb.lss, fields);
+                  const FitInput in =
+                      fit_input(fb.groups, global ? vk.g_t_global : smooth ? vk.g_t_smooth : vk.g_t, vk.err_t, fb.lss, fields);
                   const fit::FitSummary s = run_fit(in, group_model(sums, fb.groups), scaling, th.c200c, c_free, sampler, config);
                   if (out_s) *out_s = s;
                   return fit_ok(s) ? bias_of(s) : kNaN;
@@ -688,17 +760,19 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
               }
             }
           }
-          // Global minus per-bin response, paired: the same realisations left out of both fits.
-          const std::size_t kinds = hs.fits.size() / 2;  // per-bin kinds first, then the global ones
+          // Global (smooth) minus per-bin response, paired: the same realisations left out of both fits.
+          const std::size_t kinds = hs.fits.size() / 3;  // per-bin kinds first, then global, then smooth
           for (std::size_t k = 0; k < kinds; ++k) {
             const MassFit& a = hs.fits[k];
-            const MassFit& g = hs.fits[kinds + k];
-            ResponseChoiceDifference d;
-            d.concentration = a.concentration;
-            d.rmin_mpc = a.rmin_mpc;
-            d.difference = g.stack_usable && a.stack_usable ? g.stack_mass_bias - a.stack_mass_bias : kNaN;
-            d.difference_err = paired_jackknife_error(g.leave_one_out_bias, a.leave_one_out_bias);
-            hs.global_minus_per_bin.push_back(d);
+            for (const std::size_t other : {1, 2}) {
+              const MassFit& g = hs.fits[other * kinds + k];
+              ResponseChoiceDifference d;
+              d.concentration = a.concentration;
+              d.rmin_mpc = a.rmin_mpc;
+              d.difference = g.stack_usable && a.stack_usable ? g.stack_mass_bias - a.stack_mass_bias : kNaN;
+              d.difference_err = paired_jackknife_error(g.leave_one_out_bias, a.leave_one_out_bias);
+              (other == 1 ? hs.global_minus_per_bin : hs.smooth_minus_per_bin).push_back(d);
+            }
           }
         }
         if (hs.headline) {

@@ -72,17 +72,21 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
     for (const ClusterProfileBin& b : h.profile)
       profile.push_back({{"theta_lo", b.theta_lo}, {"theta_hi", b.theta_hi}, {"theta_mean", b.theta_mean},
                          {"n_sources", b.n_sources}, {"g_t", b.g_t}, {"g_t_err", b.g_t_err}, {"g_x", b.g_x},
-                         {"g_x_err", b.g_x_err}, {"g_t_global", b.g_t_global}, {"g_t_even", b.g_t_even},
-                         {"g_t_even_err", b.g_t_even_err}, {"g_true", b.g_true}, {"m", b.m},
-                         {"m_err", b.m_err}, {"m_global", b.m_global}, {"r_t", b.r_t}});
+                         {"g_x_err", b.g_x_err}, {"g_t_global", b.g_t_global}, {"g_t_smooth", b.g_t_smooth},
+                         {"g_t_even", b.g_t_even}, {"g_t_even_err", b.g_t_even_err}, {"g_true", b.g_true},
+                         {"m", b.m}, {"m_err", b.m_err}, {"m_global", b.m_global}, {"m_smooth", b.m_smooth},
+                         {"r_t", b.r_t}});
     json fits = json::array();
     for (const MassFit& f : h.fits) fits.push_back(fit_json(f));
-    json differences = json::array();
-    for (const ResponseChoiceDifference& d : h.global_minus_per_bin)
-      differences.push_back({{"concentration", d.concentration},
-                             {"rmin_mpc", d.rmin_mpc},
-                             {"mass_bias_difference", d.difference},
-                             {"mass_bias_difference_err", d.difference_err}});
+    auto differences_json = [](const std::vector<ResponseChoiceDifference>& list) {
+      json out = json::array();
+      for (const ResponseChoiceDifference& d : list)
+        out.push_back({{"concentration", d.concentration},
+                       {"rmin_mpc", d.rmin_mpc},
+                       {"mass_bias_difference", d.difference},
+                       {"mass_bias_difference_err", d.difference_err}});
+      return out;
+    };
     haloes.push_back({{"mass", h.mass},
                       {"concentration", h.concentration},
                       {"lens_mode", std::string(to_string(h.mode))},
@@ -95,6 +99,9 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"detections", h.detections},
                       {"covariance", h.covariance},
                       {"global_r_t", h.global_r_t},
+                      {"smooth_response",
+                       {{"a", h.smooth_response.a}, {"b_ln_theta", h.smooth_response.b},
+                        {"usable", h.smooth_response.usable}}},
                       {"profile", profile},
                       {"g_x_over_g_t", h.g_x_over_g_t},
                       {"g_x_over_g_t_rotation0_only", h.g_x_over_g_t_single},
@@ -104,7 +111,8 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                       {"response_vs_radius", trend_json(h.response_radius, "theta")},
                       {"response_vs_kappa", trend_json(h.response_kappa, "kappa")},
                       {"fits", fits},
-                      {"global_minus_per_bin", differences},
+                      {"global_minus_per_bin", differences_json(h.global_minus_per_bin)},
+                      {"smooth_minus_per_bin", differences_json(h.smooth_minus_per_bin)},
                       {"response_ratio_minus_no_kappa",
                        {{"value", h.response_ratio_minus_no_kappa},
                         {"err", h.response_ratio_minus_no_kappa_err},

@@ -180,7 +180,7 @@ TEST_F(ClusterValidationTest, NoKappaResponseHasNoKappaTrend) {
   EXPECT_TRUE(nk.fits.empty());  // no NFW fit of shear-only fields
   const ClusterHaloSummary& ex = s.haloes[0];
   EXPECT_FALSE(ex.fits.empty());
-  ASSERT_EQ(ex.fits.size(), 8u);  // {per-bin, global} x {c fixed, c free} x 2 cuts
+  ASSERT_EQ(ex.fits.size(), 12u);  // {per-bin, global, smooth} x {c fixed, c free} x 2 cuts
   EXPECT_EQ(ex.fits[0].response, "per-bin");
   EXPECT_EQ(ex.fits[0].concentration, "fixed");
   EXPECT_TRUE(ex.fits[0].stack_usable) << ex.fits[0].stack_message;
@@ -288,13 +288,23 @@ TEST(ClusterValidationDesign, NoiseCancellingOddProfileCancelsShapeNoise) {
   EXPECT_EQ(odd.images, 16);
   EXPECT_EQ(s.images_used, 16);
   EXPECT_EQ(s.realisations_used, 4);
-  // fits: {per-bin, global} x {fixed, free} x 1 cut; [2] = global response, c fixed.
-  ASSERT_EQ(odd.fits.size(), 4u);
+  // fits: {per-bin, global, smooth} x {fixed, free} x 1 cut; [2] = global response, c fixed.
+  ASSERT_EQ(odd.fits.size(), 6u);
   const MassFit& fo = odd.fits[2];
   const MassFit& fp = paper.fits[2];
   ASSERT_EQ(fo.response, "global");
   ASSERT_TRUE(fo.stack_usable && fp.stack_usable) << fo.stack_message << " / " << fp.stack_message;
   EXPECT_LT(fo.stack_mass_bias_err, 0.5 * fp.stack_mass_bias_err) << fo.stack_mass_bias_err << " vs " << fp.stack_mass_bias_err;
+  // [4] = the smooth response R(θ) = a + b ln θ of the stack, c fixed: usable, and each bin's
+  // g_t with it divides the same Σe_T by the model's response instead of the bin's own.
+  ASSERT_EQ(odd.fits[4].response, "smooth");
+  EXPECT_TRUE(odd.fits[4].stack_usable) << odd.fits[4].stack_message;
+  ASSERT_TRUE(odd.smooth_response.usable);
+  for (const ClusterProfileBin& pb : odd.profile) {
+    ASSERT_TRUE(std::isfinite(pb.g_t_smooth));
+    const double model_r = pb.g_t / pb.g_t_smooth * pb.r_t;  // Σe/(n R_model) vs Σe/(n r_t)
+    EXPECT_NEAR(model_r, odd.smooth_response.at(pb.theta_mean), 0.25 * pb.r_t) << pb.theta_lo;
+  }
   for (std::size_t b = 0; b < odd.profile.size(); ++b) {
     const ClusterProfileBin& pb = odd.profile[b];
     EXPECT_GT(pb.g_t, 0);
@@ -319,10 +329,11 @@ TEST_F(ClusterValidationTest, PairedQuantitiesGetPairedErrors) {
   const auto s = summarise_cluster_validation(tiny_config(), *full_);
   const ClusterHaloSummary& ex = s.haloes[0];
   ASSERT_EQ(ex.mode, ClusterLensMode::kExact);
-  ASSERT_EQ(ex.global_minus_per_bin.size(), ex.fits.size() / 2);
+  ASSERT_EQ(ex.global_minus_per_bin.size(), ex.fits.size() / 3);
+  ASSERT_EQ(ex.smooth_minus_per_bin.size(), ex.fits.size() / 3);
   const ResponseChoiceDifference& d = ex.global_minus_per_bin[0];
   const MassFit& per_bin = ex.fits[0];
-  const MassFit& global = ex.fits[ex.fits.size() / 2];
+  const MassFit& global = ex.fits[ex.fits.size() / 3];
   ASSERT_EQ(global.response, "global");
   ASSERT_EQ(global.concentration, per_bin.concentration);
   ASSERT_EQ(global.rmin_mpc, per_bin.rmin_mpc);
@@ -437,6 +448,39 @@ TEST(ClusterValidationUnits, BadConfigurationsAreRejected) {
   c.bin_edges_arcsec = {10, 5};
   EXPECT_THROW(validate_config(c), core::Error);
   EXPECT_THROW(cluster_lens_mode_from_string("xlens"), core::Error);
+}
+
+}  // namespace
+}  // namespace anacal::validation
+
+namespace anacal::validation {
+namespace {
+
+// The smooth response model R(θ) = a + b ln θ: recovered exactly from responses on that line,
+// weighted by the counts (a bin of many sources pulls the line more than a bin of few), and not
+// usable from one radius or no sources.
+TEST(SmoothResponse, FitsTheLineWeightedByCountsAndNeedsTwoRadii) {
+  const std::vector<double> theta = {40, 80, 160, 320};
+  std::vector<double> r;
+  for (double t : theta) r.push_back(0.30 - 0.02 * std::log(t));
+  const SmoothResponse line = fit_smooth_response(theta, r, {10, 20, 40, 80});
+  ASSERT_TRUE(line.usable);
+  EXPECT_NEAR(line.a, 0.30, 1e-12);
+  EXPECT_NEAR(line.b, -0.02, 1e-12);
+  EXPECT_NEAR(line.at(100), 0.30 - 0.02 * std::log(100.0), 1e-12);
+
+  // One outlying bin: the fitted value there moves towards it more when it holds more sources.
+  std::vector<double> off = r;
+  off[0] += 0.05;
+  const double few = fit_smooth_response(theta, off, {1, 20, 40, 80}).at(40);
+  const double many = fit_smooth_response(theta, off, {1000, 20, 40, 80}).at(40);
+  EXPECT_GT(many - r[0], few - r[0]);
+  EXPECT_GT(few, r[0]);
+
+  EXPECT_FALSE(fit_smooth_response({50, 50}, {0.2, 0.3}, {5, 5}).usable);
+  EXPECT_FALSE(fit_smooth_response(theta, r, {0, 0, 7, 0}).usable);
+  EXPECT_FALSE(fit_smooth_response({}, {}, {}).usable);
+  EXPECT_TRUE(std::isnan(SmoothResponse{}.at(100)));
 }
 
 }  // namespace

@@ -32,6 +32,20 @@
 
 namespace anacal::validation {
 
+// The shear response as a smooth function of radius, R(θ) = a + b ln θ, fitted by least squares
+// to per-bin mean responses with the source counts as weights. Per-bin responses carry their own
+// pixel-noise scatter; the smooth model keeps the radial trend (R grows with κ towards the centre)
+// without that scatter, where one global response would flatten the trend. `usable` needs two
+// bins with sources at distinct radii.
+struct SmoothResponse {
+  double a = 0, b = 0;
+  bool usable = false;
+  double at(double theta) const;
+};
+SmoothResponse fit_smooth_response(const std::vector<double>& theta_mean, const std::vector<double>& mean_response,
+                                   const std::vector<double>& counts);
+
+
 enum class ClusterLensMode { kExact = 0, kNoKappa = 1 };
 
 // How the images of a realisation pair up (issue 13 §2):
@@ -187,9 +201,10 @@ struct ClusterProfileBin {
   std::int64_t n_sources = 0;
   double g_t = 0, g_t_err = 0, g_x = 0, g_x_err = 0;  // per-bin response, realisation scatter
   double g_t_global = 0;                              // ⟨e_T⟩_b / ⟨R_T⟩ of all bins
+  double g_t_smooth = 0;                              // ⟨e_T⟩_b / R(θ) of the smooth response model
   double g_t_even = 0, g_t_even_err = 0;              // odd estimator: (g_T(+) + g_T(-))/2 (else NaN)
   double g_true = 0;                                  // Σ R_T g_true(θ_i) / Σ R_T (NFW truth of the mode)
-  double m = 0, m_err = 0, m_global = 0;              // g_t/g_true - 1
+  double m = 0, m_err = 0, m_global = 0, m_smooth = 0;  // g_t/g_true - 1
   double r_t = 0;                                     // Σ R_T / n
 };
 
@@ -207,7 +222,7 @@ struct ResponseTrend {
 };
 
 struct MassFit {
-  std::string response;  // "per-bin" or "global"
+  std::string response;  // "per-bin", "global" or "smooth"
   std::string concentration;  // "fixed" or "free"
   double rmin_mpc = 0;
   int bins_used = 0;
@@ -234,7 +249,7 @@ struct MassFit {
 struct ResponseChoiceDifference {
   std::string concentration;
   double rmin_mpc = 0;
-  double difference = 0, difference_err = 0;  // global-response minus per-bin-response mass bias
+  double difference = 0, difference_err = 0;  // global- (or smooth-) response minus per-bin-response mass bias
 };
 
 struct ClusterHaloSummary {
@@ -251,6 +266,7 @@ struct ClusterHaloSummary {
   std::int64_t detections = 0;
   std::string covariance;  // what the fits and errors used
   double global_r_t = 0;
+  SmoothResponse smooth_response;  // of the stack: R(θ) = a + b ln θ
   std::vector<ClusterProfileBin> profile;
   double g_x_over_g_t = 0;          // Σ|g_x| / Σ|g_t| over bins (the twins' cancellation)
   double g_x_over_g_t_single = 0;   // the same from rotation 0 only
@@ -260,6 +276,7 @@ struct ClusterHaloSummary {
   ResponseTrend response_radius, response_kappa;
   std::vector<MassFit> fits;  // exact mode only
   std::vector<ResponseChoiceDifference> global_minus_per_bin;  // exact mode, per (c, cut)
+  std::vector<ResponseChoiceDifference> smooth_minus_per_bin;  // the same for the smooth response
   // Exact mode, paired with the no-kappa run of the same realisations (same galaxies): the
   // innermost-to-outermost response ratio of exact minus that of no-kappa (NaN without a pair).
   double response_ratio_minus_no_kappa = 0, response_ratio_minus_no_kappa_err = 0;
