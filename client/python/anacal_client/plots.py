@@ -82,6 +82,8 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
     ax.errorbar(t, [_nan(b["g_t"]) for b in prof], _err(b["g_t_err"] for b in prof), fmt="o",
                 label="g_T, per-bin response")
     ax.plot(t, [_nan(b["g_t_global"]) for b in prof], "s", mfc="none", label="g_T, global response")
+    if any(b.get("g_t_smooth") is not None for b in prof):
+        ax.plot(t, [_nan(b.get("g_t_smooth")) for b in prof], "^", mfc="none", label="g_T, smooth response R(theta)")
     ax.plot(t, [_nan(b["g_true"]) for b in prof], "k-", label="true reduced shear (NFW)")
     ax.errorbar(t, [_nan(b["g_x"]) for b in prof], _err(b["g_x_err"] for b in prof), fmt="x", label="g_X")
     if any(b.get("g_t_even") is not None for b in prof):  # the odd estimator's even part
@@ -137,7 +139,7 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
     fig, ax = plt.subplots(figsize=(6, 4))
     across = [a for a in d.get("across_masses", []) if a.get("estimator", "paper") == estimator]
     for conc in ("fixed", "free"):
-        for resp, style in (("per-bin", "o-"), ("global", "s--")):
+        for resp, style in (("per-bin", "o-"), ("global", "s--"), ("smooth", "^:")):
             rows = sorted((a for a in across if a["concentration"] == conc and a["response"] == resp),
                           key=lambda a: a["rmin_mpc"])
             if not rows:
