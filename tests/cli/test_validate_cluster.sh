@@ -43,12 +43,14 @@ for h in (ex, nk):
         assert k in h, k
     assert h['realisations'] == 3
     for b in h['profile']:
-        for k in ['theta_lo', 'theta_hi', 'g_t', 'g_t_err', 'g_t_global', 'g_true', 'm', 'm_err', 'r_t']:
+        for k in ['theta_lo', 'theta_hi', 'g_t', 'g_t_err', 'g_t_global', 'g_t_smooth', 'g_true', 'm', 'm_err', 'm_smooth', 'r_t']:
             assert k in b, k
     for k in ['bins', 'slope', 'slope_err']:
         assert k in h['response_vs_kappa'], k
 assert len(nk['fits']) == 0
-assert len(ex['fits']) == 8, len(ex['fits'])
+assert len(ex['fits']) == 12, len(ex['fits'])  # {per-bin, global, smooth} x {fixed, free} x 2 cuts
+assert [f['response'] for f in ex['fits']][::4] == ['per-bin', 'global', 'smooth']
+assert 'smooth_response' in ex and 'smooth_minus_per_bin' in ex
 f = ex['fits'][0]
 assert f['response'] == 'per-bin' and f['concentration'] == 'fixed' and f['rmin_mpc'] == 0
 for k in ['log10_mass', 'mass_bias', 'usable', 'chi2', 'dof']:

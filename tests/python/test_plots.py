@@ -26,7 +26,7 @@ with tempfile.TemporaryDirectory() as work:
                         "--results-dir", os.path.join(work, "res"), "--format", "json"], check=True, stdout=out)
     d = json.load(open(summary))
     across = d["across_masses"]
-    assert len(across) == 8, across  # 2 responses x 2 concentrations x 2 cuts
+    assert len(across) == 12, across  # 3 responses (per-bin, global, smooth) x 2 concentrations x 2 cuts
     assert all(a["masses"] <= 2 for a in across), across
     resp = d["response_across_haloes"]
     assert resp["exact"]["haloes"] <= 2 and resp["no-kappa"]["haloes"] <= 2, resp
