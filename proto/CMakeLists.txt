@@ -24,3 +24,28 @@ target_include_directories(anacal_proto PUBLIC "${gen}" "${CMAKE_CURRENT_SOURCE_
 target_link_libraries(anacal_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to keep warning-free.
 target_compile_options(anacal_proto PRIVATE -w)
+
+# grpc.health.v1 C++ stubs (from Debian's grpc-proto), generated once for the daemon, the CLI and tests.
+set(health_proto /usr/share/grpc-proto/grpc/health/v1/health.proto)
+set(health_gen "${PROJECT_BINARY_DIR}/generated/health")
+file(MAKE_DIRECTORY "${health_gen}")
+add_custom_command(
+  OUTPUT "${health_gen}/grpc/health/v1/health.pb.cc" "${health_gen}/grpc/health/v1/health.pb.h"
+         "${health_gen}/grpc/health/v1/health.grpc.pb.cc" "${health_gen}/grpc/health/v1/health.grpc.pb.h"
+  COMMAND protobuf::protoc -I /usr/share/grpc-proto --cpp_out "${health_gen}" --grpc_out "${health_gen}"
+          --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN} "${health_proto}"
+  DEPENDS "${health_proto}"
+  COMMENT "protoc grpc/health/v1/health.proto")
+add_library(anacal_health_proto STATIC "${health_gen}/grpc/health/v1/health.pb.cc"
+  "${health_gen}/grpc/health/v1/health.grpc.pb.cc")
+target_include_directories(anacal_health_proto PUBLIC "${health_gen}")
+target_link_libraries(anacal_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_compile_options(anacal_health_proto PRIVATE -w)
+
+# proto <-> core conversions shared by client and server (proto/convert): to/from pairs, so the
+# two sides cannot drift (round trips in tests/proto_convert).
+file(GLOB proto_convert_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/convert/src/*.cpp")
+add_library(anacal_proto_convert STATIC ${proto_convert_sources})
+add_library(anacal::proto_convert ALIAS anacal_proto_convert)
+target_include_directories(anacal_proto_convert PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/convert/include")
+target_link_libraries(anacal_proto_convert PUBLIC anacal_proto anacal::config anacal::validation anacal::cluster_validation)

@@ -27,28 +27,12 @@ add_executable(anacald daemon/main.cpp)
 target_link_libraries(anacald PRIVATE anacal_daemon)
 install(TARGETS anacald RUNTIME DESTINATION bin)
 
-# grpc.health.v1 C++ stubs (from Debian's grpc-proto) for clients and tests that probe health.
-set(health_proto /usr/share/grpc-proto/grpc/health/v1/health.proto)
-set(health_gen "${PROJECT_BINARY_DIR}/generated/health")
-file(MAKE_DIRECTORY "${health_gen}")
-add_custom_command(
-  OUTPUT "${health_gen}/grpc/health/v1/health.pb.cc" "${health_gen}/grpc/health/v1/health.pb.h"
-         "${health_gen}/grpc/health/v1/health.grpc.pb.cc" "${health_gen}/grpc/health/v1/health.grpc.pb.h"
-  COMMAND protobuf::protoc -I /usr/share/grpc-proto --cpp_out "${health_gen}" --grpc_out "${health_gen}"
-          --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN} "${health_proto}"
-  DEPENDS "${health_proto}"
-  COMMENT "protoc grpc/health/v1/health.proto")
-add_library(anacal_health_proto STATIC "${health_gen}/grpc/health/v1/health.pb.cc"
-  "${health_gen}/grpc/health/v1/health.grpc.pb.cc")
-target_include_directories(anacal_health_proto PUBLIC "${health_gen}")
-target_link_libraries(anacal_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
-target_compile_options(anacal_health_proto PRIVATE -w)
 
 # The one v1::MeasureImageRequest -> pipeline::MeasureRequest conversion (MeasureImage and jobs).
 add_library(anacal_measure_request STATIC services/measure_request.cpp)
 target_include_directories(anacal_measure_request PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_measure_request PUBLIC anacal_server_runtime anacal_proto anacal::pipeline anacal::io
-  anacal::config PRIVATE yaml-cpp)
+target_link_libraries(anacal_measure_request PUBLIC anacal_server_runtime anacal_proto anacal::proto_convert
+  anacal::pipeline anacal::io anacal::config)
 
 # SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
 # with the proto <-> core conversions and the mockable core interfaces they share.
@@ -67,11 +51,9 @@ target_link_libraries(anacal_server_measure PUBLIC anacal_measure_request anacal
   anacal::pipeline anacal::io anacal::config)
 target_link_libraries(anacal_daemon PUBLIC anacal_server_measure)
 
-# ValidationService (server/services/validation_service.*): one validation unit per call; the
-# config <-> proto conversion (validation_convert.*) is shared with the CLI's remote driver.
-add_library(anacal_validation_convert STATIC services/validation_convert.cpp)
-target_include_directories(anacal_validation_convert PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_validation_convert PUBLIC anacal_proto anacal::validation anacal::cluster_validation)
+# ValidationService (server/services/validation_service.*): one validation unit per call, with
+# proto/convert's config <-> proto conversion (shared with the CLI's remote driver).
 add_library(anacal_service_validation STATIC services/validation_service.cpp)
-target_link_libraries(anacal_service_validation PUBLIC anacal_validation_convert anacal_server_runtime)
+target_include_directories(anacal_service_validation PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_service_validation PUBLIC anacal::proto_convert anacal_server_runtime)
 target_link_libraries(anacal_daemon PUBLIC anacal_service_validation)

@@ -15,7 +15,7 @@
 
 #include "anacal/v1/validate.grpc.pb.h"
 #include "remote/remote.h"
-#include "validation_convert.h"
+#include "anacal/proto_convert/validation.h"
 
 namespace anacal::cli {
 namespace {
@@ -216,7 +216,7 @@ RemoteRunReport run_constant_shear_groups_remote(const validation::ConstantShear
   std::filesystem::create_directories(results_dir);
   const std::string fingerprint = validation::fingerprint(config);
   v1::ConstantShearGroupRequest base;
-  *base.mutable_config() = server::to_proto(config);
+  *base.mutable_config() = proto_convert::to_proto(config);
   base.set_threads(options.threads);
   std::vector<std::string> labels;
   for (int g : groups) labels.push_back("group " + std::to_string(g));
@@ -244,7 +244,7 @@ RemoteRunReport run_cluster_units_remote(const validation::ClusterValidationConf
   std::filesystem::create_directories(results_dir);
   const std::string fingerprint = validation::cluster_fingerprint(config);
   v1::ClusterRealisationRequest base;
-  *base.mutable_config() = server::to_proto(config);
+  *base.mutable_config() = proto_convert::to_proto(config);
   base.set_threads(options.threads);
   std::vector<std::string> labels;
   for (const validation::ClusterUnit& u : units) {
@@ -257,7 +257,7 @@ RemoteRunReport run_cluster_units_remote(const validation::ClusterValidationConf
       [&](v1::ValidationService::Stub& stub, grpc::ClientContext& context, std::size_t i, v1::ValidationUnitResult& out) {
         v1::ClusterRealisationRequest request = base;
         request.set_mass(config.haloes[units[i].halo].m200c_msun);
-        request.set_mode(server::to_proto(units[i].mode));
+        request.set_mode(proto_convert::to_proto(units[i].mode));
         request.set_realisation(units[i].realisation);
         return stub.RunClusterRealisation(&context, request, &out);
       },

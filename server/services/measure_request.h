@@ -47,21 +47,6 @@ struct PreparedMeasure {
 PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const ServiceEnv& env,
                                 const InputResolver& resolve);
 
-// The estimator settings of a request: env defaults < EstimatorConfig.yaml (in order) <
-// .overrides (in order) < the typed fields, the same precedence anacal-cli gives --config < --set <
-// dedicated options. A preset anywhere in the request resets the fpfs block of the defaults (as a
-// preset does in ConfigBuilder). Paths in the result are not yet confined (prepare_measure does).
-config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& estimator);
-
-// The typed scalar fields of EstimatorConfig with the settings key of the same name (found by
-// reflection against config::known_keys(); kInternal if a field matches no key or several).
-struct EstimatorField {
-  const google::protobuf::FieldDescriptor* field;
-  std::string key;                   // canonical dotted key, e.g. "fpfs.snr_min"
-  bool negative_means_none = false;  // m00_max: a negative value (or NaN) = no cut
-};
-const std::vector<EstimatorField>& estimator_fields();
-
 // observation.psf.file, if the request changed it from the server default, through env.paths.
 void confine_settings_paths(config::Settings& settings, const config::Settings& defaults, const PathPolicy& paths);
 

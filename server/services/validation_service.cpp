@@ -8,13 +8,14 @@
 #include "anacal/core/error.h"
 #include "call_stop.h"
 #include "status_mapping.h"
-#include "validation_convert.h"
+#include "anacal/proto_convert/validation.h"
 
 namespace anacal::server {
 namespace {
 
 using core::ErrorCode;
 using Clock = std::chrono::steady_clock;
+using proto_convert::from_proto;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 

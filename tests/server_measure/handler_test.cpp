@@ -5,6 +5,7 @@
 #include <cmath>
 #include <thread>
 
+#include "anacal/proto_convert/estimator.h"
 #include "anacal/io/table.h"
 #include "measure_test_support.h"
 
@@ -245,15 +246,15 @@ TEST(MeasureHandler, SettingsLayerOverTheServerDefaultsLikeTheCli) {
   // A preset resets the fpfs block, including the server's changed default.
   v1::EstimatorConfig p;
   p.set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
-  const auto preset = layered_settings(ts.env.default_settings, p);
+  const auto preset = proto_convert::layered_settings(ts.env.default_settings, p);
   EXPECT_EQ(preset.fpfs.preset, "paper_table1");
   EXPECT_EQ(preset.fpfs.fthres, config::fpfs_preset("paper_table1").fthres);
   // No request fields: exactly the defaults (same settings hash as the CLI's).
-  EXPECT_EQ(config::settings_sha256(layered_settings(config::Settings{}, v1::EstimatorConfig())),
+  EXPECT_EQ(config::settings_sha256(proto_convert::layered_settings(config::Settings{}, v1::EstimatorConfig())),
             config::settings_sha256(config::Settings{}));
   v1::EstimatorConfig bad;
   bad.add_overrides("no_such_key=1");
-  EXPECT_THROW(layered_settings(config::Settings{}, bad), core::Error);
+  EXPECT_THROW(proto_convert::layered_settings(config::Settings{}, bad), core::Error);
 }
 
 TEST(MeasureHandler, ServerPathsOutsideRootsMissingUploadsAndBadRequests) {

@@ -5,13 +5,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <map>
 #include <thread>
-
-#include <google/protobuf/descriptor.h>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
+#include "anacal/proto_convert/estimator.h"
 #include "job_service.h"
 #include "measure_request.h"
 #include "service_fixture.h"
@@ -122,7 +120,7 @@ TEST_F(JobMeasureRequestTest, EveryTypedEstimatorFieldReachesTheCoreAsInMeasureI
   EXPECT_DOUBLE_EQ(s.observation.noise_variance.value_or(0), 0.3);
   EXPECT_DOUBLE_EQ(s.observation.pixel_scale.value_or(0), 0.168);
   // The very settings MeasureImage would build, and the summary says so.
-  EXPECT_EQ(config::settings_sha256(s), config::settings_sha256(layered_settings(env->default_settings, *e)));
+  EXPECT_EQ(config::settings_sha256(s), config::settings_sha256(proto_convert::layered_settings(env->default_settings, *e)));
   EXPECT_EQ(job.measure_summary().settings_sha256(), config::settings_sha256(s));
 }
 
@@ -181,63 +179,6 @@ TEST_F(JobMeasureRequestTest, OutputFormatEcsvAndTheOutputNeverReplacesAnInput) 
   EXPECT_EQ(refused.error().code(), grpc::StatusCode::INVALID_ARGUMENT) << refused.error().message();
   std::ifstream in(image);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "x");
-}
-
-}  // namespace
-}  // namespace anacal::server
-
-namespace anacal::server {
-namespace {
-
-// Every scalar field of EstimatorConfig reaches the settings key of its name, typed: found by
-// reflection, so a field added to the proto without a settings key (or with a value this table
-// lacks) fails here; each field set alone equals the same value given as a --set, and differs from
-// the defaults (so it is not silently dropped).
-TEST(EstimatorFields, EveryScalarFieldMapsToItsSettingsKey) {
-  const std::map<std::string, std::string> valid_value = {
-      {"npix", "48"},         {"sigma_shapelets", "0.45"}, {"kmax_thres", "1e-10"}, {"bound", "30"},
-      {"fthres", "7.5"},      {"pthres", "0.1"},           {"snr_min", "6.5"},      {"r2_min", "0.06"},
-      {"omega_r2", "4.1"},    {"v_min", "0.4"},            {"omega_v", "0.8"},      {"c0", "7.1"},
-      {"m00_max", "400"},     {"mag_zero", "27"},          {"noise_variance", "0.3"}, {"pixel_scale", "0.168"}};
-  const google::protobuf::Descriptor& d = *v1::EstimatorConfig::descriptor();
-  int scalar_fields = 0;
-  for (int i = 0; i < d.field_count(); ++i)
-    if (!d.field(i)->is_repeated() && d.field(i)->name() != "preset") ++scalar_fields;
-  ASSERT_EQ(estimator_fields().size(), static_cast<std::size_t>(scalar_fields));
-  const config::Settings defaults;
-  for (const EstimatorField& f : estimator_fields()) {
-    SCOPED_TRACE(f.field->name());
-    ASSERT_TRUE(valid_value.count(f.field->name())) << "a new EstimatorConfig field: add a valid value here";
-    v1::EstimatorConfig e;
-    const std::string& text = valid_value.at(f.field->name());
-    if (f.field->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_INT32)
-      e.GetReflection()->SetInt32(&e, f.field, std::stoi(text));
-    else
-      e.GetReflection()->SetDouble(&e, f.field, std::stod(text));
-    config::ConfigBuilder by_text;
-    by_text.add_override(f.key + "=" + text);
-    const config::Settings typed = layered_settings(defaults, e);
-    EXPECT_EQ(config::settings_sha256(typed), config::settings_sha256(by_text.build()));
-    EXPECT_NE(config::settings_sha256(typed), config::settings_sha256(defaults));
-  }
-  // m00_max: NaN or negative = no upper cut.
-  v1::EstimatorConfig none;
-  none.set_m00_max(-1);
-  EXPECT_FALSE(layered_settings(defaults, none).fpfs.m00_max.has_value());
-}
-
-// The server's defaults are layered as settings, not as their YAML dump: values that a decimal
-// dump would round survive, and a preset in the request resets the defaults' fpfs block.
-TEST(LayeredSettings, DefaultsKeptExactlyAndAPresetResetsTheirFpfsBlock) {
-  config::Settings defaults;
-  defaults.fpfs.snr_min = 0.1 + 0.2;
-  defaults.observation.mag_zero = 27.1;
-  EXPECT_EQ(layered_settings(defaults, v1::EstimatorConfig{}).fpfs.snr_min, 0.1 + 0.2);
-  v1::EstimatorConfig e;
-  e.add_overrides("preset=paper_table1");
-  const config::Settings p = layered_settings(defaults, e);
-  EXPECT_EQ(p.fpfs.snr_min, config::fpfs_preset("paper_table1").snr_min);
-  EXPECT_EQ(p.observation.mag_zero, 27.1);
 }
 
 }  // namespace

@@ -6,7 +6,7 @@
 #include "anacal/core/error.h"
 #include "anacal/v1/validate.grpc.pb.h"
 #include "tiny_configs.h"
-#include "validation_convert.h"
+#include "anacal/proto_convert/validation.h"
 #include "validation_service.h"
 
 namespace {
@@ -42,7 +42,7 @@ class InProcess : public ::testing::Test {
 TEST_F(InProcess, ConstantShearGroupIsTheLocalGroup) {
   const validation::ConstantShearConfig c = tiny_constant_shear(3);
   v1::ConstantShearGroupRequest req;
-  *req.mutable_config() = server::to_proto(c);
+  *req.mutable_config() = proto_convert::to_proto(c);
   req.set_group(1);
   req.set_threads(1);
   v1::ValidationUnitResult res;
@@ -65,7 +65,7 @@ TEST_F(InProcess, ConstantShearGroupIsTheLocalGroup) {
 TEST_F(InProcess, ClusterRealisationIsTheLocalUnit) {
   const validation::ClusterValidationConfig c = tiny_cluster(2);
   v1::ClusterRealisationRequest req;
-  *req.mutable_config() = server::to_proto(c);
+  *req.mutable_config() = proto_convert::to_proto(c);
   req.set_mass(2e15);
   req.set_mode(v1::VALIDATION_LENS_MODE_NO_KAPPA);
   req.set_realisation(1);
@@ -94,7 +94,7 @@ TEST_F(InProcess, BadConfigurationsAreInvalidArgument) {
     return stub_->RunConstantShearGroup(&ctx, req, &res);
   };
   v1::ConstantShearGroupRequest good;
-  *good.mutable_config() = server::to_proto(tiny_constant_shear(3));
+  *good.mutable_config() = proto_convert::to_proto(tiny_constant_shear(3));
   {
     auto r = good;
     r.mutable_config()->set_groups(0);
@@ -124,7 +124,7 @@ TEST_F(InProcess, BadConfigurationsAreInvalidArgument) {
     EXPECT_EQ(shear(v1::ConstantShearGroupRequest()).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   }
   v1::ClusterRealisationRequest cr;
-  *cr.mutable_config() = server::to_proto(tiny_cluster(2));
+  *cr.mutable_config() = proto_convert::to_proto(tiny_cluster(2));
   cr.set_mass(1e15);  // not in the config
   cr.set_mode(v1::VALIDATION_LENS_MODE_EXACT);
   v1::ValidationUnitResult res;
@@ -144,63 +144,6 @@ TEST_F(InProcess, BadConfigurationsAreInvalidArgument) {
     grpc::ClientContext ctx;
     EXPECT_EQ(stub_->RunClusterRealisation(&ctx, cr, &res).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   }
-}
-
-// blended_positions: a request that predates the field (0, unspecified) means the scene-sheared
-// default, as the CLI's; a value outside the enum is a bad request, never silently sheared.
-TEST(ValidationConvert, BlendedPositionsUnspecifiedIsShearedAndUnknownIsRejected) {
-  v1::ConstantShearValidationConfig p = server::to_proto(tiny_constant_shear(2));
-  p.set_blended_positions(v1::VALIDATION_BLENDED_POSITIONS_UNSPECIFIED);
-  EXPECT_EQ(server::from_proto(p).blended_positions, validation::BlendedPositions::kSheared);
-  EXPECT_EQ(validation::fingerprint(server::from_proto(p)), validation::fingerprint(tiny_constant_shear(2)));
-  p.set_blended_positions(static_cast<v1::ValidationBlendedPositions>(7));
-  try {
-    server::from_proto(p);
-    ADD_FAILURE() << "an unknown blended_positions value was accepted";
-  } catch (const core::Error& e) {
-    EXPECT_EQ(e.code(), core::ErrorCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find("blended_positions"), std::string::npos) << e.what();
-  }
-}
-
-TEST(ValidationConvert, RoundTripKeepsEveryField) {
-  validation::ConstantShearConfig c = tiny_constant_shear(5);
-  c.populations = {validation::Population::kBlended, validation::Population::kIsolated};
-  c.fpfs.m00_max = std::nullopt;
-  c.fpfs.threshold_units = config::ThresholdUnits::kSigma;
-  c.fpfs.sigma_shapelets1 = 0.7;
-  c.noise_sigma = 0;
-  c.isolated_anacal_grid = true;
-  c.blended_positions = validation::BlendedPositions::kFixed;
-  c.unit_weight = true;
-  c.threshold_noise_sigma = 0.4;
-  const validation::ConstantShearConfig back = server::from_proto(server::to_proto(c));
-  EXPECT_EQ(validation::fingerprint(back), validation::fingerprint(c));
-  EXPECT_EQ(back.populations, c.populations);
-  EXPECT_EQ(back.groups, 5);
-  EXPECT_FALSE(back.fpfs.m00_max.has_value());
-  EXPECT_EQ(back.fpfs.threshold_units, config::ThresholdUnits::kSigma);
-  EXPECT_EQ(back.fpfs.sigma_shapelets1, 0.7);
-  EXPECT_TRUE(back.isolated_anacal_grid);
-  EXPECT_EQ(back.blended_positions, validation::BlendedPositions::kFixed);
-  EXPECT_TRUE(back.unit_weight);
-  EXPECT_EQ(back.threshold_noise_sigma, 0.4);
-
-  validation::ClusterValidationConfig k = tiny_cluster(3);
-  k.mcmc_steps = 10;
-  k.fit_seed = 99;
-  k.bootstrap_resamples = 17;
-  const validation::ClusterValidationConfig kb = server::from_proto(server::to_proto(k));
-  EXPECT_EQ(validation::cluster_fingerprint(kb), validation::cluster_fingerprint(k));
-  EXPECT_EQ(kb.rmin_mpc, k.rmin_mpc);
-  EXPECT_EQ(kb.cut_radii_mpc, k.cut_radii_mpc);
-  EXPECT_EQ(kb.reference_rmin_mpc, k.reference_rmin_mpc);
-  EXPECT_EQ(kb.mcmc_steps, 10);
-  EXPECT_EQ(kb.fit_seed, 99u);
-  EXPECT_EQ(kb.bootstrap_resamples, 17);
-  EXPECT_EQ(kb.modes, k.modes);
-  ASSERT_EQ(kb.haloes.size(), 1u);
-  EXPECT_EQ(kb.haloes[0].c200c, 4.0);
 }
 
 }  // namespace

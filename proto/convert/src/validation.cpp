@@ -1,9 +1,9 @@
-#include "validation_convert.h"
+#include "anacal/proto_convert/validation.h"
 
 #include "anacal/core/error.h"
 #include "anacal/proto_repeated.h"
 
-namespace anacal::server {
+namespace anacal::proto_convert {
 namespace {
 
 using core::ErrorCode;
@@ -221,4 +221,4 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
   return c;
 }
 
-}  // namespace anacal::server
+}  // namespace anacal::proto_convert

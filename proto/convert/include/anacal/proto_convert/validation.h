@@ -7,7 +7,7 @@
 #include "anacal/validation/cluster_validation.h"
 #include "anacal/validation/constant_shear.h"
 
-namespace anacal::server {
+namespace anacal::proto_convert {
 
 v1::ValidationFpfsSettings to_proto(const config::FpfsSettings& s);
 config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& s, const std::string& field);
@@ -21,4 +21,4 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
 v1::ValidationLensMode to_proto(validation::ClusterLensMode mode);
 validation::ClusterLensMode from_proto(v1::ValidationLensMode mode, const std::string& field);
 
-}  // namespace anacal::server
+}  // namespace anacal::proto_convert

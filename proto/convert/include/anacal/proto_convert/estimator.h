@@ -1,0 +1,29 @@
+#pragma once
+// anacal.v1 EstimatorConfig -> config::Settings, the one conversion MeasureImage and measure jobs
+// use. Typed fields are applied typed (never printed into settings text and re-parsed).
+#include <google/protobuf/descriptor.h>
+
+#include <string>
+#include <vector>
+
+#include "anacal/config/settings.h"
+#include "anacal/v1/common.pb.h"
+
+namespace anacal::proto_convert {
+
+// The estimator settings of a request: env defaults < EstimatorConfig.yaml (in order) <
+// .overrides (in order) < the typed fields, the same precedence anacal-cli gives --config < --set <
+// dedicated options. A preset anywhere in the request resets the fpfs block of the defaults (as a
+// preset does in ConfigBuilder). Paths in the result are not yet confined (prepare_measure does).
+config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& estimator);
+
+// The typed scalar fields of EstimatorConfig with the settings key of the same name (found by
+// reflection against config::known_keys(); kInternal if a field matches no key or several).
+struct EstimatorField {
+  const google::protobuf::FieldDescriptor* field;
+  std::string key;                   // canonical dotted key, e.g. "fpfs.snr_min"
+  bool negative_means_none = false;  // m00_max: a negative value (or NaN) = no cut
+};
+const std::vector<EstimatorField>& estimator_fields();
+
+}  // namespace anacal::proto_convert

@@ -1,0 +1,131 @@
+// proto <-> core conversions shared by the CLI and the daemon (proto/convert): round trips keep
+// every field, unknown enum values are refused naming the field, and every EstimatorConfig scalar
+// maps to its settings key.
+#include <gtest/gtest.h>
+
+#include <google/protobuf/descriptor.h>
+
+#include <map>
+#include <string>
+
+#include "anacal/config/config_builder.h"
+#include "anacal/core/error.h"
+#include "anacal/proto_convert/estimator.h"
+#include "anacal/proto_convert/validation.h"
+#include "tiny_configs.h"
+
+namespace anacal::proto_convert {
+namespace {
+
+using namespace anacal::testing;
+
+// blended_positions: a request that predates the field (0, unspecified) means the scene-sheared
+// default, as the CLI's; a value outside the enum is a bad request, never silently sheared.
+TEST(ValidationConvert, BlendedPositionsUnspecifiedIsShearedAndUnknownIsRejected) {
+  v1::ConstantShearValidationConfig p = proto_convert::to_proto(tiny_constant_shear(2));
+  p.set_blended_positions(v1::VALIDATION_BLENDED_POSITIONS_UNSPECIFIED);
+  EXPECT_EQ(proto_convert::from_proto(p).blended_positions, validation::BlendedPositions::kSheared);
+  EXPECT_EQ(validation::fingerprint(proto_convert::from_proto(p)), validation::fingerprint(tiny_constant_shear(2)));
+  p.set_blended_positions(static_cast<v1::ValidationBlendedPositions>(7));
+  try {
+    proto_convert::from_proto(p);
+    ADD_FAILURE() << "an unknown blended_positions value was accepted";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("blended_positions"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ValidationConvert, RoundTripKeepsEveryField) {
+  validation::ConstantShearConfig c = tiny_constant_shear(5);
+  c.populations = {validation::Population::kBlended, validation::Population::kIsolated};
+  c.fpfs.m00_max = std::nullopt;
+  c.fpfs.threshold_units = config::ThresholdUnits::kSigma;
+  c.fpfs.sigma_shapelets1 = 0.7;
+  c.noise_sigma = 0;
+  c.isolated_anacal_grid = true;
+  c.blended_positions = validation::BlendedPositions::kFixed;
+  c.unit_weight = true;
+  c.threshold_noise_sigma = 0.4;
+  const validation::ConstantShearConfig back = proto_convert::from_proto(proto_convert::to_proto(c));
+  EXPECT_EQ(validation::fingerprint(back), validation::fingerprint(c));
+  EXPECT_EQ(back.populations, c.populations);
+  EXPECT_EQ(back.groups, 5);
+  EXPECT_FALSE(back.fpfs.m00_max.has_value());
+  EXPECT_EQ(back.fpfs.threshold_units, config::ThresholdUnits::kSigma);
+  EXPECT_EQ(back.fpfs.sigma_shapelets1, 0.7);
+  EXPECT_TRUE(back.isolated_anacal_grid);
+  EXPECT_EQ(back.blended_positions, validation::BlendedPositions::kFixed);
+  EXPECT_TRUE(back.unit_weight);
+  EXPECT_EQ(back.threshold_noise_sigma, 0.4);
+
+  validation::ClusterValidationConfig k = tiny_cluster(3);
+  k.mcmc_steps = 10;
+  k.fit_seed = 99;
+  k.bootstrap_resamples = 17;
+  const validation::ClusterValidationConfig kb = proto_convert::from_proto(proto_convert::to_proto(k));
+  EXPECT_EQ(validation::cluster_fingerprint(kb), validation::cluster_fingerprint(k));
+  EXPECT_EQ(kb.rmin_mpc, k.rmin_mpc);
+  EXPECT_EQ(kb.cut_radii_mpc, k.cut_radii_mpc);
+  EXPECT_EQ(kb.reference_rmin_mpc, k.reference_rmin_mpc);
+  EXPECT_EQ(kb.mcmc_steps, 10);
+  EXPECT_EQ(kb.fit_seed, 99u);
+  EXPECT_EQ(kb.bootstrap_resamples, 17);
+  EXPECT_EQ(kb.modes, k.modes);
+  ASSERT_EQ(kb.haloes.size(), 1u);
+  EXPECT_EQ(kb.haloes[0].c200c, 4.0);
+}
+
+// Every scalar field of EstimatorConfig reaches the settings key of its name, typed: found by
+// reflection, so a field added to the proto without a settings key (or with a value this table
+// lacks) fails here; each field set alone equals the same value given as a --set, and differs from
+// the defaults (so it is not silently dropped).
+TEST(EstimatorFields, EveryScalarFieldMapsToItsSettingsKey) {
+  const std::map<std::string, std::string> valid_value = {
+      {"npix", "48"},         {"sigma_shapelets", "0.45"}, {"kmax_thres", "1e-10"}, {"bound", "30"},
+      {"fthres", "7.5"},      {"pthres", "0.1"},           {"snr_min", "6.5"},      {"r2_min", "0.06"},
+      {"omega_r2", "4.1"},    {"v_min", "0.4"},            {"omega_v", "0.8"},      {"c0", "7.1"},
+      {"m00_max", "400"},     {"mag_zero", "27"},          {"noise_variance", "0.3"}, {"pixel_scale", "0.168"}};
+  const google::protobuf::Descriptor& d = *v1::EstimatorConfig::descriptor();
+  int scalar_fields = 0;
+  for (int i = 0; i < d.field_count(); ++i)
+    if (!d.field(i)->is_repeated() && d.field(i)->name() != "preset") ++scalar_fields;
+  ASSERT_EQ(estimator_fields().size(), static_cast<std::size_t>(scalar_fields));
+  const config::Settings defaults;
+  for (const EstimatorField& f : estimator_fields()) {
+    SCOPED_TRACE(f.field->name());
+    ASSERT_TRUE(valid_value.count(f.field->name())) << "a new EstimatorConfig field: add a valid value here";
+    v1::EstimatorConfig e;
+    const std::string& text = valid_value.at(f.field->name());
+    if (f.field->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_INT32)
+      e.GetReflection()->SetInt32(&e, f.field, std::stoi(text));
+    else
+      e.GetReflection()->SetDouble(&e, f.field, std::stod(text));
+    config::ConfigBuilder by_text;
+    by_text.add_override(f.key + "=" + text);
+    const config::Settings typed = layered_settings(defaults, e);
+    EXPECT_EQ(config::settings_sha256(typed), config::settings_sha256(by_text.build()));
+    EXPECT_NE(config::settings_sha256(typed), config::settings_sha256(defaults));
+  }
+  // m00_max: NaN or negative = no upper cut.
+  v1::EstimatorConfig none;
+  none.set_m00_max(-1);
+  EXPECT_FALSE(layered_settings(defaults, none).fpfs.m00_max.has_value());
+}
+
+// The server's defaults are layered as settings, not as their YAML dump: values that a decimal
+// dump would round survive, and a preset in the request resets the defaults' fpfs block.
+TEST(LayeredSettings, DefaultsKeptExactlyAndAPresetResetsTheirFpfsBlock) {
+  config::Settings defaults;
+  defaults.fpfs.snr_min = 0.1 + 0.2;
+  defaults.observation.mag_zero = 27.1;
+  EXPECT_EQ(layered_settings(defaults, v1::EstimatorConfig{}).fpfs.snr_min, 0.1 + 0.2);
+  v1::EstimatorConfig e;
+  e.add_overrides("preset=paper_table1");
+  const config::Settings p = layered_settings(defaults, e);
+  EXPECT_EQ(p.fpfs.snr_min, config::fpfs_preset("paper_table1").snr_min);
+  EXPECT_EQ(p.observation.mag_zero, 27.1);
+}
+
+}  // namespace
+}  // namespace anacal::proto_convert
