@@ -47,12 +47,6 @@ struct PreparedMeasure {
 PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const ServiceEnv& env,
                                 const InputResolver& resolve);
 
-// The estimator settings of a request: env defaults < EstimatorConfig.yaml (in order) <
-// .overrides (in order) < the typed fields, the same precedence anacal-cli gives --config < --set <
-// dedicated options. A preset anywhere in the request resets the fpfs block of the defaults (as a
-// preset does in ConfigBuilder). Paths in the result are not yet confined (prepare_measure does).
-config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& estimator);
-
 // observation.psf.file, if the request changed it from the server default, through env.paths.
 void confine_settings_paths(config::Settings& settings, const config::Settings& defaults, const PathPolicy& paths);
 

@@ -9,13 +9,14 @@
 #include "anacal/core/error.h"
 #include "call_stop.h"
 #include "status_mapping.h"
-#include "validation_convert.h"
+#include "anacal/proto_convert/validation.h"
 
 namespace anacal::server {
 namespace {
 
 using core::ErrorCode;
 using Clock = std::chrono::steady_clock;
+using proto_convert::from_proto;
 
 std::string host_name() {
   char buf[256] = {};

@@ -9,6 +9,7 @@
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
+#include "anacal/proto_convert/estimator.h"
 #include "job_service.h"
 #include "measure_request.h"
 #include "service_fixture.h"
@@ -119,7 +120,7 @@ TEST_F(JobMeasureRequestTest, EveryTypedEstimatorFieldReachesTheCoreAsInMeasureI
   EXPECT_DOUBLE_EQ(s.observation.noise_variance.value_or(0), 0.3);
   EXPECT_DOUBLE_EQ(s.observation.pixel_scale.value_or(0), 0.168);
   // The very settings MeasureImage would build, and the summary says so.
-  EXPECT_EQ(config::settings_sha256(s), config::settings_sha256(layered_settings(env->default_settings, *e)));
+  EXPECT_EQ(config::settings_sha256(s), config::settings_sha256(proto_convert::layered_settings(env->default_settings, *e)));
   EXPECT_EQ(job.measure_summary().settings_sha256(), config::settings_sha256(s));
 }
 
