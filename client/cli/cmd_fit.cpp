@@ -53,7 +53,8 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
     r.data.covariance = fit::read_covariance_csv(o.covariance, r.data.g_t.size());
     r.data.source = o.profile + " with " + o.covariance;
     if (o.covariance_units > 0) {
-      notes.emplace_back("hartlap_factor", full(fit::apply_hartlap_correction(r, o.covariance_units, o.covariance)));
+      const double hartlap = fit::apply_hartlap_correction(r, o.covariance_units, o.covariance);
+      notes.emplace_back("hartlap_factor", core::format_significant(hartlap, 17));
     }
   } else if (r.data.sigma.empty()) {
     bad(o.profile + ": no g_t_err (or sigma) column; give --covariance");

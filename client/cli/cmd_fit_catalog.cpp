@@ -148,7 +148,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                     std::to_string(units) + " units)";
     r.covariance_label = "profile " + analysis::to_string(run.errors.method);
     covariance_source = "the profile's own " + analysis::to_string(run.errors.method) + " covariance (" +
-                        std::to_string(units) + " units, divided by the Hartlap factor " + shortest(hartlap) + ")";
+                        std::to_string(units) + " units, divided by the Hartlap factor " + core::format_shortest(hartlap) + ")";
   } else {
     covariance_source = "none: the profile's " + analysis::to_string(run.errors.method) +
                         " sigma per bin (one resampling unit; use --sectors or more catalogues for a jackknife)";
@@ -166,7 +166,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                             {"catalogues", cats},
                             {"center", o.center},
                             {"profile_errors", analysis::to_string(run.errors.method)}};
-  if (hartlap != 1) notes.emplace_back("hartlap_factor", shortest(hartlap));
+  if (hartlap != 1) notes.emplace_back("hartlap_factor", core::format_shortest(hartlap));
   if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
