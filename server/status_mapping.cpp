@@ -61,7 +61,7 @@ grpc::Status status_of_current_exception(const ExceptionPolicy& p) {
     return status(core::ErrorCode::kInternal, p.call + ": " + e.what());
   } catch (...) {
     if (p.logger) p.logger->error("{}: internal error: an exception of unknown type", log_what);
-    return status(core::ErrorCode::kInternal, p.call + ": internal error");
+    return status(core::ErrorCode::kInternal, p.call + ": an exception of unknown type");
   }
 }
 

@@ -34,8 +34,8 @@ struct ExceptionPolicy {
 };
 
 // For `catch (...)`: a core::Error keeps its code and message; another std::exception is INTERNAL
-// "CALL: what()"; an exception of any other type is INTERNAL "CALL: internal error" (it has no
-// text to give). Logged as "LOG failed: message" (warning), "LOG stopped: why" (info) or
+// "CALL: what()"; an exception of any other type is INTERNAL "CALL: an exception of unknown type"
+// (it has no text to give). Logged as "LOG failed: message" (warning), "LOG stopped: why" (info) or
 // "LOG: internal error: what" (error). Must be called while an exception is being handled.
 grpc::Status status_of_current_exception(const ExceptionPolicy& policy);
 

@@ -82,8 +82,8 @@ TEST(ExceptionPolicy, ExceptionsOfUnknownTypeAreInternalWithAFixedText) {
   };
   const grpc::Status s = status_of({.call = "SubmitJob"}, [] { throw Opaque{}; });
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INTERNAL);
-  EXPECT_EQ(s.error_message(), "SubmitJob: internal error");
-  EXPECT_EQ(status_of({.call = "SubmitJob"}, [] { throw 42; }).error_message(), "SubmitJob: internal error");
+  EXPECT_EQ(s.error_message(), "SubmitJob: an exception of unknown type");
+  EXPECT_EQ(status_of({.call = "SubmitJob"}, [] { throw 42; }).error_message(), "SubmitJob: an exception of unknown type");
 }
 
 TEST(ExceptionPolicy, TheStopReasonWinsOverWhatTheStopMadeTheWorkThrow) {
