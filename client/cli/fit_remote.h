@@ -22,8 +22,4 @@ v1::FitBiasResponse fit_bias_remote(std::span<const double> g_true, std::span<co
                                     std::span<const double> sigma_m, bool relative_sigma, const std::string& source,
                                     const GlobalOptions& global);
 
-// The proto forms (also used by `jobs submit-fit`).
-v1::CovarianceRequest to_proto(const cov::CovarianceRequest& request);
-v1::FitProfileRequest to_proto(const fit::ProfileFitRequest& request);
-
 }  // namespace anacal::cli

@@ -3,6 +3,7 @@
 #include <array>
 #include <chrono>
 
+#include "anacal/proto_convert/fit.h"
 #include "anacal/core/error.h"
 #include "anacal/fit/fit_report.h"
 #include "call_stop.h"
@@ -41,7 +42,7 @@ FitServiceImpl::FitServiceImpl(const ServiceEnv& env, std::shared_ptr<FitCore> c
 
 void run_covariance(FitCore& core, const v1::CovarianceRequest& request, int threads, v1::CovarianceResponse& response) {
   const auto t0 = std::chrono::steady_clock::now();
-  cov::CovarianceRequest r = covariance_request(request);
+  cov::CovarianceRequest r = proto_convert::from_proto(request);
   r.threads = threads;
   const cov::CovarianceResult c = core.covariance(r);
   response.set_n(static_cast<int>(c.n));
@@ -78,7 +79,7 @@ void run_fit_profile(FitCore& core, const ServiceEnv& env, const v1::FitProfileR
   r.threads = threads;
   const fit::FitSummary s = core.fit_profile(r);
   response.set_request_id(request.request_id());
-  fill_fit_response(s, response);
+  proto_convert::to_proto(s, response);
   fit::ReportNotes notes;
   for (const auto& n : request.notes()) notes.emplace_back(n.key(), n.value());
   response.set_json(fit::fit_summary_json(s, r, notes));

@@ -11,6 +11,7 @@
 #include "anacal/config/config_builder.h"
 #include "anacal/core/error.h"
 #include "anacal/proto_convert/estimator.h"
+#include "anacal/proto_convert/fit.h"
 #include "anacal/proto_convert/validation.h"
 #include "tiny_configs.h"
 
@@ -125,6 +126,93 @@ TEST(LayeredSettings, DefaultsKeptExactlyAndAPresetResetsTheirFpfsBlock) {
   const config::Settings p = layered_settings(defaults, e);
   EXPECT_EQ(p.fpfs.snr_min, config::fpfs_preset("paper_table1").snr_min);
   EXPECT_EQ(p.observation.mag_zero, 27.1);
+}
+
+// What the CLI sends is what the daemon reads: every field of a covariance request and of a
+// profile fit request (with inline covariance, a galaxy model and every option set) survives
+// to_proto -> from_proto; and a covariance server path is only read through the caller's reader.
+TEST(FitConvert, RoundTripsKeepEveryField) {
+  cov::CovarianceRequest c;
+  c.richness_lo = 20, c.richness_hi = 30;
+  c.bins = "edges:10,20,40";
+  c.z_source = 1.2, c.z_lens_min = 0.2, c.z_lens_max = 0.3;
+  c.variant = "codelike";
+  c.n_clusters = 123.5;
+  c.mean_bias = 3.25;
+  c.counts_z_min = 0.21, c.counts_z_max = 0.29, c.counts_z_shells = 7;
+  c.area_deg2 = 1000, c.n_source = 20, c.sigma_gamma = 0.3, c.threads = 2;
+  const cov::CovarianceRequest cb = from_proto(to_proto(c));
+  EXPECT_EQ(cb.richness_lo, c.richness_lo);
+  EXPECT_EQ(cb.richness_hi, c.richness_hi);
+  EXPECT_EQ(cb.bins, c.bins);
+  EXPECT_EQ(cb.z_source, c.z_source);
+  EXPECT_EQ(cb.z_lens_min, c.z_lens_min);
+  EXPECT_EQ(cb.z_lens_max, c.z_lens_max);
+  EXPECT_EQ(cb.variant, c.variant);
+  EXPECT_EQ(cb.n_clusters, c.n_clusters);
+  EXPECT_EQ(cb.mean_bias, c.mean_bias);
+  EXPECT_EQ(cb.counts_z_min, c.counts_z_min);
+  EXPECT_EQ(cb.counts_z_max, c.counts_z_max);
+  EXPECT_EQ(cb.counts_z_shells, c.counts_z_shells);
+  EXPECT_EQ(cb.area_deg2, c.area_deg2);
+  EXPECT_EQ(cb.n_source, c.n_source);
+  EXPECT_EQ(cb.sigma_gamma, c.sigma_gamma);
+  EXPECT_EQ(cb.threads, c.threads);
+
+  fit::ProfileFitRequest r;
+  r.profile_label = "p.csv";
+  r.covariance_label = "cov.csv";
+  r.data.theta_lo = {10, 20};
+  r.data.theta_hi = {20, 40};
+  r.data.g_t = {0.05, 0.03};
+  r.data.covariance = {1e-4, 1e-6, 1e-6, 2e-4};
+  r.z_lens = 0.3, r.z_source = 1.1;
+  r.concentration = "fixed:4.25";
+  r.relation = "ishiyama21";
+  r.model = "galaxies";
+  r.galaxy_model = analysis::ProfileModel::from_nodes({10, 20}, {20, 40}, {{{12, 0.5}, {18, 0.5}}, {{30, 1.0}}}, "galaxies");
+  r.galaxy_model_label = "p.csv.model";
+  r.rmin_arcsec = 15;
+  r.constants = "codata";
+  r.walkers = 16, r.steps = 700, r.burn = 0, r.thin = 2, r.seed = 9, r.threads = 2;
+  r.optimize_only = true;
+  const fit::ProfileFitRequest b = from_proto(to_proto(r));
+  EXPECT_EQ(b.profile_label, r.profile_label);
+  EXPECT_EQ(b.covariance_label, r.covariance_label);
+  EXPECT_EQ(b.data.theta_lo, r.data.theta_lo);
+  EXPECT_EQ(b.data.theta_hi, r.data.theta_hi);
+  EXPECT_EQ(b.data.g_t, r.data.g_t);
+  EXPECT_EQ(b.data.covariance, r.data.covariance);
+  EXPECT_EQ(b.z_lens, r.z_lens);
+  EXPECT_EQ(b.z_source, r.z_source);
+  EXPECT_EQ(b.concentration, r.concentration);
+  EXPECT_EQ(b.relation, r.relation);
+  EXPECT_EQ(b.model, r.model);
+  ASSERT_TRUE(b.galaxy_model.has_value());
+  EXPECT_EQ(b.galaxy_model->num_bins(), 2u);
+  EXPECT_EQ(b.galaxy_model->nodes(0).size(), 2u);
+  EXPECT_EQ(b.galaxy_model->nodes(1)[0].theta, 30);
+  EXPECT_EQ(b.galaxy_model_label, r.galaxy_model_label);
+  EXPECT_EQ(b.rmin_arcsec, r.rmin_arcsec);
+  EXPECT_EQ(b.constants, r.constants);
+  EXPECT_EQ(b.walkers, r.walkers);
+  EXPECT_EQ(b.steps, r.steps);
+  EXPECT_EQ(b.burn, r.burn);  // 0 burn-in survives (it is not the default 5000)
+  EXPECT_EQ(b.thin, r.thin);
+  EXPECT_EQ(b.seed, r.seed);
+  EXPECT_EQ(b.threads, r.threads);
+  EXPECT_EQ(b.optimize_only, r.optimize_only);
+
+  v1::FitProfileRequest q = to_proto(r);
+  q.set_covariance_server_path("/data/cov.csv");
+  EXPECT_THROW(from_proto(q), core::Error);
+  std::string asked;
+  const fit::ProfileFitRequest viaPath = from_proto(q, [&](const std::string& path, std::size_t n) {
+    asked = path;
+    return std::vector<double>(n * n, 0.5);
+  });
+  EXPECT_EQ(asked, "/data/cov.csv");
+  EXPECT_EQ(viaPath.data.covariance, std::vector<double>(4, 0.5));
 }
 
 }  // namespace
