@@ -1,6 +1,7 @@
 // GalSim 2.8.4 drawImage for a lone profile: 'auto' = Convolve(profile, Pixel) by FFT; 'no_pixel'
-// = real-space sampling for analytic-x profiles. Everything below works in pixel units (k in
-// rad/pixel) as GalSim does after converting the profile to image coordinates.
+// = real-space sampling for analytic-x profiles. The FFT recipe's steps are draw_recipe.h's; here
+// the k image is the profile's kvalue() times the separable pixel sinc and phase, and the inverse
+// is a full 2-D FFT.
 #include "anacal/psf/draw.h"
 
 #include <algorithm>
@@ -12,23 +13,13 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
+#include "anacal/psf/draw_recipe.h"
 
 namespace anacal::psf {
 namespace {
 
 using core::ErrorCode;
 constexpr double kPi = std::numbers::pi;
-
-// sin(pi u)/(pi u), with GalSim's series below 1e-4.
-double sinc(double u) {
-  if (std::abs(u) < 1e-4) return 1.0 - (kPi * kPi / 6.0) * u * u;
-  return std::sin(kPi * u) / (kPi * u);
-}
-
-int positive_mod(long long a, int n) {
-  const long long r = a % n;
-  return static_cast<int>(r < 0 ? r + n : r);
-}
 
 void validate(const Profile& profile, const DrawOptions& o) {
   std::ostringstream msg;
@@ -57,9 +48,6 @@ struct Plan {
   FftLayout layout;
 };
 
-// Convolution rule: stepk = (sum stepk_i^-2)^-1/2.
-double convolved_stepk(double a, double b) { return 1.0 / std::sqrt(1.0 / (a * a) + 1.0 / (b * b)); }
-
 Plan make_plan(const Profile& profile, const DrawOptions& o) {
   validate(profile, o);
   const GSParams& g = profile.gsparams();
@@ -78,42 +66,19 @@ Plan make_plan(const Profile& profile, const DrawOptions& o) {
   plan.sx = plan.cx - ix;
   plan.sy = plan.cy - iy;
 
-  double stepk = profile.stepk() * s;  // rad/pixel
-  double maxk = profile.maxk() * s;
+  const double stepk = profile.stepk() * s;  // rad/pixel
+  const double maxk = profile.maxk() * s;
   if (!(stepk > 0) || !(maxk > 0)) core::fail(ErrorCode::kInternal, "draw: " + profile.describe() + " has no positive stepk/maxk");
-  // A shift by d enlarges the radius to enclose: stepk -> pi / (pi/stepk + |d|) (GalSim Transform).
-  double shifted_stepk = stepk;
-  const double shift = std::hypot(plan.sx, plan.sy);
-  if (shift != 0.0) shifted_stepk = kPi / (kPi / stepk + shift);
-  if (plan.with_pixel) {
-    const double pixel_stepk = kPi, pixel_maxk = 2.0 / g.maxk_threshold;  // unit pixel
-    stepk = convolved_stepk(stepk, pixel_stepk);
-    shifted_stepk = convolved_stepk(shifted_stepk, pixel_stepk);
-    maxk = std::min(maxk, pixel_maxk);
-  }
-  plan.maxk = maxk;
-  plan.layout.good_image_size = good_image_size(stepk / s, s);
+  const DrawnScales scales = drawn_scales(stepk, maxk, std::hypot(plan.sx, plan.sy), plan.with_pixel, g);
+  plan.maxk = scales.maxk;
+  plan.layout.good_image_size = good_image_size(scales.stepk / s, s);
   if (plan.real_space) return plan;
 
-  long long n = good_image_size(shifted_stepk / s, s);
   // Big enough for the target stamp, recentred so its integer centre is at 0.
-  const long long image_n = std::max<long long>({2LL * std::max(ix, iy), o.nx, o.ny});
-  n = std::max(n, image_n);
-  const auto too_large = [&](long long size) {
-    std::ostringstream msg;
-    msg << "draw: FFT size " << size << " exceeds gsparams.maximum_fft_size = " << g.maximum_fft_size << " for "
-        << profile.describe() << " on a " << o.nx << "x" << o.ny << " stamp; use a larger maximum or a smaller image";
-    core::fail(ErrorCode::kResourceExhausted, msg.str());
-  };
-  if (n > g.maximum_fft_size) too_large(n);
-  n = std::max(good_fft_size(static_cast<int>(n)), g.minimum_fft_size);
-  const double dk = 2.0 * kPi / static_cast<double>(n);
-  long long nk = n;
-  // If the k grid of this N does not reach maxk, draw a larger one and fold it (aliasing).
-  if (!(static_cast<double>(n) * dk / 2.0 > maxk)) nk = 2 * static_cast<long long>(std::ceil(maxk / dk));
-  if (nk > g.maximum_fft_size) too_large(nk);
-  plan.layout.fft_size = static_cast<int>(n);
-  plan.layout.k_size = static_cast<int>(nk);
+  const long long n = std::max<long long>(good_image_size(scales.shifted_stepk / s, s), recentred_size(o.nx, o.ny, ix, iy));
+  const FftGrid grid = fft_grid(n, scales.maxk, true, g, "draw", profile, o.nx, o.ny, "; use a larger maximum or a smaller image");
+  plan.layout.fft_size = grid.n;
+  plan.layout.k_size = grid.nk;
   return plan;
 }
 
@@ -133,7 +98,6 @@ core::ImageD draw_fft(const Profile& profile, const DrawOptions& o, const Plan& 
   const double s = o.pixel_scale;
   const double dk = 2.0 * kPi / n;
   const core::Fft2D& fft = core::Fft2D::get(n, n);
-  const int nkx = fft.nkx();
   auto half = fft.make_half();  // zero-filled
 
   // Separable factors: the centring phase e^{-i k.x0} and the pixel's sinc in each axis.
@@ -141,29 +105,26 @@ core::ImageD draw_fft(const Profile& profile, const DrawOptions& o, const Plan& 
   std::vector<std::complex<double>> fx(half_nk + 1), fy(nk_rows);
   for (int p = 0; p <= half_nk; ++p) {
     const double k = p * dk;
-    fx[p] = std::polar(plan.with_pixel ? sinc(k / (2 * kPi)) : 1.0, -k * plan.sx);
+    fx[p] = std::polar(plan.with_pixel ? pixel_sinc(k / (2 * kPi)) : 1.0, -k * plan.sx);
   }
   for (int p = -half_nk; p <= half_nk; ++p) {
     const double k = p * dk;
-    fy[p + half_nk] = std::polar(plan.with_pixel ? sinc(k / (2 * kPi)) : 1.0, -k * plan.sy);
+    fy[p + half_nk] = std::polar(plan.with_pixel ? pixel_sinc(k / (2 * kPi)) : 1.0, -k * plan.sy);
   }
 
   // The k plane kx, ky in [-Nk/2, Nk/2] (both Nyquist rows and columns included, as GalSim's
-  // wrap does) folded modulo N onto the stored half plane kx = 0..N/2. Negative kx come from
-  // Hermitian symmetry F(-k) = conj F(k).
-  const auto add = [&](long long qx, long long qy, std::complex<double> v) {
-    const int mx = positive_mod(qx, n);
-    if (mx > n / 2) return;  // represented by its Hermitian partner
-    half[static_cast<std::size_t>(positive_mod(qy, n)) * nkx + mx] += v;
-  };
+  // wrap does), a row at a time, folded onto the stored half plane.
+  std::vector<double> re(half_nk + 1), im(half_nk + 1);
+  double* half_plane = reinterpret_cast<double*>(half.data());  // interleaved re, im
   for (int py = -half_nk; py <= half_nk; ++py) {
     const double ky = py * dk / s;
     const std::complex<double> phase_y = fy[py + half_nk];
     for (int px = 0; px <= half_nk; ++px) {
       const std::complex<double> v = profile.kvalue(px * dk / s, ky) * fx[px] * phase_y;
-      add(px, py, v);
-      if (px > 0) add(-px, -py, std::conj(v));
+      re[px] = v.real();
+      im[px] = v.imag();
     }
+    fold_k_row(py, half_nk, re.data(), im.data(), half_plane, n);
   }
 
   auto real = fft.make_real();
@@ -174,8 +135,8 @@ core::ImageD draw_fft(const Profile& profile, const DrawOptions& o, const Plan& 
   core::ImageD image(o.nx, o.ny);
   const int ix = o.nx / 2, iy = o.ny / 2;
   for (int j = 0; j < o.ny; ++j) {
-    const double* row = real.data() + static_cast<std::size_t>(positive_mod(j - iy, n)) * n;
-    for (int i = 0; i < o.nx; ++i) image(j, i) = row[positive_mod(i - ix, n)] * norm;
+    const double* row = real.data() + static_cast<std::size_t>(wrap_index(j - iy, n)) * n;
+    copy_wrapped_row(row, n, ix, o.nx, norm, image.data() + static_cast<std::size_t>(j) * o.nx, false);
   }
   return image;
 }

@@ -61,7 +61,7 @@ KProfilePtr make_galaxy(const GalaxySpec& g, const GSParams& gsparams) {
     parts.push_back(shaped(std::make_shared<DeVaucouleurs>(g.hlr_bulge, g.flux_bulge, gsparams), g.e1_bulge, g.e2_bulge));
   }
   if (g.flux_point > 0) {
-    parts.push_back(as_kprofile(std::make_shared<psf::Gaussian>(kPointSourceSigma, g.flux_point, gsparams)));
+    parts.push_back(std::make_shared<psf::Gaussian>(kPointSourceSigma, g.flux_point, gsparams));
   }
   if (parts.empty()) return nullptr;
   KProfilePtr gal = parts.size() == 1 ? parts[0] : std::make_shared<Sum>(std::move(parts), gsparams);

@@ -8,8 +8,6 @@
 #include <tuple>
 
 #include "anacal/core/error.h"
-#include "anacal/psf/gaussian.h"
-#include "anacal/psf/moffat.h"
 #include "anacal/render/devaucouleurs_ft.h"
 
 namespace anacal::render {
@@ -26,24 +24,6 @@ void check_size(double hlr, double flux, const char* who) {
     core::fail(ErrorCode::kInvalidArgument, msg.str());
   }
 }
-
-class PsfProfileAdapter final : public KProfile {
- public:
-  PsfProfileAdapter(std::shared_ptr<const psf::Profile> p, bool real)
-      : KProfile(p->gsparams()), p_(std::move(p)), real_(real) {}
-  std::complex<double> kvalue(double kx, double ky) const override { return p_->kvalue(kx, ky); }
-  double xvalue(double x, double y) const override { return p_->xvalue(x, y); }
-  bool analytic_x() const override { return p_->analytic_x(); }
-  double flux() const override { return p_->flux(); }
-  double maxk() const override { return p_->maxk(); }
-  double stepk() const override { return p_->stepk(); }
-  std::string describe() const override { return p_->describe(); }
-  bool real_k() const override { return real_; }
-
- private:
-  std::shared_ptr<const psf::Profile> p_;
-  bool real_;
-};
 
 // GalSim's per-GSParams Sersic numbers, computed once per distinct GSParams.
 struct DevNumbers {
@@ -96,27 +76,15 @@ std::string fmt(double v) {
 
 }  // namespace
 
-// --- KProfile defaults: one kvalue per point.
-
-void KProfile::add_k_real(const KLine& line, double scale, double* out) const {
-  for (int i = 0; i < line.n; ++i) out[i] += scale * kvalue(line.kx0 + i * line.dkx, line.ky0 + i * line.dky).real();
-}
-
-void KProfile::add_k(const KLine& line, double scale, std::complex<double>* out) const {
-  for (int i = 0; i < line.n; ++i) out[i] += scale * kvalue(line.kx0 + i * line.dkx, line.ky0 + i * line.dky);
-}
-
 KProfilePtr as_kprofile(std::shared_ptr<const psf::Profile> profile) {
   if (!profile) core::fail(ErrorCode::kInvalidArgument, "as_kprofile: null profile");
-  if (auto k = std::dynamic_pointer_cast<const KProfile>(profile)) return k;
-  const bool real = dynamic_cast<const psf::Moffat*>(profile.get()) || dynamic_cast<const psf::Gaussian*>(profile.get());
-  return std::make_shared<PsfProfileAdapter>(std::move(profile), real);
+  return profile;
 }
 
 // --- Exponential
 
 Exponential::Exponential(double half_light_radius, double flux, const GSParams& gsparams)
-    : KProfile(gsparams), hlr_(half_light_radius), flux_(flux) {
+    : Profile(gsparams), hlr_(half_light_radius), flux_(flux) {
   check_size(half_light_radius, flux, "Exponential");
   r0_ = hlr_ / kHlrOverR0;
   const double inv_r0 = 1.0 / r0_;
@@ -166,7 +134,7 @@ std::string Exponential::describe() const { return "exponential hlr=" + fmt(hlr_
 // --- de Vaucouleurs
 
 DeVaucouleurs::DeVaucouleurs(double half_light_radius, double flux, const GSParams& gsparams)
-    : KProfile(gsparams), hlr_(half_light_radius), flux_(flux) {
+    : Profile(gsparams), hlr_(half_light_radius), flux_(flux) {
   check_size(half_light_radius, flux, "DeVaucouleurs");
   r0_ = hlr_ / std::pow(devaucouleurs::b(), 4);
   b8_ = std::pow(devaucouleurs::b(), 8);
@@ -227,7 +195,7 @@ std::string DeVaucouleurs::describe() const { return "devaucouleurs hlr=" + fmt(
 // --- Sum
 
 Sum::Sum(std::vector<KProfilePtr> components, const GSParams& gsparams)
-    : KProfile(gsparams), components_(std::move(components)) {
+    : Profile(gsparams), components_(std::move(components)) {
   if (components_.empty()) core::fail(ErrorCode::kInvalidArgument, "Sum: needs at least one component");
   maxk_ = 0;
   stepk_ = 0;
@@ -271,7 +239,7 @@ std::string Sum::describe() const {
 // --- Transform
 
 Transform::Transform(KProfilePtr original, const Jacobian& jacobian, double offset_x, double offset_y, double flux_ratio)
-    : KProfile(original ? original->gsparams() : GSParams{}),
+    : Profile(original ? original->gsparams() : GSParams{}),
       original_(std::move(original)),
       jac_(jacobian),
       dx_(offset_x),
@@ -355,12 +323,8 @@ KProfilePtr lens(KProfilePtr profile, double g1, double g2, double mu) {
 
 // --- Convolution
 
-double convolved_stepk(double stepk_a, double stepk_b) {
-  return std::pow(1.0 / (stepk_a * stepk_a) + 1.0 / (stepk_b * stepk_b), -0.5);
-}
-
 Convolution::Convolution(std::vector<KProfilePtr> factors, const GSParams& gsparams)
-    : KProfile(gsparams), factors_(std::move(factors)) {
+    : Profile(gsparams), factors_(std::move(factors)) {
   if (factors_.empty()) core::fail(ErrorCode::kInvalidArgument, "Convolution: needs at least one factor");
   double inv_stepk_sq = 0;
   for (std::size_t i = 0; i < factors_.size(); ++i) {

@@ -1,8 +1,9 @@
 // GalSim 2.8.4 drawImage for galaxy (x) PSF, in pixel units after GalSim's conversion to image
-// coordinates (k in rad/pixel). The recipe is the one of psf::draw (core/psf/src/draw.cpp),
-// restructured for speed: the PSF (x pixel) k table is cached per FFT size, the galaxy is
-// evaluated a row at a time, and the inverse FFT computes only the stamp's rows (band_fft.h);
-// tests pin the two implementations to each other.
+// coordinates (k in rad/pixel), by the recipe of psf/draw_recipe.h (sizes, folding, wrapping the
+// stamp off the periodic grid), shared with psf::draw. What is particular here is speed: the PSF
+// (x pixel) k table is cached per FFT size, the galaxy is evaluated a row at a time, an unfolded
+// grid is written without clearing, and the inverse FFT computes only the stamp's rows
+// (band_fft.h); tests pin the two to each other.
 #include "anacal/render/renderer.h"
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
 #include "anacal/core/threads.h"
+#include "anacal/psf/draw_recipe.h"
 #include "anacal/psf/psf_image.h"
 #include "band_fft.h"
 
@@ -29,17 +31,6 @@ namespace {
 using core::ErrorCode;
 using cplx = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
-
-// sin(pi u)/(pi u), with GalSim's series below 1e-4 (as psf::draw).
-double sinc(double u) {
-  if (std::abs(u) < 1e-4) return 1.0 - (kPi * kPi / 6.0) * u * u;
-  return std::sin(kPi * u) / (kPi * u);
-}
-
-int positive_mod(long long a, int n) {
-  const long long r = a % n;
-  return static_cast<int>(r < 0 ? r + n : r);
-}
 
 // PSF (x pixel) on the k grid px = 0..nk/2, py = -nk/2..nk/2 (row py + nk/2).
 struct KTable {
@@ -156,17 +147,13 @@ StampLayout Renderer::layout(const KProfile& galaxy, int nx, int ny, int ix, int
   const bool with_pixel = settings_.method == psf::DrawMethod::kAuto && !image_psf;
   if (!std::isfinite(sx) || !std::isfinite(sy)) core::fail(ErrorCode::kInvalidArgument, "Renderer: non-finite galaxy position");
   // Convolve(galaxy, PSF) in arcsec, then Transform by 1/scale (stepk/major, maxk/minor, both
-  // 1/scale), the shift, and the unit pixel (stepk pi, maxk 2/maxk_threshold).
-  double stepk = convolved_stepk(galaxy.stepk(), psf_->stepk) / (1.0 / s);
-  double maxk = std::min(galaxy.maxk(), psf_->maxk) / (1.0 / s);
+  // 1/scale), the shift, and the unit pixel.
+  const double stepk = psf::convolved_stepk(galaxy.stepk(), psf_->stepk) / (1.0 / s);
+  const double maxk = std::min(galaxy.maxk(), psf_->maxk) / (1.0 / s);
   if (!(stepk > 0) || !(maxk > 0)) core::fail(ErrorCode::kInternal, "Renderer: " + galaxy.describe() + " has no positive stepk/maxk");
-  if (sx != 0.0 || sy != 0.0) stepk = kPi / (kPi / stepk + std::hypot(sx, sy));
-  if (with_pixel) {
-    stepk = convolved_stepk(stepk, kPi);
-    maxk = std::min(maxk, 2.0 / g.maxk_threshold);
-  }
+  const psf::DrawnScales scales = psf::drawn_scales(stepk, maxk, std::hypot(sx, sy), with_pixel, g);
   StampLayout l;
-  l.good_size = psf::good_image_size(stepk, 1.0);
+  l.good_size = psf::good_image_size(scales.shifted_stepk, 1.0);
   if (nx <= 0) nx = ny = l.good_size;  // automatic stamp
   if (ix < 0) {
     ix = nx / 2;
@@ -179,23 +166,10 @@ StampLayout Renderer::layout(const KProfile& galaxy, int nx, int ny, int ix, int
   l.sx = sx;
   l.sy = sy;
   // Big enough for the stamp recentred on its integer centre.
-  const long long image_n = std::max<long long>(
-      {2LL * std::max({ix, nx - 1 - ix, iy, ny - 1 - iy}), static_cast<long long>(nx), static_cast<long long>(ny)});
-  const long long n0 = std::max<long long>(l.good_size, image_n);
-  const auto too_large = [&](long long size) {
-    std::ostringstream msg;
-    msg << "render: FFT size " << size << " exceeds gsparams.maximum_fft_size = " << g.maximum_fft_size << " for "
-        << galaxy.describe() << " on a " << nx << "x" << ny << " stamp";
-    core::fail(ErrorCode::kResourceExhausted, msg.str());
-  };
-  if (n0 > g.maximum_fft_size) too_large(n0);
-  const int n = std::max(psf::good_fft_size(static_cast<int>(n0)), g.minimum_fft_size);
-  const double dk = 2.0 * kPi / n;
-  long long nk = n;
-  if (!image_psf && !(static_cast<double>(n) * dk / 2.0 > maxk)) nk = 2 * static_cast<long long>(std::ceil(maxk / dk));
-  if (nk > g.maximum_fft_size) too_large(nk);
-  l.fft_size = n;
-  l.k_size = static_cast<int>(nk);
+  const long long n0 = std::max<long long>(l.good_size, psf::recentred_size(nx, ny, ix, iy));
+  const psf::FftGrid grid = psf::fft_grid(n0, scales.maxk, !image_psf, g, "render", galaxy, nx, ny);
+  l.fft_size = grid.n;
+  l.k_size = grid.nk;
   return l;
 }
 
@@ -252,14 +226,14 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
       if (psf_->analytic) {
         const bool with_pixel = settings_.method == psf::DrawMethod::kAuto;
         std::vector<double> px_sinc(cols), py_sinc(rows);
-        for (int p = 0; p <= half_nk; ++p) px_sinc[p] = with_pixel ? sinc(p * dk / (2 * kPi)) : 1.0;
-        for (int p = -half_nk; p <= half_nk; ++p) py_sinc[p + half_nk] = with_pixel ? sinc(p * dk / (2 * kPi)) : 1.0;
-        const KProfilePtr k = as_kprofile(psf_->analytic);
-        t->real = k->real_k();
+        for (int p = 0; p <= half_nk; ++p) px_sinc[p] = with_pixel ? psf::pixel_sinc(p * dk / (2 * kPi)) : 1.0;
+        for (int p = -half_nk; p <= half_nk; ++p) py_sinc[p + half_nk] = with_pixel ? psf::pixel_sinc(p * dk / (2 * kPi)) : 1.0;
+        const psf::Profile& k = *psf_->analytic;
+        t->real = k.real_k();
         for (int py = -half_nk; py <= half_nk; ++py) {
           const std::size_t r = static_cast<std::size_t>(py + half_nk);
           for (int px = 0; px <= half_nk; ++px) {
-            const cplx v = k->kvalue(px * dk / s, py * dk / s) * (px_sinc[px] * py_sinc[r]);
+            const cplx v = k.kvalue(px * dk / s, py * dk / s) * (px_sinc[px] * py_sinc[r]);
             t->re[r * cols + px] = v.real();
             t->im[r * cols + px] = v.imag();
           }
@@ -273,13 +247,13 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
         const int c = static_cast<int>(img.nx() / 2);
         for (int j = 0; j < img.ny(); ++j)
           for (int i = 0; i < img.nx(); ++i)
-            real[static_cast<std::size_t>(positive_mod(j - c, n)) * n + positive_mod(i - c, n)] += img(j, i);
+            real[static_cast<std::size_t>(psf::wrap_index(j - c, n)) * n + psf::wrap_index(i - c, n)] += img(j, i);
         fft.forward(real.data(), halfp.data());
         t->real = false;
         for (int py = -half_nk; py <= half_nk; ++py) {
           const std::size_t r = static_cast<std::size_t>(py + half_nk);
           for (int px = 0; px <= half_nk; ++px) {
-            const cplx v = halfp[static_cast<std::size_t>(positive_mod(py, n)) * fft.nkx() + px];
+            const cplx v = halfp[static_cast<std::size_t>(psf::wrap_index(py, n)) * fft.nkx() + px];
             t->re[r * cols + px] = v.real();
             t->im[r * cols + px] = v.imag();
           }
@@ -360,7 +334,7 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
     // Fold onto the stored half plane kx = 0..n/2 (both Nyquist rows and columns included, as
     // GalSim's wrap does); negative kx come from F(-k) = conj F(k).
     if (direct) {
-      const int m = positive_mod(py, n);
+      const int m = psf::wrap_index(py, n);
       double* dst = half + 2 * static_cast<std::size_t>(m) * nkx;
       if (!sc.written[m]) {
         for (std::size_t px = 0; px < cols; ++px) {
@@ -374,26 +348,11 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
           dst[2 * px + 1] += vim[px];
         }
       }
-      const int partner = positive_mod(-py, n);
+      const int partner = psf::wrap_index(-py, n);
       sc.partner_re[partner] += vre[cols - 1];
       sc.partner_im[partner] -= vim[cols - 1];
     } else {
-      for (int px = 0; px <= half_nk; ++px) {
-        int mx = positive_mod(px, n);
-        if (mx <= n / 2) {
-          double* d = half + 2 * (static_cast<std::size_t>(positive_mod(py, n)) * nkx + mx);
-          d[0] += vre[px];
-          d[1] += vim[px];
-        }
-        if (px > 0) {
-          mx = positive_mod(-px, n);
-          if (mx <= n / 2) {
-            double* d = half + 2 * (static_cast<std::size_t>(positive_mod(-py, n)) * nkx + mx);
-            d[0] += vre[px];
-            d[1] -= vim[px];
-          }
-        }
-      }
+      psf::fold_k_row(py, half_nk, vre, vim, half, n);
     }
   }
   if (direct) {
@@ -409,17 +368,10 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
   const double norm = 1.0 / (static_cast<double>(n) * n);
   for (int j = 0; j < l.ny; ++j) {
     // Real-space index (x mod n, y mod n) holds the pixel x, y away from the integer centre.
-    const cplx* src_row = sc.half.data() + static_cast<std::size_t>(positive_mod(j - l.iy, n)) * nkx;
+    const cplx* src_row = sc.half.data() + static_cast<std::size_t>(psf::wrap_index(j - l.iy, n)) * nkx;
     std::copy(src_row, src_row + nkx, sc.row_in.data());
     fft.row(sc.row_in.data(), sc.row_out.data());
-    const double* src = sc.row_out.data();
-    double* dst = out + static_cast<std::int64_t>(j) * stride;
-    int col = positive_mod(-l.ix, n);
-    for (int i = 0; i < l.nx; ++i) {
-      const double v = src[col] * norm;
-      dst[i] = add ? dst[i] + v : v;
-      if (++col == n) col = 0;
-    }
+    psf::copy_wrapped_row(sc.row_out.data(), n, l.ix, l.nx, norm, out + static_cast<std::int64_t>(j) * stride, add);
   }
 }
 

@@ -23,6 +23,7 @@ class Moffat final : public Profile {
   std::complex<double> kvalue(double kx, double ky) const override;
   double xvalue(double x, double y) const override;
   bool analytic_x() const override { return true; }
+  bool real_k() const override { return true; }
   double flux() const override { return flux_; }
   double maxk() const override { return maxk_; }
   double stepk() const override { return stepk_; }

@@ -1,7 +1,7 @@
 #pragma once
 // Galaxy profiles in Fourier space, GalSim 2.8.4 style (simulation.md §4.1, §4.2): each is an
-// immutable psf::Profile (kvalue, maxk, stepk, GSParams) plus bulk evaluation along lines of k,
-// the way GalSim fills k images (one virtual call per row, not per pixel). Lengths in arcsec,
+// immutable psf::Profile (kvalue, maxk, stepk, GSParams, bulk evaluation along lines of k, the
+// way GalSim fills k images: one virtual call per row, not per pixel). Lengths in arcsec,
 // wavenumbers in rad/arcsec, profiles centred on the origin unless shifted by a Transform.
 //
 // kvalue() returns what drawing uses, i.e. GalSim's fillKImage values (for the exponential the
@@ -18,36 +18,21 @@ namespace anacal::render {
 
 using psf::GSParams;
 
-// k_i = (kx0 + i dkx, ky0 + i dky), i = 0 .. n-1.
-struct KLine {
-  double kx0 = 0, ky0 = 0, dkx = 0, dky = 0;
-  int n = 0;
-};
+using psf::KLine;
+// Galaxy profiles are psf::Profile too (one hierarchy: kvalue, real_k, line evaluation, xvalue on
+// the base); the galaxy code names the base and its pointer so.
+using KProfile = psf::Profile;
+using KProfilePtr = psf::ProfilePtr;
 
-class KProfile : public psf::Profile {
- public:
-  // True when F(k) is real, i.e. the profile is point-symmetric about the origin.
-  virtual bool real_k() const = 0;
-  // out[i] += scale * F(k_i); only for real_k() profiles.
-  virtual void add_k_real(const KLine& line, double scale, double* out) const;
-  // out[i] += scale * F(k_i).
-  virtual void add_k(const KLine& line, double scale, std::complex<double>* out) const;
-
- protected:
-  using psf::Profile::Profile;
-};
-
-using KProfilePtr = std::shared_ptr<const KProfile>;
-
-// A psf::Profile (Moffat, Gaussian, ...) as a KProfile; a KProfile is returned as it is. Moffat
-// and Gaussian are real in k; other wrapped profiles are treated as complex.
+// Kept for callers written when PSFs and galaxies had separate bases: every psf::Profile already
+// is one. kInvalidArgument for a null profile.
 KProfilePtr as_kprofile(std::shared_ptr<const psf::Profile> profile);
 
 // Exponential disk, I ∝ exp(-r/r0), r0 = hlr/1.6783469900166605: F = flux (1 + k^2 r0^2)^-3/2,
 // 0 where k^2 r0^2 > kvalue_accuracy^(-2/3) - 1. maxk = maxk_threshold^(-1/3)/r0; stepk = pi/R,
 // R = max(R_fold, stepk_minimum_hlr hlr) with (1 + R_fold/r0) e^{-R_fold/r0} = folding_threshold
 // solved by GalSim's three fixed-point steps.
-class Exponential final : public KProfile {
+class Exponential final : public psf::Profile {
  public:
   static constexpr double kHlrOverR0 = 1.6783469900166605;
   Exponential(double half_light_radius, double flux = 1.0, const GSParams& gsparams = {});
@@ -78,7 +63,7 @@ class Exponential final : public KProfile {
 // grid (step (kvalue_accuracy/10)^(1/4) in ln k r0) with F > maxk_threshold, times one step
 // (~197/hlr); stepk = pi/R with Q(8, (R/r0)^(1/4)) = folding_threshold (R = 24.91 hlr), at
 // least stepk_minimum_hlr hlr.
-class DeVaucouleurs final : public KProfile {
+class DeVaucouleurs final : public psf::Profile {
  public:
   DeVaucouleurs(double half_light_radius, double flux = 1.0, const GSParams& gsparams = {});
 
@@ -106,7 +91,7 @@ class DeVaucouleurs final : public KProfile {
 };
 
 // Sum of components: flux adds, maxk = max, stepk = min.
-class Sum final : public KProfile {
+class Sum final : public psf::Profile {
  public:
   explicit Sum(std::vector<KProfilePtr> components, const GSParams& gsparams = {});
 
@@ -133,7 +118,7 @@ class Sum final : public KProfile {
 // (GalSim's Transformation). Use transform() to build one: like GalSim, a transform of a
 // transform collapses into one (J = J2 J1, offset = J2 offset1 + offset2), which matters for
 // stepk because singular values do not multiply.
-class Transform final : public KProfile {
+class Transform final : public psf::Profile {
  public:
   Transform(KProfilePtr original, const Jacobian& jacobian, double offset_x = 0, double offset_y = 0,
             double flux_ratio = 1.0);
@@ -171,7 +156,7 @@ KProfilePtr shear(KProfilePtr profile, double g1, double g2);
 KProfilePtr lens(KProfilePtr profile, double g1, double g2, double mu);
 
 // Product of transforms: maxk = min, stepk = (sum stepk_i^-2)^-1/2, flux = product of fluxes.
-class Convolution final : public KProfile {
+class Convolution final : public psf::Profile {
  public:
   explicit Convolution(std::vector<KProfilePtr> factors, const GSParams& gsparams = {});
 
@@ -189,8 +174,5 @@ class Convolution final : public KProfile {
   double flux_ = 1, maxk_ = 0, stepk_ = 0;
   bool real_k_ = true;
 };
-
-// GalSim's convolution stepk rule for two factors (also used by the renderer for the PSF).
-double convolved_stepk(double stepk_a, double stepk_b);
 
 }  // namespace anacal::render
