@@ -89,9 +89,10 @@ AngularSpectra LimberSpectra::halo_unit_bias(double ell) const {
 }
 
 double LimberSpectra::power(const Node& node, double ell_half) const {
-  const halo::HaloCosmology& c = *cosmology_;
-  const double k = ell_half / node.chi, t = c.transfer(k);
-  return c.power_norm() * t * t * std::pow(k, c.params().n_s) * node.growth2;
+  // P(k, z) with D(z)² cached per node.
+  const halo::LinearPowerSpectrum& p = cosmology_->power_spectrum();
+  const double k = ell_half / node.chi, t = p.transfer(k);
+  return p.norm() * t * t * std::pow(k, p.n_s()) * node.growth2;
 }
 
 AngularSpectra LimberSpectra::unit_bias(double ell) const {
