@@ -78,13 +78,4 @@ void fold_k_row(int py, int half_nk, const double* re, const double* im, double*
   }
 }
 
-void copy_wrapped_row(const double* grid_row, int n, int ix, int nx, double norm, double* dst, bool add) {
-  int col = wrap_index(-ix, n);
-  for (int i = 0; i < nx; ++i) {
-    const double v = grid_row[col] * norm;
-    dst[i] = add ? dst[i] + v : v;
-    if (++col == n) col = 0;
-  }
-}
-
 }  // namespace anacal::psf

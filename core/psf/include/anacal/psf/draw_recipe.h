@@ -59,7 +59,15 @@ FftGrid fft_grid(long long min_size, double maxk, bool fold, const GSParams& gsp
 // Rows must come in ascending py: the order of the additions is part of the result's bits.
 void fold_k_row(int py, int half_nk, const double* re, const double* im, double* half, int n);
 
-// Step 4: dst[i] (=|+=) grid_row[(i - ix) mod n] * norm for i = 0..nx-1.
-void copy_wrapped_row(const double* grid_row, int n, int ix, int nx, double norm, double* dst, bool add);
+// Step 4: dst[i] (=|+=) grid_row[(i - ix) mod n] * norm for i = 0..nx-1. Inline: it is the
+// renderer's per-row inner loop.
+inline void copy_wrapped_row(const double* grid_row, int n, int ix, int nx, double norm, double* dst, bool add) {
+  int col = wrap_index(-ix, n);
+  for (int i = 0; i < nx; ++i) {
+    const double v = grid_row[col] * norm;
+    dst[i] = add ? dst[i] + v : v;
+    if (++col == n) col = 0;
+  }
+}
 
 }  // namespace anacal::psf
