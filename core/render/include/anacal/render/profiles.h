@@ -17,8 +17,8 @@
 namespace anacal::render {
 
 using psf::GSParams;
-
 using psf::KLine;
+
 // Galaxy profiles are psf::Profile too (one hierarchy: kvalue, real_k, line evaluation, xvalue on
 // the base); the galaxy code names the base and its pointer so.
 using KProfile = psf::Profile;
