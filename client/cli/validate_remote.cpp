@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "anacal/core/clock.h"
 #include "anacal/v1/validate.grpc.pb.h"
 #include "remote/remote.h"
 #include "anacal/proto_convert/validation.h"
@@ -176,7 +177,7 @@ RemoteRunReport run_units(const std::vector<std::string>& labels, const char* rp
     for (std::jthread& t : pool) t.join();
     watcher.request_stop();
   }
-  report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  report.seconds = core::seconds_since(t0);
   if (stopped) core::fail(ErrorCode::kCancelled, std::string(rpc) + ": interrupted; " + std::to_string(done) + " of " +
                                                      std::to_string(total) + " units stored (the rest resume next time)");
   if (error) std::rethrow_exception(error);
