@@ -14,9 +14,8 @@ anacal_gtest(test_analysis core/analysis DEPS anacal::analysis anacal::io anacal
              anacal::sim anacal::render anacal::psf)
 anacal_gtest(test_sim core/sim DEPS anacal::sim anacal::lensing anacal::render anacal::psf)
 anacal_gtest(test_fit core/fit DEPS anacal::fit anacal::analysis anacal::halo anacal::lensing anacal::cosmology)
-anacal_gtest(test_validation core/validation DEPS anacal::validation)
+anacal_gtest(test_validation core/validation DEPS anacal::validation anacal::analysis anacal::lensing)
 anacal_gtest(test_server_status server DEPS anacal_server_status)
-anacal_gtest(test_cluster_validation core/cluster_validation DEPS anacal::cluster_validation anacal::analysis anacal::lensing)
 
 # Test tools: small programs the script tests drive.
 add_executable(write_sample_catalogue tools/write_sample_catalogue.cpp)

@@ -9,7 +9,6 @@ target_link_libraries(anacal-cli PRIVATE anacal::halo)
 target_link_libraries(anacal-cli PRIVATE anacal::fit)
 target_link_libraries(anacal-cli PRIVATE anacal::cov)
 target_link_libraries(anacal-cli PRIVATE anacal::validation)
-target_link_libraries(anacal-cli PRIVATE anacal::cluster_validation)
 install(TARGETS anacal-cli RUNTIME DESTINATION bin)
 
 # The shared remote layer (client/cli/remote: target, channel, call contexts, Ctrl-C, progress,
@@ -24,6 +23,5 @@ target_link_libraries(anacal-cli PRIVATE anacal_cli_remote)
 
 # The remote driver of `validate` (validate_remote.*): validation units sharded over anacald servers.
 add_library(anacal_cli_validate_remote STATIC validate_remote.cpp)
-target_link_libraries(anacal_cli_validate_remote PUBLIC anacal_cli_remote anacal::proto_convert anacal::validation
-  anacal::cluster_validation)
+target_link_libraries(anacal_cli_validate_remote PUBLIC anacal_cli_remote anacal::proto_convert anacal::validation)
 target_link_libraries(anacal-cli PRIVATE anacal_cli_validate_remote)

@@ -1,4 +1,4 @@
-// `anacal-cli validate cluster`: the seed paper's cluster test (core/cluster_validation). Each
+// `anacal-cli validate cluster`: the seed paper's cluster test (core/validation (cluster_*)). Each
 // realisation (a field and its 90-degree twin) is one small result file in --results-dir, so runs
 // resume, --shard I/N splits the realisations between machines, and copying their files into one
 // directory merges them; the analysis always reads every valid file of the configuration.
