@@ -1,5 +1,5 @@
 # The anacald core: plain C++ libraries, one per concern, none of which depends on gRPC.
-add_subdirectory(common)
+add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(config)
 add_subdirectory(psf)

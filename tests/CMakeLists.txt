@@ -1,5 +1,5 @@
 include(GoogleTest)
-anacal_gtest(test_common core/common DEPS anacal::common)
+anacal_gtest(test_core core/core DEPS anacal::core)
 anacal_gtest(test_io core/io DEPS anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_config core/config DEPS anacal::config nlohmann_json::nlohmann_json)
 anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io anacal::cosmology nlohmann_json::nlohmann_json)

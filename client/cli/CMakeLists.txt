@@ -19,7 +19,7 @@ file(GLOB cli_remote_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/remo
 add_library(anacal_cli_remote STATIC ${cli_remote_sources} "${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.cpp")
 target_link_libraries(anacal-cli PRIVATE anacal_health_proto)
 target_include_directories(anacal_cli_remote PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(anacal_cli_remote PUBLIC anacal::proto anacal::common anacal::io anacal::config CLI11::CLI11 gRPC::grpc++
+target_link_libraries(anacal_cli_remote PUBLIC anacal::proto anacal::core anacal::io anacal::config CLI11::CLI11 gRPC::grpc++
   PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(anacal-cli PRIVATE anacal_cli_remote)
 

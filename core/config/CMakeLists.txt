@@ -1,1 +1,1 @@
-anacal_core_library(config DEPS anacal::common PRIVATE_DEPS yaml-cpp)
+anacal_core_library(config DEPS anacal::core PRIVATE_DEPS yaml-cpp)

@@ -1,1 +1,1 @@
-anacal_core_library(cosmology DEPS anacal::common)
+anacal_core_library(cosmology DEPS anacal::core)

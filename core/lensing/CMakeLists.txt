@@ -1,1 +1,1 @@
-anacal_core_library(lensing DEPS anacal::common anacal::cosmology)
+anacal_core_library(lensing DEPS anacal::core anacal::cosmology)

@@ -1,1 +1,1 @@
-anacal_core_library(sim DEPS anacal::common anacal::io anacal::lensing anacal::render)
+anacal_core_library(sim DEPS anacal::core anacal::io anacal::lensing anacal::render)

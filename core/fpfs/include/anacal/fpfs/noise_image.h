@@ -5,7 +5,7 @@
 // Deviate number c (0-based) of stream `seed` depends only on (seed, c), so any part of an image
 // can be generated in any order. SplitMix64 with state s: out_n(s) = mix(s + n 0x9E3779B97F4A7C15),
 // n = 1, 2, ..., mod 2^64, mix = its usual finaliser. Pair p = c / 2 has its own stream, of state
-// k_p = out_{p+1}(seed) (core::polar_normal_pair, core/common random.h); attempt a = 0, 1, ... draws
+// k_p = out_{p+1}(seed) (core::polar_normal_pair, core/core random.h); attempt a = 0, 1, ... draws
 //   u = 2 floor(out_{2a+1}(k_p) / 2^11) 2^-53 - 1,  v = likewise from out_{2a+2}(k_p)  (in [-1, 1)),
 // and the first attempt with 0 < q = u^2 + v^2 < 1 gives (Marsaglia's polar method)
 //   z_2p = u f,  z_2p+1 = v f,  f = sqrt(-2 ln q / q).
