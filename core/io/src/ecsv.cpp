@@ -68,6 +68,7 @@ const char* datatype_name(const ColumnData& d) {
   }
 }
 
+// Buffers the text and writes it to `f` in blocks; with no file it keeps all of it (ecsv_bytes).
 class Sink {
  public:
   explicit Sink(std::FILE* f) : f_(f) {}
@@ -80,10 +81,12 @@ class Sink {
     buf_.push_back(c);
   }
   bool flush() {
+    if (!f_) return ok_;
     if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size()) ok_ = false;
     buf_.clear();
     return ok_;
   }
+  std::string take() { return std::move(buf_); }
 
  private:
   static constexpr std::size_t kFlush = 1 << 16;
@@ -152,14 +155,26 @@ void write_body(Sink& out, const Table& table, const Header& h) {
   }
 }
 
-}  // namespace
-
-void write_ecsv(const std::string& path, const Table& table, bool overwrite) {
+// The checks before writing, and the meta cards (standard cards first).
+Header checked_meta(const std::string& path, const Table& table) {
   detail::validate_for_writing(table, path);
-  const Header meta = detail::with_standard_cards(table.header());
   for (const auto& card : table.header().cards())
     if (const auto* d = std::get_if<double>(&card.value); d && !std::isfinite(*d))
       core::fail(ErrorCode::kInvalidArgument, path + ": header keyword " + card.key + " has a non-finite value");
+  return detail::with_standard_cards(table.header());
+}
+
+}  // namespace
+
+std::string ecsv_bytes(const Table& table, const std::string& name) {
+  const Header meta = checked_meta(name, table);
+  Sink out(nullptr);
+  write_body(out, table, meta);
+  return out.take();
+}
+
+void write_ecsv(const std::string& path, const Table& table, bool overwrite) {
+  const Header meta = checked_meta(path, table);
   if (path == "-") {
     Sink out(stdout);
     write_body(out, table, meta);

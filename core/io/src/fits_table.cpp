@@ -1,6 +1,8 @@
 // FITS BINTABLE catalogues.
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
 
 #include "anacal/core/error.h"
 #include "anacal/io/atomic_file.h"
@@ -58,18 +60,21 @@ int column_kind(int typecode) {
 
 }  // namespace
 
-void write_fits_table(const std::string& path, const Table& table, const TableWriteOptions& options) {
+namespace {
+
+void check_writable(const std::string& path, const Table& table, const TableWriteOptions& options) {
   detail::validate_for_writing(table, path);
   if (options.extname.empty()) core::fail(ErrorCode::kInvalidArgument, path + ": empty EXTNAME for the table");
+}
+
+// The primary HDU and the BINTABLE into a new, empty file (on disk or in memory); `path` names it
+// in errors.
+void write_table_hdus(fitsfile* f, const std::string& path, const Table& table, const TableWriteOptions& options) {
   const Header primary_cards = detail::with_standard_cards(Header{});
   const Header table_cards = detail::with_standard_cards(table.header());
   const auto& cols = table.columns();
   const auto nrows = static_cast<LONGLONG>(table.num_rows());
-
-  AtomicOutput out(path, options.overwrite);
   {
-    FitsFile file = FitsFile::create(out.temp_path());
-    fitsfile* f = file.get();
     int status = 0;
     fits_create_img(f, BYTE_IMG, 0, nullptr, &status);
     detail::check_fits(status, ErrorCode::kInternal, path, "cannot create the primary HDU");
@@ -128,9 +133,55 @@ void write_fits_table(const std::string& path, const Table& table, const TableWr
     }
     fits_write_chksum(f, &status);
     detail::check_fits(status, ErrorCode::kInternal, path, "cannot write CHECKSUM/DATASUM");
+  }
+}
+
+void free_memfile(void* p) { std::free(p); }
+
+}  // namespace
+
+void write_fits_table(const std::string& path, const Table& table, const TableWriteOptions& options) {
+  check_writable(path, table, options);
+  AtomicOutput out(path, options.overwrite);
+  {
+    FitsFile file = FitsFile::create(out.temp_path());
+    write_table_hdus(file.get(), path, table, options);
     file.close();
   }
   out.commit();
+}
+
+std::string fits_table_bytes(const Table& table, const TableWriteOptions& options, const std::string& name) {
+  check_writable(name, table, options);
+  // A CFITSIO memory file grown with realloc; the buffer stays ours after fits_close_file.
+  void* buffer = nullptr;
+  std::size_t buffer_size = 0;
+  std::unique_ptr<void, void (*)(void*)> owned(nullptr, free_memfile);
+  LONGLONG file_end = 0;
+  {
+    fitsfile* f = nullptr;
+    int status = 0;
+    fits_create_memfile(&f, &buffer, &buffer_size, 2880 * 64, std::realloc, &status);
+    if (status != 0) detail::fail_fits(ErrorCode::kResourceExhausted, name, "cannot create a FITS memory file", status);
+    struct Close {
+      fitsfile* f;
+      void* const& buffer;
+      std::unique_ptr<void, void (*)(void*)>& owned;
+      ~Close() {
+        int s = 0;
+        fits_close_file(f, &s);
+        fits_clear_errmsg();
+        owned.reset(buffer);  // realloc may have moved it while writing
+      }
+    } close{f, buffer, owned};
+    write_table_hdus(f, name, table, options);
+    // The file ends where the last HDU's data (padded to 2880-byte blocks) end; the buffer may be larger.
+    LONGLONG head = 0, data = 0;
+    fits_flush_file(f, &status);
+    fits_get_hduaddrll(f, &head, &data, &file_end, &status);
+    detail::check_fits(status, ErrorCode::kInternal, name, "cannot finish the FITS memory file");
+  }
+  return std::string(static_cast<const char*>(owned.get()), static_cast<std::size_t>(file_end));
 }
 
 Table read_fits_table(const std::string& path, const HduSelector& hdu) {

@@ -302,5 +302,43 @@ TEST(Ecsv, NonFiniteHeaderValueIsRefused) {
   EXPECT_TRUE(dir.entries().empty());
 }
 
+// The in-memory catalogue (what MeasureImage streams) is every byte of the file io's writers
+// write, for FITS (a CFITSIO memory file) and ECSV. The DATE card and the CHECKSUM comment carry
+// the second the file was written, so a pair is compared only when two disk writes around the
+// memory build agree (the same second); a second tick retries.
+template <typename WriteFile, typename Build>
+void expect_memory_bytes_equal_file(const std::string& path, WriteFile write_file, Build build) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    write_file(path);
+    const std::string before = read_bytes(path);
+    const std::string memory = build();
+    write_file(path);
+    if (read_bytes(path) != before) continue;
+    EXPECT_EQ(memory.size(), before.size());
+    EXPECT_TRUE(memory == before);
+    return;
+  }
+  ADD_FAILURE() << path << ": the second ticked during every attempt";
+}
+
+TEST(InMemoryCatalogue, FitsAndEcsvBytesAreTheFileWritersBytes) {
+  TempDir dir;
+  for (const std::size_t rows : {std::size_t{0}, std::size_t{3}, std::size_t{20000}}) {
+    const Table t = sample_table(rows);
+    TableWriteOptions wo;
+    wo.overwrite = true;
+    expect_memory_bytes_equal_file(
+        dir.file("cat.fits"), [&](const std::string& p) { write_fits_table(p, t, wo); },
+        [&] { return fits_table_bytes(t, wo); });
+    expect_memory_bytes_equal_file(
+        dir.file("cat.ecsv"), [&](const std::string& p) { write_ecsv(p, t, true); }, [&] { return ecsv_bytes(t); });
+  }
+  // The same refusals as the file writers, naming the catalogue.
+  Table bad;
+  bad.add("has space", std::vector<double>{1.0});
+  expect_error([&] { fits_table_bytes(bad, {}, "catalog.fits"); }, ErrorCode::kInvalidArgument, {"catalog.fits", "has space"});
+  expect_error([&] { ecsv_bytes(bad, "catalog.ecsv"); }, ErrorCode::kInvalidArgument, {"catalog.ecsv", "has space"});
+}
+
 }  // namespace
 }  // namespace anacal::io

@@ -53,6 +53,10 @@ struct TableWriteOptions {
 // Empty primary HDU + one BINTABLE; TUNIT per column; the standard cards and the table's header
 // cards; CHECKSUM/DATASUM on both HDUs. Passes fitsverify and reads with astropy (units kept).
 void write_fits_table(const std::string& path, const Table& table, const TableWriteOptions& options = {});
+// The bytes write_fits_table() writes, built in memory (a CFITSIO memory file) for a catalogue
+// streamed to a client; `name` names the catalogue in errors.
+std::string fits_table_bytes(const Table& table, const TableWriteOptions& options = {},
+                             const std::string& name = "catalogue");
 
 // Reads a BINTABLE (default: the HDU named CATALOG, else the first table HDU) with its header.
 Table read_fits_table(const std::string& path, const HduSelector& hdu = HduSelector::first_image());
@@ -60,5 +64,7 @@ Table read_fits_table(const std::string& path, const HduSelector& hdu = HduSelec
 // ECSV 1.0 (astropy's format): YAML header with names, units, dtypes, descriptions and the header
 // cards as meta; doubles with 17 significant digits. `path` = "-" writes to stdout.
 void write_ecsv(const std::string& path, const Table& table, bool overwrite = false);
+// The text write_ecsv() writes, in memory; `name` names the catalogue in errors.
+std::string ecsv_bytes(const Table& table, const std::string& name = "catalogue");
 
 }  // namespace anacal::io
