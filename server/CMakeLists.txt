@@ -34,20 +34,26 @@ target_include_directories(anacal_measure_request PUBLIC "${CMAKE_CURRENT_SOURCE
 target_link_libraries(anacal_measure_request PUBLIC anacal_server_runtime anacal_proto anacal::proto_convert
   anacal::pipeline anacal::io anacal::config)
 
+# Files and in-memory file bytes as FileChunk streams (SimulationService's outputs, MeasureImage's
+# catalogue).
+add_library(anacal_file_stream STATIC services/file_stream.cpp)
+target_include_directories(anacal_file_stream PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
+target_link_libraries(anacal_file_stream PUBLIC anacal_proto anacal::common)
+
 # SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
 # with the proto <-> core conversions and the mockable core interfaces they share.
 add_library(anacal_service_sim_fit_jobs STATIC services/simulation_service.cpp services/fit_service.cpp
-  services/job_service.cpp services/job_journal.cpp services/proto_convert.cpp services/file_stream.cpp services/service_cores.cpp)
+  services/job_service.cpp services/job_journal.cpp services/proto_convert.cpp services/service_cores.cpp)
 target_include_directories(anacal_service_sim_fit_jobs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_measure_request anacal_server_runtime anacal_proto anacal::pipeline
+target_link_libraries(anacal_service_sim_fit_jobs PUBLIC anacal_file_stream anacal_measure_request anacal_server_runtime anacal_proto anacal::pipeline
   anacal::fit anacal::cov anacal::io anacal::config)
 target_link_libraries(anacal_daemon PUBLIC anacal_service_sim_fit_jobs)
 
 # MeasurementService (server/services/measurement_service.*): uploads and the streamed measurement.
-add_library(anacal_server_measure STATIC services/measurement_service.cpp services/upload_receiver.cpp
-  services/upload_spool.cpp)
+add_library(anacal_server_measure STATIC services/measurement_service.cpp services/measure_run.cpp
+  services/catalogue_stream.cpp services/upload_receiver.cpp services/upload_spool.cpp)
 target_include_directories(anacal_server_measure PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_server_measure PUBLIC anacal_measure_request anacal_server_runtime anacal_proto
+target_link_libraries(anacal_server_measure PUBLIC anacal_file_stream anacal_measure_request anacal_server_runtime anacal_proto
   anacal::pipeline anacal::io anacal::config)
 target_link_libraries(anacal_daemon PUBLIC anacal_server_measure)
 

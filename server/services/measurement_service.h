@@ -1,10 +1,12 @@
 #pragma once
 // anacal.v1.MeasurementService: chunked uploads into the spool and the FPFS measurement streamed
-// back (daemon contract "Catalogue streaming"). The request becomes a core request through
+// back (daemon contract "Catalogue streaming"). MeasureImage is the steps, each in its own unit:
 // prepare_measure() (measure_request.h, shared with measure jobs: uploads or confined server
-// paths, typed settings); the handler takes an admission slot, runs the MeasurementCore with the
-// call's stop token, gives the slot back, and streams the catalogue (a client that stops reading
-// for limits.stream_stall_s is cancelled). Errors go through to_grpc_status().
+// paths, typed settings) -> budget_measure() / dry_run_summary() -> run_admitted() (measure_run.h:
+// an admission slot, the MeasurementCore with the call's stop token, progress) ->
+// stream_catalogue() (catalogue_stream.h: schema, then the FITS/ECSV bytes built in memory or
+// columnar batches; a client that stops reading for limits.stream_stall_s is cancelled) -> the
+// summary. Errors go through status_of_current_exception().
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -16,19 +18,11 @@
 #include "anacal/pipeline/measure.h"
 #include "anacal/v1/measure.grpc.pb.h"
 #include "measure_request.h"
+#include "measure_run.h"  // MeasurementCore
 #include "service_env.h"
 #include "upload_spool.h"
 
 namespace anacal::server {
-
-// The work behind MeasureImage; tests replace it with a gMock.
-class MeasurementCore {
- public:
-  virtual ~MeasurementCore() = default;
-  virtual pipeline::MeasureOutcome measure(const pipeline::MeasureRequest& request) = 0;
-  // Before any work: the peak memory (pipeline::estimate_measure_memory reads only the header).
-  virtual pipeline::MemoryEstimate estimate(const pipeline::MeasureRequest& request) = 0;
-};
 
 // pipeline::measure_image(): what `anacal-cli measure --local` runs.
 std::shared_ptr<MeasurementCore> real_measurement_core();
