@@ -189,6 +189,18 @@ class MeasureEvents {
     p->set_eta_s(-1);
     write(e);
   }
+  MeasureProgress measure_progress() {
+    return [this](const std::string& stage, std::int64_t done, std::int64_t total) { progress(stage, done, total, 0); };
+  }
+  MeasureEventEmit emitter() {
+    return [this](v1::MeasureEvent& e) { return write(e); };
+  }
+  StreamProgress stream_progress() {
+    return [this](std::int64_t sent, std::int64_t rows) { progress("stream", sent, rows, sent); };
+  }
+  CatalogueStreamLimits stream_limits() const {
+    return {.chunk_bytes = env_.limits.chunk_bytes, .max_message_bytes = env_.limits.max_message_bytes};
+  }
   void warn(const std::string& message) {
     v1::MeasureEvent e;
     e.mutable_log()->set_level(v1::LOG_LEVEL_WARNING);
@@ -209,6 +221,16 @@ void name_client_files(io::Header& h, const PreparedMeasure& prepared) {
   if (prepared.image.upload) h.set("IMAGE", pipeline::card_text(file_base(prepared.image.display_name)), "measured image");
   if (prepared.request.renoise == pipeline::RenoiseMode::kNoiseImage && prepared.inputs.back().upload)
     h.set("NOISEIMG", pipeline::card_text(file_base(prepared.inputs.back().display_name)), "renoising noise image");
+}
+
+// The summary's figures of this call (fill_measure_summary() has the measurement's).
+void fill_call_figures(v1::MeasureSummary& s, const MeasureRun& run, const MeasureBudget& budget,
+                       const PreparedMeasure& prepared, double write_s, double total_s) {
+  s.mutable_timings()->set_queued_s(run.queued_s);
+  s.mutable_timings()->set_write_s(write_s);
+  s.mutable_timings()->set_total_s(total_s);
+  s.set_memory_estimate_bytes(budget.memory.total());
+  s.set_server_output_path(prepared.server_output);
 }
 
 // The name a streamed catalogue file suggests: the CLI's default for the client's image.
@@ -236,10 +258,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
       events.write_summary(dry_run_summary(req, budget, core::seconds_since(events.t0)));
       return grpc::Status::OK;
     }
-    MeasureRun run = run_admitted(*core_, env_, req, budget, stop, context->deadline(),
-                                  [&](const std::string& stage, std::int64_t done, std::int64_t total) {
-                                    events.progress(stage, done, total, 0);
-                                  });
+    MeasureRun run = run_admitted(*core_, env_, req, budget, stop, context->deadline(), events.measure_progress());
     name_client_files(run.outcome.catalogue.header(), prepared);
     for (const auto& w : run.outcome.warnings) events.warn(scrub(w));
 
@@ -250,22 +269,14 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     const auto tw = Clock::now();
     if (!prepared.server_output.empty()) {
       write_catalogue(prepared.server_output, table, prepared.ecsv, output.overwrite());
-    } else if (!stream_catalogue(
-                   table, output, streamed_file_name(prepared, output),
-                   {.chunk_bytes = env_.limits.chunk_bytes, .max_message_bytes = env_.limits.max_message_bytes},
-                   [&events](v1::MeasureEvent& e) { return events.write(e); },
-                   [&events](std::int64_t sent, std::int64_t rows) { events.progress("stream", sent, rows, sent); },
-                   stop.token())) {
+    } else if (!stream_catalogue(table, output, streamed_file_name(prepared, output), events.stream_limits(),
+                                 events.emitter(), events.stream_progress(), stop.token())) {
       throw_stopped(stop);
     }
 
     v1::MeasureSummary summary;
     fill_measure_summary(run.outcome, req, summary, scrub);
-    summary.mutable_timings()->set_queued_s(run.queued_s);
-    summary.mutable_timings()->set_write_s(core::seconds_since(tw));
-    summary.mutable_timings()->set_total_s(core::seconds_since(events.t0));
-    summary.set_memory_estimate_bytes(budget.memory.total());
-    summary.set_server_output_path(prepared.server_output);
+    fill_call_figures(summary, run, budget, prepared, core::seconds_since(tw), core::seconds_since(events.t0));
     if (!events.write_summary(std::move(summary))) throw_stopped(stop);
     if (env_.logger)
       env_.logger->info("[{}] MeasureImage {}: {} rows, {:.3f} s", rid, prepared.image.display_name, table.num_rows(),
