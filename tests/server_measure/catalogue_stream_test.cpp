@@ -88,7 +88,9 @@ TEST(CatalogueStream, NoCatalogueTempFileInTheSpoolWhileStreaming) {
   int chunks = 0;
   for (v1::MeasureEvent e; reader->Read(&e);) {
     if (!e.has_file()) continue;
-    if (chunks++ == 0) EXPECT_EQ(spool_files(ts.env.spool_dir), std::vector<std::string>{});
+    if (chunks++ == 0) {
+      EXPECT_EQ(spool_files(ts.env.spool_dir), std::vector<std::string>{});
+    }
   }
   EXPECT_TRUE(reader->Finish().ok());
   EXPECT_GT(chunks, 1);

@@ -153,7 +153,12 @@ void write_fits_table(const std::string& path, const Table& table, const TableWr
 
 std::string fits_table_bytes(const Table& table, const TableWriteOptions& options, const std::string& name) {
   check_writable(name, table, options);
-  // A CFITSIO memory file grown with realloc; the buffer stays ours after fits_close_file.
+  // A CFITSIO memory file grown with realloc; the buffer stays ours after fits_close_file. Its
+  // growth step is the table's data and a generous header, so a large catalogue is allocated
+  // once rather than grown (and copied) step by step.
+  std::size_t row_bytes = 0;
+  for (const auto& c : table.columns()) row_bytes += c.data.index() == 0 || c.data.index() == 3 ? 8 : c.data.index() == 4 ? 1 : 4;
+  const std::size_t growth = std::max<std::size_t>(2880 * 64, table.num_rows() * row_bytes + 2880 * 32);
   void* buffer = nullptr;
   std::size_t buffer_size = 0;
   std::unique_ptr<void, void (*)(void*)> owned(nullptr, free_memfile);
@@ -161,7 +166,7 @@ std::string fits_table_bytes(const Table& table, const TableWriteOptions& option
   {
     fitsfile* f = nullptr;
     int status = 0;
-    fits_create_memfile(&f, &buffer, &buffer_size, 2880 * 64, std::realloc, &status);
+    fits_create_memfile(&f, &buffer, &buffer_size, growth, std::realloc, &status);
     if (status != 0) detail::fail_fits(ErrorCode::kResourceExhausted, name, "cannot create a FITS memory file", status);
     struct Close {
       fitsfile* f;
