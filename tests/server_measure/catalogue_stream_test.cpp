@@ -96,6 +96,45 @@ TEST(CatalogueStream, NoCatalogueTempFileInTheSpoolWhileStreaming) {
   EXPECT_GT(chunks, 1);
 }
 
+// Every byte of the streamed FITS/ECSV catalogue is the file `anacal-cli measure --local` writes
+// for the same table. DATE and the CHECKSUM comments carry the second, so a comparison counts only
+// when two local writes around the call agree (the same second); a tick retries.
+TEST(CatalogueStream, StreamedBytesAreTheLocalWritersBytes) {
+  auto core = std::make_shared<MockCore>();
+  TestServer ts(core, [](ServiceEnv& env) { env.limits.chunk_bytes = 8192; });
+  const fs::path img = ts.root() / "img.fits";
+  std::ofstream(img) << "x";
+  const auto outcome = outcome_with_rows(2500);
+  EXPECT_CALL(*core, measure(_)).WillRepeatedly(Return(outcome));
+  for (const auto format : {v1::OUTPUT_FORMAT_FITS, v1::OUTPUT_FORMAT_ECSV}) {
+    const fs::path local = ts.dir.path() / (format == v1::OUTPUT_FORMAT_FITS ? "local.fits" : "local.ecsv");
+    const auto write_local = [&] {
+      if (format == v1::OUTPUT_FORMAT_FITS) {
+        io::TableWriteOptions wo;
+        wo.overwrite = true;
+        io::write_fits_table(local.string(), outcome.catalogue, wo);
+      } else {
+        io::write_ecsv(local.string(), outcome.catalogue, true);
+      }
+      return read_bytes(local);
+    };
+    bool compared = false;
+    for (int attempt = 0; attempt < 5 && !compared; ++attempt) {
+      const std::string before = write_local();
+      const Events ev = measure(*ts.stub(), fits_request(img, format));
+      ASSERT_TRUE(ev.status.ok()) << ev.status.error_message();
+      std::string bytes;
+      for (const auto& e : ev.all)
+        if (e.has_file()) bytes += e.file().data();
+      if (write_local() != before) continue;
+      EXPECT_EQ(bytes.size(), before.size());
+      EXPECT_TRUE(bytes == before);
+      compared = true;
+    }
+    EXPECT_TRUE(compared) << "the second ticked during every attempt";
+  }
+}
+
 // stream_bytes() and stream_file() give the same chunks: empty data, a partial last chunk, and a
 // size that is a whole number of chunks (the last full chunk carries the digest).
 TEST(CatalogueStream, BytesAndFileGiveTheSameChunks) {
