@@ -38,7 +38,7 @@ target_link_libraries(anacal_measure_request PUBLIC anacal_server_runtime anacal
 # catalogue).
 add_library(anacal_file_stream STATIC services/file_stream.cpp)
 target_include_directories(anacal_file_stream PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/services")
-target_link_libraries(anacal_file_stream PUBLIC anacal_proto anacal::common)
+target_link_libraries(anacal_file_stream PUBLIC anacal_proto anacal::core)
 
 # SimulationService, FitService and JobService (server/services/{simulation,fit,job}_service.*),
 # with the proto <-> core conversions and the mockable core interfaces they share.
