@@ -1,5 +1,5 @@
 // FPFS estimator throughput on 4096 x 4096 fields, with and without renoising, as AnaCal's
-// process_image is timed (fpfs.md §11; issue 3: AnaCal needs 4.94 s for a blended 4096^2 field
+// process_image is timed (docs/design/fpfs.md §11; issue 3: AnaCal needs 4.94 s for a blended 4096^2 field
 // with 8509 detections, single-threaded). Two fields:
 //  - tiled: the 1024^2 reference image isolated_exp (225 isolated galaxies) and its noise image
 //    tiled 4 x 4 (3712 detections);

@@ -1,6 +1,6 @@
 // Rendering speed (docs/benchmarks.md, "Rendering (core/render)"): microseconds per galaxy for
 // GalSim-exact automatic stamps (galaxy (x) Moffat (x) pixel), next to GalSim 2.8.4's ~0.9 ms per
-// galaxy (simulation.md §6). Positions and shapes vary per iteration so no two draws are alike.
+// galaxy (docs/design/simulation.md §6). Positions and shapes vary per iteration so no two draws are alike.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -68,7 +68,7 @@ BENCHMARK(BM_BrightExponential)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DeVaucouleurs)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BulgePlusDisk)->Unit(benchmark::kMicrosecond);
 
-// A 1000 x 1000 field of 2636 galaxies (GalSim's measured case, simulation.md §6): 70% disks
+// A 1000 x 1000 field of 2636 galaxies (GalSim's measured case, docs/design/simulation.md §6): 70% disks
 // (hlr 0.3"), 30% with a bulge (B/T 0.3, bulge hlr 0.2"), stamps added in catalogue order.
 void BM_RenderField(benchmark::State& state) {
   auto specs = galaxies(0.3, 0, 0, 2636);

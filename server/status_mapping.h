@@ -1,5 +1,5 @@
 #pragma once
-// The one place where core errors become gRPC status codes (service.md §3), and the one policy
+// The one place where core errors become gRPC status codes (docs/design/service.md §3), and the one policy
 // for the exception a handler caught (status_of_current_exception).
 #include <grpcpp/support/status.h>
 #include <spdlog/logger.h>

@@ -1,5 +1,5 @@
 // `anacal-cli covariance`: the Gaussian covariance of the g_T profile for one richness bin
-// (core/cov; lensing.md §7), written as the N×N CSV that `fit profile --covariance` reads, or as
+// (core/cov; docs/design/lensing.md §7), written as the N×N CSV that `fit profile --covariance` reads, or as
 // JSON with the inputs, the matrix, σ and each term's diagonal.
 #include <chrono>
 #include <cmath>

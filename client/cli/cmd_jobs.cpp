@@ -57,7 +57,7 @@ int finish_code(const v1::Job& j) {
 
 int watch(const std::string& id, const GlobalOptions& global, const std::string& format) {
   auto stub = stub_for(global);
-  remote::Call call(global.remote, std::chrono::hours(24 * 30));  // effectively none (service.md §2.3)
+  remote::Call call(global.remote, std::chrono::hours(24 * 30));  // effectively none (docs/design/service.md §2.3)
   v1::WatchJobRequest w;
   w.set_job_id(id);
   auto reader = stub->WatchJob(&call.context(), w);

@@ -207,7 +207,7 @@ struct ConcentrationOptions {
 };
 
 // ishiyama21 works in Msun/h: a physical Msun mass is multiplied by h (colossus planck18). The
-// paper's Table values are ishiyama21 with its Msun numbers read as Msun/h (lensing.md §4.2), i.e.
+// paper's Table values are ishiyama21 with its Msun numbers read as Msun/h (docs/design/lensing.md §4.2), i.e.
 // `--mass-unit msun/h`; `--relation table` returns the Table itself (z = 0.25, M200c in Msun).
 void run_concentration(const ConcentrationOptions& o, const GlobalOptions& global) {
   require_positive("--mass", o.mass);

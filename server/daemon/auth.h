@@ -1,5 +1,5 @@
 #pragma once
-// Remote access (service.md §5): TLS server credentials (optionally mutual) and bearer tokens
+// Remote access (docs/design/service.md §5): TLS server credentials (optionally mutual) and bearer tokens
 // checked in one grpc::AuthMetadataProcessor, never in the handlers. Tokens are stored as hex
 // SHA-256 digests, one per line, in a file that only its owner may read.
 #include <memory>

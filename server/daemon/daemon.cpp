@@ -132,7 +132,7 @@ class SignalWaiter {
       const int sig = ::sigtimedwait(&set, nullptr, &poll);
       if (sig <= 0) continue;
       if (sig == SIGHUP) {
-        // Reload is left out of v1 (service.md §7): it would have to swap settings atomically.
+        // Reload is left out of v1 (docs/design/service.md §7): it would have to swap settings atomically.
         spdlog::warn("SIGHUP ignored: configuration reload is not supported; restart anacald to apply changes");
         continue;
       }
@@ -306,7 +306,7 @@ int run_daemon(const DaemonConfig& c) {
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(env.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(env.limits.max_message_bytes);
-  // Long silent measurement streams must survive NATs and load balancers (service.md §4).
+  // Long silent measurement streams must survive NATs and load balancers (docs/design/service.md §4).
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60'000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);

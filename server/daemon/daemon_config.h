@@ -1,5 +1,5 @@
 #pragma once
-// The daemon's configuration (service.md §7): built-in defaults < YAML file (--config) <
+// The daemon's configuration (docs/design/service.md §7): built-in defaults < YAML file (--config) <
 // ANACALD_* environment < command-line flags. Every key has one name in all three layers
 // (flag --max-queued, YAML max_queued, environment ANACALD_MAX_QUEUED). Errors are
 // kInvalidArgument and name the key and the layer it came from.

@@ -1,5 +1,5 @@
 #pragma once
-// The daemon's one logger (service.md §7): stderr, plain or JSON lines (UTC timestamps), and
+// The daemon's one logger (docs/design/service.md §7): stderr, plain or JSON lines (UTC timestamps), and
 // gRPC's own log routed into it through gpr_set_log_function.
 #include <memory>
 #include <string>

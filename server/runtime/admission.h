@@ -1,5 +1,5 @@
 #pragma once
-// Admission control of the synchronous server (service.md §2.3): a fixed number of worker slots
+// Admission control of the synchronous server (docs/design/service.md §2.3): a fixed number of worker slots
 // (the CPUs the process may use by default) and a bounded number of callers waiting for one. A
 // full queue is kResourceExhausted at once; a caller cancelled or past its deadline while waiting
 // leaves the queue (kCancelled / kDeadlineExceeded); a draining server refuses (kUnavailable).

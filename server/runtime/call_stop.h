@@ -1,5 +1,5 @@
 #pragma once
-// Bridges a gRPC call to the core's stop token (service.md §2.3): a watcher polls
+// Bridges a gRPC call to the core's stop token (docs/design/service.md §2.3): a watcher polls
 // ServerContext::IsCancelled() and the call's deadline, and the server's own shutdown token (the
 // drain deadline after SIGTERM) is chained in. Whichever trips first is remembered, so the
 // handler reports CANCELLED, DEADLINE_EXCEEDED or UNAVAILABLE instead of the core's generic

@@ -1,5 +1,5 @@
 #pragma once
-// Server-side paths are allowed only below configured roots (service.md §2.3): anything else is
+// Server-side paths are allowed only below configured roots (docs/design/service.md §2.3): anything else is
 // kPermissionDenied, a missing input kNotFound. Paths are resolved (symlinks, "..") before the
 // check, so "root/../etc/passwd" or a symlink out of a root is refused.
 #include <filesystem>

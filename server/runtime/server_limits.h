@@ -1,5 +1,5 @@
 #pragma once
-// The daemon's resource limits (service.md §4): reported by GetServerInfo, enforced by the
+// The daemon's resource limits (docs/design/service.md §4): reported by GetServerInfo, enforced by the
 // services before work starts, so a breach is a clear RESOURCE_EXHAUSTED instead of an OOM.
 // These defaults are also the daemon's (DaemonConfig takes them from here).
 #include <cstdint>

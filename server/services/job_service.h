@@ -1,5 +1,5 @@
 #pragma once
-// anacal.v1.JobService: long-running work that outlives one connection (service.md §2.3).
+// anacal.v1.JobService: long-running work that outlives one connection (docs/design/service.md §2.3).
 // SubmitJob queues a measure, simulate or fit request and returns at once; a fixed set of worker
 // threads (one per Admission slot) runs queued jobs, each inside an Admission slot (a job is
 // RUNNING only once it holds one), with a stop token tripped by CancelJob or the server's

@@ -1,6 +1,6 @@
 #pragma once
 // The core functions the simulation, fit and job services call, behind small interfaces so that
-// handler tests can mock them (service.md §8). The default implementations are the functions
+// handler tests can mock them (docs/design/service.md §8). The default implementations are the functions
 // `anacal-cli --local` runs (core/pipeline, core/fit, core/cov), so server and CLI agree.
 #include <memory>
 #include <span>

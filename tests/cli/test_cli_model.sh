@@ -7,7 +7,7 @@ halo=(--mass 1e15 --concentration 3.95 --z-lens 0.25 --z-source 1.0)
 check nfw-csv 0 "$cli" model nfw "${halo[@]}" --theta 5,15,120 --constants lenstronomy --format csv
 expect_grep nfw-header '^theta,kappa,gamma_t,g_t,mu,alpha$' "$work/out"
 expect_lines nfw-rows 4 "$work/out"
-# lensing.md §2.4 spot values (1e15 / 3.95 at 120″: κ 0.097101, γ_t 0.081104, g_t 0.089826, μ 1.23663).
+# docs/design/lensing.md §2.4 spot values (1e15 / 3.95 at 120″: κ 0.097101, γ_t 0.081104, g_t 0.089826, μ 1.23663).
 expect_grep nfw-120 '^120,0\.0971013[0-9]*,0\.0811035[0-9]*,0\.0898257[0-9]*,1\.236631[0-9]*,21\.38458[0-9]*$' "$work/out"
 check nfw-default-constants 0 "$cli" model nfw "${halo[@]}" --theta 120
 expect_grep nfw-default-is-lenstronomy '^120,0\.0971013' "$work/out"

@@ -119,7 +119,7 @@ class DaemonTests(unittest.TestCase):
             self.assertEqual(t.meta[key], self.local.meta[key], key)
 
     def test_schema_header_carries_the_fits_header_cards(self):
-        # service.md: the conventions are stated in every catalogue header, streamed or written.
+        # docs/design/service.md: the conventions are stated in every catalogue header, streamed or written.
         t = self.client.measure(self.image, psf=PSF, server_path=True)
         volatile = {"EXTNAME", "DATE", "CHECKSUM", "DATASUM", "COMMENT", "HISTORY", "comments", "LONGSTRN"}
         missing = [k for k in self.local.meta if k not in volatile and k not in t.meta]

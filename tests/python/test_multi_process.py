@@ -1,7 +1,7 @@
 """Three anacald processes behind one round-robin channel (static ipv4 list, retry on
 UNAVAILABLE): requests spread over all three; one process is killed (SIGKILL) mid-run and every
 request still completes, on the two survivors, with catalogues identical to `anacal-cli measure
---local` (issue 6, item 6; service.md §10.5).
+--local` (issue 6, item 6; docs/design/service.md §10.5).
 
 Run by CTest with /usr/bin/python3; env: PYTHONPATH=<build>/python, ANACALD (unset while the
 anacald target does not exist: then the file is skipped, exit 77), ANACAL_CLI.

@@ -159,7 +159,7 @@ TEST(MeasureHandler, CoreProgressBecomesProgressEvents) {
   EXPECT_TRUE(seen);
 }
 
-// The memory estimate is checked before any work (service.md §4) and is what a dry run reports.
+// The memory estimate is checked before any work (docs/design/service.md §4) and is what a dry run reports.
 TEST(MeasureHandler, MemoryBudgetAndDryRun) {
   auto core = std::make_shared<MockCore>();
   TestServer ts(core, [](ServiceEnv& env) { env.limits.max_request_bytes = 1000; });

@@ -131,7 +131,7 @@ std::shared_ptr<grpc::Channel> make_channel(const RemoteOptions& options) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(wire::kMaxMessageBytes);
   args.SetMaxSendMessageSize(wire::kMaxMessageBytes);
-  // Long silent measurement streams must survive NATs and load balancers (service.md §4).
+  // Long silent measurement streams must survive NATs and load balancers (docs/design/service.md §4).
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 60'000);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
   if (t.round_robin) args.SetLoadBalancingPolicyName("round_robin");

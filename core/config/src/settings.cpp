@@ -12,7 +12,7 @@ FpfsSettings fpfs_preset(const std::string& name) {
   FpfsSettings fpfs;  // the struct defaults are AnaCal 0.7.1's FpfsConfig
   if (name == "anacal071") return fpfs;
   if (name == "paper_table1") {
-    // Li et al. 2024, Table 1 (fpfs.md §10): the cut parameters as multiples of the measured noise.
+    // Li et al. 2024, Table 1 (docs/design/fpfs.md §10): the cut parameters as multiples of the measured noise.
     fpfs.preset = name;
     fpfs.threshold_units = ThresholdUnits::kSigma;
     fpfs.c0 = 4.0;        // x sigma0

@@ -47,7 +47,7 @@ NfwScaling::NfwScaling(double z_lens, double z_source, const cosmology::Cosmolog
   arcsec_rad_ = cosmology::constants(constants).arcsec;
 }
 
-// The same arithmetic as lensing::NfwHalo (lensing.md §2.2–2.3), in the same order.
+// The same arithmetic as lensing::NfwHalo (docs/design/lensing.md §2.2–2.3), in the same order.
 lensing::NfwLens NfwScaling::lens(double m200c, double c) const {
   if (!std::isfinite(m200c) || m200c <= 0 || !std::isfinite(c) || c <= 0)
     invalid("NFW model: M200c and c must be finite and > 0 (got " + std::to_string(m200c) + ", " + std::to_string(c) + ")");

@@ -8,7 +8,7 @@
 namespace anacal::fpfs {
 namespace {
 
-// Shear responses of the shapelet modes at gamma = 0 (fpfs.md §7.1), from the response modes xx.
+// Shear responses of the shapelet modes at gamma = 0 (docs/design/fpfs.md §7.1), from the response modes xx.
 struct ShapeletResponse {
   double dm00_dg1, dm00_dg2, dm20_dg1, dm20_dg2, dm22c_dg1, dm22s_dg2, dm42c_dg1, dm42s_dg2;
 };

@@ -181,7 +181,7 @@ Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
   sum.sigmas = noise_sigmas(covariance_);
   const double sigma0 = sum.sigmas.sigma0, sigma_v = sum.sigmas.sigma_v;
 
-  // Thresholds (fpfs.md §10): absolute values at zero point 30 times the zero-point ratio
+  // Thresholds (docs/design/fpfs.md §10): absolute values at zero point 30 times the zero-point ratio
   // (AnaCal 0.7.1 also scales the dimensionless r2_min, pitfall 7), or multiples of sigma.
   SelectionCuts& c = sum.cuts;
   if (s.threshold_units == config::ThresholdUnits::kAbsolute) {

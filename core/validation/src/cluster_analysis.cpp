@@ -132,7 +132,7 @@ BinValues values(const analysis::ProfileSums& s, const BinGroups& g) {
   return v;
 }
 
-// The galaxies' model of each group (lensing.md §8.1): the stored bins' node weights Σ R_T ℓ_k(θ)
+// The galaxies' model of each group (docs/design/lensing.md §8.1): the stored bins' node weights Σ R_T ℓ_k(θ)
 // together, so a partial bin is averaged over its own galaxies; the area average where a group
 // has no response (tiny fields).
 analysis::ProfileModel group_model(const analysis::ProfileSums& s, const BinGroups& g) {

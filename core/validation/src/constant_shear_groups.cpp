@@ -86,7 +86,7 @@ sim::CatsimStandInOptions isolated_population(double mag_min, double mag_max, do
   return o;
 }
 
-// fpfs.md §9.1's isolated exponentials (shape drawn like the stand-in's disks).
+// docs/design/fpfs.md §9.1's isolated exponentials (shape drawn like the stand-in's disks).
 sim::SourceProfile anacal_grid_galaxy(core::Rng& rng, double mag_min) {
   sim::SourceProfile p;
   p.mag = mag_min + (25.0 - mag_min) * rng.uniform();

@@ -1,5 +1,5 @@
 #pragma once
-// The anacal.v1 transport defaults both ends use unless configured otherwise (service.md §4):
+// The anacal.v1 transport defaults both ends use unless configured otherwise (docs/design/service.md §4):
 // anacald's chunk_bytes and max_message_bytes, and what anacal-cli sends and accepts.
 namespace anacal::wire {
 

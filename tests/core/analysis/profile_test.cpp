@@ -211,7 +211,7 @@ double fit_log10_mass(const std::vector<double>& g, const std::vector<double>& n
 }
 
 TEST(Profile, GlobalResponseBiasesTheMass) {
-  // The paper's point (lensing.md §3): ⟨R_T⟩ rising ~15% toward the centre biases a mass fitted
+  // The paper's point (docs/design/lensing.md §3): ⟨R_T⟩ rising ~15% toward the centre biases a mass fitted
   // with a global response by a few per cent; the per-bin response recovers it.
   const lensing::NfwHalo halo(1e15, 3.95, 0.25, 1.0);
   core::Rng rng(21);
@@ -299,7 +299,7 @@ TEST(Bins, DefaultsSpecsAndUnits) {
   ASSERT_EQ(log.edges.size(), 3u);
   EXPECT_NEAR(log.edges[1], 100.0, 1e-12);
   EXPECT_EQ(BinSpec::parse("edges:0, 10,20.5").edges, (std::vector<double>{0, 10, 20.5}));
-  // 0.2 Mpc at z = 0.25 is 49.54″ (1″ = 4.037052 kpc, lensing.md §1.3).
+  // 0.2 Mpc at z = 0.25 is 49.54″ (1″ = 4.037052 kpc, docs/design/lensing.md §1.3).
   const RadialBins mpc = RadialBins::from_spec(BinSpec::parse("edges:0.2,2.0"), BinUnit::kMpc, 0.25);
   EXPECT_NEAR(mpc.lo(0), 200.0 / 4.037052, 1e-3);
   EXPECT_EQ(code_of([] { RadialBins::from_spec(BinSpec::parse("edges:0.2,2"), BinUnit::kMpc); }), ErrorCode::kInvalidArgument);

@@ -107,7 +107,7 @@ TEST(Cosmology, EveryReferenceDistanceRow) {
 }
 
 TEST(Cosmology, SpecReferenceValuesAtQuarterRedshift) {
-  // lensing.md §1.3, Planck18, z_l = 0.25, z_s = 1.
+  // docs/design/lensing.md §1.3, Planck18, z_l = 0.25, z_s = 1.
   const Cosmology c = Cosmology::planck18();
   const LensingDistances d = lensing_distances(c, 0.25, 1.0);
   EXPECT_NEAR(d.d_l_mpc, 832.70183, 1e-5);

@@ -1,4 +1,4 @@
-// The g_T covariance of richness [120, 200] against the reference (lensing.md §7.4):
+// The g_T covariance of richness [120, 200] against the reference (docs/design/lensing.md §7.4):
 // cov_gT_independent_lam120_200{.json,_paperformula.csv}. Production settings throughout.
 #include <gtest/gtest.h>
 
@@ -161,7 +161,7 @@ TEST(CovarianceReference, CodelikeVariant) {
     EXPECT_NEAR(std::sqrt(diag(r.terms[kShotKappa], r.n, i)) / kk[i], 1.0, 3e-4) << i;
     EXPECT_NEAR(std::sqrt(diag(r.terms[kHaloKappa], r.n, i)) / hk[i], 1.0, 3e-4) << i;
     EXPECT_EQ(diag(r.terms[kCrossSquared], r.n, i), 0.0);
-    // < 0.1% from the paper formula (lensing.md §7.4).
+    // < 0.1% from the paper formula (docs/design/lensing.md §7.4).
     EXPECT_NEAR(s[i] / paper_result().sigma()[i], 1.0, 1e-3);
   }
 }

@@ -62,7 +62,7 @@ TEST(NfwScaling, AgreesWithNfwHalo) {
       EXPECT_NEAR(lens.kappa_s(), halo.lens().kappa_s(), 1e-13 * halo.lens().kappa_s());
     }
   }
-  // lensing.md §2.3: 1e15 Msun, c = 3.95 -> θ_s = 121.348597″, κ_s = 0.143715.
+  // docs/design/lensing.md §2.3: 1e15 Msun, c = 3.95 -> θ_s = 121.348597″, κ_s = 0.143715.
   EXPECT_NEAR(scaling.lens(1e15, 3.95).theta_s(), 121.348597, 1e-5);
   EXPECT_NEAR(scaling.lens(1e15, 3.95).kappa_s(), 0.143715, 1e-6);
   EXPECT_NEAR(scaling.arcsec_per_mpc(), 1.0 / 4.037052e-3, 1e-3);

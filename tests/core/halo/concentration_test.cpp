@@ -135,7 +135,7 @@ TEST(ConcentrationRelation, TableIsInterpolatedInLnM) {
 }
 
 TEST(ConcentrationRelation, Ishiyama21Readings) {
-  // As given: the Table's high-mass rows to 0.01 (lensing.md §4.2).
+  // As given: the Table's high-mass rows to 0.01 (docs/design/lensing.md §4.2).
   for (double m : {8e14, 8.5e14, 9e14, 9.5e14, 1e15})
     EXPECT_NEAR(concentration_relation(m, 0.25, ConcentrationRelation::kIshiyama21AsGiven),
                 *lensing::paper_table_concentration(m), 0.012);

@@ -132,7 +132,7 @@ TEST(ClusterCounts, BinsAreAdditiveAndProbabilitiesNormalised) {
   EXPECT_NEAR(f[0].n_clusters + f[1].n_clusters, c[0].n_clusters, 1e-10 * c[0].n_clusters);
   EXPECT_NEAR((f[0].n_clusters * f[0].mean_bias + f[1].n_clusters * f[1].mean_bias) / c[0].n_clusters, c[0].mean_bias,
               1e-10 * c[0].mean_bias);
-  // The worked covariance case (lensing.md §7.4): N = 360.43, b = 9.249 for [120, 200].
+  // The worked covariance case (docs/design/lensing.md §7.4): N = 360.43, b = 9.249 for [120, 200].
   EXPECT_NEAR(c[0].n_clusters, 360.43, 0.36);
   EXPECT_NEAR(c[0].mean_bias, 9.249, 0.0093);
 }

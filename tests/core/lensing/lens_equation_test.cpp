@@ -25,7 +25,7 @@ double kappa_one_radius(const NfwLens& lens) {
 }
 
 TEST(LensEquation, PrimaryImagesOfTheSimulationSpec) {
-  // simulation.md §3.1, 1e15 / 3.95: β = 10/15/20/30/60″ -> θ = 22.44/29.15/35.45/47.29/80.11″.
+  // docs/design/simulation.md §3.1, 1e15 / 3.95: β = 10/15/20/30/60″ -> θ = 22.44/29.15/35.45/47.29/80.11″.
   const NfwLens lens = NfwHalo(1e15, 3.95, kZl, kZs).lens();
   const double theta_e = einstein_radius(lens);
   const std::pair<double, double> cases[] = {{10, 22.44}, {15, 29.15}, {20, 35.45}, {30, 47.29}, {60, 80.11}};
@@ -62,7 +62,7 @@ TEST(LensEquation, ResidualTinyOverAWideRangeAndMonotonic) {
       previous = theta;
     }
   }
-  // κ reaches 1 only at θ ≈ 0.04″ for 1e14 (simulation.md §3.1).
+  // κ reaches 1 only at θ ≈ 0.04″ for 1e14 (docs/design/simulation.md §3.1).
   EXPECT_NEAR(kappa_one_radius(NfwHalo(1e14, 4.25, kZl, kZs).lens()), 0.04, 0.01);
 }
 

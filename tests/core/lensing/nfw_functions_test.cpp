@@ -10,7 +10,7 @@
 namespace anacal::lensing {
 namespace {
 
-// The closed forms of lensing.md §2.4 in binary128: their cancellation near x = 1 (~1e-34/|x − 1|)
+// The closed forms of docs/design/lensing.md §2.4 in binary128: their cancellation near x = 1 (~1e-34/|x − 1|)
 // and for small x stays far below double precision over the range tested.
 __float128 f_quad(__float128 x) {
   const __float128 one = 1;
@@ -49,7 +49,7 @@ TEST(NfwFunctions, NeighbourhoodOfOneAgreesWithBinary128ClosedForms) {
 }
 
 TEST(NfwFunctions, MatchTheSpecSeriesNearOne) {
-  // lensing.md §2.4: F(1 + ε) ≈ 1/3 − (2/5)ε + (13/35)ε², g(1 + ε) ≈ (1 − ln 2) + ε/3 − ε²/30;
+  // docs/design/lensing.md §2.4: F(1 + ε) ≈ 1/3 − (2/5)ε + (13/35)ε², g(1 + ε) ≈ (1 − ln 2) + ε/3 − ε²/30;
   // the next terms are O(ε³).
   for (double eps : {1e-3, -1e-3, 1e-4, -1e-4, 1e-6, -1e-6, 1e-8, -1e-8}) {
     const double f_series = 1.0 / 3.0 - 0.4 * eps + 13.0 / 35.0 * eps * eps;

@@ -64,7 +64,7 @@ TEST(NfwHalo, EveryReferenceHaloParameterRow) {
 }
 
 TEST(NfwHalo, SpecExampleHalo) {
-  // lensing.md §2.3, 1e15 Msun, c = 3.95, z 0.25 -> 1, lenstronomy constants.
+  // docs/design/lensing.md §2.3, 1e15 Msun, c = 3.95, z 0.25 -> 1, lenstronomy constants.
   const NfwHaloParams p = NfwHalo(1e15, 3.95, kZl, kZs).params();
   EXPECT_NEAR(p.theta_s_arcsec, 121.348597, 1e-6);
   EXPECT_NEAR(p.alpha_rs_arcsec, 21.405639, 1e-6);
@@ -120,7 +120,7 @@ TEST(NfwLens, EveryReferenceProfileRow) {
 }
 
 TEST(NfwLens, SpecSpotValues) {
-  // lensing.md §2.4 table, 1e15 / 3.95, φ = 0.
+  // docs/design/lensing.md §2.4 table, 1e15 / 3.95, φ = 0.
   const NfwLens lens = NfwHalo(1e15, 3.95, kZl, kZs).lens();
   struct Row { double theta, kappa, gamma_t, g_t, alpha_x, mu; };
   const Row rows[] = {{5, 0.830720, 0.142688, 0.842913, 4.86704, 120.544},
@@ -138,7 +138,7 @@ TEST(NfwLens, SpecSpotValues) {
     EXPECT_EQ(v.gamma2, 0.0);
     EXPECT_EQ(v.alpha_y, 0.0);
   }
-  // simulation.md §3.1: κ = 0.349 and g_t = 0.198 at 30″; 1e14 / 4.25 at 120″: κ 0.0157, g_t 0.0224.
+  // docs/design/simulation.md §3.1: κ = 0.349 and g_t = 0.198 at 30″; 1e14 / 4.25 at 120″: κ 0.0157, g_t 0.0224.
   EXPECT_NEAR(lens.kappa(30), 0.349, 5e-4);
   EXPECT_NEAR(lens.radial(30).g_t, 0.198, 5e-4);
   const NfwLens small = NfwHalo(1e14, 4.25, kZl, kZs).lens();

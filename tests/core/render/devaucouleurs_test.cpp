@@ -67,7 +67,7 @@ TEST(DeVaucouleursFt, DirectRuleIsGaussLegendre16) {
 TEST(DeVaucouleursFt, HalfLightConstantAndMissingFluxRadius) {
   EXPECT_NEAR(dev::b(), 7.669249442500804, 1e-12);
   EXPECT_NEAR(dev::upper_gamma8(dev::b()), 0.5, 1e-15);
-  // R = 24.91 hlr encloses 99.5% (simulation.md §4.1: "R ~ 25 hlr").
+  // R = 24.91 hlr encloses 99.5% (docs/design/simulation.md §4.1: "R ~ 25 hlr").
   const double r = dev::missing_flux_radius(0.005);
   EXPECT_NEAR(r, 24.9105, 1e-3);
   EXPECT_NEAR(dev::upper_gamma8(dev::b() * std::pow(r, 0.25)), 0.005, 1e-15);
@@ -142,7 +142,7 @@ TEST(DeVaucouleursProfile, GalSimRulesForMaxkStepkAndLowK) {
   const DeVaucouleurs d(hlr, 10.0);
   EXPECT_NEAR(d.scale_radius(), hlr / std::pow(dev::b(), 4), 1e-16);
   EXPECT_NEAR(d.stepk() * hlr, std::numbers::pi / dev::missing_flux_radius(0.005), 1e-12);
-  // maxk: GalSim's grid point just past F = 1e-3 (simulation.md: ~197/hlr).
+  // maxk: GalSim's grid point just past F = 1e-3 (docs/design/simulation.md: ~197/hlr).
   EXPECT_GT(d.maxk() * hlr, 190.0);
   EXPECT_LT(d.maxk() * hlr, 205.0);
   EXPECT_LE(dev::ft(d.maxk() * hlr), 1e-3);

@@ -22,7 +22,7 @@ using testing::galsim_manifest;
 using testing::max_rel_peak_diff;
 using testing::read_reference;
 
-constexpr double kPixelTolerance = 1e-5;  // of the peak (simulation.md §4.3)
+constexpr double kPixelTolerance = 1e-5;  // of the peak (docs/design/simulation.md §4.3)
 
 GalaxySpec spec_of(const nlohmann::json& s) {
   GalaxySpec g;

@@ -60,7 +60,7 @@ TEST(AutoStamp, SizePlacementAndShiftFollowGalSim) {
   const StampLayout centred = renderer.auto_layout(*make_galaxy(s), 40, 40);
   s.x = s.y = 39.5;
   const StampLayout shifted = renderer.auto_layout(*make_galaxy(s), 39.5, 39.5);
-  EXPECT_EQ(centred.nx, 50);  // simulation.md §4.2: round hlr 0.5" -> 50
+  EXPECT_EQ(centred.nx, 50);  // docs/design/simulation.md §4.2: round hlr 0.5" -> 50
   EXPECT_GE(shifted.nx, centred.nx);
   // A big de Vaucouleurs needs R ~ 25 hlr: a larger stamp and FFT.
   GalaxySpec big;

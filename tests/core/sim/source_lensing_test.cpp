@@ -38,7 +38,7 @@ TEST(ConstantShear, AppliesGammaAsShearAndMapsPositions) {
 TEST(NfwExact, SolvesTheLensEquationAndEvaluatesAtTheImage) {
   const auto& lens = cluster().lens();
   const auto m = SourceLensingModel::nfw(lens, LensMode::kNfwExact, {});
-  // simulation.md §3.1: beta = 10 / 30 / 60" -> theta = 22.44 / 47.29 / 80.11".
+  // docs/design/simulation.md §3.1: beta = 10 / 30 / 60" -> theta = 22.44 / 47.29 / 80.11".
   const double betas[] = {10, 30, 60}, thetas[] = {22.44, 47.29, 80.11};
   for (int i = 0; i < 3; ++i) {
     const SourceLensing s = m.apply(0.0, betas[i]);  // on the +y axis

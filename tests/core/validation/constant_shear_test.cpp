@@ -60,7 +60,7 @@ TEST(ConstantShear, NoiselessIsolatedForcedHasNoBias) {
     EXPECT_LT(std::fabs(e.forced.value.c), 2e-4);
     EXPECT_LT(std::fabs(e.forced.value.c2), 2e-4);
     // Detection finds the weighted galaxies (its m is not tested here: a few double detections
-    // with |dw/dg| in the hundreds dominate so small a sample, fpfs.md pitfall 6).
+    // with |dw/dg| in the hundreds dominate so small a sample, docs/design/fpfs.md pitfall 6).
     EXPECT_GE(e.detect.w_positive_plus, e.forced.w_positive_plus * 9 / 10);
   }
   ASSERT_FALSE(s.fits.empty());

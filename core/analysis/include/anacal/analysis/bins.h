@@ -1,5 +1,5 @@
 #pragma once
-// Radial bins about a lens centre (lensing.md §3): edges in arcsec, the paper's 15 linear bins from
+// Radial bins about a lens centre (docs/design/lensing.md §3): edges in arcsec, the paper's 15 linear bins from
 // 15″ to 495″ by default, linear, logarithmic or explicit edges, given in arcsec or physical Mpc
 // (converted at z_lens).
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-// The per-bin forward model of a tangential-shear profile (lensing.md §8.1), built for a sampler
+// The per-bin forward model of a tangential-shear profile (docs/design/lensing.md §8.1), built for a sampler
 // that calls it ~1e5–1e6 times:
 //   ⟨g_T^model⟩_b = Σ_{i∈b} R_T,i g_T(θ_i) / Σ_{i∈b} R_T,i      (from_sums: the galaxies)
 //   ⟨g_T^model⟩_b = ∫_b θ g_T dθ / ∫_b θ dθ                       (area_average: no galaxies)

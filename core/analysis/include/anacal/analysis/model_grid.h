@@ -1,5 +1,5 @@
 #pragma once
-// Fixed quadrature nodes for the forward model (lensing.md §8.1). Each radial bin is split into
+// Fixed quadrature nodes for the forward model (docs/design/lensing.md §8.1). Each radial bin is split into
 // geometric sub-bins (outer/inner edge ratio <= max_subbin_ratio) holding n Gauss–Legendre nodes
 // each. A galaxy at θ adds R_T ℓ_k(θ) to node k of its sub-bin (ℓ_k the Lagrange basis of those
 // nodes), so Σ_k W_k g(θ_k) = Σ_i R_i p(θ_i), with p the degree n−1 interpolant of g: exact for

@@ -1,5 +1,5 @@
 #pragma once
-// The binned tangential-shear profile from stacked sums (lensing.md §3):
+// The binned tangential-shear profile from stacked sums (docs/design/lensing.md §3):
 //   ⟨g_T⟩_b = Σ_b e_T / Σ_b R_T with the response of each bin (never a global mean),
 // the same for g_X, the global-response variant for comparison, and errors from shape noise, a
 // delete-one-catalogue jackknife or a seeded bootstrap over catalogues (with the covariance).

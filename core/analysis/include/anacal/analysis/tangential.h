@@ -1,9 +1,9 @@
 #pragma once
-// Per-source tangential quantities about a lens centre (lensing.md §3, design README): with
+// Per-source tangential quantities about a lens centre (docs/design/lensing.md §3, design README): with
 // φ = atan2(y − Y, x − X) counter-clockwise from +x in the pixel frame (the frame of e1, e2),
 //   e_T = −(ε1 cos 2φ + ε2 sin 2φ),  e_X = ε1 sin 2φ − ε2 cos 2φ  of the weighted ε = w e,
 //   R_T = R11 cos² 2φ + R22 sin² 2φ,  R_X = R11 sin² 2φ + R22 cos² 2φ,
-// with R_ii = dw/dg_i e_i + w de_i/dg_i (fpfs.md §7.5; both terms, never dropped).
+// with R_ii = dw/dg_i e_i + w de_i/dg_i (docs/design/fpfs.md §7.5; both terms, never dropped).
 #include <optional>
 #include <string>
 #include <vector>

@@ -13,7 +13,7 @@ enum class ThresholdUnits {
   kSigma,     // multiples of the measured mode noise: c0, omega_r2 in sigma0; v_min, omega_v in sigma_v
 };
 
-// FPFS estimator settings; names follow AnaCal 0.7.1's FpfsConfig (fpfs.md §10).
+// FPFS estimator settings; names follow AnaCal 0.7.1's FpfsConfig (docs/design/fpfs.md §10).
 struct FpfsSettings {
   std::string preset = "anacal071";
   int npix = 64;

@@ -8,7 +8,7 @@
 
 namespace anacal::core {
 
-// The codes follow the gRPC canonical codes the service spec uses (service.md §3).
+// The codes follow the gRPC canonical codes the service spec uses (docs/design/service.md §3).
 enum class ErrorCode {
   kOk = 0,
   kInvalidArgument,     // bad values, inconsistent sizes, unknown keys

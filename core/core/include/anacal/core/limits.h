@@ -1,5 +1,5 @@
 #pragma once
-// Limits the core enforces by default and the server reports (service.md §4).
+// Limits the core enforces by default and the server reports (docs/design/service.md §4).
 #include <cstdint>
 
 namespace anacal::core {

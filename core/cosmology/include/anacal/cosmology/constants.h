@@ -1,7 +1,7 @@
 #pragma once
 // Physical constants in two named sets. astropy 5.2 (CODATA 2018 + IAU 2015) defines the
 // cosmology itself; lenstronomy 1.14.2 uses its own older values for Σ_crit and ρ_crit, and
-// reproducing the simulation truth needs them (lensing.md §1.3: 2.8e-4 in Σ_crit).
+// reproducing the simulation truth needs them (docs/design/lensing.md §1.3: 2.8e-4 in Σ_crit).
 #include <string>
 #include <string_view>
 

@@ -1,6 +1,6 @@
 #pragma once
 // Flat ΛCDM with photons and massive neutrinos exactly as astropy 5.2's FlatLambdaCDM computes it
-// (lensing.md §1.2): Ω_m0 is CDM + baryons only, the neutrinos follow the Komatsu+2011 fit, and
+// (docs/design/lensing.md §1.2): Ω_m0 is CDM + baryons only, the neutrinos follow the Komatsu+2011 fit, and
 // Ω_Λ = 1 − Ω_m0 − Ω_γ0 − Ω_ν0. Distances in Mpc, physical unless named comoving.
 #include <string>
 #include <string_view>

@@ -1,5 +1,5 @@
 #pragma once
-// The Gaussian covariance of the tangential shear profile, the paper's formula (lensing.md §7.1,
+// The Gaussian covariance of the tangential shear profile, the paper's formula (docs/design/lensing.md §7.1,
 // Jeong, Komatsu & Jain 2009 eq. 18, as Wu et al. 2019 use it):
 //
 //   Cov_ij = 1/(4π f_sky) ∫ ℓ dℓ/(2π) Ĵ2(ℓ; i) Ĵ2(ℓ; j)

@@ -1,5 +1,5 @@
 #pragma once
-// Limber angular power spectra for the g_T covariance (lensing.md §7.1): C_ℓ^κκ of a single source
+// Limber angular power spectra for the g_T covariance (docs/design/lensing.md §7.1): C_ℓ^κκ of a single source
 // plane, and C_ℓ^hh, C_ℓ^hκ of halos spread uniformly in comoving volume over a redshift slab
 // with linear bias b̄ (2-halo term). Flat sky, k = (ℓ + ½)/χ, linear P(k, z) from
 // halo::HaloCosmology (EH98, σ8-normalised, growth D(z)); distances in Mpc/h.

@@ -1,5 +1,5 @@
 #pragma once
-// The multiplicative shear bias m = g_obs/g_true − 1 = a + b g_true² (lensing.md §8.4), by weighted
+// The multiplicative shear bias m = g_obs/g_true − 1 = a + b g_true² (docs/design/lensing.md §8.4), by weighted
 // least squares with design rows [1, g²] and weights 1/σ_m². This is scipy's curve_fit estimate; its
 // covariance is (AᵀWA)⁻¹ with absolute_sigma=True, and that times χ²/(N − 2) otherwise.
 #include <span>

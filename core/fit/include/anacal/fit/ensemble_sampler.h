@@ -1,6 +1,6 @@
 #pragma once
 // The affine-invariant ensemble sampler of Goodman & Weare (2010) with the stretch move, as emcee 3
-// runs it (lensing.md §8.3): each step re-shuffles the walkers into two halves; the first half is
+// runs it (docs/design/lensing.md §8.3): each step re-shuffles the walkers into two halves; the first half is
 // moved against the second, then the second against the already moved first. Within a half the
 // walkers are independent, so they run in parallel; every walker draws from its own stream keyed
 // by (seed, step, walker), which makes the chain identical for any thread count.

@@ -1,5 +1,5 @@
 #pragma once
-// The forward model of a binned tangential-shear profile (lensing.md §8.1) behind a small
+// The forward model of a binned tangential-shear profile (docs/design/lensing.md §8.1) behind a small
 // interface, so that the fit does not care whether the bins are area averages or response-weighted
 // galaxy sums (core/analysis).
 #include <functional>
@@ -67,7 +67,7 @@ class AreaAverageNfwModel final : public BinnedModel {
 };
 
 // A response-weighted forward model from the source galaxies themselves: bin b is
-// Σ_i R_i g_T(θ_i) / Σ_i R_i over the galaxies with θ_lo <= θ_i < θ_hi (lensing.md §8.1, exact).
+// Σ_i R_i g_T(θ_i) / Σ_i R_i over the galaxies with θ_lo <= θ_i < θ_hi (docs/design/lensing.md §8.1, exact).
 class GalaxyWeightedNfwModel final : public BinnedModel {
  public:
   // kInvalidArgument for unequal lengths, a bin without galaxies or with Σ R <= 0.

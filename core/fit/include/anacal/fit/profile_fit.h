@@ -1,5 +1,5 @@
 #pragma once
-// The NFW mass fit of a binned tangential-shear profile (lensing.md §8.2): ln L = −χ²/2 with the
+// The NFW mass fit of a binned tangential-shear profile (docs/design/lensing.md §8.2): ln L = −χ²/2 with the
 // full covariance (Cholesky) or per-bin σ, flat priors in (log10 M200c, c200c), the concentration
 // free, fixed or tied to c(M), scale cuts, a maximum-posterior optimiser and the ensemble sampler.
 // The result is a FitSummary with usable/converged flags, never a bare number.

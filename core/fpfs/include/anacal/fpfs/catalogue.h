@@ -1,5 +1,5 @@
 #pragma once
-// Catalogue rows from the linear modes (fpfs.md §7-8, fpfs-anacal-notes.md §8): ellipticities e and
+// Catalogue rows from the linear modes (docs/design/fpfs.md §7-8, fpfs-anacal-notes.md §8): ellipticities e and
 // q, the detection and selection weights, and their analytic shear responses. With renoising, the
 // values come from x = g + y (image plus noise-image modes) and the linear-mode responses from
 // x - 2y; without it both come from x = g.

@@ -1,5 +1,5 @@
 #pragma once
-// Peak detection on overlapping patches (fpfs.md §6, fpfs-anacal-notes.md §6). The image is tiled
+// Peak detection on overlapping patches (docs/design/fpfs.md §6, fpfs-anacal-notes.md §6). The image is tiled
 // into 256 x 256 patches overlapping by 64 px, centred on the image; each patch is deconvolved by the
 // PSF (centred at index 0), smoothed by exp(-k^2 sigma_h^2 / 2) within k_lim, and searched in its
 // interior (32 px margin). The interiors tile the image exactly once. With a renoising image, its

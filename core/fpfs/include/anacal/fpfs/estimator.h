@@ -1,5 +1,5 @@
 #pragma once
-// The FPFS shear estimator, catalogue-identical to AnaCal 0.7.1's fpfs.process_image (fpfs.md,
+// The FPFS shear estimator, catalogue-identical to AnaCal 0.7.1's fpfs.process_image (docs/design/fpfs.md,
 // fpfs-anacal-notes.md). Build an Estimator once per (settings, PSF, pixel scale, noise variance,
 // zero point): that fixes k_lim, the kernels, the PSF deconvolution, the mode noise sigma0/sigma_v
 // and every threshold. Then process() any number of images, concurrently if wished (process() is

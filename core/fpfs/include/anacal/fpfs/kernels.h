@@ -1,5 +1,5 @@
 #pragma once
-// The FPFS basis kernels in Fourier space (fpfs.md §4): 12 shapelet kernels (polar shapelets
+// The FPFS basis kernels in Fourier space (docs/design/fpfs.md §4): 12 shapelet kernels (polar shapelets
 // chi_nm of the Gaussian of width sigma_h, Re/Im parts) and 12 peak-detection kernels (v_i and their
 // two shear derivatives), on the N x (N/2 + 1) half plane with k in rad/pixel, truncated where
 // |k|^2 > kmax^2 and divided by N^2 so that a weighted half-plane sum is an inverse DFT.

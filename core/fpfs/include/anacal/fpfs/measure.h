@@ -1,5 +1,5 @@
 #pragma once
-// Per-source measurement (fpfs.md §4.3): the modes of a stamp are weighted half-plane sums
+// Per-source measurement (docs/design/fpfs.md §4.3): the modes of a stamp are weighted half-plane sums
 //   M_z = s^-2 sum_k w_k Re[K_z(k) / P(k) F(k) e^{i(ky dy + kx dx)}]
 // over the k points where the kernels survive both cuts (|k| <= kmax in rad/pixel and <= k_lim in
 // rad/arcsec), about a thousand of the N (N/2 + 1) for the default settings. SparseKernels keeps

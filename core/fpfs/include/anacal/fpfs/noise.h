@@ -1,5 +1,5 @@
 #pragma once
-// Noise covariance of the linear modes (fpfs.md §5, fpfs-anacal-notes.md §5):
+// Noise covariance of the linear modes (docs/design/fpfs.md §5, fpfs-anacal-notes.md §5):
 //   Cov(M_a, M_b) = s^-4 sum_{half plane, |k| <= k_lim} w_k npf(k) / |P(k)|^2 Re[K_a(k) K_b*(k)],
 // w_k = 1 on the kx = 0 and kx = N/2 columns, 2 elsewhere; the floor on |P|^2 is 1e-5 |P(0)|^2
 // (AnaCal deconvolves the noise power by |P|^2 with its usual 1e-5 rule).

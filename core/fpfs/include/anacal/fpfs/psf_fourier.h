@@ -1,7 +1,7 @@
 #pragma once
 // The PSF in Fourier space: its DFT on the stamp and patch grids, the 90-degree rotation used for
 // the renoising image, the Fourier cut-off k_lim ("kmax") and the deconvolution factors 1/P with
-// AnaCal's floor (fpfs.md §3, fpfs-anacal-notes.md §2-3).
+// AnaCal's floor (docs/design/fpfs.md §3, fpfs-anacal-notes.md §2-3).
 #include "anacal/core/image.h"
 #include "anacal/fpfs/types.h"
 

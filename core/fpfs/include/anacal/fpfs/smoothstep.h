@@ -1,5 +1,5 @@
 #pragma once
-// The C2 smoothstep zeta(x; mu, omega) of the FPFS weights (fpfs.md §7.0), as AnaCal evaluates it:
+// The C2 smoothstep zeta(x; mu, omega) of the FPFS weights (docs/design/fpfs.md §7.0), as AnaCal evaluates it:
 // 0 below mu - omega, 1 above mu + omega (the paper's "0 else" is wrong there), a quintic between.
 namespace anacal::fpfs {
 

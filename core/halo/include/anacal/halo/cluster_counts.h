@@ -1,5 +1,5 @@
 #pragma once
-// The mass–richness relation and expected cluster counts per richness bin (lensing.md §6), as
+// The mass–richness relation and expected cluster counts per richness bin (docs/design/lensing.md §6), as
 // the covariance needs them (N_cl and the mean Tinker10 bias b̄ of each bin).
 //
 //   ⟨ln λ | M⟩ = ln A + B ln(M200c / 3e14 Msun/h), ln λ | M ~ N(⟨ln λ⟩, σ_lnλ)
@@ -36,7 +36,7 @@ struct ClusterCountsSetup {
   int mass_points = 600;
   MassRichnessRelation relation;
 
-  // The default: the paper's bins, z 0.2–0.85, one shell (lensing.md §6).
+  // The default: the paper's bins, z 0.2–0.85, one shell (docs/design/lensing.md §6).
   static ClusterCountsSetup paper();
   // The public notebook's bins (10, 20, 30, 45, 70, 120, 220, 300), z 0.2–0.85, one shell.
   static ClusterCountsSetup public_notebook();

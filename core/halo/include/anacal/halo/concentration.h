@@ -1,6 +1,6 @@
 #pragma once
 // Halo concentration c(M, z): Ishiyama et al. 2021 exactly as colossus 1.3.6 `ishiyama21`
-// (lensing.md §4.1; a recalibration of Diemer & Joyce 2019 on Uchuu: NFW-fit concentrations,
+// (docs/design/lensing.md §4.1; a recalibration of Diemer & Joyce 2019 on Uchuu: NFW-fit concentrations,
 // the 'all' sample, median), and the paper's Table as a relation.
 //
 // ishiyama21 takes M in Msun/h in its own mass definition (200c, 500c or vir) and returns c in

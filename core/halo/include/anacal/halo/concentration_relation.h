@@ -5,7 +5,7 @@
 //   kTable               the paper's Table pairs (z = 0.25), linear in ln M between them, flat
 //                        (end value) outside 1e14..1.1e15 Msun; z must be 0.25.
 //   kIshiyama21AsGiven   colossus ishiyama21 (200c, planck18) with the Msun number passed as
-//                        Msun/h, the reading that reproduces the Table (lensing.md §4.2).
+//                        Msun/h, the reading that reproduces the Table (docs/design/lensing.md §4.2).
 //   kIshiyama21          the same with the mass converted, M·h Msun/h (physically consistent).
 #include <string_view>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The parameters of the colossus 1.3.6 cosmology the halo model uses (lensing.md §4.1, §5), shared
+// The parameters of the colossus 1.3.6 cosmology the halo model uses (docs/design/lensing.md §4.1, §5), shared
 // by its parts: background.h (E(z), densities, distances), growth.h (D(z)), power_spectrum.h
 // (EH98 P(k) normalised to σ8), sigma_table.h (σ(R)); linear_power.h's HaloCosmology holds one of
 // each.
@@ -42,7 +42,7 @@ struct HaloCosmologyParams {
 
   // colossus 1.3.6 cosmology 'planck18' (the reference files' parameter set).
   static HaloCosmologyParams colossus_planck18();
-  // The LSS cosmology of the covariance reference (lensing.md §7.4): flat, Ω_m 0.3111, h 0.6766,
+  // The LSS cosmology of the covariance reference (docs/design/lensing.md §7.4): flat, Ω_m 0.3111, h 0.6766,
   // Ω_b 0.045, n_s 0.963, σ8 0.8102, no radiation, EH98.
   static HaloCosmologyParams covariance_lss();
 };

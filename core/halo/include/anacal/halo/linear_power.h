@@ -1,5 +1,5 @@
 #pragma once
-// The colossus 1.3.6 cosmology of the halo model in one object (lensing.md §4.1, §5): the
+// The colossus 1.3.6 cosmology of the halo model in one object (docs/design/lensing.md §4.1, §5): the
 // background (background.h), the linear growth factor (growth.h), the EH98 linear power spectrum
 // normalised to σ8 (power_spectrum.h) and the σ(R) table (sigma_table.h), built together from one
 // HaloCosmologyParams (cosmology_params.h), plus peak heights. The parts are reachable on their

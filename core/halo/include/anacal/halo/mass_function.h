@@ -1,6 +1,6 @@
 #pragma once
 // Tinker et al. 2008 halo mass function and Tinker et al. 2010 halo bias, as colossus 1.3.6
-// computes them (lensing.md §5). Masses in Msun/h, number densities in (Mpc/h)⁻³ comoving.
+// computes them (docs/design/lensing.md §5). Masses in Msun/h, number densities in (Mpc/h)⁻³ comoving.
 //
 // Both depend on the overdensity relative to the mean matter density, Δ_m = ρ_Δ(z)/ρ̄_m(z)
 // (200c: 200/Ω_m(z)). Tinker08 interpolates its parameters (A0, a0, b0, c0) linearly in Δ_m

@@ -1,5 +1,5 @@
 #pragma once
-// The NFW lens equation along the radial direction (simulation.md §3.3): the primary (outer,
+// The NFW lens equation along the radial direction (docs/design/simulation.md §3.3): the primary (outer,
 // same-side) image of a source at source-plane radius β > 0 is the root θ > θ_E of
 // β = θ − α(θ). θ − α is negative inside θ_E and α ≤ α_max, so the root lies in [β, β + α_max].
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// NFW lensing as lenstronomy 1.14.2 computes it (lensing.md §2): a halo given by M200c (physical
+// NFW lensing as lenstronomy 1.14.2 computes it (docs/design/lensing.md §2): a halo given by M200c (physical
 // Msun, w.r.t. ρ_crit(z_lens)) and c200c becomes an angular lens (θ_s, κ_s), which gives κ, γ,
 // deflection, reduced shear and magnification at any image-plane position.
 //
@@ -79,7 +79,7 @@ struct NfwHaloParams {
   double alpha_rs_arcsec = 0;  // lenstronomy's alpha_Rs
 };
 
-// (M200c, c, z_l, z_s) -> physical and angular parameters (lensing.md §2.2–2.3).
+// (M200c, c, z_l, z_s) -> physical and angular parameters (docs/design/lensing.md §2.2–2.3).
 class NfwHalo {
  public:
   // kInvalidArgument for M200c or c not finite and > 0, or not 0 < z_lens < z_source; messages

@@ -1,5 +1,5 @@
 #pragma once
-// Dimensionless NFW projection functions of x = θ/θ_s = R/r_s (lensing.md §2.4), evaluated so
+// Dimensionless NFW projection functions of x = θ/θ_s = R/r_s (docs/design/lensing.md §2.4), evaluated so
 // that no branch loses digits: near x = 1 through a series in t = (1 − x)/(1 + x), and for small
 // x through a form without the ln(x/2) cancellation of g. Both branches of the closed forms are
 // the same function of t: artanh(√t)/√t for t > 0 and arctan(√−t)/√−t for t < 0.

@@ -1,6 +1,6 @@
 #pragma once
 // The (M200c, c200c) pairs of the paper's Table (z_lens = 0.25), used verbatim as simulation truth
-// (lensing.md §4.2): the concentrations come from colossus' ishiyama21 with the Msun numbers
+// (docs/design/lensing.md §4.2): the concentrations come from colossus' ishiyama21 with the Msun numbers
 // read as Msun/h, which is why they do not follow any single c(M) exactly.
 #include <array>
 #include <optional>

@@ -52,7 +52,7 @@ struct MeasureOutcome {
 
 MeasureOutcome measure_image(const MeasureRequest& request);
 
-// Peak memory of measure_image(), before reading any pixels (service.md §4: checked against the
+// Peak memory of measure_image(), before reading any pixels (docs/design/service.md §4: checked against the
 // server's budget, reported by dry runs). Conservative: the catalogue is sized for one detection
 // per 256 pixels (the LSST-depth density is one per ~400); the libraries' own ~20 MB are left out.
 struct MemoryEstimate {

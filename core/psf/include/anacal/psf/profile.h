@@ -11,7 +11,7 @@
 
 namespace anacal::psf {
 
-// GalSim's GSParams defaults (simulation.md §4.2); one immutable struct carried by every profile.
+// GalSim's GSParams defaults (docs/design/simulation.md §4.2); one immutable struct carried by every profile.
 struct GSParams {
   double folding_threshold = 5e-3;
   double maxk_threshold = 1e-3;

@@ -1,7 +1,7 @@
 #pragma once
 // A PSF given as an image (e.g. psf.fits): normalised to unit sum and placed with its centre on
 // pixel index (N/2, N/2) of an N x N grid, cropped or zero-padded symmetrically, as the FPFS
-// measurement requires (fpfs.md §2, pitfall 8).
+// measurement requires (docs/design/fpfs.md §2, pitfall 8).
 #include <string>
 
 #include "anacal/core/image.h"

@@ -1,6 +1,6 @@
 #pragma once
 // The Fourier transform of the untruncated de Vaucouleurs profile (Sersic n = 4),
-// I(r) ∝ exp(-b (r/hlr)^(1/4)), which has no closed form (simulation.md §4.1).
+// I(r) ∝ exp(-b (r/hlr)^(1/4)), which has no closed form (docs/design/simulation.md §4.1).
 //
 // The transform of the unit-hlr, unit-flux profile, F(kappa) with kappa = k hlr, is
 //   F(kappa) = b^8/Gamma(8) ∫_0^∞ u^7 e^{-b u} J0(kappa u^4) du            (u = r^(1/4)).

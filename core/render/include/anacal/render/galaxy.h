@@ -1,5 +1,5 @@
 #pragma once
-// One catalogue galaxy (simulation.md §2.2, §3.5): an exponential disk, a de Vaucouleurs bulge
+// One catalogue galaxy (docs/design/simulation.md §2.2, §3.5): an exponential disk, a de Vaucouleurs bulge
 // and a point source (AGN, Gaussian sigma = 1e-4"), each with its own intrinsic shape, summed and
 // then lensed by J = sqrt(mu) S(g). The order is GalSim's: component shapes, sum, lens; the PSF
 // and the pixel come at drawing time.

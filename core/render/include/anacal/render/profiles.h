@@ -1,5 +1,5 @@
 #pragma once
-// Galaxy profiles in Fourier space, GalSim 2.8.4 style (simulation.md §4.1, §4.2): each is an
+// Galaxy profiles in Fourier space, GalSim 2.8.4 style (docs/design/simulation.md §4.1, §4.2): each is an
 // immutable psf::Profile (kvalue, maxk, stepk, GSParams, bulk evaluation along lines of k, the
 // way GalSim fills k images: one virtual call per row, not per pixel). Lengths in arcsec,
 // wavenumbers in rad/arcsec, profiles centred on the origin unless shifted by a Transform.

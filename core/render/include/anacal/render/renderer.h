@@ -1,6 +1,6 @@
 #pragma once
 // Drawing galaxies convolved with the PSF exactly as GalSim 2.8.4's drawImage does
-// (simulation.md §4.2), fast: the PSF (times the pixel's sinc for 'auto') is tabulated once per
+// (docs/design/simulation.md §4.2), fast: the PSF (times the pixel's sinc for 'auto') is tabulated once per
 // FFT size and reused for every galaxy; galaxies are evaluated row by row; FFT plans come from
 // core::Fft2D. k-space is double precision whatever the output type.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// 2x2 Jacobians for shapes and lensing (simulation.md §3.5). A transform by J maps the profile as
+// 2x2 Jacobians for shapes and lensing (docs/design/simulation.md §3.5). A transform by J maps the profile as
 // I'(x) = I(J^-1 x), so F'(k) = |det J| F(J^T k): J = S(g) shears with no flux change, J = sqrt(mu)
 // S(g) lenses (det = mu). g is the reduced shear (a - b)/(a + b); g1 > 0 stretches along x.
 #include <numbers>

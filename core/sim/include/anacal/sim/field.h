@@ -1,5 +1,5 @@
 #pragma once
-// A simulated field end to end (simulation.md): sources laid out in the source plane, drawn from
+// A simulated field end to end (docs/design/simulation.md): sources laid out in the source plane, drawn from
 // a population, given random orientations, optionally turned by 90 degrees for a twin (the whole
 // scene, or each shape in place), lensed (NFW, constant shear or none; optionally with the shear
 // reversed at the same image positions), rendered with the PSF as GalSim would, plus white noise

@@ -1,5 +1,5 @@
 #pragma once
-// Where sources go (simulation.md §1.2): positions in arcsec relative to the patch centre, in the
+// Where sources go (docs/design/simulation.md §1.2): positions in arcsec relative to the patch centre, in the
 // source plane, over a square a little larger than the image so that light from just outside
 // falls in.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// White Gaussian pixel noise (simulation.md §1.1, §1.3): deterministic from (seed, rotation,
+// White Gaussian pixel noise (docs/design/simulation.md §1.1, §1.3): deterministic from (seed, rotation,
 // noise id) and independent of the thread count, because pixel pair p always takes counters
 // 2p and 2p+1 of its stream.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Galaxy populations (simulation.md §2): what one source looks like before its random rotation
+// Galaxy populations (docs/design/simulation.md §2): what one source looks like before its random rotation
 // and lensing. Samplers draw from any generator with `double uniform()` in [0, 1).
 #include <cstdint>
 #include <string>
@@ -26,7 +26,7 @@ struct SourceProfile {
 // +y): |g| = (1 - q)/(1 + q), (g1, g2) = |g| (cos 2 beta, sin 2 beta).
 void ellipticity_from_axis_ratio(double q, double beta, double& e1, double& e2);
 
-// The synthetic stand-in for the CatSim DC1 catalogue (simulation.md §2.3): 238 arcmin^-2 raw,
+// The synthetic stand-in for the CatSim DC1 catalogue (docs/design/simulation.md §2.3): 238 arcmin^-2 raw,
 // 53.7 arcmin^-2 at i < 25.3, per-component RMS ellipticity 0.237 (disks), LSST-like morphology mix.
 struct CatsimStandInOptions {
   double mag_min = 20.0;  // left edge of the first 0.5-mag bin
@@ -73,7 +73,7 @@ class CatsimStandIn {
   double density_ = 0;
 };
 
-// descwl-shear-sims' 'fixed' galaxies: all identical and round (simulation.md §2.1).
+// descwl-shear-sims' 'fixed' galaxies: all identical and round (docs/design/simulation.md §2.1).
 enum class FixedMorphology { kExponential, kDeVaucouleurs, kBulgeDisk };
 struct FixedOptions {
   FixedMorphology morphology = FixedMorphology::kExponential;
@@ -85,7 +85,7 @@ SourceProfile fixed_source(const FixedOptions& options);
 
 // A user catalogue in CatSim's format (OneDegSq.fits columns: i_ab, fluxnorm_bulge,
 // fluxnorm_disk, fluxnorm_agn, a_b, a_d, b_b, b_d, pa_bulge, pa_disk; optional prob), built into
-// sources as xlens does (simulation.md §2.2). Rows are drawn with replacement.
+// sources as xlens does (docs/design/simulation.md §2.2). Rows are drawn with replacement.
 class CatalogPopulation {
  public:
   CatalogPopulation(const io::Table& table, double mag_zero = 30.0, bool include_point_sources = true);

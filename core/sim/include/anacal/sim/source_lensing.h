@@ -1,5 +1,5 @@
 #pragma once
-// Where each source appears and how it is distorted (simulation.md §3): NFW cluster lensing with
+// Where each source appears and how it is distorted (docs/design/simulation.md §3): NFW cluster lensing with
 // the exact 1-D lens equation, xlens' 50" window behaviour, the shear-only (no-kappa) variant,
 // constant shear for calibration tests, or none. Positions are arcsec from the patch centre.
 #include <cstdint>

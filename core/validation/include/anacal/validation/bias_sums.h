@@ -1,5 +1,5 @@
 #pragma once
-// Mergeable sums of a +g/-g constant-shear test and the bias estimates made from them (fpfs.md §9):
+// Mergeable sums of a +g/-g constant-shear test and the bias estimates made from them (docs/design/fpfs.md §9):
 //   m = (Σε⁺ − Σε⁻)/(ΣR⁺ + ΣR⁻)/g_true − 1,   c = (Σε⁺ + Σε⁻)/(ΣR⁺ + ΣR⁻)
 // on the sheared component (1), and c2 the same on the unsheared component 2 (ε = w e, R the
 // full response dw/dg e + w de/dg). Every sum is an analysis::ExactSum, so group results merge and

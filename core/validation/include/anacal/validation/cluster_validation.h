@@ -1,5 +1,5 @@
 #pragma once
-// The cluster test of the seed paper (issue 7 item 3; lensing.md §3, §8; simulation.md §3): for
+// The cluster test of the seed paper (issue 7 item 3; docs/design/lensing.md §3, §8; docs/design/simulation.md §3): for
 // each halo (M200c, c200c) and realisation, a field and its 90-degree twin are simulated, measured
 // in memory, and reduced to small exact sums about the halo centre: the profile sums of each twin
 // (analysis::ProfileSums), and response sums binned in radius and in the true kappa at the detected
@@ -69,7 +69,7 @@ struct ClusterValidationConfig {
   ClusterDesign design = ClusterDesign::kScene;
   std::uint64_t seed = 0;
 
-  // The field (simulation.md §1): CatSim stand-in at its density, LSST i band.
+  // The field (docs/design/simulation.md §1): CatSim stand-in at its density, LSST i band.
   std::int64_t size = 5000;
   double pixel_scale = 0.2;
   double psf_fwhm = 0.8, psf_beta = 2.5;

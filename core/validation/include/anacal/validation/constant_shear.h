@@ -1,5 +1,5 @@
 #pragma once
-// The constant-shear test of the FPFS estimator (fpfs.md §9, §9.1; simulation.md §3.4).
+// The constant-shear test of the FPFS estimator (docs/design/fpfs.md §9, §9.1; docs/design/simulation.md §3.4).
 //
 // Work is split into independent groups (the jackknife units, and the units a driver may shard):
 // group k draws its own galaxies from the seed and measures, for every requested (population,
@@ -59,7 +59,7 @@ struct ConstantShearConfig {
   int groups = 64;
   std::uint64_t seed = 0;
 
-  // Observation: LSST-like (simulation.md §1.1).
+  // Observation: LSST-like (docs/design/simulation.md §1.1).
   double pixel_scale = 0.2;
   double psf_fwhm = 0.8, psf_beta = 2.5;  // Moffat, rendered and measured
   double noise_sigma = sim::kLsstIBandNoiseSigma;  // 0 = noiseless images
@@ -78,7 +78,7 @@ struct ConstantShearConfig {
   double isolated_mag_min = 22.5;
   double isolated_mag_max = 25.5;
   double isolated_hlr_min = 0.05;  // arcsec: disk sizes below are clipped (the stand-in's own floor)
-  // false: the CatSim stand-in above; true: AnaCal's grid-test galaxies (fpfs.md §9.1): exponential
+  // false: the CatSim stand-in above; true: AnaCal's grid-test galaxies (docs/design/fpfs.md §9.1): exponential
   // disks, hlr U[0.25, 0.6]", i U[isolated_mag_min, 25), axis ratio U(0.2, 1) like the stand-in's disks.
   bool isolated_anacal_grid = false;
   // Blended population: blended_size^2 images, blended_density sources/arcmin^2 in the source plane
