@@ -13,10 +13,6 @@ namespace {
 using core::ErrorCode;
 using core::fail;
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 }  // namespace
 
 void confine_settings_paths(config::Settings& s, const config::Settings& defaults, const PathPolicy& paths) {
@@ -139,7 +135,7 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     io::check_output_not_input(p.server_output, read);
     io::check_output_path(p.server_output, output.overwrite());
   }
-  p.ecsv = format == v1::OUTPUT_FORMAT_ECSV || (format != v1::OUTPUT_FORMAT_FITS && ends_with(p.server_output, ".ecsv"));
+  p.ecsv = format == v1::OUTPUT_FORMAT_ECSV || (format != v1::OUTPUT_FORMAT_FITS && p.server_output.ends_with(".ecsv"));
   return p;
 }
 

@@ -3,6 +3,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
 #include "anacal/fit/fit_io.h"
+#include "anacal/proto_convert/field_rules.h"
 #include "anacal/proto_convert/fit.h"
 #include "anacal/proto_repeated.h"
 
@@ -10,19 +11,14 @@ namespace anacal::server {
 namespace {
 
 using core::ErrorCode;
-
-[[noreturn]] void bad(const std::string& message) { core::fail(ErrorCode::kInvalidArgument, message); }
-
-template <class T>
-T or_default(T value, T fallback) {
-  return value == T{} ? fallback : value;
-}
+using proto_convert::bad_field;
+using proto_convert::or_default;
 
 std::string input_path(const v1::ImageSource& source, const ServiceEnv& env, const std::string& field) {
   if (source.has_server_path()) return env.paths.input(source.server_path()).string();
   if (source.has_upload_id())
     core::fail(ErrorCode::kUnimplemented, field + ": uploads are not accepted here; give a server_path");
-  bad(field + ": no server_path given");
+  bad_field(field + ": no server_path given");
 }
 
 }  // namespace
@@ -44,7 +40,7 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
         case v1::LENS_MODE_XLENS_NO_KAPPA: r.lens_mode = "xlens-no-kappa"; break;
         case v1::LENS_MODE_UNSPECIFIED:
         case v1::LENS_MODE_EXACT: r.lens_mode = "exact"; break;
-        default: bad("cluster.lens_mode: unknown value " + std::to_string(c.lens_mode()));
+        default: bad_field("cluster.lens_mode: unknown value " + std::to_string(c.lens_mode()));
       }
       r.halo_x = c.halo_x();
       r.halo_y = c.halo_y();
@@ -61,7 +57,7 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
       r.size = or_default<std::int64_t>(f.size(), 4000);
       break;
     }
-    default: bad("kind: give cluster or constant_shear");
+    default: bad_field("kind: give cluster or constant_shear");
   }
   r.seed = f.seed();
   r.rotation = f.rotation();
@@ -69,7 +65,7 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
     case v1::TWIN_UNSPECIFIED:
     case v1::TWIN_SCENE: r.twin = "scene"; break;
     case v1::TWIN_SHAPE: r.twin = "shape"; break;
-    default: bad("field.twin: unknown value " + std::to_string(f.twin()));
+    default: bad_field("field.twin: unknown value " + std::to_string(f.twin()));
   }
   r.shear_sign = or_default(f.shear_sign(), 1);
   switch (f.layout()) {
@@ -78,7 +74,7 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
     case v1::LAYOUT_RANDOM_DISK: r.layout = "random_disk"; break;
     case v1::LAYOUT_GRID: r.layout = "grid"; break;
     case v1::LAYOUT_HEX: r.layout = "hex"; break;
-    default: bad("field.layout: unknown value " + std::to_string(f.layout()));
+    default: bad_field("field.layout: unknown value " + std::to_string(f.layout()));
   }
   switch (f.population()) {
     case v1::POPULATION_UNSPECIFIED:
@@ -88,14 +84,14 @@ pipeline::SimulationRequest simulation_request(const v1::SimulateFieldRequest& i
       r.population = "catalog";
       r.catalog_path = input_path(f.catalog(), env, "field.catalog");
       break;
-    default: bad("field.population: unknown value " + std::to_string(f.population()));
+    default: bad_field("field.population: unknown value " + std::to_string(f.population()));
   }
   switch (f.fixed_morphology()) {
     case v1::MORPHOLOGY_UNSPECIFIED:
     case v1::MORPHOLOGY_EXPONENTIAL: r.fixed_morphology = "exp"; break;
     case v1::MORPHOLOGY_DEVAUCOULEURS: r.fixed_morphology = "dev"; break;
     case v1::MORPHOLOGY_BULGE_DISK: r.fixed_morphology = "bd"; break;
-    default: bad("field.fixed_morphology: unknown value " + std::to_string(f.fixed_morphology()));
+    default: bad_field("field.fixed_morphology: unknown value " + std::to_string(f.fixed_morphology()));
   }
   r.fixed_hlr = or_default(f.fixed_hlr(), 0.5);
   r.fixed_mag = f.has_fixed_mag() ? f.fixed_mag() : 17.0;

@@ -394,6 +394,23 @@ struct FitBins {
   std::vector<double> lss;
 };
 
+// m = a + b g² over (g_true, m, σ_m) points into a summary's bias_* fields (a halo's or the
+// run's); not usable with fewer than two points or when the fit fails.
+template <class Summary>
+void fit_shear_bias_into(Summary& out, const std::vector<double>& g, const std::vector<double>& m,
+                         const std::vector<double>& err, const char* what) {
+  out.bias_points = static_cast<int>(g.size());
+  if (g.size() < 2) return;
+  try {
+    const fit::BiasFitSummary bf = fit::fit_shear_bias(g, m, err, what);
+    out.bias_a = bf.a, out.bias_b = bf.b, out.bias_a_err = bf.sigma_a(), out.bias_b_err = bf.sigma_b();
+    out.bias_chi2 = bf.chi2;
+    out.bias_usable = bf.usable;
+  } catch (const core::Error&) {
+    out.bias_usable = false;
+  }
+}
+
 bool fit_ok(const fit::FitSummary& s) {
   return s.usable || s.message == "optimiser only (no sampler run)";
 }
@@ -632,17 +649,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
         }
         hs.g_x_over_g_t = sum_gt > 0 ? sum_gx / sum_gt : kNaN;
         hs.g_x_over_g_t_single = sum_gt1 > 0 ? sum_gx1 / sum_gt1 : kNaN;
-        hs.bias_points = static_cast<int>(bg.size());
-        if (bg.size() >= 2) {
-          try {
-            const fit::BiasFitSummary bf = fit::fit_shear_bias(bg, bm, be, "cluster shear bias");
-            hs.bias_a = bf.a, hs.bias_b = bf.b, hs.bias_a_err = bf.sigma_a(), hs.bias_b_err = bf.sigma_b();
-            hs.bias_chi2 = bf.chi2;
-            hs.bias_usable = bf.usable;
-          } catch (const core::Error&) {
-            hs.bias_usable = false;
-          }
-        }
+        fit_shear_bias_into(hs, bg, bm, be, "cluster shear bias");
         if (mode == ClusterLensMode::kExact && hs.headline) {
           all_g.insert(all_g.end(), bg.begin(), bg.end());
           all_m.insert(all_m.end(), bm.begin(), bm.end());
@@ -785,17 +792,7 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       }  // estimators
     }
   }
-  out.bias_points = static_cast<int>(all_g.size());
-  if (all_g.size() >= 2) {
-    try {
-      const fit::BiasFitSummary bf = fit::fit_shear_bias(all_g, all_m, all_err, "cluster shear bias (all masses)");
-      out.bias_a = bf.a, out.bias_b = bf.b, out.bias_a_err = bf.sigma_a(), out.bias_b_err = bf.sigma_b();
-      out.bias_chi2 = bf.chi2;
-      out.bias_usable = bf.usable;
-    } catch (const core::Error&) {
-      out.bias_usable = false;
-    }
-  }
+  fit_shear_bias_into(out, all_g, all_m, all_err, "cluster shear bias (all masses)");
   out.across_masses = across_masses(out.haloes);
   // Exact minus no-kappa response ratio, jackknifed over the realisations both modes have.
   for (ClusterHaloSummary& h : out.haloes) {

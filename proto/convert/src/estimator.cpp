@@ -6,16 +6,9 @@
 #include "anacal/core/error.h"
 
 namespace anacal::proto_convert {
-namespace {
 
 using core::ErrorCode;
 using core::fail;
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-}  // namespace
 
 config::Settings layered_settings(const config::Settings& defaults, const v1::EstimatorConfig& e) {
   config::ConfigBuilder builder = config::ConfigBuilder::from_settings(defaults, "server defaults");
@@ -57,7 +50,7 @@ const std::vector<EstimatorField>& estimator_fields() {
       if (f->is_repeated() || f->name() == "preset") continue;  // yaml, overrides, the preset enum: above
       std::vector<std::string> match;
       for (const std::string& k : keys)
-        if (k == f->name() || ends_with(k, "." + f->name()))
+        if (k == f->name() || k.ends_with("." + f->name()))
           match.push_back(k);
       if (match.size() != 1)
         fail(ErrorCode::kInternal, "EstimatorConfig." + f->name() + " matches " + std::to_string(match.size()) +

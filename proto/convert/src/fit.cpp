@@ -4,19 +4,13 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
+#include "anacal/proto_convert/field_rules.h"
 #include "anacal/proto_repeated.h"
 
 namespace anacal::proto_convert {
 namespace {
 
 using core::ErrorCode;
-
-[[noreturn]] void bad(const std::string& message) { core::fail(ErrorCode::kInvalidArgument, message); }
-
-template <class T>
-T or_default(T value, T fallback) {
-  return value == T{} ? fallback : value;
-}
 
 void fill_parameter(const fit::ParameterSummary& s, v1::ParameterSummary& p) {
   p.set_name(s.name);
@@ -139,17 +133,17 @@ fit::ProfileFitRequest from_proto(const v1::FitProfileRequest& in, const Covaria
   r.data.sigma = repeated::to_vector(p.sigma());
   r.data.source = r.profile_label;
   const std::size_t n = r.data.g_t.size();
-  if (n == 0) bad("profile: no bins");
+  if (n == 0) bad_field("profile: no bins");
   if (r.data.theta_lo.size() != n || r.data.theta_hi.size() != n)
-    bad("profile: theta_lo, theta_hi and g_t have different lengths");
-  if (!r.data.sigma.empty() && r.data.sigma.size() != n) bad("profile.sigma: " + std::to_string(r.data.sigma.size()) +
+    bad_field("profile: theta_lo, theta_hi and g_t have different lengths");
+  if (!r.data.sigma.empty() && r.data.sigma.size() != n) bad_field("profile.sigma: " + std::to_string(r.data.sigma.size()) +
                                                              " values for " + std::to_string(n) + " bins");
   switch (in.covariance_source_case()) {
     case v1::FitProfileRequest::kCovariance:
       r.covariance_label = in.covariance_label().empty() ? "covariance" : in.covariance_label();
       r.data.covariance = repeated::to_vector(in.covariance().values());
       if (r.data.covariance.size() != n * n)
-        bad("covariance: " + std::to_string(r.data.covariance.size()) + " values for " + std::to_string(n) + " bins (need n x n)");
+        bad_field("covariance: " + std::to_string(r.data.covariance.size()) + " values for " + std::to_string(n) + " bins (need n x n)");
       break;
     case v1::FitProfileRequest::kCovarianceServerPath:
       if (!read_covariance) core::fail(ErrorCode::kUnimplemented, "covariance_server_path: not accepted here");
@@ -158,7 +152,7 @@ fit::ProfileFitRequest from_proto(const v1::FitProfileRequest& in, const Covaria
       break;
     case v1::FitProfileRequest::kCovarianceFor: break;  // the handler computes it
     default:
-      if (r.data.sigma.empty()) bad("profile: no sigma per bin and no covariance");
+      if (r.data.sigma.empty()) bad_field("profile: no sigma per bin and no covariance");
   }
   if (!r.covariance_label.empty()) r.data.source = r.profile_label + " with " + r.covariance_label;
   r.z_lens = in.z_lens();
@@ -168,23 +162,23 @@ fit::ProfileFitRequest from_proto(const v1::FitProfileRequest& in, const Covaria
     case v1::CONCENTRATION_MODE_FREE: r.concentration = "free"; break;
     case v1::CONCENTRATION_MODE_FIXED: r.concentration = "fixed:" + core::format_shortest(in.fixed_concentration()); break;
     case v1::CONCENTRATION_MODE_RELATION: r.concentration = "relation"; break;
-    default: bad("concentration: unknown mode " + std::to_string(in.concentration()));
+    default: bad_field("concentration: unknown mode " + std::to_string(in.concentration()));
   }
   if (!in.relation().empty()) r.relation = in.relation();
   if (!in.model().empty()) r.model = in.model();
   if (r.model == "galaxies") {
     const auto& nodes = in.nodes();
     if (nodes.bin_size() != nodes.theta_size() || nodes.bin_size() != nodes.weight_size())
-      bad("nodes: bin, theta and weight have different lengths");
-    if (nodes.bin_size() == 0) bad("nodes: model galaxies needs the node table");
+      bad_field("nodes: bin, theta and weight have different lengths");
+    if (nodes.bin_size() == 0) bad_field("nodes: model galaxies needs the node table");
     std::vector<double> lo = repeated::to_vector(nodes.theta_lo());
     std::vector<double> hi = repeated::to_vector(nodes.theta_hi());
     if (lo.empty()) lo = r.data.theta_lo, hi = r.data.theta_hi;
-    if (lo.size() != hi.size()) bad("nodes: theta_lo and theta_hi have different lengths");
+    if (lo.size() != hi.size()) bad_field("nodes: theta_lo and theta_hi have different lengths");
     std::vector<std::vector<analysis::ModelNode>> per_bin(lo.size());
     for (int i = 0; i < nodes.bin_size(); ++i) {
       const int b = nodes.bin(i);
-      if (b < 0 || static_cast<std::size_t>(b) >= per_bin.size()) bad("nodes.bin: " + std::to_string(b) + " is out of range");
+      if (b < 0 || static_cast<std::size_t>(b) >= per_bin.size()) bad_field("nodes.bin: " + std::to_string(b) + " is out of range");
       per_bin[b].push_back({nodes.theta(i), nodes.weight(i)});
     }
     r.galaxy_model_label = nodes.source().empty() ? r.profile_label + ".model" : nodes.source();
