@@ -43,7 +43,7 @@ target_link_libraries(anacal_health_proto PUBLIC protobuf::libprotobuf gRPC::grp
 target_compile_options(anacal_health_proto PRIVATE -w)
 
 # proto <-> core conversions shared by client and server (proto/convert): to/from pairs, so the
-# two sides cannot drift (round trips in tests/proto_convert).
+# two sides cannot drift (round trips in tests/proto/convert).
 file(GLOB proto_convert_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/convert/src/*.cpp")
 add_library(anacal_proto_convert STATIC ${proto_convert_sources})
 add_library(anacal::proto_convert ALIAS anacal_proto_convert)
