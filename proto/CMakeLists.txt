@@ -48,5 +48,5 @@ file(GLOB proto_convert_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/c
 add_library(anacal_proto_convert STATIC ${proto_convert_sources})
 add_library(anacal::proto_convert ALIAS anacal_proto_convert)
 target_include_directories(anacal_proto_convert PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/convert/include")
-target_link_libraries(anacal_proto_convert PUBLIC anacal_proto anacal::config anacal::fit anacal::cov anacal::analysis
+target_link_libraries(anacal_proto_convert PUBLIC anacal_proto anacal::config anacal::pipeline anacal::fit anacal::cov anacal::analysis
   anacal::validation)

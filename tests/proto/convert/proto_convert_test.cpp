@@ -12,6 +12,7 @@
 #include "anacal/core/error.h"
 #include "anacal/proto_convert/estimator.h"
 #include "anacal/proto_convert/fit.h"
+#include "anacal/proto_convert/simulate.h"
 #include "anacal/proto_convert/validation.h"
 #include "tiny_configs.h"
 
@@ -213,6 +214,67 @@ TEST(FitConvert, RoundTripsKeepEveryField) {
   });
   EXPECT_EQ(asked, "/data/cov.csv");
   EXPECT_EQ(viaPath.data.covariance, std::vector<double>(4, 0.5));
+}
+
+// A simulation request survives to_proto -> from_proto field for field (cluster and constant
+// shear, every option away from its default); the catalogue path goes through the caller's
+// resolver and is refused without one.
+TEST(SimulateConvert, RoundTripsKeepEveryField) {
+  pipeline::SimulationRequest c;
+  c.kind = pipeline::SimulationKind::kCluster;
+  c.size = 640, c.seed = 77, c.rotation = 1, c.twin = "shape", c.shear_sign = -1;
+  c.layout = "hex", c.population = "catalog", c.catalog_path = "/data/cat.fits";
+  c.fixed_morphology = "bd", c.fixed_hlr = 0.7, c.fixed_mag = 20.5, c.density = 80, c.spacing = 9;
+  c.pixel_centres = true, c.pixel_scale = 0.168, c.psf_fwhm = 0.7, c.psf_beta = 3.1, c.noise_sigma = 0;
+  c.noise_image = c.truth = c.psf_image = c.float64 = true;
+  c.threads = 2, c.mass = 3e14, c.concentration = 5.5, c.z_lens = 0.3, c.z_source = 1.4;
+  c.lens_mode = "xlens-no-kappa", c.halo_x = 1.5, c.halo_y = -2.5;
+  std::string asked;
+  const pipeline::SimulationRequest b = from_proto(to_proto(c), [&](const v1::ImageSource& s, const std::string&) {
+    asked = s.server_path();
+    return s.server_path();
+  });
+  EXPECT_EQ(asked, "/data/cat.fits");
+  EXPECT_EQ(b.kind, c.kind);
+  EXPECT_EQ(b.size, c.size);
+  EXPECT_EQ(b.seed, c.seed);
+  EXPECT_EQ(b.rotation, c.rotation);
+  EXPECT_EQ(b.twin, c.twin);
+  EXPECT_EQ(b.shear_sign, c.shear_sign);
+  EXPECT_EQ(b.layout, c.layout);
+  EXPECT_EQ(b.population, c.population);
+  EXPECT_EQ(b.catalog_path, c.catalog_path);
+  EXPECT_EQ(b.fixed_morphology, c.fixed_morphology);
+  EXPECT_EQ(b.fixed_hlr, c.fixed_hlr);
+  EXPECT_EQ(b.fixed_mag, c.fixed_mag);
+  EXPECT_EQ(b.density, c.density);
+  EXPECT_EQ(b.spacing, c.spacing);
+  EXPECT_EQ(b.pixel_centres, c.pixel_centres);
+  EXPECT_EQ(b.pixel_scale, c.pixel_scale);
+  EXPECT_EQ(b.psf_fwhm, c.psf_fwhm);
+  EXPECT_EQ(b.psf_beta, c.psf_beta);
+  EXPECT_EQ(b.noise_sigma, c.noise_sigma);  // 0 (noiseless) is not the default
+  EXPECT_TRUE(b.noise_image && b.truth && b.psf_image && b.float64);
+  EXPECT_EQ(b.threads, c.threads);
+  EXPECT_EQ(b.mass, c.mass);
+  EXPECT_EQ(b.concentration, c.concentration);
+  EXPECT_EQ(b.z_lens, c.z_lens);
+  EXPECT_EQ(b.z_source, c.z_source);
+  EXPECT_EQ(b.lens_mode, c.lens_mode);
+  EXPECT_EQ(b.halo_x, c.halo_x);
+  EXPECT_EQ(b.halo_y, c.halo_y);
+  EXPECT_THROW(from_proto(to_proto(c)), core::Error);  // a catalogue without a resolver
+
+  pipeline::SimulationRequest k;
+  k.kind = pipeline::SimulationKind::kConstantShear;
+  k.size = 512, k.g = 0.05, k.component = 2, k.sign = "-", k.kappa = 0.1;
+  const pipeline::SimulationRequest kb = from_proto(to_proto(k));
+  EXPECT_EQ(kb.kind, k.kind);
+  EXPECT_EQ(kb.size, k.size);
+  EXPECT_EQ(kb.g, k.g);
+  EXPECT_EQ(kb.component, k.component);
+  EXPECT_EQ(kb.sign, k.sign);
+  EXPECT_EQ(kb.kappa, k.kappa);
 }
 
 }  // namespace
