@@ -106,9 +106,7 @@ FitSummary run_profile_fit(const ProfileFitRequest& r) {
 }
 
 double apply_hartlap_correction(ProfileFitRequest& r, std::size_t units, const std::string& what) {
-  const ProfileFitOptions fo = profile_fit_options(r);
-  const double cut = fo.rmin_mpc > 0 ? fo.rmin_mpc * fo.arcsec_per_mpc : fo.rmin_arcsec;
-  const std::size_t used = bins_after_scale_cut(r.data, cut).size();
+  const std::size_t used = bins_after_scale_cut(r.data, scale_cut_arcsec(profile_fit_options(r))).size();
   if (units <= used + 2)
     bad(what + " over " + std::to_string(units) + " units cannot be inverted for the " + std::to_string(used) +
         " bins fitted (the Hartlap correction needs more than bins + 2 units)");

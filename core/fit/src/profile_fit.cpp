@@ -151,6 +151,14 @@ void validate_covariance(const std::vector<double>& covariance, const std::strin
   if (llt.info() != Eigen::Success) invalid(s + ": the covariance is not positive-definite");
 }
 
+double scale_cut_arcsec(const ProfileFitOptions& o) {
+  if (o.rmin_arcsec > 0 && o.rmin_mpc > 0) invalid("fit: give the scale cut in arcsec or in Mpc, not both");
+  if (!(o.rmin_arcsec >= 0) || !(o.rmin_mpc >= 0)) invalid("fit: the scale cut must be >= 0");
+  if (o.rmin_mpc <= 0) return o.rmin_arcsec;
+  if (!(o.arcsec_per_mpc > 0)) invalid("fit: a scale cut in Mpc needs arcsec_per_mpc (the lens distance)");
+  return o.rmin_mpc * o.arcsec_per_mpc;
+}
+
 std::vector<int> bins_after_scale_cut(const ProfileData& d, double rmin_arcsec) {
   std::vector<int> used;
   for (std::size_t b = 0; b < d.g_t.size(); ++b)
@@ -171,13 +179,7 @@ FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const 
     invalid("fit: the prior ranges must be finite with min < max");
   if (o.mode == ConcentrationMode::kFixed && !(std::isfinite(o.fixed_concentration) && o.fixed_concentration > 0))
     invalid("fit: the fixed concentration must be finite and > 0 (got " + core::format_significant(o.fixed_concentration, 10) + ")");
-  if (o.rmin_arcsec > 0 && o.rmin_mpc > 0) invalid("fit: give the scale cut in arcsec or in Mpc, not both");
-  if (!(o.rmin_arcsec >= 0) || !(o.rmin_mpc >= 0)) invalid("fit: the scale cut must be >= 0");
-  double cut = o.rmin_arcsec;
-  if (o.rmin_mpc > 0) {
-    if (!(o.arcsec_per_mpc > 0)) invalid("fit: a scale cut in Mpc needs arcsec_per_mpc (the lens distance)");
-    cut = o.rmin_mpc * o.arcsec_per_mpc;
-  }
+  const double cut = scale_cut_arcsec(o);
 
   FitSummary s;
   s.mode = o.mode;

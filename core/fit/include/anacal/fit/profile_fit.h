@@ -92,6 +92,10 @@ struct FitSummary {
 // parameters + 1, or kRelation without a relation.
 FitSummary fit_profile(const ProfileData& data, const BinnedModel& model, const ProfileFitOptions& options);
 
+// The options' scale cut in arcsec (rmin_arcsec, or rmin_mpc × arcsec_per_mpc); kInvalidArgument
+// for both given, a negative cut, or a cut in Mpc without arcsec_per_mpc.
+double scale_cut_arcsec(const ProfileFitOptions& options);
+
 // Bins used by a scale cut (in arcsec) under the rule above.
 std::vector<int> bins_after_scale_cut(const ProfileData& data, double rmin_arcsec);
 
