@@ -128,6 +128,16 @@ std::string trim(std::string_view text) {
   return std::string(text.substr(begin, end - begin + 1));
 }
 
+// The key a --set or a typed value names (canonical, or bare when unambiguous); a section or an
+// unknown key is refused naming `origin`.
+const KeySpec& spec_for(const std::string& key, const std::string& origin) {
+  if (detail::is_section(key))
+    invalid("\"" + key + "\" (" + origin + ") is a section; set one of its keys: " + detail::section_members(key));
+  auto canonical = detail::resolve_key(key, true, origin);
+  if (!canonical) unknown_key(key, origin, longest_known_section(key), true);
+  return *detail::find_key(*canonical);
+}
+
 }  // namespace
 
 void ConfigBuilder::add_yaml_file(const std::string& path) {
@@ -219,11 +229,7 @@ void ConfigBuilder::add_override(std::string_view assignment, std::string_view o
   if (key.empty())
     invalid("--set expects key=value (for example --set snr_min=10 or --set observation.psf.fwhm=0.9), got \"" +
             std::string(assignment) + "\"");
-  if (detail::is_section(key))
-    invalid("\"" + key + "\" (" + origin + ") is a section; set one of its keys: " + detail::section_members(key));
-  auto canonical = detail::resolve_key(key, true, origin);
-  if (!canonical) unknown_key(key, origin, longest_known_section(key), true);
-  const KeySpec& spec = *detail::find_key(*canonical);
+  const KeySpec& spec = spec_for(key, origin);
 
   const std::string value_text(assignment.substr(eq + 1));
   YAML::Node node;
@@ -249,11 +255,8 @@ ConfigBuilder ConfigBuilder::from_settings(const Settings& base, std::string bas
 }
 
 void ConfigBuilder::add_scalar(std::string_view key_view, int form, std::string text, std::string_view origin_view) {
-  const std::string key = trim(key_view);
   const std::string origin(origin_view);
-  auto canonical = detail::resolve_key(key, true, origin);
-  if (!canonical) unknown_key(key, origin, longest_known_section(key), true);
-  const KeySpec& spec = *detail::find_key(*canonical);
+  const KeySpec& spec = spec_for(trim(key_view), origin);
   const ScalarValue scalar{static_cast<ScalarValue::Form>(form), std::move(text)};
   check_type(spec, scalar, origin);
   entries_.push_back({spec.key, encode(scalar), origin});
