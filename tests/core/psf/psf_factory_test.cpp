@@ -11,18 +11,12 @@
 #include "anacal/psf/gaussian.h"
 #include "anacal/psf/moffat.h"
 #include "psf_test_util.h"
+#include "error_code.h"
 
 namespace anacal::psf {
 namespace {
 
-core::ErrorCode code_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const core::Error& e) {
-    return e.code();
-  }
-  return core::ErrorCode::kOk;
-}
+using anacal::testing::code_of;  // tests/support/error_code.h
 
 TEST(MakeProfile, BuildsTheAnalyticModels) {
   config::PsfSettings s;  // moffat, fwhm 0.8, beta 2.5

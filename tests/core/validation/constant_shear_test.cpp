@@ -9,6 +9,7 @@
 #include "anacal/core/error.h"
 #include "anacal/validation/constant_shear.h"
 #include "temp_dir.h"
+#include "error_code.h"
 
 namespace anacal::validation {
 namespace {
@@ -35,14 +36,7 @@ RunOptions with_threads(int threads) {
   return r;
 }
 
-core::ErrorCode code_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const core::Error& e) {
-    return e.code();
-  }
-  return core::ErrorCode::kOk;
-}
+using anacal::testing::code_of;  // tests/support/error_code.h
 
 TEST(ConstantShear, NoiselessIsolatedForcedHasNoBias) {
   ConstantShearConfig c = tiny_isolated();

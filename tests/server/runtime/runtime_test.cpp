@@ -13,20 +13,14 @@
 #include "call_stop.h"
 #include "path_policy.h"
 #include "service_env.h"
+#include "error_code.h"
 
 namespace anacal::server {
 namespace {
 namespace fs = std::filesystem;
 using core::ErrorCode;
 
-ErrorCode code_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const core::Error& e) {
-    return e.code();
-  }
-  return ErrorCode::kOk;
-}
+using anacal::testing::code_of;  // tests/support/error_code.h
 
 class PathPolicyTest : public ::testing::Test {
  protected:
