@@ -5,6 +5,7 @@ anacal_gtest(test_config core/config DEPS anacal::config nlohmann_json::nlohmann
 anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io anacal::cosmology nlohmann_json::nlohmann_json)
 anacal_gtest(test_render core/render DEPS anacal::render anacal::psf anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_fpfs core/fpfs DEPS anacal::fpfs anacal::io anacal::psf nlohmann_json::nlohmann_json)
+anacal_gtest(test_mask core/mask DEPS anacal::mask anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_cosmology core/cosmology DEPS anacal::cosmology nlohmann_json::nlohmann_json)
 anacal_gtest(test_lensing core/lensing DEPS anacal::lensing quadmath)
 anacal_gtest(test_halo core/halo DEPS anacal::halo nlohmann_json::nlohmann_json)

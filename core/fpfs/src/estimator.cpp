@@ -375,11 +375,20 @@ Result Estimator::process(const core::ImageD& image, const Renoising& renoising,
   summary.forced = forced != nullptr;
   core::ImageD generated;
   const core::ImageD* noise = renoising.noise_image();
+  if (const auto* masked = renoising.masked_pixels(); masked && (masked->nx() != image.nx() || masked->ny() != image.ny()))
+    invalid("the mask of the generated noise is " + std::to_string(masked->nx()) + "x" + std::to_string(masked->ny()) +
+            " but the image is " + size_text(image));
   if (renoising.kind() == Renoising::Kind::kSeed) {
     const auto tn = Clock::now();
     summary.seed = renoising.seed_value();
     generated = generate_noise_image(image.ny(), image.nx(), options_.noise_variance, summary.seed, threads,
                                      options.progress);
+    if (const auto* masked = renoising.masked_pixels()) {
+      const std::uint8_t* m = masked->data();
+      double* v = generated.data();
+      for (std::size_t k = 0; k < generated.size(); ++k)
+        if (m[k]) v[k] = 0.0;
+    }
     noise = &generated;
     summary.noise_seconds = core::seconds_since(tn);
   }

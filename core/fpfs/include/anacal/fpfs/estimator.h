@@ -85,20 +85,26 @@ class Renoising {
   }
   // A noise image generated from `seed` with variance V (noise_image.h), held for the call (one
   // more image of memory); deterministic across machines and thread counts.
-  static Renoising seed(std::uint64_t seed) {
+  // `masked` (optional, the image's shape, must outlive process()): pixels where it is nonzero are
+  // set to 0 in the generated noise, as the caller set them in the image (anacal.mask semantics:
+  // a masked pixel is zero in the image and in the renoising noise).
+  static Renoising seed(std::uint64_t seed, const core::Image<std::uint8_t>* masked = nullptr) {
     Renoising r;
     r.kind_ = Kind::kSeed;
     r.seed_ = seed;
+    r.masked_ = masked;
     return r;
   }
   Kind kind() const { return kind_; }
   const core::ImageD* noise_image() const { return image_; }
   std::uint64_t seed_value() const { return seed_; }
+  const core::Image<std::uint8_t>* masked_pixels() const { return masked_; }
 
  private:
   Kind kind_ = Kind::kNone;
   const core::ImageD* image_ = nullptr;
   std::uint64_t seed_ = 0;
+  const core::Image<std::uint8_t>* masked_ = nullptr;
 };
 
 std::string to_string(Renoising::Kind kind);  // "none", "image", "seed"
