@@ -7,6 +7,7 @@
 #include <optional>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "anacal/config/config_builder.h"
 #include "anacal/core/clock.h"
@@ -56,6 +57,12 @@ class BackgroundChecksum {
   std::exception_ptr error_;
   std::jthread thread_;  // last: joined before the results above are destroyed
 };
+
+std::string file_sha256_of(const std::string& path, const std::string& known) {
+  if (!known.empty()) return known;
+  core::InputFile file(path, "variance plane");
+  return core::sha256_hex(file);
+}
 
 std::string basename(const std::string& path) { return card_text(std::filesystem::path(path).filename().string()); }
 
@@ -163,6 +170,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   io::ImageReadOptions read;
   read.hdu = req.hdu;
   read.max_pixels = req.max_pixels;
+  read.allow_nonfinite = true;  // NaN/Inf pixels are masked (prepare_mask), not fatal
   io::FitsImage image = io::read_image(req.image_path, read);
   out.nx = image.pixels.nx();
   out.ny = image.pixels.ny();
@@ -173,6 +181,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (req.renoise == RenoiseMode::kNoiseImage) {
     io::ImageReadOptions nread;
     nread.max_pixels = req.max_pixels;
+    nread.allow_nonfinite = true;  // masked pixels are zeroed below; the estimator refuses any left
     noise = io::read_image(req.noise_image_path, nread);
     if (noise.pixels.nx() != out.nx || noise.pixels.ny() != out.ny)
       core::fail(core::ErrorCode::kInvalidArgument,
@@ -182,8 +191,28 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   }
   const std::string image_sha = image_sha_task.get();
   if (noise_sha_task) noise_sha = noise_sha_task->get();
-  out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
+  // Masking (masking.h): the effective mask, the image zeroed there, the variance plane's median.
+  PreparedMask masked = prepare_mask(req.masking, image.pixels, req.max_pixels);
+  if (with_noise_image) mask::zero_masked(noise.pixels, masked.mask);
+  config::ObservationSettings observation = req.settings.observation;
+  if (!req.masking.variance_path.empty()) {
+    if (observation.noise_variance)
+      core::fail(core::ErrorCode::kInvalidArgument,
+                 "a variance plane and a configured noise variance (--noise-variance or observation.noise_variance) "
+                 "were both given: drop one");
+    masked.summary.variance_median =
+        variance_plane_median(req.masking, masked.mask, req.max_pixels, &masked.summary.variance_hdu);
+    masked.summary.variance_sha256 = file_sha256_of(req.masking.variance_path, req.masking.variance_sha256);
+    observation.noise_variance = masked.summary.variance_median;
+  }
+  out.masking = masked.summary;
+  out.observation = resolve_observation(observation, image.header, image.pixels, req.image_path,
+                                        masked.summary.counts.masked > 0 ? &masked.mask : nullptr);
+  if (masked.summary.variance_median) out.observation.noise_variance_source = "variance plane median (unmasked pixels)";
   out.warnings = out.observation.warnings;
+  if (masked.summary.counts.non_finite > 0)
+    out.warnings.push_back(std::to_string(masked.summary.counts.non_finite) +
+                           " non-finite (NaN/Inf) image pixels are masked (set to 0, flags bit 8 near them)");
   out.read_seconds = core::seconds_since(t0);
 
   const auto t1 = Clock::now();
@@ -205,7 +234,8 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
 
   fpfs::Renoising renoising = fpfs::Renoising::none();
   if (req.renoise == RenoiseMode::kNoiseImage) renoising = fpfs::Renoising::image(noise.pixels);
-  if (req.renoise == RenoiseMode::kSeed) renoising = fpfs::Renoising::seed(req.noise_seed);
+  if (req.renoise == RenoiseMode::kSeed)
+    renoising = fpfs::Renoising::seed(req.noise_seed, masked.summary.counts.masked > 0 ? &masked.mask : nullptr);
   fpfs::ProcessOptions po;
   po.threads = req.threads;
   po.stop = req.stop;
@@ -218,15 +248,22 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     out.warnings.push_back(std::to_string(out.process.flagged) + " of " + std::to_string(out.process.detections) +
                            " detections have non-finite moments (pixel values near the limits of double precision?); "
                            "they are flagged (fpfs_flag = 1) with zero weight");
-  if (!out.shear.usable())
+  if (out.process.detections == 0)
+    out.warnings.push_back("no detections: the catalogue is empty (a valid table with no rows)");
+  else if (!out.shear.usable())
     out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
+  // id, flags, mask_fraction: after AnaCal's columns and anacald's fpfs_* additions.
+  add_source_columns(out.catalogue, result.rows, masked, req.settings.fpfs.npix, req.settings.fpfs.sigma_shapelets,
+                     out.observation.pixel_scale);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
+  add_mask_provenance(out.catalogue.header(), req.masking, out.masking);
   out.total_seconds = core::seconds_since(t0);
   return out;
 }
 
-MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads) {
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads,
+                                       bool mask_plane, bool variance_plane) {
   MemoryEstimate m;
   m.nx = nx;
   m.ny = ny;
@@ -237,6 +274,9 @@ MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, Renoise
   m.workspaces = std::max(1, core::resolve_threads(threads)) * (8 + 2 * 16) * kPatchPixels;  // real + 2 half spectra
   const std::int64_t rows = pixels / 256 + 1;
   m.catalogue = rows * 2 * static_cast<std::int64_t>(sizeof(fpfs::FpfsRow));
+  // The effective mask always (NaN/Inf pixels); a mask plane is read as float64 and freed before
+  // a variance plane is read as float64 and its unmasked values copied for the median.
+  m.mask = pixels + (variance_plane ? 16 * pixels : mask_plane ? 8 * pixels : 0);
   return m;
 }
 
@@ -249,7 +289,18 @@ MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
     core::fail(core::ErrorCode::kResourceExhausted,
                req.image_path + ": image " + std::to_string(shape.nx) + "x" + std::to_string(shape.ny) +
                    " has more pixels than the limit of " + std::to_string(req.max_pixels));
-  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads);
+  for (const auto& [path, hdu, what] : {std::tuple{req.masking.mask_path, req.masking.mask_hdu, "mask"},
+                                        std::tuple{req.masking.variance_path, req.masking.variance_hdu, "variance plane"}}) {
+    if (path.empty()) continue;
+    check_fits_input(path, what);
+    const io::ImageShape plane = io::read_image_shape(path, hdu);
+    if (plane.nx != shape.nx || plane.ny != shape.ny)
+      core::fail(core::ErrorCode::kInvalidArgument, path + ": the " + std::string(what) + " is " + std::to_string(plane.nx) + "x" +
+                                                        std::to_string(plane.ny) + " but the image is " +
+                                                        std::to_string(shape.nx) + "x" + std::to_string(shape.ny));
+  }
+  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads, !req.masking.mask_path.empty(),
+                                 !req.masking.variance_path.empty());
 }
 
 std::string describe(const MemoryEstimate& m) {
@@ -259,7 +310,7 @@ std::string describe(const MemoryEstimate& m) {
     return s.str();
   };
   return mb(m.total()) + " MB (image " + mb(m.image) + ", noise " + mb(m.noise) + ", workspaces " + mb(m.workspaces) +
-         ", catalogue " + mb(m.catalogue) + ")";
+         ", catalogue " + mb(m.catalogue) + ", mask " + mb(m.mask) + ")";
 }
 
 }  // namespace anacal::pipeline

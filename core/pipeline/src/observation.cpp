@@ -28,14 +28,17 @@ double median_in_place(std::vector<double>& v) {
 
 }  // namespace
 
-double robust_noise_variance(const core::ImageD& image) {
+double robust_noise_variance(const core::ImageD& image, const core::Image<std::uint8_t>* masked) {
   if (image.nx() < 2 || image.ny() < 1)
     core::fail(ErrorCode::kInvalidArgument, "cannot estimate the noise of an image narrower than 2 pixels");
   // Differences of disjoint pixel pairs are independent for white noise.
   std::vector<double> diff;
   diff.reserve(image.size() / 2);
   for (std::int64_t y = 0; y < image.ny(); ++y)
-    for (std::int64_t x = 0; x + 1 < image.nx(); x += 2) diff.push_back(image(y, x + 1) - image(y, x));
+    for (std::int64_t x = 0; x + 1 < image.nx(); x += 2)
+      if (!masked || ((*masked)(y, x) == 0 && (*masked)(y, x + 1) == 0)) diff.push_back(image(y, x + 1) - image(y, x));
+  if (diff.empty())
+    core::fail(ErrorCode::kInvalidArgument, "cannot estimate the noise variance: no unmasked pair of pixels; give --noise-variance");
   const double centre = median_in_place(diff);
   for (double& d : diff) d = std::fabs(d - centre);
   const double mad = median_in_place(diff);
@@ -48,7 +51,8 @@ double robust_noise_variance(const core::ImageD& image) {
 }
 
 ResolvedObservation resolve_observation(const config::ObservationSettings& settings, const io::Header& header,
-                                        const core::ImageD& image, const std::string& image_name) {
+                                        const core::ImageD& image, const std::string& image_name,
+                                        const core::Image<std::uint8_t>* masked) {
   ResolvedObservation r;
   if (settings.pixel_scale) {
     r.pixel_scale = *settings.pixel_scale;
@@ -70,7 +74,7 @@ ResolvedObservation resolve_observation(const config::ObservationSettings& setti
     r.noise_variance = *v2;
     r.noise_variance_source = "header VARIANCE";
   } else {
-    r.noise_variance = robust_noise_variance(image);
+    r.noise_variance = robust_noise_variance(image, masked);
     r.noise_variance_source = "estimated (MAD of pixel differences)";
     std::ostringstream w;
     w.precision(6);

@@ -14,6 +14,7 @@
 #include "anacal/fpfs/estimator.h"
 #include "anacal/io/fits_image.h"
 #include "anacal/io/table.h"
+#include "anacal/pipeline/masking.h"
 #include "anacal/pipeline/observation.h"
 
 namespace anacal::pipeline {
@@ -26,6 +27,9 @@ struct MeasureRequest {
   config::Settings settings;  // estimator settings and observation (PSF model or file, overrides)
   RenoiseMode renoise = RenoiseMode::kSeed;
   std::string noise_image_path;  // kNoiseImage
+  // Pixel mask, mask bits, bright stars, variance plane (masking.h); NaN/Inf image pixels are
+  // always masked. Masked pixels are 0 in the image and the renoising noise (given or generated).
+  MaskInputs masking;
   // Digests the caller has already verified (anacald's uploads); empty = compute from the file.
   std::string image_sha256, noise_image_sha256;
   std::uint64_t noise_seed = 0;  // kSeed
@@ -46,6 +50,7 @@ struct MeasureOutcome {
   std::string psf_description;
   std::int64_t nx = 0, ny = 0;
   int hdu_index = 0;
+  MaskSummary masking;  // masked pixel counts, bits, the variance plane's median
   std::vector<std::string> warnings;
   double read_seconds = 0, setup_seconds = 0, total_seconds = 0;
 };
@@ -61,9 +66,11 @@ struct MemoryEstimate {
   std::int64_t noise = 0;       // the renoising noise image, read or generated
   std::int64_t workspaces = 0;  // per-thread detection patches and measurement stamps
   std::int64_t catalogue = 0;   // rows, then the table built from them
-  std::int64_t total() const { return image + noise + workspaces + catalogue; }
+  std::int64_t mask = 0;        // the effective mask (1 byte a pixel), a mask plane and a variance plane as read
+  std::int64_t total() const { return image + noise + workspaces + catalogue + mask; }
 };
-MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads);
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads,
+                                       bool mask_plane = false, bool variance_plane = false);
 // Reads only the selected HDU's size; kResourceExhausted beyond max_pixels, as measure_image().
 MemoryEstimate estimate_measure_memory(const MeasureRequest& request);
 std::string describe(const MemoryEstimate& estimate);  // "1.2 GB (image 0.5, noise 0.5, ...)"
