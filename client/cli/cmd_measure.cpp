@@ -58,7 +58,48 @@ struct MeasureOptions {
   int threads = 0;
   bool server_path = false;
   bool dry_run = false;
+  // Masking (issue 15 item 2): planes of other files or of IMAGE's file, bright stars, a preset.
+  std::string mask, mask_hdu, mask_bits, star_catalog, variance, variance_hdu, planes;
+  bool masking_given() const {
+    return !mask.empty() || !mask_hdu.empty() || !mask_bits.empty() || !star_catalog.empty() || !variance.empty() ||
+           !variance_hdu.empty() || !planes.empty();
+  }
 };
+
+// The masking inputs of the options: --mask/--variance name files (default IMAGE's own file when
+// only --mask-hdu/--variance-hdu is given); --planes lsst picks IMAGE, MASK and VARIANCE by EXTNAME
+// (each unless given otherwise) and the LSST/HSC bad-pixel planes as mask bits (mask::lsst_mask_bits).
+pipeline::MaskInputs masking_inputs(const MeasureOptions& o, io::HduSelector& image_hdu) {
+  pipeline::MaskInputs m;
+  const bool lsst = o.planes == "lsst";
+  if (lsst && o.hdu.empty()) image_hdu = io::HduSelector::name("IMAGE");
+  if (!o.mask.empty() || !o.mask_hdu.empty() || lsst) {
+    m.mask_path = o.mask.empty() ? o.image : o.mask;
+    m.mask_hdu = !o.mask_hdu.empty()          ? io::HduSelector::parse(o.mask_hdu)
+                 : lsst && o.mask.empty()     ? io::HduSelector::name("MASK")
+                                              : io::HduSelector::first_image();
+  }
+  m.mask_bits = o.mask_bits;
+  m.lsst_bits = lsst;
+  if (!o.variance.empty() || !o.variance_hdu.empty() || lsst) {
+    m.variance_path = o.variance.empty() ? o.image : o.variance;
+    m.variance_hdu = !o.variance_hdu.empty()      ? io::HduSelector::parse(o.variance_hdu)
+                     : lsst && o.variance.empty() ? io::HduSelector::name("VARIANCE")
+                                                  : io::HduSelector::first_image();
+  }
+  m.star_catalog_path = o.star_catalog;
+  return m;
+}
+
+std::string masking_text(const pipeline::MaskSummary& m, const pipeline::ResolvedObservation& obs) {
+  std::ostringstream s;
+  s.precision(4);
+  s << "masked " << m.counts.masked << " pixels (" << 100 * m.counts.masked_fraction() << "%: mask plane "
+    << m.counts.pixel_mask << " with bits " << m.bits << ", star discs " << m.counts.star_disc << ", non-finite "
+    << m.counts.non_finite << ")";
+  if (m.variance_median) s << "; noise variance " << obs.noise_variance << " = variance plane median over unmasked pixels";
+  return s.str();
+}
 
 std::string megabytes(std::int64_t bytes) {
   std::ostringstream s;
@@ -206,6 +247,10 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
+  if (o.masking_given())
+    core::fail(core::ErrorCode::kUnimplemented,
+               "--mask, --mask-hdu, --mask-bits, --star-catalog, --variance, --variance-hdu and --planes are not sent "
+               "to anacald yet: add --local");
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
@@ -361,6 +406,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   pipeline::MeasureRequest req;
   req.image_path = o.image;
   req.hdu = io::HduSelector::parse(o.hdu);
+  req.masking = masking_inputs(o, req.hdu);
   req.settings = layered.build();
   if (!o.psf_file.empty()) {
     req.settings.observation.psf.model = "image";
@@ -388,7 +434,8 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   const std::string& output = target.path;
   check_output_before_work(o, target, {o.image, o.noise_image, req.settings.observation.psf.model == "image"
                                                                    ? req.settings.observation.psf.file
-                                                                   : std::string()});
+                                                                   : std::string(),
+                                       o.mask, o.variance, o.star_catalog});
 
   if (o.dry_run) {
     const pipeline::MemoryEstimate m = pipeline::estimate_measure_memory(req);
@@ -410,6 +457,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
                             static_cast<std::int64_t>(out.process.w_positive), out.shear.g1, out.shear.g2,
                             out.estimator.sigmas.sigma0, fpfs::to_string(out.process.renoising), out.process.threads,
                             out.total_seconds, output));
+  if (req.masking.any() || out.masking.counts.masked > 0) note(global, masking_text(out.masking, out.observation));
   if (global.verbose) {
     std::ostringstream t;
     t.precision(3);
@@ -464,6 +512,22 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
                 "Check inputs, settings and limits and print the estimated peak memory; measure nothing");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")
       ->check(number_rule("--threads", 0, 1024));
+  cmd->add_option("--mask", o->mask, "Pixel mask plane (FITS image, the image's shape); nonzero = masked, or see --mask-bits")
+      ->each([o](const std::string& v) {
+        if (v.empty()) core::fail(core::ErrorCode::kInvalidArgument, "--mask: empty path");
+      });
+  cmd->add_option("--mask-hdu", o->mask_hdu, "HDU of the mask plane: index or EXTNAME (default: of --mask, else IMAGE's file)");
+  cmd->add_option("--mask-bits", o->mask_bits,
+                  "Mask values that mask a pixel: a bit mask (decimal or 0x hex) or plane names BAD,SAT,... (MP_* cards); "
+                  "default any nonzero");
+  cmd->add_option("--star-catalog", o->star_catalog,
+                  "Bright stars: FITS table (or CSV) with columns x, y, r in pixels; discs masked by AnaCal's rule");
+  cmd->add_option("--variance", o->variance,
+                  "Variance plane (FITS image); its median over unmasked pixels is the noise variance");
+  cmd->add_option("--variance-hdu", o->variance_hdu, "HDU of the variance plane (default: of --variance, else IMAGE's file)");
+  cmd->add_option("--planes", o->planes,
+                  "Preset: lsst = IMAGE, MASK, VARIANCE planes of IMAGE's file by EXTNAME, mask bits BAD|SAT|INTRP|CR|EDGE|SUSPECT|NO_DATA")
+      ->check(CLI::IsMember({"lsst"}));
   o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_measure(*o, global); });
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # anacal-cli measure, end to end (CLI options -> FITS catalogue), agrees with AnaCal 0.7.1 on the
-# three reference datasets of tests/data/reference/fpfs: the same detections, every fpfs_* column
+# five reference datasets of tests/data/reference/fpfs: the same detections, every fpfs_* column
 # within rel 1e-6 / abs 1e-9 and the shear within 1e-6 (rule in reference_catalogue_check.py).
 # The core-level comparison is tests/core/fpfs/reference_test.cpp; this one covers the CLI path.
 set -u
@@ -8,13 +8,18 @@ cli=${ANACAL_CLI:?}; ref=${ANACAL_REFERENCE_DIR:?}/fpfs
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 py=/usr/bin/python3; passed=0; failed=0
-for ds in isolated_exp isolated_exp_noiseless no_renoise; do
+# mask/ and stars/ (MASKS_AND_PSF.md): the isolated_exp image and noise with a pixel mask or bright-star
+# discs zeroed in both (anacal.mask semantics, --mask / --star-catalog).
+for ds in isolated_exp isolated_exp_noiseless no_renoise mask stars; do
   d=$ref/$ds
   image=$d/image.fits; [[ -f $image ]] || image=$ref/isolated_exp/image.fits
   noise=(--noise-image "$ref/isolated_exp/noise.fits"); [[ $ds == no_renoise ]] && noise=(--no-renoise)
+  masking=()
+  [[ -f $d/mask.fits ]] && masking+=(--mask "$d/mask.fits")
+  [[ -f $d/stars.fits ]] && masking+=(--star-catalog "$d/stars.fits")
   variance=$($py -c "import json,sys; print(json.load(open(sys.argv[1]))['anacal']['noise_variance'])" "$d/meta.json")
   if ! "$cli" measure "$image" --local --psf "$d/psf.fits" "${noise[@]}" --noise-variance "$variance" \
-      --pixel-scale 0.2 -o "$work/$ds.fits" >"$work/$ds.log" 2>&1; then
+      --pixel-scale 0.2 "${masking[@]}" -o "$work/$ds.fits" >"$work/$ds.log" 2>&1; then
     echo "FAIL $ds: measure failed: $(tail -n 1 "$work/$ds.log")"; failed=$((failed + 1)); continue
   fi
   if out=$($py "$here/reference_catalogue_check.py" "$work/$ds.fits" "$d/anacal_catalog.csv" "$d/anacal_summary.json"); then
