@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "anacal/io/table.h"
@@ -47,6 +48,9 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
     j["sum_r22"] = s.g2.sum_r;
     if (!usable)
       for (const char* k : {"g1", "g1_err", "g2", "g2_err"}) j[k] = nullptr;
+    // One usable jackknife group (e.g. a single row) has no error: null, not NaN.
+    if (!std::isfinite(s.g1.g_err)) j["g1_err"] = nullptr;
+    if (!std::isfinite(s.g2.g_err)) j["g2_err"] = nullptr;
     std::cout << j.dump(2) << '\n';
     return;
   }
@@ -56,8 +60,15 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
     std::printf("no usable detections (no row with w > 0): no shear estimate\n");
     return;
   }
-  std::printf("g1 = %.6e +- %.2e   (sum w e1 = %.9g, sum R11 = %.9g)\n", s.g1.g, s.g1.g_err, s.g1.sum_we, s.g1.sum_r);
-  std::printf("g2 = %.6e +- %.2e   (sum w e2 = %.9g, sum R22 = %.9g)\n", s.g2.g, s.g2.g_err, s.g2.sum_we, s.g2.sum_r);
+  // The jackknife error needs two groups with rows; without them it is said to be undefined, not printed as nan.
+  auto error_text = [](double err) {
+    char buf[64];
+    if (!std::isfinite(err)) return std::string("undefined (fewer than 2 jackknife groups with rows)");
+    std::snprintf(buf, sizeof buf, "%.2e", err);
+    return std::string(buf);
+  };
+  std::printf("g1 = %.6e +- %s   (sum w e1 = %.9g, sum R11 = %.9g)\n", s.g1.g, error_text(s.g1.g_err).c_str(), s.g1.sum_we, s.g1.sum_r);
+  std::printf("g2 = %.6e +- %s   (sum w e2 = %.9g, sum R22 = %.9g)\n", s.g2.g, error_text(s.g2.g_err).c_str(), s.g2.sum_we, s.g2.sum_r);
 }
 
 }  // namespace

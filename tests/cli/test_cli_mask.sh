@@ -20,6 +20,7 @@ image = fits.getdata(img).astype(float)
 m = fits.getdata(mask).astype(np.int32)
 planes = np.where(m > 0, 1 << 3, 0).astype(np.int32)          # CR where the reference mask is
 planes[:, :] |= np.where(image > 3, 1 << 5, 0).astype(np.int32)  # DETECTED on sources: must not mask
+import warnings; warnings.simplefilter("ignore")
 h = fits.Header(); h["MP_BAD"] = 0; h["MP_SAT"] = 1; h["MP_CR"] = 3; h["MP_DETECTED"] = 5
 var = np.full(image.shape, 0.3549)
 var[m > 0] = 0.0  # zero variance on masked pixels only: allowed
@@ -31,7 +32,7 @@ fits.PrimaryHDU(bad).writeto(f"{work}/bad_variance.fits")
 fits.BinTableHDU.from_columns([fits.Column(name="x", format="E", array=[1.0]), fits.Column(name="y", format="E", array=[2.0])],
                               name="STARS").writeto(f"{work}/no_r.fits")
 fits.PrimaryHDU(np.ones((1024, 1024), np.uint8)).writeto(f"{work}/all.fits")
-keep = np.ones((1024, 1024), np.uint8); keep[500:520, 500:520] = 0
+keep = np.ones((1024, 1024), np.uint8); keep[0:20, 0:20] = 0  # inside the detection bound
 fits.PrimaryHDU(keep).writeto(f"{work}/nearly_all.fits")
 EOF
 
@@ -45,7 +46,8 @@ t = Table.read('$work/mask.fits')
 names = t.colnames
 assert names[-3:] == ['id', 'flags', 'mask_fraction'], names[-3:]
 assert names.index('id') > names.index('fpfs_snr')
-assert list(t['id']) == list(range(len(t))) and t['id'].dtype.kind == 'i' and t['flags'].dtype == 'int32'
+assert list(t['id']) == list(range(len(t))) and t['id'].dtype.itemsize == 8 and t['id'].dtype.kind == 'i'
+assert t['flags'].dtype.kind == 'i' and t['flags'].dtype.itemsize == 4
 assert ((t['mask_fraction'] > 0) == ((t['flags'] & 2) > 0)).all()
 assert (t['mask_fraction'] >= 0).all() and (t['mask_fraction'] <= 1).all() and (t['mask_fraction'] > 0).any()
 h = fits.getheader('$work/mask.fits', 1)
@@ -112,6 +114,19 @@ assert len(t) == 0 and 'mask_fraction' in t.colnames
 check shear-empty 0 "$cli" shear "$work/empty.fits"
 expect_grep shear-empty-msg 'no usable detections .*no shear estimate' "$work/out"
 if grep -qi 'nan' "$work/out"; then fail "shear printed nan"; else pass; fi
+
+# One usable row: a shear, but its jackknife error is said to be undefined, never nan.
+"$py" -c "
+import numpy as np; from astropy.io import fits
+keep = np.ones((1024, 1024), np.uint8); keep[500:520, 500:520] = 0
+fits.PrimaryHDU(keep).writeto('$work/one_source.fits')"
+check one-source 0 "$cli" "${base[@]}" --noise-variance 0.3549 --mask "$work/one_source.fits" -o "$work/one.fits"
+expect_grep one-source-summary '1 detections, 1 with w > 0, g1 = ' "$work/err"
+check shear-one 0 "$cli" shear "$work/one.fits"
+expect_grep shear-one-msg 'g1 = .* \+- undefined \(fewer than 2 jackknife groups' "$work/out"
+if grep -qi 'nan' "$work/out"; then fail "shear printed nan: $(cat "$work/out")"; else pass; fi
+check shear-one-json 0 "$cli" shear "$work/one.fits" --format json
+expect_grep shear-one-json-null '"g1_err": null' "$work/out"
 
 expect_no_temp_files
 finish

@@ -81,7 +81,7 @@ core::ImageD some_mask() {
   core::ImageD m(kSide, kSide, 0);
   for (std::int64_t y = 100; y < 160; ++y)
     for (std::int64_t x = 200; x < 300; ++x) m(y, x) = 1;
-  for (std::int64_t y = 0; y < kSide; ++y) m(y, 407) = 4;
+  for (std::int64_t y = 0; y < kSide; ++y) m(y, 386) = 4;  // 3 px from the sources at x ~ 383
   return m;
 }
 

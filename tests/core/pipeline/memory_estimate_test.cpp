@@ -23,7 +23,8 @@ TEST(MemoryEstimate, ImagesDominateAndRenoisingDoublesThem) {
   EXPECT_GT(estimate_measure_memory(4096, 2048, RenoiseMode::kSeed, 8).workspaces, seed.workspaces);
   EXPECT_GT(seed.catalogue, 0);
   EXPECT_LT(seed.catalogue + seed.workspaces, seed.image / 2);
-  EXPECT_EQ(seed.total(), seed.image + seed.noise + seed.workspaces + seed.catalogue);
+  EXPECT_EQ(seed.mask, 4096LL * 2048);  // the effective mask, one byte a pixel (NaN pixels are always masked)
+  EXPECT_EQ(seed.total(), seed.image + seed.noise + seed.workspaces + seed.catalogue + seed.mask);
   EXPECT_NE(describe(seed).find("image 67.1"), std::string::npos) << describe(seed);
 }
 
