@@ -5,6 +5,7 @@
 // and the catalogue file the server streams back is written here atomically.
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,7 @@
 #include "anacal/core/threads.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
+#include "anacal/mask/mask.h"
 #include "anacal/pipeline/measure.h"
 #include "anacal/v1/measure.grpc.pb.h"
 #include "anacal/wire_limits.h"
@@ -246,11 +248,41 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
   (void)stub.DeleteUpload(&call.context(), req, &r);  // best effort: the spool TTL cleans up otherwise
 }
 
-void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
-  if (o.masking_given())
+// Remote masking: planes of IMAGE's own file travel as ImageSource.mask_hdu / mask_bits / weight_hdu
+// (the server reads them as --local does); other files and star catalogues are not sent yet. Plane
+// names and the lsst preset's bits are resolved here from the mask header of the local file.
+void set_remote_planes(const MeasureOptions& o, v1::ImageSource& image) {
+  if (!o.mask.empty() || !o.variance.empty() || !o.star_catalog.empty())
     core::fail(core::ErrorCode::kUnimplemented,
-               "--mask, --mask-hdu, --mask-bits, --star-catalog, --variance, --variance-hdu and --planes are not sent "
-               "to anacald yet: add --local");
+               "--mask FILE, --variance FILE and --star-catalog are not sent to anacald yet: add --local (planes of "
+               "IMAGE's own file, --mask-hdu/--variance-hdu/--planes lsst, work remotely)");
+  io::HduSelector image_hdu = io::HduSelector::parse(o.hdu);
+  const pipeline::MaskInputs m = masking_inputs(o, image_hdu);
+  if (o.planes == "lsst" && o.hdu.empty()) image.set_hdu("IMAGE");
+  if (!m.mask_path.empty()) {
+    const std::string hdu = o.mask_hdu.empty() ? "MASK" : o.mask_hdu;
+    image.set_mask_hdu(hdu);
+    const bool number = !m.mask_bits.empty() && std::isdigit(static_cast<unsigned char>(m.mask_bits[0]));
+    if (!m.mask_bits.empty() || m.lsst_bits) {
+      if (!number && o.server_path)
+        core::fail(core::ErrorCode::kUnimplemented,
+                   "mask-plane names and --planes lsst bits are resolved from the local file's header: with "
+                   "--server-path give --mask-bits as a number");
+      const io::Header header = number ? io::Header() : io::read_header(o.image, io::HduSelector::parse(hdu));
+      const mask::MaskBits bits = number || !m.mask_bits.empty() ? mask::parse_mask_bits(m.mask_bits, header)
+                                                                 : mask::lsst_mask_bits(header);
+      if (*bits > 0xFFFFFFFFu)
+        core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits " + mask::describe(bits) +
+                                                          ": anacald takes the low 32 bits only (ImageSource.mask_bits)");
+      image.set_mask_bits(static_cast<std::uint32_t>(*bits));
+    }
+  } else if (!m.mask_bits.empty()) {
+    core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits selects bits of a mask plane: give --mask or --mask-hdu");
+  }
+  if (!m.variance_path.empty()) image.set_weight_hdu(o.variance_hdu.empty() ? "VARIANCE" : o.variance_hdu);
+}
+
+void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
@@ -285,8 +317,9 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   v1::MeasureImageRequest req;
   req.set_request_id("cli-" + std::to_string(::getpid()) + "-" +
                      std::to_string(std::chrono::system_clock::now().time_since_epoch().count()));
-  source(o.image, req.mutable_image());
   req.mutable_image()->set_hdu(o.hdu);
+  if (o.masking_given()) set_remote_planes(o, *req.mutable_image());  // before any upload: refusals first
+  source(o.image, req.mutable_image());
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
   for (const auto& s : o.settings.overrides) est->add_overrides(s);

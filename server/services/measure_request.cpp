@@ -13,6 +13,25 @@ namespace {
 using core::ErrorCode;
 using core::fail;
 
+// Mask and variance planes of the image's own file (ImageSource.mask_hdu, mask_bits, weight_hdu):
+// what `measure --local --mask-hdu/--variance-hdu/--mask-bits` reads (pipeline/masking.h). The file
+// is the image (already through the path policy or verified as an upload), so is its digest.
+void add_image_planes(const v1::ImageSource& image, const MeasureInput& in, pipeline::MaskInputs& m) {
+  if (!image.mask_hdu().empty()) {
+    m.mask_path = in.path;
+    m.mask_hdu = io::HduSelector::parse(image.mask_hdu());
+    m.mask_sha256 = in.sha256;
+    if (image.mask_bits() != 0) m.mask_bits = std::to_string(image.mask_bits());
+  } else if (image.mask_bits() != 0) {
+    fail(ErrorCode::kInvalidArgument, "image.mask_bits selects bits of a mask plane: set image.mask_hdu too");
+  }
+  if (!image.weight_hdu().empty()) {  // a variance plane: its median over unmasked pixels is the noise variance
+    m.variance_path = in.path;
+    m.variance_hdu = io::HduSelector::parse(image.weight_hdu());
+    m.variance_sha256 = in.sha256;
+  }
+}
+
 }  // namespace
 
 void confine_settings_paths(config::Settings& s, const config::Settings& defaults, const PathPolicy& paths) {
@@ -50,8 +69,9 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
   PreparedMeasure p;
   pipeline::MeasureRequest& req = p.request;
   auto input = [&](const v1::ImageSource& source, const std::string& field) {
-    if (!source.weight_hdu().empty() || !source.mask_hdu().empty())
-      fail(ErrorCode::kUnimplemented, field + ": weight_hdu and mask_hdu are not implemented in v1");
+    if (field != "image" && (!source.weight_hdu().empty() || !source.mask_hdu().empty() || source.mask_bits() != 0))
+      fail(ErrorCode::kInvalidArgument, field + ": weight_hdu, mask_hdu and mask_bits are planes of the image's file; "
+                                                "set them on image");
     MeasureInput in = resolve(source, field);
     p.inputs.push_back(in);
     return in;
@@ -62,6 +82,7 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
   req.image_path = p.image.path;
   req.image_sha256 = p.image.sha256;
   req.hdu = io::HduSelector::parse(request.image().hdu());
+  add_image_planes(request.image(), p.image, req.masking);
 
   // ---- settings, then the typed PSF of the request (never through settings text)
   req.settings = proto_convert::layered_settings(env.default_settings, request.estimator());

@@ -72,6 +72,44 @@ for other in ('upload', 'sp', '../here/img_anacal'):
 "
 if [[ -n ${FITSVERIFY:-} ]]; then expect_ok fitsverify "$FITSVERIFY" -q "$work/here/upload.fits"; fi
 
+# Mask and variance planes of the image's file (ImageSource.mask_hdu / mask_bits / weight_hdu):
+# --planes lsst through an upload and a server path equals --local; other files stay local-only.
+"$py" - "$work/root" "$ref/image.fits" "$ref/../mask/mask.fits" <<'EOF2'
+import sys, warnings
+import numpy as np
+from astropy.io import fits
+warnings.simplefilter("ignore")
+root, img, mask = sys.argv[1:]
+image = fits.getdata(img).astype(float)
+planes = np.where(fits.getdata(mask) > 0, 1 << 3, 0).astype(np.int32) | np.where(image > 3, 1 << 5, 0).astype(np.int32)
+h = fits.Header(); h["MP_CR"] = 3; h["MP_DETECTED"] = 5
+fits.HDUList([fits.PrimaryHDU(), fits.ImageHDU(image, name="IMAGE"), fits.ImageHDU(planes, header=h, name="MASK"),
+              fits.ImageHDU(np.full(image.shape, 0.3549), name="VARIANCE")]).writeto(f"{root}/lsst.fits")
+EOF2
+popts=(--no-renoise --psf-fwhm 0.8 --threads 2 --pixel-scale 0.2 --planes lsst)
+check planes-local 0 "$cli" measure "$work/root/lsst.fits" --local "${popts[@]}" -o "$work/here/planes_local.fits"
+check planes-upload 0 "$cli" measure "$work/root/lsst.fits" "${popts[@]}" -o "$work/here/planes_upload.fits"
+check planes-server-path-names 1 "$cli" measure "$work/root/lsst.fits" --server-path "${popts[@]}" -o "$work/here/x.fits"
+expect_grep planes-server-path-names-msg 'with --server-path give --mask-bits as a number' "$work/err"
+check planes-server-path 0 "$cli" measure "$work/root/lsst.fits" --server-path "${popts[@]}" --mask-bits 8 \
+  -o "$work/here/planes_sp.fits"
+check planes-mask-file 1 "$cli" measure "$work/root/field.fits" "${opts[@]}" --mask "$ref/../mask/mask.fits" -o "$work/here/x.fits"
+expect_grep planes-mask-file-msg 'not sent to anacald yet: add --local' "$work/err"
+pycheck planes-identical-to-local "
+from astropy.io import fits
+import numpy as np
+a = fits.open('$work/here/planes_local.fits')['CATALOG']
+assert a.header['NMASKPIX'] == 47794 and a.header['MASKBITS'] == '0x8', a.header['MASKBITS']
+for other in ('planes_upload', 'planes_sp'):
+    b = fits.open('$work/here/%s.fits' % other)['CATALOG']
+    assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
+    for c in a.columns.names:
+        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+    for k in ('NMASKPIX', 'MASKBITS', 'MASKHDU', 'VARHDU', 'VARMED', 'NOISESRC', 'NOISEVAR'):
+        assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
+assert fits.open('$work/here/planes_upload.fits')['CATALOG'].header['MASK'] == 'lsst.fits'
+"
+
 # ECSV to stdout, the same text as --local apart from the DATE card.
 check local-ecsv 0 "$cli" -q measure "$work/root/field.fits" --local "${opts[@]}" -o - --format ecsv
 grep -v -e DATE -e GITSHA "$work/out" >"$work/local.ecsv"

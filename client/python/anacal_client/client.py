@@ -332,6 +332,8 @@ class Client:
                         noise_variance: Optional[float] = None, pixel_scale: Optional[float] = None,
                         renoise_seed: Optional[int] = None, no_renoise: bool = False,
                         server_path: bool = False, *, hdu: Optional[str] = None,
+                        mask_hdu: Optional[str] = None, mask_bits: int = 0,
+                        variance_hdu: Optional[str] = None,
                         columns: Optional[List[str]] = None, raw_columns: bool = True,
                         batch_bytes: int = 0, server_output_path: Optional[str] = None,
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
@@ -350,6 +352,15 @@ class Client:
         req.image.CopyFrom(self._source(image, "image", server_path, uploads, progress))
         if hdu is not None:
             req.image.hdu = str(hdu)
+        # Mask and variance planes of the image's own file (anacal-cli --mask-hdu/--variance-hdu):
+        # mask_bits = 0 masks every nonzero value; the variance plane's median over unmasked
+        # pixels is the noise variance.
+        if mask_hdu is not None:
+            req.image.mask_hdu = str(mask_hdu)
+        if mask_bits:
+            req.image.mask_bits = int(mask_bits)
+        if variance_hdu is not None:
+            req.image.weight_hdu = str(variance_hdu)
         spec = rq.psf_spec(psf, lambda v, what: self._source(v, what, server_path, uploads, progress))
         if spec is not None:
             req.psf.CopyFrom(spec)
@@ -371,7 +382,8 @@ class Client:
         image: a FITS path (uploaded unless server_path=True) or a 2-D numpy array. psf: None
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
         Keyword settings are EstimatorConfig fields (snr_min=10, preset="paper_table1", ...); also
-        hdu, columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
+        hdu, mask_hdu, mask_bits, variance_hdu (planes of the image's file: masked pixels are zeroed
+        in the image and renoising noise, the variance plane's median is the noise variance), columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
         request_id. table.meta holds the header cards and table.meta['summary'] the summary.
         """
         uploads: List[str] = []
