@@ -248,38 +248,58 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
   (void)stub.DeleteUpload(&call.context(), req, &r);  // best effort: the spool TTL cleans up otherwise
 }
 
-// Remote masking: planes of IMAGE's own file travel as ImageSource.mask_hdu / mask_bits / weight_hdu
-// (the server reads them as --local does); other files and star catalogues are not sent yet. Plane
-// names and the lsst preset's bits are resolved here from the mask header of the local file.
-void set_remote_planes(const MeasureOptions& o, v1::ImageSource& image) {
-  if (!o.mask.empty() || !o.variance.empty() || !o.star_catalog.empty())
-    core::fail(core::ErrorCode::kUnimplemented,
-               "--mask FILE, --variance FILE and --star-catalog are not sent to anacald yet: add --local (planes of "
-               "IMAGE's own file, --mask-hdu/--variance-hdu/--planes lsst, work remotely)");
+// Remote masking: planes of IMAGE's own file travel as ImageSource.mask_hdu / mask_bits / weight_hdu,
+// files of their own as MeasureImageRequest.mask / variance / star_catalog (uploaded or server
+// paths); the server reads them as --local does. Plane names and the lsst preset's bits are
+// resolved here from the mask header of the local file (numbers only with --server-path).
+using SourceFn = std::function<void(const std::string&, v1::ImageSource*)>;
+void set_remote_masking(const MeasureOptions& o, v1::MeasureImageRequest& req, const SourceFn& source) {
   io::HduSelector image_hdu = io::HduSelector::parse(o.hdu);
   const pipeline::MaskInputs m = masking_inputs(o, image_hdu);
+  v1::ImageSource& image = *req.mutable_image();
   if (o.planes == "lsst" && o.hdu.empty()) image.set_hdu("IMAGE");
+  if (!o.star_catalog.empty() && !o.server_path && !core::InputFile(o.star_catalog, "star catalogue").starts_with("SIMPLE  ="))
+    core::fail(core::ErrorCode::kInvalidArgument, "--star-catalog " + o.star_catalog +
+                                                      ": only FITS star catalogues are uploaded to anacald; convert it "
+                                                      "or add --local");
   if (!m.mask_path.empty()) {
-    const std::string hdu = o.mask_hdu.empty() ? "MASK" : o.mask_hdu;
-    image.set_mask_hdu(hdu);
+    const std::string hdu = !o.mask_hdu.empty() ? o.mask_hdu : o.mask.empty() ? "MASK" : "";
+    std::uint32_t bits32 = 0;
     const bool number = !m.mask_bits.empty() && std::isdigit(static_cast<unsigned char>(m.mask_bits[0]));
     if (!m.mask_bits.empty() || m.lsst_bits) {
       if (!number && o.server_path)
         core::fail(core::ErrorCode::kUnimplemented,
                    "mask-plane names and --planes lsst bits are resolved from the local file's header: with "
                    "--server-path give --mask-bits as a number");
-      const io::Header header = number ? io::Header() : io::read_header(o.image, io::HduSelector::parse(hdu));
-      const mask::MaskBits bits = number || !m.mask_bits.empty() ? mask::parse_mask_bits(m.mask_bits, header)
-                                                                 : mask::lsst_mask_bits(header);
+      const io::Header header = number ? io::Header() : io::read_header(m.mask_path, io::HduSelector::parse(hdu));
+      const mask::MaskBits bits = !m.mask_bits.empty() ? mask::parse_mask_bits(m.mask_bits, header)
+                                                       : mask::lsst_mask_bits(header);
       if (*bits > 0xFFFFFFFFu)
         core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits " + mask::describe(bits) +
                                                           ": anacald takes the low 32 bits only (ImageSource.mask_bits)");
-      image.set_mask_bits(static_cast<std::uint32_t>(*bits));
+      bits32 = static_cast<std::uint32_t>(*bits);
+    }
+    if (o.mask.empty()) {
+      image.set_mask_hdu(hdu);
+      image.set_mask_bits(bits32);
+    } else {
+      source(o.mask, req.mutable_mask());
+      req.mutable_mask()->set_hdu(hdu);
+      req.mutable_mask()->set_mask_bits(bits32);
     }
   } else if (!m.mask_bits.empty()) {
     core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits selects bits of a mask plane: give --mask or --mask-hdu");
   }
-  if (!m.variance_path.empty()) image.set_weight_hdu(o.variance_hdu.empty() ? "VARIANCE" : o.variance_hdu);
+  if (!m.variance_path.empty()) {
+    const std::string hdu = !o.variance_hdu.empty() ? o.variance_hdu : o.variance.empty() ? "VARIANCE" : "";
+    if (o.variance.empty()) {
+      image.set_weight_hdu(hdu);
+    } else {
+      source(o.variance, req.mutable_variance());
+      req.mutable_variance()->set_hdu(hdu);
+    }
+  }
+  if (!o.star_catalog.empty()) source(o.star_catalog, req.mutable_star_catalog());
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
@@ -288,11 +308,15 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
   // the server's files (the server checks its own output against them).
   check_output_before_work(o, target, o.server_path ? std::vector<std::string>{}
-                                                    : std::vector<std::string>{o.image, o.psf_file, o.noise_image});
+                                                    : std::vector<std::string>{o.image, o.psf_file, o.noise_image, o.mask,
+                                                                               o.variance, o.star_catalog});
   if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
     pipeline::check_fits_input(o.image, "image");
     if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
     if (!o.noise_image.empty()) pipeline::check_fits_input(o.noise_image, "noise image");
+    if (!o.mask.empty()) pipeline::check_fits_input(o.mask, "mask");
+    if (!o.variance.empty()) pipeline::check_fits_input(o.variance, "variance plane");
+    if (!o.star_catalog.empty()) pipeline::check_fits_input(o.star_catalog, "star catalogue");
   }
   std::unique_ptr<io::AtomicOutput> atomic;
 
@@ -318,7 +342,7 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   req.set_request_id("cli-" + std::to_string(::getpid()) + "-" +
                      std::to_string(std::chrono::system_clock::now().time_since_epoch().count()));
   req.mutable_image()->set_hdu(o.hdu);
-  if (o.masking_given()) set_remote_planes(o, *req.mutable_image());  // before any upload: refusals first
+  if (o.masking_given()) set_remote_masking(o, req, source);  // its refusals come before the image's upload
   source(o.image, req.mutable_image());
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
@@ -509,7 +533,8 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("image", o->image, "FITS image")->required();
   cmd->add_flag("--local", o->local, "Run the core in this process (no anacald)");
   cmd->add_flag("--server-path", o->server_path,
-                "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
+                "IMAGE, --psf, --noise-image, --mask, --variance and --star-catalog are paths on the server (under its "
+                "allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
   using config::NumberRule;
   cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")

@@ -69,9 +69,10 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
   PreparedMeasure p;
   pipeline::MeasureRequest& req = p.request;
   auto input = [&](const v1::ImageSource& source, const std::string& field) {
-    if (field != "image" && (!source.weight_hdu().empty() || !source.mask_hdu().empty() || source.mask_bits() != 0))
-      fail(ErrorCode::kInvalidArgument, field + ": weight_hdu, mask_hdu and mask_bits are planes of the image's file; "
-                                                "set them on image");
+    if (field != "image" && (!source.weight_hdu().empty() || !source.mask_hdu().empty()))
+      fail(ErrorCode::kInvalidArgument, field + ": weight_hdu and mask_hdu are planes of the image's file; set them on image");
+    if (field != "image" && field != "mask" && source.mask_bits() != 0)
+      fail(ErrorCode::kInvalidArgument, field + ": mask_bits applies to image (with mask_hdu) or mask only");
     MeasureInput in = resolve(source, field);
     p.inputs.push_back(in);
     return in;
@@ -82,7 +83,6 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
   req.image_path = p.image.path;
   req.image_sha256 = p.image.sha256;
   req.hdu = io::HduSelector::parse(request.image().hdu());
-  add_image_planes(request.image(), p.image, req.masking);
 
   // ---- settings, then the typed PSF of the request (never through settings text)
   req.settings = proto_convert::layered_settings(env.default_settings, request.estimator());
@@ -110,6 +110,32 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     config::validate(req.settings);
   } catch (const core::Error& e) {
     fail(e.code(), std::string("psf: ") + e.what());
+  }
+
+  // ---- masking: planes of the image's file, or files of their own (before the noise image,
+  // which stays the last of p.inputs)
+  add_image_planes(request.image(), p.image, req.masking);
+  if (!req.masking.mask_path.empty()) p.mask = p.image;
+  if (!req.masking.variance_path.empty()) p.variance = p.image;
+  if (request.has_mask()) {
+    if (!p.mask.path.empty()) fail(ErrorCode::kInvalidArgument, "give image.mask_hdu or mask, not both");
+    p.mask = input(request.mask(), "mask");
+    req.masking.mask_path = p.mask.path;
+    req.masking.mask_hdu = io::HduSelector::parse(request.mask().hdu());
+    req.masking.mask_sha256 = p.mask.sha256;
+    if (request.mask().mask_bits() != 0) req.masking.mask_bits = std::to_string(request.mask().mask_bits());
+  }
+  if (request.has_variance()) {
+    if (!p.variance.path.empty()) fail(ErrorCode::kInvalidArgument, "give image.weight_hdu or variance, not both");
+    p.variance = input(request.variance(), "variance");
+    req.masking.variance_path = p.variance.path;
+    req.masking.variance_hdu = io::HduSelector::parse(request.variance().hdu());
+    req.masking.variance_sha256 = p.variance.sha256;
+  }
+  if (request.has_star_catalog()) {
+    p.star_catalog = input(request.star_catalog(), "star_catalog");
+    req.masking.star_catalog_path = p.star_catalog.path;
+    req.masking.star_catalog_sha256 = p.star_catalog.sha256;
   }
 
   // ---- renoising

@@ -219,11 +219,13 @@ class MeasureEvents {
 // Provenance names what the user gave, not the spool.
 void name_client_files(io::Header& h, const PreparedMeasure& prepared) {
   if (prepared.image.upload) h.set("IMAGE", pipeline::card_text(file_base(prepared.image.display_name)), "measured image");
-  // Mask and variance planes of the image's file (image.mask_hdu / weight_hdu) carry its name too.
-  if (prepared.image.upload && !prepared.request.masking.mask_path.empty())
-    h.set("MASK", pipeline::card_text(file_base(prepared.image.display_name)), "pixel mask plane");
-  if (prepared.image.upload && !prepared.request.masking.variance_path.empty())
-    h.set("VARPLANE", pipeline::card_text(file_base(prepared.image.display_name)), "variance plane");
+  // The masking inputs (the image itself for its own planes).
+  if (prepared.mask.upload) h.set("MASK", pipeline::card_text(file_base(prepared.mask.display_name)), "pixel mask plane");
+  if (prepared.variance.upload)
+    h.set("VARPLANE", pipeline::card_text(file_base(prepared.variance.display_name)), "variance plane");
+  if (prepared.star_catalog.upload)
+    h.set("STARCAT", pipeline::card_text(file_base(prepared.star_catalog.display_name)),
+          "bright-star catalogue (x, y, r pixels)");
   if (prepared.request.renoise == pipeline::RenoiseMode::kNoiseImage && prepared.inputs.back().upload)
     h.set("NOISEIMG", pipeline::card_text(file_base(prepared.inputs.back().display_name)), "renoising noise image");
 }

@@ -97,8 +97,9 @@ check stars-no-r 3 "$cli" "${base[@]}" --noise-variance 0.3549 --star-catalog "$
 expect_grep stars-no-r-msg 'needs columns x, y, r .*HDU STARS has columns x, y' "$work/err"
 check all-masked 3 "$cli" "${base[@]}" --noise-variance 0.3549 --mask "$work/all.fits" -o "$work/x.fits"
 expect_grep all-masked-msg 'every pixel of the 1024x1024 image is masked' "$work/err"
-check remote-mask 1 "$cli" measure "$img" --psf "$psf" --mask "$ref/mask/mask.fits" -o "$work/x.fits"
-expect_grep remote-mask-msg 'not sent to anacald yet: add --local' "$work/err"
+printf 'x,y,r\n10,10,3\n' >"$work/stars.csv"
+check remote-csv-stars 3 "$cli" measure "$img" --psf "$psf" --star-catalog "$work/stars.csv" -o "$work/x.fits"
+expect_grep remote-csv-stars-msg 'only FITS star catalogues are uploaded' "$work/err"
 [[ -e $work/x.fits ]] && fail "a refused measurement wrote its output" || pass
 
 # Zero detections: exit 0, a warning, a valid empty catalogue, and no nan printed as a shear.

@@ -93,8 +93,33 @@ check planes-server-path-names 1 "$cli" measure "$work/root/lsst.fits" --server-
 expect_grep planes-server-path-names-msg 'with --server-path give --mask-bits as a number' "$work/err"
 check planes-server-path 0 "$cli" measure "$work/root/lsst.fits" --server-path "${popts[@]}" --mask-bits 8 \
   -o "$work/here/planes_sp.fits"
-check planes-mask-file 1 "$cli" measure "$work/root/field.fits" "${opts[@]}" --mask "$ref/../mask/mask.fits" -o "$work/here/x.fits"
-expect_grep planes-mask-file-msg 'not sent to anacald yet: add --local' "$work/err"
+# Files of their own (MeasureImageRequest.mask / variance / star_catalog), uploaded or server paths.
+cp "$ref/../mask/mask.fits" "$ref/../stars/stars.fits" "$work/root/"
+"$py" -c "
+import numpy as np; from astropy.io import fits
+fits.PrimaryHDU(np.full((1024, 1024), 0.3549)).writeto('$work/root/variance.fits')"
+fopts=(--no-renoise --psf-fwhm 0.8 --threads 2 --mask "$work/root/mask.fits" --star-catalog "$work/root/stars.fits"
+       --variance "$work/root/variance.fits")
+check files-local 0 "$cli" measure "$work/root/field.fits" --local "${fopts[@]}" -o "$work/here/files_local.fits"
+check files-upload 0 "$cli" measure "$work/root/field.fits" "${fopts[@]}" -o "$work/here/files_upload.fits"
+check files-server-path 0 "$cli" measure "$work/root/field.fits" --server-path "${fopts[@]}" -o "$work/here/files_sp.fits"
+check files-outside-root 3 "$cli" measure "$work/root/field.fits" --server-path --no-renoise --psf-fwhm 0.8 \
+  --mask "$ref/../mask/mask.fits" -o "$work/here/x.fits"
+pycheck files-identical-to-local "
+from astropy.io import fits
+import numpy as np
+a = fits.open('$work/here/files_local.fits')['CATALOG']
+assert a.header['NMASKPIX'] == 47794 and a.header['NSTARDSC'] == 15 and a.header['VARMED'] == 0.3549
+for other in ('files_upload', 'files_sp'):
+    b = fits.open('$work/here/%s.fits' % other)['CATALOG']
+    assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
+    for c in a.columns.names:
+        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+    for k in ('NMASKPIX', 'NSTARPIX', 'NMASKED', 'MASKSHA', 'STARSHA', 'VARSHA', 'VARMED', 'NOISEVAR'):
+        assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
+h = fits.open('$work/here/files_upload.fits')['CATALOG'].header
+assert (h['MASK'], h['STARCAT'], h['VARPLANE']) == ('mask.fits', 'stars.fits', 'variance.fits'), h['MASK']
+"
 pycheck planes-identical-to-local "
 from astropy.io import fits
 import numpy as np

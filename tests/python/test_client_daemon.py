@@ -131,6 +131,29 @@ class DaemonTests(unittest.TestCase):
         t = self.client.measure(self.image, psf=PSF, server_path=True)
         assert_identical(self, t, self.local)
 
+    def test_mask_array_and_star_catalogue_uploads_equal_local(self):
+        # Issue 15 item 2 through the API: MeasureImageRequest.mask (an array, uploaded as FITS) and
+        # .star_catalog (a FITS table x, y, r) give the catalogue `measure --local --mask --star-catalog` gives.
+        from astropy.io import fits
+        mask = np.zeros((256, 256), np.uint8)
+        mask[40:70, 100:180] = 1
+        mask_path = os.path.join(self.tmp, "mask.fits")
+        fits.PrimaryHDU(mask).writeto(mask_path, overwrite=True)
+        stars = os.path.join(self.tmp, "stars.fits")
+        fits.BinTableHDU.from_columns([fits.Column(name=n, format="E", array=v) for n, v in
+                                       (("x", [128.0, -3.0]), ("y", [200.0, 20.0]), ("r", [9.0, 6.5]))],
+                                      name="STARS").writeto(stars, overwrite=True)
+        out = os.path.join(self.tmp, "masked_local.fits")
+        run_cli("-q", "measure", "--local", self.image, "--psf-fwhm", str(PSF["fwhm"]), "--psf-beta", str(PSF["beta"]),
+                "--mask", mask_path, "--star-catalog", stars, "-o", out)
+        local = Table.read(out, hdu="CATALOG")
+        t = self.client.measure(self.image, psf=PSF, mask=mask, star_catalog=stars)
+        assert_identical(self, t, local)
+        self.assertIn("mask_fraction", t.colnames)
+        for key in ("NMASKPIX", "NSTARPIX", "NMASKED", "STARSHA", "NSTARDSC"):
+            self.assertEqual(t.meta[key], local.meta[key], key)
+        self.assertEqual(t.meta["STARCAT"], "stars.fits")
+
     def test_measure_to_a_fits_file(self):
         out = os.path.join(self.tmp, "streamed_anacal.fits")
         summary = self.client.measure_to_file(self.image, out, psf=PSF)

@@ -333,7 +333,8 @@ class Client:
                         renoise_seed: Optional[int] = None, no_renoise: bool = False,
                         server_path: bool = False, *, hdu: Optional[str] = None,
                         mask_hdu: Optional[str] = None, mask_bits: int = 0,
-                        variance_hdu: Optional[str] = None,
+                        variance_hdu: Optional[str] = None, mask: Any = None, variance: Any = None,
+                        star_catalog: Any = None,
                         columns: Optional[List[str]] = None, raw_columns: bool = True,
                         batch_bytes: int = 0, server_output_path: Optional[str] = None,
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
@@ -361,6 +362,21 @@ class Client:
             req.image.mask_bits = int(mask_bits)
         if variance_hdu is not None:
             req.image.weight_hdu = str(variance_hdu)
+        # ... or files of their own (FITS paths, uploaded unless server_path): then mask_hdu and
+        # variance_hdu name their HDUs and mask_bits applies to the mask file.
+        if mask is not None:
+            req.mask.CopyFrom(self._source(mask, "mask", server_path, uploads, progress))
+            req.image.mask_hdu, req.image.mask_bits = "", 0
+            if mask_hdu is not None:
+                req.mask.hdu = str(mask_hdu)
+            req.mask.mask_bits = int(mask_bits)
+        if variance is not None:
+            req.variance.CopyFrom(self._source(variance, "variance", server_path, uploads, progress))
+            req.image.weight_hdu = ""
+            if variance_hdu is not None:
+                req.variance.hdu = str(variance_hdu)
+        if star_catalog is not None:
+            req.star_catalog.CopyFrom(self._source(star_catalog, "star_catalog", server_path, uploads, progress))
         spec = rq.psf_spec(psf, lambda v, what: self._source(v, what, server_path, uploads, progress))
         if spec is not None:
             req.psf.CopyFrom(spec)
@@ -383,7 +399,9 @@ class Client:
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
         Keyword settings are EstimatorConfig fields (snr_min=10, preset="paper_table1", ...); also
         hdu, mask_hdu, mask_bits, variance_hdu (planes of the image's file: masked pixels are zeroed
-        in the image and renoising noise, the variance plane's median is the noise variance), columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
+        in the image and renoising noise, the variance plane's median is the noise variance), mask,
+        variance, star_catalog (FITS files of their own; the star catalogue a table with x, y, r in
+        pixels), columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
         request_id. table.meta holds the header cards and table.meta['summary'] the summary.
         """
         uploads: List[str] = []
