@@ -1,4 +1,4 @@
-// Reading a bright-star catalogue (x, y, r in pixels) from a FITS table or a CSV file.
+// Reading a bright-star catalogue (x, y, r in pixels) from a FITS table or a CSV / ECSV text file.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -49,10 +49,15 @@ std::vector<BrightStar> stars_of(const io::Table& table, const std::string& path
   return stars;
 }
 
-std::vector<std::string> split_csv(const std::string& line) {
+// Comma-separated (CSV), or whitespace-separated when the header line has no comma (ECSV's default).
+std::vector<std::string> split_csv(const std::string& line, bool commas) {
   std::vector<std::string> out;
   std::string field;
   std::istringstream in(line);
+  if (!commas) {
+    while (in >> field) out.push_back(field.size() >= 2 && field.front() == '"' ? field.substr(1, field.size() - 2) : field);
+    return out;
+  }
   while (std::getline(in, field, ',')) {
     const auto b = field.find_first_not_of(" \t\r\"");
     const auto e = field.find_last_not_of(" \t\r\"");
@@ -66,11 +71,13 @@ std::vector<BrightStar> read_csv(const std::string& path) {
   if (!in) core::fail(ErrorCode::kNotFound, path + ": the star catalogue cannot be read");
   std::string line;
   std::vector<std::string> names;
+  bool commas = true;
   std::size_t line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    names = split_csv(line);
+    commas = line.find(',') != std::string::npos;
+    names = split_csv(line, commas);
     break;
   }
   int ix = -1, iy = -1, ir = -1;
@@ -90,7 +97,7 @@ std::vector<BrightStar> read_csv(const std::string& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    const auto f = split_csv(line);
+    const auto f = split_csv(line, commas);
     auto number = [&](int col) {
       if (col >= static_cast<int>(f.size()))
         core::fail(ErrorCode::kInvalidArgument, path + ":" + std::to_string(line_no) + ": too few fields");

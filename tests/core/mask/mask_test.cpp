@@ -192,6 +192,13 @@ TEST(StarCatalog, NeedsColumnsXYRAndReadsCsvToo) {
   ASSERT_EQ(csv.size(), 2u);
   EXPECT_EQ(csv[0].x, 10.5);
   EXPECT_EQ(csv[1].r, 0.3);
+  std::ofstream(dir.file("stars.ecsv")) << "# %ECSV 1.0\n# ---\n# datatype:\n# - {name: x, datatype: float64}\n"
+                                           "x y r mag\n1.5 2 3 12\n-4 5.5 0.3 13\n";
+  const auto ecsv = read_star_catalog(dir.file("stars.ecsv"));
+  ASSERT_EQ(ecsv.size(), 2u);
+  EXPECT_EQ(ecsv[0].x, 1.5);
+  EXPECT_EQ(ecsv[1].y, 5.5);
+  EXPECT_EQ(ecsv[1].r, 0.3);
   std::ofstream(dir.file("nocols.csv")) << "a,b\n1,2\n";
   EXPECT_EQ(code_of([&] { read_star_catalog(dir.file("nocols.csv")); }), core::ErrorCode::kInvalidArgument);
 }

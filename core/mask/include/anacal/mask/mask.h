@@ -102,7 +102,8 @@ class GaussianAperture {
 
 // A star catalogue: a FITS binary table with columns x, y, r (pixels, AnaCal's BrightStar; names
 // matched case-insensitively, other columns ignored) in the HDU named STARS, else the first table
-// that has them; or a CSV text file with a header line naming x, y, r. kInvalidArgument for a file
+// that has them; or a text file whose first line that is not a # comment names x, y, r: CSV, or
+// whitespace-separated when that line has no comma (ECSV's default; its # YAML header is skipped). kInvalidArgument for a file
 // without those columns (naming what it has) or a row with a non-finite x or y.
 std::vector<BrightStar> read_star_catalog(const std::string& path);
 
