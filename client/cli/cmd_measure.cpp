@@ -248,9 +248,9 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // The dedicated options as the typed fields the Python client sets (they win over --set there,
   // as here); only --config and --set travel as text.
   if (o.settings.preset == "anacal071")
-    est->set_preset(v1::ESTIMATOR_PRESET_ANACAL_071);
+    est->mutable_fpfs()->set_preset(v1::ESTIMATOR_PRESET_ANACAL_071);
   else if (o.settings.preset == "paper_table1")
-    est->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+    est->mutable_fpfs()->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
   else if (!o.settings.preset.empty())
     est->add_overrides("preset=" + o.settings.preset);  // the server names what it knows
   if (o.noise_variance_given) est->set_noise_variance(o.noise_variance);

@@ -280,8 +280,8 @@ class DaemonTests(unittest.TestCase):
 
     def test_the_same_request_as_a_stream_and_as_a_job_gives_the_same_catalogue(self):
         # One request path (issue 14): MeasureImage and a measure job build the request with the
-        # same code, so every EstimatorConfig field, a preset and a PSF HDU give the same settings
-        # and the same catalogue bytes both ways.
+        # same code, so every FpfsSettings field (EstimatorConfig.fpfs), every other EstimatorConfig
+        # scalar, a preset and a PSF HDU give the same settings and the same catalogue bytes both ways.
         psf_path = os.path.join(self.root, "psf_in_hdu.fits")
         if not os.path.exists(psf_path):
             run_cli("psf", "render", "--model", "moffat", "--fwhm", "0.8", "--beta", "2.5", "--size", "64", "--normalize",
@@ -290,14 +290,18 @@ class DaemonTests(unittest.TestCase):
             fits.HDUList([fits.PrimaryHDU(), fits.ImageHDU(np.zeros((8, 8))),
                           fits.ImageHDU(stamp, name="PSF")]).writeto(psf_path)
         every_field = dict(preset="paper_table1", npix=48, sigma_shapelets=0.5, kmax_thres=1e-11, bound=30,
+                           sigma_shapelets1=0.6, sigma_shapelets2=-1.0, threshold_units="sigma",
                            fthres=7.5, pthres=0.1, snr_min=6.5, r2_min=0.06, omega_r2=4.1, v_min=0.4,
                            omega_v=0.8, c0=7.1, m00_max=4000.0, mag_zero=30.5, noise_variance=0.3,
                            pixel_scale=0.2)
-        scalar = [f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields
-                  if f.label != f.LABEL_REPEATED and f.name != "preset"]
-        self.assertEqual(sorted(set(scalar) - set(every_field)), [], "set every EstimatorConfig field here")
+        scalar = [f.name for f in common_pb2.FpfsSettings.DESCRIPTOR.fields]
+        scalar += [f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields
+                   if f.label != f.LABEL_REPEATED and f.message_type is None and not f.GetOptions().deprecated]
+        self.assertEqual(sorted(set(scalar) - set(every_field)), [], "set every FpfsSettings and EstimatorConfig field here")
         req = self.client.measure_request(self.image, psf_path, server_path=True, renoise_seed=3,
                                           output_format="fits", **every_field)
+        self.assertEqual(sorted(f.name for f, _ in req.estimator.fpfs.ListFields()),
+                         sorted(f.name for f in common_pb2.FpfsSettings.DESCRIPTOR.fields))
         req.psf.image.hdu = "PSF"
         streamed = self.client._run_measure(req, None, 120)
         job_req = measure_pb2.MeasureImageRequest()

@@ -130,12 +130,21 @@ class BuilderTests(unittest.TestCase):
     def test_estimator_settings(self):
         cfg = rq.estimator_config({"snr_min": 10, "npix": 32.0, "preset": "paper_table1",
                                    "overrides": "c0=4", "yaml": ["m00_max: 100"]})
-        self.assertEqual(cfg.snr_min, 10.0)
-        self.assertEqual(cfg.npix, 32)
-        self.assertEqual(cfg.preset, c.ESTIMATOR_PRESET_PAPER_TABLE1)
+        # The FPFS settings travel in the one FpfsSettings message, never in the deprecated flat fields.
+        self.assertEqual(cfg.fpfs.snr_min, 10.0)
+        self.assertEqual(cfg.fpfs.npix, 32)
+        self.assertEqual(cfg.fpfs.preset, c.ESTIMATOR_PRESET_PAPER_TABLE1)
         self.assertEqual(list(cfg.overrides), ["c0=4"])
         self.assertEqual(list(cfg.yaml), ["m00_max: 100"])
-        self.assertFalse(cfg.HasField("c0"))
+        self.assertFalse(cfg.fpfs.HasField("c0"))
+        self.assertFalse(cfg.HasField("snr_min") or cfg.HasField("npix") or cfg.preset)
+        cfg = rq.estimator_config({"threshold_units": "sigma", "sigma_shapelets1": 0.6, "preset": "anacal071",
+                                   "m00_max": -1, "mag_zero": 27})
+        self.assertEqual(cfg.fpfs.threshold_units, c.FPFS_THRESHOLD_UNITS_SIGMA)
+        self.assertEqual(cfg.fpfs.sigma_shapelets1, 0.6)
+        self.assertEqual(cfg.fpfs.preset, c.ESTIMATOR_PRESET_ANACAL_071)  # the settings' name works too
+        self.assertEqual(cfg.fpfs.m00_max, -1.0)
+        self.assertEqual(cfg.mag_zero, 27.0)
 
     def test_unknown_settings_are_named(self):
         with self.assertRaises(ValueError) as ctx:

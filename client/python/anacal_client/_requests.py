@@ -9,8 +9,13 @@ import numpy as np
 
 from ._proto.anacal.v1 import common_pb2, fit_pb2, measure_pb2, simulate_pb2
 
-# EstimatorConfig fields a caller may set as keyword settings.
-ESTIMATOR_FIELDS = tuple(f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields)
+# The FPFS settings a caller may set as keyword settings (FpfsSettings, sent as EstimatorConfig.fpfs;
+# the flat EstimatorConfig fields of the same names are deprecated and not sent) ...
+FPFS_FIELDS = tuple(f.name for f in common_pb2.FpfsSettings.DESCRIPTOR.fields)
+# ... and the other EstimatorConfig fields (mag_zero, noise_variance, pixel_scale, yaml, overrides).
+OTHER_ESTIMATOR_FIELDS = tuple(f.name for f in common_pb2.EstimatorConfig.DESCRIPTOR.fields
+                               if f.name not in FPFS_FIELDS and f.message_type is None)
+ESTIMATOR_FIELDS = FPFS_FIELDS + OTHER_ESTIMATOR_FIELDS
 
 
 def _enum_value(desc, value: Any, what: str) -> int:
@@ -23,12 +28,18 @@ def _enum_value(desc, value: Any, what: str) -> int:
     for name in (text, prefix + text):
         if name in desc.values_by_name:
             return desc.values_by_name[name].number
+    squeezed = {n.replace("_", ""): v.number for n, v in desc.values_by_name.items()}
+    for name in (text, prefix + text):  # "anacal071", the settings' name of ANACAL_071
+        if name.replace("_", "") in squeezed:
+            return squeezed[name.replace("_", "")]
     short = [n[len(prefix):].lower() for n in names if not n.endswith("UNSPECIFIED")]
     raise ValueError(f"{what}: unknown value '{value}' (one of {', '.join(short)})")
 
 
 def estimator_config(settings: Mapping[str, Any]) -> common_pb2.EstimatorConfig:
-    """EstimatorConfig from keyword settings; unknown names raise ValueError naming them all."""
+    """EstimatorConfig from keyword settings; unknown names raise ValueError naming them all.
+    FPFS settings (preset, snr_min, threshold_units, ...) go into .fpfs; m00_max=-1 switches the
+    upper cut off."""
     unknown = sorted(k for k in settings if k not in ESTIMATOR_FIELDS)
     if unknown:
         raise ValueError(f"unknown estimator setting(s): {', '.join(unknown)} "
@@ -37,17 +48,19 @@ def estimator_config(settings: Mapping[str, Any]) -> common_pb2.EstimatorConfig:
     for key, value in settings.items():
         if value is None:
             continue
-        if key == "preset":
-            cfg.preset = _enum_value(common_pb2.EstimatorPreset.DESCRIPTOR, value, "preset")
-        elif key in ("yaml", "overrides"):
+        if key in ("yaml", "overrides"):
             items = [value] if isinstance(value, str) else list(value)
             getattr(cfg, key).extend(str(v) for v in items)
-        else:
-            field = common_pb2.EstimatorConfig.DESCRIPTOR.fields_by_name[key]
-            try:
-                setattr(cfg, key, int(value) if field.cpp_type in (1, 2, 3, 4) else float(value))
-            except (TypeError, ValueError) as err:
-                raise ValueError(f"estimator setting {key}: {err}") from None
+            continue
+        msg = cfg.fpfs if key in FPFS_FIELDS else cfg
+        field = msg.DESCRIPTOR.fields_by_name[key]
+        if field.enum_type is not None:
+            setattr(msg, key, _enum_value(field.enum_type, value, key))
+            continue
+        try:
+            setattr(msg, key, int(value) if field.cpp_type in (1, 2, 3, 4) else float(value))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"estimator setting {key}: {err}") from None
     return cfg
 
 

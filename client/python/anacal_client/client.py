@@ -370,7 +370,9 @@ class Client:
 
         image: a FITS path (uploaded unless server_path=True) or a 2-D numpy array. psf: None
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
-        Keyword settings are EstimatorConfig fields (snr_min=10, preset="paper_table1", ...); also
+        Keyword settings are the FpfsSettings fields (snr_min=10, preset="paper_table1",
+        threshold_units="sigma", m00_max=-1 for no upper cut, ...; sent as EstimatorConfig.fpfs)
+        and mag_zero, yaml, overrides; also
         hdu, columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
         request_id. table.meta holds the header cards and table.meta['summary'] the summary.
         """

@@ -1,6 +1,8 @@
 #include "anacal/proto_convert/validation.h"
 
 #include "anacal/core/error.h"
+#include "anacal/proto_convert/field_rules.h"
+#include "anacal/proto_convert/fpfs_settings.h"
 #include "anacal/proto_repeated.h"
 
 namespace anacal::proto_convert {
@@ -14,54 +16,62 @@ using core::ErrorCode;
 
 }  // namespace
 
-v1::ValidationFpfsSettings to_proto(const config::FpfsSettings& s) {
-  v1::ValidationFpfsSettings p;
-  p.set_preset(s.preset);
-  p.set_npix(s.npix);
-  p.set_kmax_thres(s.kmax_thres);
-  p.set_bound(s.bound);
-  p.set_sigma_shapelets(s.sigma_shapelets);
-  p.set_sigma_shapelets1(s.sigma_shapelets1);
-  p.set_sigma_shapelets2(s.sigma_shapelets2);
-  p.set_pthres(s.pthres);
-  p.set_fthres(s.fthres);
-  p.set_omega_r2(s.omega_r2);
-  p.set_r2_min(s.r2_min);
-  p.set_omega_v(s.omega_v);
-  p.set_v_min(s.v_min);
-  p.set_snr_min(s.snr_min);
-  p.set_c0(s.c0);
-  if (s.m00_max) p.set_m00_max(*s.m00_max);
-  p.set_threshold_units(s.threshold_units == config::ThresholdUnits::kSigma ? v1::VALIDATION_THRESHOLD_UNITS_SIGMA
-                                                                             : v1::VALIDATION_THRESHOLD_UNITS_ABSOLUTE);
-  return p;
-}
-
 config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& p, const std::string& field) {
-  config::FpfsSettings s;
-  s.preset = p.preset();
-  s.npix = p.npix();
-  s.kmax_thres = p.kmax_thres();
-  s.bound = p.bound();
-  s.sigma_shapelets = p.sigma_shapelets();
-  s.sigma_shapelets1 = p.sigma_shapelets1();
-  s.sigma_shapelets2 = p.sigma_shapelets2();
-  s.pthres = p.pthres();
-  s.fthres = p.fthres();
-  s.omega_r2 = p.omega_r2();
-  s.r2_min = p.r2_min();
-  s.omega_v = p.omega_v();
-  s.v_min = p.v_min();
-  s.snr_min = p.snr_min();
-  s.c0 = p.c0();
-  s.m00_max = p.has_m00_max() ? std::optional<double>(p.m00_max()) : std::nullopt;
+  // A complete set: read as an FpfsSettings with every field set (the one conversion), so the old
+  // message gives exactly what fpfs_settings gives for the same values.
+  v1::FpfsSettings m;
+  if (!p.preset().empty()) {
+    bool known = false;
+    for (int i = 0; i < v1::EstimatorPreset_descriptor()->value_count(); ++i) {
+      const google::protobuf::EnumValueDescriptor& v = *v1::EstimatorPreset_descriptor()->value(i);
+      if (enum_setting_text(v) == p.preset()) {
+        m.set_preset(static_cast<v1::EstimatorPreset>(v.number()));
+        known = true;
+      }
+    }
+    if (!known) bad_field(field + ".preset: unknown preset \"" + p.preset() + "\"");
+  }
+  m.set_npix(p.npix());
+  m.set_kmax_thres(p.kmax_thres());
+  m.set_bound(p.bound());
+  m.set_sigma_shapelets(p.sigma_shapelets());
+  m.set_sigma_shapelets1(p.sigma_shapelets1());
+  m.set_sigma_shapelets2(p.sigma_shapelets2());
+  m.set_pthres(p.pthres());
+  m.set_fthres(p.fthres());
+  m.set_omega_r2(p.omega_r2());
+  m.set_r2_min(p.r2_min());
+  m.set_omega_v(p.omega_v());
+  m.set_v_min(p.v_min());
+  m.set_snr_min(p.snr_min());
+  m.set_c0(p.c0());
+  m.set_m00_max(p.has_m00_max() ? p.m00_max() : -1.0);  // unset = no upper cut
   switch (p.threshold_units()) {
-    case v1::VALIDATION_THRESHOLD_UNITS_ABSOLUTE: s.threshold_units = config::ThresholdUnits::kAbsolute; break;
-    case v1::VALIDATION_THRESHOLD_UNITS_SIGMA: s.threshold_units = config::ThresholdUnits::kSigma; break;
+    case v1::VALIDATION_THRESHOLD_UNITS_ABSOLUTE: m.set_threshold_units(v1::FPFS_THRESHOLD_UNITS_ABSOLUTE); break;
+    case v1::VALIDATION_THRESHOLD_UNITS_SIGMA: m.set_threshold_units(v1::FPFS_THRESHOLD_UNITS_SIGMA); break;
     default: unspecified(field + ".threshold_units");
   }
-  return s;
+  return fpfs_settings_over(config::FpfsSettings{}, m, field);
 }
+
+namespace {
+
+// The estimator of a validation config: exactly one of fpfs_settings and the deprecated fpfs.
+// This file is the one reader of the deprecated field.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+template <class Config>
+config::FpfsSettings estimator_of(const Config& p) {
+  if (p.has_fpfs() && p.has_fpfs_settings())
+    bad_field("config.fpfs and config.fpfs_settings are both set: give only config.fpfs_settings (config.fpfs is "
+              "deprecated)");
+  if (p.has_fpfs()) return from_proto(p.fpfs(), "config.fpfs");
+  if (!p.has_fpfs_settings()) bad_field("config.fpfs_settings: missing (the estimator settings are required)");
+  return fpfs_settings_over(config::FpfsSettings{}, p.fpfs_settings(), "config.fpfs_settings");
+}
+#pragma GCC diagnostic pop
+
+}  // namespace
 
 v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig& c) {
   v1::ConstantShearValidationConfig p;
@@ -78,7 +88,7 @@ v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig
   p.set_noise_sigma(c.noise_sigma);
   p.set_renoise(c.renoise);
   p.set_noiseless_threshold_variance(c.noiseless_threshold_variance);
-  *p.mutable_fpfs() = to_proto(c.fpfs);
+  *p.mutable_fpfs_settings() = to_proto(c.fpfs);
   p.set_isolated_cells(c.isolated_cells);
   p.set_cell_pixels(c.cell_pixels);
   p.set_isolated_mag_min(c.isolated_mag_min);
@@ -115,8 +125,7 @@ validation::ConstantShearConfig from_proto(const v1::ConstantShearValidationConf
   c.noise_sigma = p.noise_sigma();
   c.renoise = p.renoise();
   c.noiseless_threshold_variance = p.noiseless_threshold_variance();
-  if (!p.has_fpfs()) core::fail(ErrorCode::kInvalidArgument, "config.fpfs: missing (the estimator settings are required)");
-  c.fpfs = from_proto(p.fpfs(), "config.fpfs");
+  c.fpfs = estimator_of(p);
   c.isolated_cells = p.isolated_cells();
   c.cell_pixels = p.cell_pixels();
   c.isolated_mag_min = p.isolated_mag_min();
@@ -168,7 +177,7 @@ v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& 
   p.set_noise_sigma(c.noise_sigma);
   p.set_renoise(c.renoise);
   p.set_noiseless_threshold_variance(c.noiseless_threshold_variance);
-  *p.mutable_fpfs() = to_proto(c.fpfs);
+  *p.mutable_fpfs_settings() = to_proto(c.fpfs);
   p.set_z_lens(c.z_lens);
   p.set_z_source(c.z_source);
   repeated::assign(p.mutable_bin_edges_arcsec(), c.bin_edges_arcsec);
@@ -200,8 +209,7 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
   c.noise_sigma = p.noise_sigma();
   c.renoise = p.renoise();
   c.noiseless_threshold_variance = p.noiseless_threshold_variance();
-  if (!p.has_fpfs()) core::fail(ErrorCode::kInvalidArgument, "config.fpfs: missing (the estimator settings are required)");
-  c.fpfs = from_proto(p.fpfs(), "config.fpfs");
+  c.fpfs = estimator_of(p);
   c.z_lens = p.z_lens();
   c.z_source = p.z_source();
   c.bin_edges_arcsec = repeated::to_vector(p.bin_edges_arcsec());

@@ -226,7 +226,7 @@ TEST(MeasureHandler, SettingsLayerOverTheServerDefaultsLikeTheCli) {
   auto* e = req.mutable_estimator();
   e->add_yaml("fpfs:\n  snr_min: 10\n  c0: 5\n");
   e->add_overrides("c0=6");
-  e->set_npix(48);
+  e->mutable_fpfs()->set_npix(48);
   req.mutable_psf()->set_model(v1::PSF_MODEL_GAUSSIAN);
   req.mutable_psf()->set_fwhm(0.7);
   req.set_renoise(v1::RENOISE_MODE_NONE);
@@ -245,7 +245,7 @@ TEST(MeasureHandler, SettingsLayerOverTheServerDefaultsLikeTheCli) {
 
   // A preset resets the fpfs block, including the server's changed default.
   v1::EstimatorConfig p;
-  p.set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+  p.mutable_fpfs()->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
   const auto preset = proto_convert::layered_settings(ts.env.default_settings, p);
   EXPECT_EQ(preset.fpfs.preset, "paper_table1");
   EXPECT_EQ(preset.fpfs.fthres, config::fpfs_preset("paper_table1").fthres);

@@ -1,5 +1,6 @@
 // Measure jobs build their core request with the same prepare_measure() as MeasureImage
-// (issue 12/14): every typed estimator field arrives (the job path dropped 11 of 16), paths with
+// (issue 12/14): every typed estimator field arrives (the job path dropped 11 of 16), the
+// deprecated flat FPFS fields give the settings the fpfs message gives, paths with
 // quotes or newlines arrive intact (the job path cut them at a quote and opened the prefix), and a
 // PSF file named in the settings goes through the path policy.
 #include <gmock/gmock.h>
@@ -80,20 +81,24 @@ TEST_F(JobMeasureRequestTest, EveryTypedEstimatorFieldReachesTheCoreAsInMeasureI
   }));
   v1::SubmitJobRequest r = measure_job("typed");
   auto* e = r.mutable_measure()->mutable_estimator();
-  e->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
-  e->set_npix(48);
-  e->set_sigma_shapelets(0.45);
-  e->set_kmax_thres(1e-10);
-  e->set_bound(30);
-  e->set_fthres(7.5);
-  e->set_pthres(0.1);
-  e->set_snr_min(6.5);
-  e->set_r2_min(0.06);
-  e->set_omega_r2(4.0);
-  e->set_v_min(0.4);
-  e->set_omega_v(0.8);
-  e->set_c0(7.0);
-  e->set_m00_max(400);
+  v1::FpfsSettings* f = e->mutable_fpfs();
+  f->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+  f->set_npix(48);
+  f->set_sigma_shapelets(0.45);
+  f->set_kmax_thres(1e-10);
+  f->set_bound(30);
+  f->set_fthres(7.5);
+  f->set_pthres(0.1);
+  f->set_snr_min(6.5);
+  f->set_r2_min(0.06);
+  f->set_omega_r2(4.0);
+  f->set_v_min(0.4);
+  f->set_omega_v(0.8);
+  f->set_c0(7.0);
+  f->set_m00_max(400);
+  f->set_sigma_shapelets1(0.6);
+  f->set_sigma_shapelets2(0.7);
+  f->set_threshold_units(v1::FPFS_THRESHOLD_UNITS_ABSOLUTE);
   e->set_mag_zero(27);
   e->set_noise_variance(0.3);
   e->set_pixel_scale(0.168);
@@ -116,12 +121,48 @@ TEST_F(JobMeasureRequestTest, EveryTypedEstimatorFieldReachesTheCoreAsInMeasureI
   EXPECT_DOUBLE_EQ(s.fpfs.c0, 7.0);
   ASSERT_TRUE(s.fpfs.m00_max.has_value());
   EXPECT_DOUBLE_EQ(*s.fpfs.m00_max, 400);
+  EXPECT_DOUBLE_EQ(s.fpfs.sigma_shapelets1, 0.6);
+  EXPECT_DOUBLE_EQ(s.fpfs.sigma_shapelets2, 0.7);
+  EXPECT_EQ(s.fpfs.threshold_units, config::ThresholdUnits::kAbsolute);  // paper_table1's sigma replaced
   EXPECT_DOUBLE_EQ(s.observation.mag_zero, 27);
   EXPECT_DOUBLE_EQ(s.observation.noise_variance.value_or(0), 0.3);
   EXPECT_DOUBLE_EQ(s.observation.pixel_scale.value_or(0), 0.168);
   // The very settings MeasureImage would build, and the summary says so.
   EXPECT_EQ(config::settings_sha256(s), config::settings_sha256(proto_convert::layered_settings(env->default_settings, *e)));
   EXPECT_EQ(job.measure_summary().settings_sha256(), config::settings_sha256(s));
+}
+
+// A client that predates EstimatorConfig.fpfs (the flat fields 1-14, now deprecated) gets the
+// settings, and the settings_sha256, that the fpfs message gives for the same values.
+TEST_F(JobMeasureRequestTest, DeprecatedFlatFieldsGiveTheSettingsOfTheFpfsMessage) {
+  std::vector<pipeline::MeasureRequest> seen;
+  EXPECT_CALL(*core, measure(_)).Times(2).WillRepeatedly(Invoke([&](const pipeline::MeasureRequest& r) {
+    seen.push_back(r);
+    return one_row();
+  }));
+  v1::SubmitJobRequest flat = measure_job("flat");
+  v1::SubmitJobRequest typed = measure_job("fpfs");
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+  auto* e = flat.mutable_measure()->mutable_estimator();
+  e->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+  e->set_snr_min(6.5);
+  e->set_m00_max(-1);
+#pragma GCC diagnostic pop
+  auto* f = typed.mutable_measure()->mutable_estimator()->mutable_fpfs();
+  f->set_preset(v1::ESTIMATOR_PRESET_PAPER_TABLE1);
+  f->set_snr_min(6.5);
+  f->set_m00_max(-1);
+  const v1::Job a = run(flat);
+  const v1::Job b = run(typed);
+  ASSERT_EQ(a.state(), v1::JOB_STATE_SUCCEEDED) << a.error().message();
+  ASSERT_EQ(b.state(), v1::JOB_STATE_SUCCEEDED) << b.error().message();
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].settings.fpfs.preset, "paper_table1");
+  EXPECT_DOUBLE_EQ(seen[0].settings.fpfs.snr_min, 6.5);
+  EXPECT_FALSE(seen[0].settings.fpfs.m00_max.has_value());
+  EXPECT_EQ(config::settings_sha256(seen[0].settings), config::settings_sha256(seen[1].settings));
+  EXPECT_EQ(a.measure_summary().settings_sha256(), b.measure_summary().settings_sha256());
 }
 
 TEST_F(JobMeasureRequestTest, PsfPathWithAQuoteOrNewlineArrivesIntact) {

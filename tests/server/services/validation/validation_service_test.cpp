@@ -110,8 +110,17 @@ TEST_F(InProcess, BadConfigurationsAreInvalidArgument) {
   }
   {
     auto r = good;
-    r.mutable_config()->clear_fpfs();
-    EXPECT_EQ(shear(r).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    r.mutable_config()->clear_fpfs_settings();  // no estimator settings at all
+    const grpc::Status st = shear(r);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("fpfs_settings"), std::string::npos) << st.error_message();
+  }
+  {
+    auto r = good;
+    r.mutable_config()->mutable_fpfs_settings()->set_npix(7);  // odd: --set's check, naming the field
+    const grpc::Status st = shear(r);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("config.fpfs_settings.npix"), std::string::npos) << st.error_message();
   }
   {
     auto r = good;

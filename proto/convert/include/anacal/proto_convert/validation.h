@@ -9,7 +9,10 @@
 
 namespace anacal::proto_convert {
 
-v1::ValidationFpfsSettings to_proto(const config::FpfsSettings& s);
+// The deprecated ValidationFpfsSettings (a complete set; preset "" = the anacal071 defaults'),
+// read through fpfs_settings_over as an FpfsSettings with every field set. The configs' to_proto
+// sends fpfs_settings (fpfs_settings.h's to_proto: every field set); from_proto takes exactly one
+// of fpfs_settings and the deprecated fpfs.
 config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& s, const std::string& field);
 
 v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig& c);
