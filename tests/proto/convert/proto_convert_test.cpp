@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <google/protobuf/descriptor.h>
+#include <google/protobuf/descriptor.pb.h>
 
 #include <algorithm>
 #include <cmath>
@@ -231,10 +232,12 @@ TEST(FpfsSettingsFields, EveryFieldMapsToOneKeyAndEveryFpfsKeyHasAField) {
   for (int i = 0; i < d.field_count(); ++i) {
     const google::protobuf::FieldDescriptor* f = d.field(i);
     EXPECT_TRUE(f->has_presence()) << f->name() << ": every FpfsSettings field is optional";
-    if (const google::protobuf::EnumDescriptor* e = f->enum_type())
-      for (int j = 0; j < e->value_count(); ++j)
+    if (const google::protobuf::EnumDescriptor* e = f->enum_type()) {
+      for (int j = 0; j < e->value_count(); ++j) {
         EXPECT_EQ(enum_setting_text(*e->value(j)).empty(), e->value(j)->number() == 0)
             << e->value(j)->name() << ": needs its settings text in enum_texts()";
+      }
+    }
   }
   for (const std::string& name : config::preset_names()) {
     v1::FpfsSettings m;
