@@ -202,7 +202,8 @@ class ClientAgainstFakeServer(unittest.TestCase):
         np.testing.assert_allclose(np.asarray(t["row_sum"]), image.sum(axis=1))
         req = self.measurement.last_request
         self.assertEqual(req.psf.model, c.PSF_MODEL_MOFFAT)
-        self.assertEqual(req.estimator.snr_min, 8.0)
+        self.assertEqual(req.estimator.fpfs.snr_min, 8.0)  # the FpfsSettings message, not the deprecated flat field
+        self.assertFalse(req.estimator.HasField("snr_min"))
         self.assertEqual((req.renoise, req.noise_seed), (measure_pb2.RENOISE_MODE_SEED, 11))
         self.assertTrue(req.output.raw_columns)
 

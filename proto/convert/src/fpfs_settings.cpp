@@ -24,13 +24,6 @@ const std::map<std::string, std::string>& enum_texts() {
   return texts;
 }
 
-// The enum value whose settings text is `text` (kInvalidArgument naming `what` if none).
-int enum_number(const google::protobuf::EnumDescriptor& e, const std::string& text, const std::string& what) {
-  for (int i = 0; i < e.value_count(); ++i)
-    if (enum_setting_text(*e.value(i)) == text) return e.value(i)->number();
-  fail(ErrorCode::kInvalidArgument, what + " \"" + text + "\" has no " + e.name() + " value");
-}
-
 }  // namespace
 
 std::string enum_setting_text(const google::protobuf::EnumValueDescriptor& value) {
@@ -38,9 +31,18 @@ std::string enum_setting_text(const google::protobuf::EnumValueDescriptor& value
   return it == enum_texts().end() ? std::string() : it->second;
 }
 
+v1::EstimatorPreset preset_to_proto(const std::string& name, const std::string& field) {
+  const google::protobuf::EnumDescriptor& e = *v1::EstimatorPreset_descriptor();
+  for (int i = 0; i < e.value_count(); ++i)
+    if (enum_setting_text(*e.value(i)) == name) return static_cast<v1::EstimatorPreset>(e.value(i)->number());
+  std::string known;
+  for (const std::string& n : config::preset_names()) known += (known.empty() ? "" : ", ") + n;
+  fail(ErrorCode::kInvalidArgument, field + ": unknown preset \"" + name + "\" (known: " + known + ")");
+}
+
 v1::FpfsSettings to_proto(const config::FpfsSettings& s) {
   v1::FpfsSettings p;
-  p.set_preset(static_cast<v1::EstimatorPreset>(enum_number(*v1::EstimatorPreset_descriptor(), s.preset, "preset")));
+  p.set_preset(preset_to_proto(s.preset, "preset"));
   p.set_npix(s.npix);
   p.set_kmax_thres(s.kmax_thres);
   p.set_bound(s.bound);

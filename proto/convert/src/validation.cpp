@@ -20,17 +20,7 @@ config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& p, const std::
   // A complete set: read as an FpfsSettings with every field set (the one conversion), so the old
   // message gives exactly what fpfs_settings gives for the same values.
   v1::FpfsSettings m;
-  if (!p.preset().empty()) {
-    bool known = false;
-    for (int i = 0; i < v1::EstimatorPreset_descriptor()->value_count(); ++i) {
-      const google::protobuf::EnumValueDescriptor& v = *v1::EstimatorPreset_descriptor()->value(i);
-      if (enum_setting_text(v) == p.preset()) {
-        m.set_preset(static_cast<v1::EstimatorPreset>(v.number()));
-        known = true;
-      }
-    }
-    if (!known) bad_field(field + ".preset: unknown preset \"" + p.preset() + "\"");
-  }
+  if (!p.preset().empty()) m.set_preset(preset_to_proto(p.preset(), field + ".preset"));
   m.set_npix(p.npix());
   m.set_kmax_thres(p.kmax_thres());
   m.set_bound(p.bound());

@@ -35,6 +35,9 @@ struct FpfsSettingsField {
 };
 const std::vector<FpfsSettingsField>& fpfs_settings_fields();
 
+// The EstimatorPreset of a preset name ("paper_table1"); kInvalidArgument naming `field` if none.
+v1::EstimatorPreset preset_to_proto(const std::string& name, const std::string& field);
+
 // The settings text of an enum value of FpfsSettings ("paper_table1", "sigma"); "" for
 // UNSPECIFIED and for a value this table lacks (the reflection test lists them all).
 std::string enum_setting_text(const google::protobuf::EnumValueDescriptor& value);
