@@ -1,1 +1,1 @@
-anacal_core_library(fpfs DEPS anacal::core anacal::config anacal::io Threads::Threads)
+anacal_core_library(fpfs DEPS anacal::core anacal::config anacal::io anacal::psf Threads::Threads)

@@ -1,5 +1,6 @@
 #include "anacal/fpfs/estimator.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -162,8 +163,8 @@ Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
     const KernelBank bank = make_kernels(n, scale, sigma, k.summary.kmax, detection_modes);
     const HalfPlane deconv = deconvolution_factors(p, scale, k.summary.kmax.klim);
     k.points = SparseKernels(bank, deconv);
-    k.image_factors = k.points.point_factors(deconv);
-    k.noise_factors = k.points.point_factors(deconvolution_factors(p_rot, scale, k.summary.kmax.klim));
+    k.factors.image = k.points.point_factors(deconv);
+    k.factors.noise = k.points.point_factors(deconvolution_factors(p_rot, scale, k.summary.kmax.klim));
     k.summary.num_k_points = k.points.num_points();
     return std::make_pair(std::move(k), bank);
   };
@@ -219,6 +220,21 @@ Estimator::Estimator(EstimatorOptions options) : options_(std::move(options)) {
   core::Fft2D::get(n, n);
   core::Fft2D::get(PatchGrid::kPatch, PatchGrid::kPatch);
   sum.setup_seconds = core::seconds_since(t0);
+}
+
+std::vector<Estimator::PsfFactors> Estimator::factors_for(const core::ImageD& psf) const {
+  validate_psf(psf, summary_.npix);
+  const HalfPlane p = psf_transform(psf);
+  const HalfPlane p_rot = rotate90(p);
+  std::vector<PsfFactors> out;
+  auto add = [&](const Kernel& k) {
+    const double klim = k.summary.kmax.klim;
+    out.push_back({k.points.point_factors(deconvolution_factors(p, summary_.pixel_scale, klim)),
+                   k.points.point_factors(deconvolution_factors(p_rot, summary_.pixel_scale, klim))});
+  };
+  add(base_);
+  for (const Kernel& k : extra_) add(k);
+  return out;
 }
 
 void Estimator::check_image(const core::ImageD& image, const core::ImageD* noise) const {
@@ -299,6 +315,43 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
     if (noise) result.noise_modes.resize(positions.size());
   }
 
+  // The PSF factors of each source: the average PSF's, or one set per distinct cell of the model,
+  // numbered in order of first appearance (so the result does not depend on the thread count).
+  std::vector<const std::vector<PsfFactors>*> source_factors(positions.size(), nullptr);
+  std::vector<std::vector<PsfFactors>> cell_factors;
+  std::vector<PsfFactors> average;
+  average.push_back(base_.factors);
+  for (const Kernel& k : extra_) average.push_back(k.factors);
+  if (const psf::PsfModel* model = options.psf_model) {
+    if (model->npix() != n)
+      invalid("the PSF model's images are " + std::to_string(model->npix()) + "x" + std::to_string(model->npix()) +
+              " but the stamp is npix x npix = " + std::to_string(n) + "x" + std::to_string(n));
+    result.psf_cells.resize(positions.size());
+    std::vector<std::pair<std::int64_t, std::size_t>> seen;  // (cell, slot), few entries for a grid
+    std::vector<std::size_t> slot(positions.size());
+    for (std::size_t k = 0; k < positions.size(); ++k) {
+      const auto xi = static_cast<std::int64_t>(std::round(positions[k].x));
+      const auto yi = static_cast<std::int64_t>(std::round(positions[k].y));
+      const std::int64_t cell = model->cell(xi, yi);
+      result.psf_cells[k] = cell;
+      auto it = std::find_if(seen.begin(), seen.end(), [&](const auto& e) { return e.first == cell; });
+      if (it == seen.end()) {
+        try {
+          cell_factors.push_back(factors_for(model->at(xi, yi)));
+        } catch (const core::Error& e) {
+          invalid("PSF model " + model->describe() + ", cell " + std::to_string(cell) + " (at x = " +
+                  std::to_string(xi) + ", y = " + std::to_string(yi) + "): " + e.what());
+        }
+        seen.emplace_back(cell, cell_factors.size() - 1);
+        it = seen.end() - 1;
+      }
+      slot[k] = it->second;
+    }
+    for (std::size_t k = 0; k < positions.size(); ++k) source_factors[k] = &cell_factors[slot[k]];
+  } else {
+    std::fill(source_factors.begin(), source_factors.end(), &average);
+  }
+
   struct Workspace {
     core::FftwArray<double> real;
     core::FftwArray<Complex> half;
@@ -322,17 +375,18 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
       const auto yi = static_cast<std::int64_t>(yr), xi = static_cast<std::int64_t>(xr);
       const double dy = pos.y - yr, dx = pos.x - xr;
 
+      const std::vector<PsfFactors>& f = *source_factors[k];  // [0] base kernel, [1 + e] extra e
       Modes x{}, y{};
       std::vector<Modes> extra_x(extra_.size(), Modes{}), extra_y(extra_.size(), Modes{});
       extract_stamp(image, yi, xi, n, ws.real.data());
       fft.forward(ws.real.data(), ws.half.data());
-      base_.points.measure(ws.half.data(), dy, dx, base_.image_factors, x.data(), ws.sparse);
-      for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, extra_[e].image_factors, extra_x[e].data(), ws.sparse);
+      base_.points.measure(ws.half.data(), dy, dx, f[0].image, x.data(), ws.sparse);
+      for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, f[1 + e].image, extra_x[e].data(), ws.sparse);
       if (noise) {
         extract_stamp(*noise, yi, xi, n, ws.real.data());
         fft.forward(ws.real.data(), ws.half.data());
-        base_.points.measure(ws.half.data(), dy, dx, base_.noise_factors, y.data(), ws.sparse);
-        for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, extra_[e].noise_factors, extra_y[e].data(), ws.sparse);
+        base_.points.measure(ws.half.data(), dy, dx, f[0].noise, y.data(), ws.sparse);
+        for (std::size_t e = 0; e < extra_.size(); ++e) extra_[e].points.measure(ws.half.data(), dy, dx, f[1 + e].noise, extra_y[e].data(), ws.sparse);
         // Renoised values x = g + y (the noise is doubled).
         for (int z = 0; z < kNumModes; ++z) x[z] += y[z];
         for (std::size_t e = 0; e < extra_.size(); ++e)

@@ -12,9 +12,11 @@
 #include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/input_file.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/fpfs/detect.h"
+#include "anacal/psf/grid_psf.h"
 #include "anacal/psf/psf_factory.h"
 
 namespace anacal::pipeline {
@@ -110,6 +112,19 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
 }
 
+// The PSF grid's provenance (docs/cli.md "PSF grid"): its files, their SHA-256 and its cells.
+void add_psf_grid_provenance(io::Header& h, const psf::GridPsfFile& grid) {
+  const psf::GridLayout& g = grid.model.layout();
+  h.set("PSFGRID", basename(grid.layout_path), "PSF grid layout (JSON): per-source measurement PSF");
+  h.set("PSFGJSHA", grid.layout_sha256, "SHA-256 of the PSF grid layout file");
+  h.set("PSFGCUBE", basename(grid.cube_path), "PSF grid cube (FITS, plane c = iy * PSFGNX + ix)");
+  h.set("PSFGCSHA", grid.cube_sha256, "SHA-256 of the PSF grid cube file");
+  h.set("PSFGNX", g.n_cells_x, "PSF grid cells along x");
+  h.set("PSFGNY", g.n_cells_y, "PSF grid cells along y");
+  h.set("PSFGRULE", "nearest cell at the detection pixel", "x_edges[ix] <= x < x_edges[ix+1], clamped");
+  h.set("PSFGUSE", "measurement only", "detection, kmax, sigma0, cuts: the PSF card's PSF");
+}
+
 // Only for FITS files: for other bytes the reader's "not a FITS file" is the better message.
 void check_fits_blocks(const core::InputFile& file, const std::string& what) {
   if (file.size() % 2880 != 0 && file.starts_with("SIMPLE  ="))
@@ -193,6 +208,16 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (psf.psf.cropped_flux_fraction > 1e-3)
     out.warnings.push_back("the PSF image loses " + std::to_string(100 * psf.psf.cropped_flux_fraction) +
                            "% of its flux when cropped to the stamp size");
+  std::optional<psf::GridPsfFile> grid;
+  if (!req.psf_grid_path.empty()) {
+    grid.emplace(psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix));
+    out.psf_grid_description = grid->model.describe();
+    for (std::size_t c = 0; c < grid->plane_sums.size(); ++c)
+      if (std::abs(grid->plane_sums[c] - 1.0) > 1e-3)
+        out.warnings.push_back("PSF grid plane " + std::to_string(c) + " sums to " +
+                               core::format_significant(grid->plane_sums[c], 8) +
+                               ", not 1: it is used as stored (fluxes scale with 1/sum)");
+  }
   fpfs::EstimatorOptions eo;
   eo.fpfs = req.settings.fpfs;
   eo.psf = psf.psf.image;
@@ -210,6 +235,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   po.threads = req.threads;
   po.stop = req.stop;
   po.progress = req.progress;
+  if (grid) po.psf_model = &grid->model;
   const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
   if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
@@ -222,11 +248,20 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
+  if (grid) {
+    // After every other column (AnaCal's, then anacald's): only with a grid, so catalogues
+    // measured with one constant PSF keep their columns.
+    std::vector<std::int32_t> cells(result.psf_cells.begin(), result.psf_cells.end());
+    out.catalogue.add("psf_cell", std::move(cells), "",
+                      "PSF grid plane used to measure the source (iy * PSFGNX + ix at its detection pixel)");
+    add_psf_grid_provenance(out.catalogue.header(), *grid);
+  }
   out.total_seconds = core::seconds_since(t0);
   return out;
 }
 
-MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads) {
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads,
+                                       std::int64_t psf_grid_cells, int npix) {
   MemoryEstimate m;
   m.nx = nx;
   m.ny = ny;
@@ -237,6 +272,10 @@ MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, Renoise
   m.workspaces = std::max(1, core::resolve_threads(threads)) * (8 + 2 * 16) * kPatchPixels;  // real + 2 half spectra
   const std::int64_t rows = pixels / 256 + 1;
   m.catalogue = rows * 2 * static_cast<std::int64_t>(sizeof(fpfs::FpfsRow));
+  // The cube as read and as held by the model, and per cell the image and noise factors of up to
+  // three kernels at no more than the npix (npix/2 + 1) half-plane points (16 bytes each).
+  const std::int64_t plane = std::int64_t{npix} * npix;
+  m.psf_grid = psf_grid_cells * (2 * 8 * plane + 3 * 2 * 16 * (std::int64_t{npix} * (npix / 2 + 1)));
   return m;
 }
 
@@ -249,7 +288,9 @@ MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
     core::fail(core::ErrorCode::kResourceExhausted,
                req.image_path + ": image " + std::to_string(shape.nx) + "x" + std::to_string(shape.ny) +
                    " has more pixels than the limit of " + std::to_string(req.max_pixels));
-  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads);
+  std::int64_t cells = 0;
+  if (!req.psf_grid_path.empty()) cells = psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix).model.layout().num_cells();
+  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads, cells, req.settings.fpfs.npix);
 }
 
 std::string describe(const MemoryEstimate& m) {
@@ -259,7 +300,7 @@ std::string describe(const MemoryEstimate& m) {
     return s.str();
   };
   return mb(m.total()) + " MB (image " + mb(m.image) + ", noise " + mb(m.noise) + ", workspaces " + mb(m.workspaces) +
-         ", catalogue " + mb(m.catalogue) + ")";
+         ", catalogue " + mb(m.catalogue) + (m.psf_grid > 0 ? ", PSF grid " + mb(m.psf_grid) : std::string()) + ")";
 }
 
 }  // namespace anacal::pipeline

@@ -32,6 +32,7 @@
 #include "anacal/fpfs/noise.h"
 #include "anacal/fpfs/types.h"
 #include "anacal/io/header.h"
+#include "anacal/psf/psf_model.h"
 
 namespace anacal::fpfs {
 
@@ -108,6 +109,12 @@ struct ProcessOptions {
   std::stop_token stop{};     // checked between patches and between source batches
   bool keep_modes = false;    // also return the raw modes (x, and y when renoising)
   core::Progress* progress = nullptr;  // stages "noise generation", "detection", "measurement"
+  // A PSF varying across the field (AnaCal's psf_object), used in measurement only: each source is
+  // measured with psf_model->at(x, y) at its rounded pixel, its renoising noise with that PSF
+  // rotated by 90 degrees; one deconvolution per distinct cell() (exact: the same PSF gives the
+  // same bits). Detection, kmax, sigma0/sigma_v and every threshold keep EstimatorOptions::psf,
+  // which should be the field's average PSF. Null: EstimatorOptions::psf everywhere. Not owned.
+  const psf::PsfModel* psf_model = nullptr;
 };
 
 struct ProcessSummary {
@@ -131,6 +138,7 @@ struct Result {
   std::vector<ExtraShapes> extra;      // one per extra kernel, aligned with rows
   std::vector<Modes> modes;            // keep_modes: x = g (+ y)
   std::vector<Modes> noise_modes;      // keep_modes and renoising: y
+  std::vector<std::int64_t> psf_cells; // with ProcessOptions::psf_model: its cell() per row
   ProcessSummary summary;
 };
 
@@ -164,11 +172,18 @@ class Estimator {
                  const ProcessOptions& options = {}) const;
 
  private:
+  struct PsfFactors {
+    std::vector<Complex> image, noise;  // w/P and w/rot90(P) at a kernel's points
+  };
   struct Kernel {
     KernelSummary summary;
-    SparseKernels points;                              // kernels at the k points inside both cuts
-    std::vector<Complex> image_factors, noise_factors;  // w/P and w/rot90(P) at those points
+    SparseKernels points;  // kernels at the k points inside both cuts (of the average PSF)
+    PsfFactors factors;    // of the average PSF
   };
+  // The factors of every kernel (base first, then the extra ones) for another PSF, with the k cuts
+  // of the average PSF (AnaCal's deconvolve_filter with the task's kmax). kInvalidArgument for a PSF
+  // that is not npix x npix, finite, of positive sum, with a real P(0).
+  std::vector<PsfFactors> factors_for(const core::ImageD& psf) const;
   void check_image(const core::ImageD& image, const core::ImageD* noise) const;
   std::vector<Position> detect_checked(const core::ImageD& image, const core::ImageD* noise, int threads,
                                        const std::stop_token& stop, int& patches,

@@ -26,6 +26,10 @@ struct MeasureRequest {
   config::Settings settings;  // estimator settings and observation (PSF model or file, overrides)
   RenoiseMode renoise = RenoiseMode::kSeed;
   std::string noise_image_path;  // kNoiseImage
+  // Optional PSF grid layout (JSON naming its FITS cube, psf/grid_psf.h): each source is measured
+  // with the PSF of its cell; settings.observation.psf stays the average PSF for detection, kmax,
+  // sigma0 and the thresholds. Adds the psf_cell column and the PSFG* header cards.
+  std::string psf_grid_path;
   // Digests the caller has already verified (anacald's uploads); empty = compute from the file.
   std::string image_sha256, noise_image_sha256;
   std::uint64_t noise_seed = 0;  // kSeed
@@ -44,6 +48,7 @@ struct MeasureOutcome {
   fpfs::ProcessSummary process;
   ResolvedObservation observation;
   std::string psf_description;
+  std::string psf_grid_description;  // "grid 3x3 (psf_grid.json)" with a PSF grid, else empty
   std::int64_t nx = 0, ny = 0;
   int hdu_index = 0;
   std::vector<std::string> warnings;
@@ -61,9 +66,12 @@ struct MemoryEstimate {
   std::int64_t noise = 0;       // the renoising noise image, read or generated
   std::int64_t workspaces = 0;  // per-thread detection patches and measurement stamps
   std::int64_t catalogue = 0;   // rows, then the table built from them
-  std::int64_t total() const { return image + noise + workspaces + catalogue; }
+  std::int64_t psf_grid = 0;    // a PSF grid's planes (twice: read, then held) and per-cell factors
+  std::int64_t total() const { return image + noise + workspaces + catalogue + psf_grid; }
 };
-MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads);
+// `psf_grid_cells` planes of npix x npix (0: no PSF grid).
+MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads,
+                                       std::int64_t psf_grid_cells = 0, int npix = 64);
 // Reads only the selected HDU's size; kResourceExhausted beyond max_pixels, as measure_image().
 MemoryEstimate estimate_measure_memory(const MeasureRequest& request);
 std::string describe(const MemoryEstimate& estimate);  // "1.2 GB (image 0.5, noise 0.5, ...)"
