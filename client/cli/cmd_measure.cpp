@@ -37,6 +37,7 @@ struct MeasureOptions {
   std::string image;
   bool local = false;
   std::string psf_file;
+  std::string psf_grid;  // JSON cell layout naming a PSF cube (local only for now)
   // Numbers with a *_given flag: 0 is a value (refused where a positive one is needed by
   // number_rule(), at parse time), not "unset".
   double psf_fwhm = 0, psf_beta = 0;
@@ -206,6 +207,9 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
+  // Before any upload: the anacal.v1 API has no field for a PSF grid yet.
+  if (!o.psf_grid.empty())
+    core::fail(core::ErrorCode::kInvalidArgument, "--psf-grid is supported with --local only (anacald cannot take a PSF grid yet)");
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
@@ -367,6 +371,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
     req.settings.observation.psf.file = o.psf_file;
     config::validate(req.settings);
   }
+  req.psf_grid_path = o.psf_grid;
   req.threads = o.threads;
   if (!o.noise_image.empty()) {
     req.renoise = pipeline::RenoiseMode::kNoiseImage;
@@ -386,9 +391,9 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   const OutputTarget target = output_target(o);
   const std::string& format = target.format;
   const std::string& output = target.path;
-  check_output_before_work(o, target, {o.image, o.noise_image, req.settings.observation.psf.model == "image"
-                                                                   ? req.settings.observation.psf.file
-                                                                   : std::string()});
+  check_output_before_work(o, target, {o.image, o.noise_image, o.psf_grid,
+                                       req.settings.observation.psf.model == "image" ? req.settings.observation.psf.file
+                                                                                     : std::string()});
 
   if (o.dry_run) {
     const pipeline::MemoryEstimate m = pipeline::estimate_measure_memory(req);
@@ -399,6 +404,9 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   }
   const pipeline::MeasureOutcome out = pipeline::measure_image(req);
   for (const auto& w : out.warnings) note(global, "warning: " + w);
+  if (!out.psf_grid_description.empty())
+    note(global, "PSF: " + out.psf_description + " for detection and the noise covariance; PSF " +
+                     out.psf_grid_description + " for each source's measurement (column psf_cell)");
   if (format == "ecsv") {
     io::write_ecsv(output, out.catalogue, o.overwrite);
   } else {
@@ -431,6 +439,9 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
                 "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
   using config::NumberRule;
+  cmd->add_option("--psf-grid", o->psf_grid,
+                  "PSF grid layout (JSON naming a FITS cube, one PSF per cell) for the measurement of each "
+                  "source; --psf (or the configured PSF) stays the average PSF for detection (--local only)");
   cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")
       ->excludes(psf)
       ->check(number_rule("--psf-fwhm", NumberRule::kPositive))

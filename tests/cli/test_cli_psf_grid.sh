@@ -62,7 +62,7 @@ import numpy as np
 a = fits.getdata('$work/same_cat.fits', 1); b = fits.getdata('$work/plain_cat.fits', 1)
 h = fits.getheader('$work/same_cat.fits', 1); hp = fits.getheader('$work/plain_cat.fits', 1)
 assert list(a.names) == list(b.names) + ['psf_cell'], a.names[-3:]
-assert a['psf_cell'].dtype == np.int32
+assert a['psf_cell'].dtype.kind == 'i' and a['psf_cell'].dtype.itemsize == 4
 for c in b.names: assert np.array_equal(a[c], b[c]), c
 assert 'psf_cell' not in b.names and 'PSFGRID' not in hp
 assert h['PSFGRID'] == 'same.json' and h['PSFGCUBE'] == 'same.fits' and h['PSFGNX'] == 3 and h['PSFGNY'] == 3

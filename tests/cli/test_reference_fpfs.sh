@@ -40,7 +40,7 @@ from astropy.table import Table
 ours = Table.read(sys.argv[1])
 ref = Table.read(sys.argv[2], format="ascii.csv")
 hdr = fits.getheader(sys.argv[1], 1)
-assert ours.colnames[-1] == "psf_cell" and ours["psf_cell"].dtype == np.int32, ours.colnames[-3:]
+assert ours.colnames[-1] == "psf_cell" and ours["psf_cell"].dtype.kind == "i" and ours["psf_cell"].dtype.itemsize == 4, ours.colnames[-3:]
 assert hdr["PSFGNX"] == 3 and hdr["PSFGNY"] == 3 and len(hdr["PSFGCSHA"]) == 64, "PSFG* cards"
 want = {(int(r["y"]), int(r["x"])): int(r["cell"]) for r in ref}
 bad = [(int(y), int(x)) for y, x, c in zip(ours["y"], ours["x"], ours["psf_cell"]) if want.get((int(round(y)), int(round(x)))) != c]

@@ -216,7 +216,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
       if (std::abs(grid->plane_sums[c] - 1.0) > 1e-3)
         out.warnings.push_back("PSF grid plane " + std::to_string(c) + " sums to " +
                                core::format_significant(grid->plane_sums[c], 8) +
-                               ", not 1: it is used as stored (fluxes scale with 1/sum)");
+                               ", not 1 (it is normalised to 1, as --psf is)");
   }
   fpfs::EstimatorOptions eo;
   eo.fpfs = req.settings.fpfs;

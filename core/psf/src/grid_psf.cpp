@@ -10,6 +10,7 @@
 #include "anacal/core/number_text.h"
 #include "anacal/core/sha256.h"
 #include "anacal/io/fits_cube.h"
+#include "anacal/psf/psf_image.h"
 
 namespace anacal::psf {
 namespace {
@@ -154,11 +155,15 @@ GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
     sums.push_back(s);
   }
   try {
-    GridPsf model(std::move(layout), std::move(cube.planes), std::filesystem::path(layout_path).filename().string());
-    return GridPsfFile{std::move(model), layout_path, cube_path, core::sha256_hex(text), cube_sha, std::move(sums)};
+    GridPsf(layout, cube.planes);  // validates every plane before it is normalised
   } catch (const core::Error& e) {
     invalid(cube_path + ": " + e.what());
   }
+  // Normalised exactly as --psf is (prepare_psf_image: divided by the sum), so a grid whose every
+  // plane is the --psf image measures bit for bit as --psf alone.
+  for (core::ImageD& p : cube.planes) p = prepare_psf_image(p, static_cast<int>(p.nx())).image;
+  GridPsf model(std::move(layout), std::move(cube.planes), std::filesystem::path(layout_path).filename().string());
+  return GridPsfFile{std::move(model), layout_path, cube_path, core::sha256_hex(text), cube_sha, std::move(sums)};
 }
 
 }  // namespace anacal::psf

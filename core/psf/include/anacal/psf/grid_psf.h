@@ -52,12 +52,13 @@ struct GridPsfFile {
   GridPsf model;
   std::string layout_path, cube_path;   // the cube resolved relative to the layout's folder
   std::string layout_sha256, cube_sha256;
-  std::vector<double> plane_sums;        // as stored (the planes are not renormalised)
+  std::vector<double> plane_sums;        // as stored; the model's planes are divided by them
 };
 
 // Reads and validates the layout JSON and its cube: the JSON must parse and hold psf_file,
 // n_cells_x, n_cells_y, x_edges, y_edges of the right types; the cube must be a 3-D FITS image with
-// n_cells_x * n_cells_y planes of `npix` x `npix` (when npix > 0). Every refusal is
+// n_cells_x * n_cells_y planes of `npix` x `npix` (when npix > 0), finite with a positive sum;
+// each plane is then normalised to unit sum as prepare_psf_image does for --psf. Every refusal is
 // kInvalidArgument (kNotFound for a missing file) naming the file and the problem.
 GridPsfFile read_grid_psf(const std::string& layout_path, int npix);
 
