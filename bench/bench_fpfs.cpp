@@ -5,13 +5,16 @@
 //    tiled 4 x 4 (3712 detections);
 //  - blended: a 4096^2 CatSim-like field from core/sim (238 sources/arcmin^2, LSST i-band noise,
 //    constant shear g1 = 0.02, seed 1) with its independent renoising noise image.
-// Reports detections/s and Mpix/s per thread count.
+// Reports detections/s and Mpix/s per thread count. BM_Tiled4096PsfGrid measures the tiled field
+// with and without the reference 3x3 PSF grid (fpfs/varying_psf, edges stretched to 4096^2) as
+// ProcessOptions::psf_model: the cost of a PSF varying across the field.
 #include <benchmark/benchmark.h>
 
 #include <string>
 
 #include "anacal/fpfs/estimator.h"
 #include "anacal/io/fits_image.h"
+#include "anacal/psf/grid_psf.h"
 #include "anacal/psf/draw.h"
 #include "anacal/psf/moffat.h"
 #include "anacal/psf/psf_image.h"
@@ -88,6 +91,34 @@ void process(benchmark::State& state, const Field& f) {
       benchmark::Counter(static_cast<double>(f.image.size()) * 1e-6 * state.iterations(), benchmark::Counter::kIsRate);
 }
 void BM_Tiled4096(benchmark::State& state) { process(state, tiled_field()); }
+
+void BM_Tiled4096PsfGrid(benchmark::State& state) {
+  static const psf::GridPsf grid = [] {
+    psf::GridPsfFile f = psf::read_grid_psf(std::string(ANACAL_REFERENCE_DIR) + "/fpfs/varying_psf/psf_grid.json", 64);
+    psf::GridLayout layout = f.model.layout();
+    layout.x_edges = layout.y_edges = {-0.5, 1364.5, 2729.5, 4095.5};
+    return psf::GridPsf(layout, f.model.planes());
+  }();
+  const Field& f = tiled_field();
+  fpfs::ProcessOptions opt;
+  opt.threads = static_cast<int>(state.range(0));
+  if (state.range(1) != 0) opt.psf_model = &grid;
+  for (auto _ : state) {
+    const fpfs::Result r = f.estimator.process(f.image, fpfs::Renoising::image(f.noise), nullptr, opt);
+    benchmark::DoNotOptimize(r.rows.data());
+    state.counters["detections"] = static_cast<double>(r.rows.size());
+    state.counters["measure_ms"] = r.summary.measurement_seconds * 1e3;
+  }
+}
+BENCHMARK(BM_Tiled4096PsfGrid)
+    ->ArgNames({"threads", "grid"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 void BM_Blended4096(benchmark::State& state) { process(state, blended_field()); }
 
 BENCHMARK(BM_Tiled4096)

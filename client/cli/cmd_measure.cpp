@@ -23,6 +23,7 @@
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/measure.h"
+#include "anacal/psf/grid_psf.h"
 #include "anacal/v1/measure.grpc.pb.h"
 #include "anacal/wire_limits.h"
 #include "commands.h"
@@ -392,6 +393,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   const std::string& format = target.format;
   const std::string& output = target.path;
   check_output_before_work(o, target, {o.image, o.noise_image, o.psf_grid,
+                                       o.psf_grid.empty() ? std::string() : psf::grid_psf_cube_path(o.psf_grid),
                                        req.settings.observation.psf.model == "image" ? req.settings.observation.psf.file
                                                                                      : std::string()});
 

@@ -50,6 +50,10 @@ for case in "edges:strictly increasing" "count:has 9 planes" "type:\"y_edges\" h
   expect_grep "bad-grid-$name-msg" "$words" "$work/err"
 done
 [[ -e $work/x.fits ]] && fail "a refused grid left a catalogue" || pass
+# The catalogue may not replace the grid's cube (named by the layout, relative to it).
+cp "$work/same.fits" "$work/cube_copy.fits"
+check grid-out-is-cube 3 "$cli" measure "$image" "${base[@]}" --psf-grid "$work/same.json" -o "$work/same.fits" --overwrite
+cmp -s "$work/same.fits" "$work/cube_copy.fits" && pass || fail "the cube was overwritten"
 check grid-remote 3 "$cli" measure "$image" --psf-grid "$d/psf_grid.json" -o "$work/x.fits"
 expect_grep grid-remote-msg 'supported with --local only' "$work/err"
 

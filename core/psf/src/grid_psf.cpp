@@ -110,9 +110,10 @@ std::string GridPsf::describe() const {
   return s;
 }
 
-GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
+namespace {
+
+nlohmann::json parse_layout(const std::string& layout_path, const std::string& text) {
   const std::string where = "PSF grid " + layout_path;
-  const std::string text = read_text(layout_path, "PSF grid");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -120,21 +121,37 @@ GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
     invalid(where + ": not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) invalid(where + ": must be a JSON object");
+  return j;
+}
+
+std::string resolve_cube(const std::string& layout_path, const nlohmann::json& j) {
+  const auto cube_name = field<std::string>(j, "psf_file", "PSF grid " + layout_path);
+  if (cube_name.empty()) invalid("PSF grid " + layout_path + ": \"psf_file\" is empty");
+  const std::filesystem::path cube_rel(cube_name);
+  return cube_rel.is_absolute() ? cube_name : (std::filesystem::path(layout_path).parent_path() / cube_rel).string();
+}
+
+}  // namespace
+
+std::string grid_psf_cube_path(const std::string& layout_path) {
+  return resolve_cube(layout_path, parse_layout(layout_path, read_text(layout_path, "PSF grid")));
+}
+
+GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
+  const std::string where = "PSF grid " + layout_path;
+  const std::string text = read_text(layout_path, "PSF grid");
+  const nlohmann::json j = parse_layout(layout_path, text);
   GridLayout layout;
   layout.n_cells_x = field<int>(j, "n_cells_x", where);
   layout.n_cells_y = field<int>(j, "n_cells_y", where);
   layout.x_edges = field<std::vector<double>>(j, "x_edges", where);
   layout.y_edges = field<std::vector<double>>(j, "y_edges", where);
-  const auto cube_name = field<std::string>(j, "psf_file", where);
+  const std::string cube_path = resolve_cube(layout_path, j);
   try {
     validate(layout);
   } catch (const core::Error& e) {
     invalid(where + ": " + e.what());
   }
-  if (cube_name.empty()) invalid(where + ": \"psf_file\" is empty");
-  const std::filesystem::path cube_rel(cube_name);
-  const std::string cube_path =
-      cube_rel.is_absolute() ? cube_name : (std::filesystem::path(layout_path).parent_path() / cube_rel).string();
 
   core::InputFile cube_file(cube_path, "PSF grid cube");  // a regular file before CFITSIO opens it
   const std::string cube_sha = core::sha256_hex(cube_file);

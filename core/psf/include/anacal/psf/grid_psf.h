@@ -62,4 +62,8 @@ struct GridPsfFile {
 // kInvalidArgument (kNotFound for a missing file) naming the file and the problem.
 GridPsfFile read_grid_psf(const std::string& layout_path, int npix);
 
+// The cube a layout names, resolved as read_grid_psf does (for output-is-not-an-input checks);
+// the same refusals for the JSON itself.
+std::string grid_psf_cube_path(const std::string& layout_path);
+
 }  // namespace anacal::psf
