@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <sstream>
+#include <unordered_map>
 
 #include "anacal/core/clock.h"
 #include "anacal/core/error.h"
@@ -327,23 +328,22 @@ Result Estimator::measure_checked(const core::ImageD& image, const core::ImageD*
       invalid("the PSF model's images are " + std::to_string(model->npix()) + "x" + std::to_string(model->npix()) +
               " but the stamp is npix x npix = " + std::to_string(n) + "x" + std::to_string(n));
     result.psf_cells.resize(positions.size());
-    std::vector<std::pair<std::int64_t, std::size_t>> seen;  // (cell, slot), few entries for a grid
+    std::unordered_map<std::int64_t, std::size_t> slot_of_cell;  // a key per source is allowed too
     std::vector<std::size_t> slot(positions.size());
     for (std::size_t k = 0; k < positions.size(); ++k) {
+      if (options.stop.stop_requested()) core::fail(core::ErrorCode::kCancelled, "FPFS processing cancelled");
       const auto xi = static_cast<std::int64_t>(std::round(positions[k].x));
       const auto yi = static_cast<std::int64_t>(std::round(positions[k].y));
       const std::int64_t cell = model->cell(xi, yi);
       result.psf_cells[k] = cell;
-      auto it = std::find_if(seen.begin(), seen.end(), [&](const auto& e) { return e.first == cell; });
-      if (it == seen.end()) {
+      const auto [it, added] = slot_of_cell.try_emplace(cell, cell_factors.size());
+      if (added) {
         try {
           cell_factors.push_back(factors_for(model->at(xi, yi)));
         } catch (const core::Error& e) {
           invalid("PSF model " + model->describe() + ", cell " + std::to_string(cell) + " (at x = " +
                   std::to_string(xi) + ", y = " + std::to_string(yi) + "): " + e.what());
         }
-        seen.emplace_back(cell, cell_factors.size() - 1);
-        it = seen.end() - 1;
       }
       slot[k] = it->second;
     }
