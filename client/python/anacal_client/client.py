@@ -397,7 +397,9 @@ class Client:
 
         image: a FITS path (uploaded unless server_path=True) or a 2-D numpy array. psf: None
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
-        Keyword settings are EstimatorConfig fields (snr_min=10, preset="paper_table1", ...); also
+        Keyword settings are the FpfsSettings fields (snr_min=10, preset="paper_table1",
+        threshold_units="sigma", m00_max=-1 for no upper cut, ...; sent as EstimatorConfig.fpfs)
+        and mag_zero, yaml, overrides; also
         hdu, mask_hdu, mask_bits, variance_hdu (planes of the image's file: masked pixels are zeroed
         in the image and renoising noise, the variance plane's median is the noise variance), mask,
         variance, star_catalog (FITS files of their own; the star catalogue a table with x, y, r in

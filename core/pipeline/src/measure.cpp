@@ -13,9 +13,11 @@
 #include "anacal/core/clock.h"
 #include "anacal/core/error.h"
 #include "anacal/core/input_file.h"
+#include "anacal/core/number_text.h"
 #include "anacal/core/sha256.h"
 #include "anacal/core/threads.h"
 #include "anacal/fpfs/detect.h"
+#include "anacal/psf/grid_psf.h"
 #include "anacal/psf/psf_factory.h"
 
 namespace anacal::pipeline {
@@ -115,6 +117,19 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
   h.set("PSF", card_text(out.psf_description), "PSF used");
   h.set("PSFSHA", psf_sha, "SHA-256 of the prepared PSF pixels");
   h.set("RESPONSE", "R_ii = fpfs_dw_dgi fpfs_ei + fpfs_w fpfs_dei_dgi", "total shear response per row");
+}
+
+// The PSF grid's provenance (docs/cli.md "PSF grid"): its files, their SHA-256 and its cells.
+void add_psf_grid_provenance(io::Header& h, const psf::GridPsfFile& grid) {
+  const psf::GridLayout& g = grid.model.layout();
+  h.set("PSFGRID", basename(grid.layout_path), "PSF grid layout (JSON): per-source measurement PSF");
+  h.set("PSFGJSHA", grid.layout_sha256, "SHA-256 of the PSF grid layout file");
+  h.set("PSFGCUBE", basename(grid.cube_path), "PSF grid cube (FITS, plane c = iy * PSFGNX + ix)");
+  h.set("PSFGCSHA", grid.cube_sha256, "SHA-256 of the PSF grid cube file");
+  h.set("PSFGNX", g.n_cells_x, "PSF grid cells along x");
+  h.set("PSFGNY", g.n_cells_y, "PSF grid cells along y");
+  h.set("PSFGRULE", "nearest cell at the detection pixel", "x_edges[ix] <= x < x_edges[ix+1], clamped");
+  h.set("PSFGUSE", "measurement only", "detection, kmax, sigma0, cuts: the PSF card's PSF");
 }
 
 // Only for FITS files: for other bytes the reader's "not a FITS file" is the better message.
@@ -222,6 +237,16 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (psf.psf.cropped_flux_fraction > 1e-3)
     out.warnings.push_back("the PSF image loses " + std::to_string(100 * psf.psf.cropped_flux_fraction) +
                            "% of its flux when cropped to the stamp size");
+  std::optional<psf::GridPsfFile> grid;
+  if (!req.psf_grid_path.empty()) {
+    grid.emplace(psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix));
+    out.psf_grid_description = grid->model.describe();
+    for (std::size_t c = 0; c < grid->plane_sums.size(); ++c)
+      if (std::abs(grid->plane_sums[c] - 1.0) > 1e-3)
+        out.warnings.push_back("PSF grid plane " + std::to_string(c) + " sums to " +
+                               core::format_significant(grid->plane_sums[c], 8) +
+                               ", not 1 (it is normalised to 1, as --psf is)");
+  }
   fpfs::EstimatorOptions eo;
   eo.fpfs = req.settings.fpfs;
   eo.psf = psf.psf.image;
@@ -240,6 +265,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   po.threads = req.threads;
   po.stop = req.stop;
   po.progress = req.progress;
+  if (grid) po.psf_model = &grid->model;
   const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
   if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
@@ -258,12 +284,20 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
                      out.observation.pixel_scale);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
   add_mask_provenance(out.catalogue.header(), req.masking, out.masking);
+  if (grid) {
+    // After every other column (AnaCal's, then anacald's): only with a grid, so catalogues
+    // measured with one constant PSF keep their columns.
+    std::vector<std::int32_t> cells(result.psf_cells.begin(), result.psf_cells.end());
+    out.catalogue.add("psf_cell", std::move(cells), "",
+                      "PSF grid plane used to measure the source (iy * PSFGNX + ix at its detection pixel)");
+    add_psf_grid_provenance(out.catalogue.header(), *grid);
+  }
   out.total_seconds = core::seconds_since(t0);
   return out;
 }
 
 MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, RenoiseMode renoise, int threads,
-                                       bool mask_plane, bool variance_plane) {
+                                       std::int64_t psf_grid_cells, int npix, bool mask_plane, bool variance_plane) {
   MemoryEstimate m;
   m.nx = nx;
   m.ny = ny;
@@ -277,6 +311,10 @@ MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, Renoise
   // The effective mask always (NaN/Inf pixels); a mask plane is read as float64 and freed before
   // a variance plane is read as float64 and its unmasked values copied for the median.
   m.mask = pixels + (variance_plane ? 16 * pixels : mask_plane ? 8 * pixels : 0);
+  // The cube as read and as held by the model, and per cell the image and noise factors of up to
+  // three kernels at no more than the npix (npix/2 + 1) half-plane points (16 bytes each).
+  const std::int64_t plane = std::int64_t{npix} * npix;
+  m.psf_grid = psf_grid_cells * (2 * 8 * plane + 3 * 2 * 16 * (std::int64_t{npix} * (npix / 2 + 1)));
   return m;
 }
 
@@ -299,8 +337,10 @@ MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
                                                         std::to_string(plane.ny) + " but the image is " +
                                                         std::to_string(shape.nx) + "x" + std::to_string(shape.ny));
   }
-  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads, !req.masking.mask_path.empty(),
-                                 !req.masking.variance_path.empty());
+  std::int64_t cells = 0;
+  if (!req.psf_grid_path.empty()) cells = psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix).model.layout().num_cells();
+  return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads, cells, req.settings.fpfs.npix,
+                                 !req.masking.mask_path.empty(), !req.masking.variance_path.empty());
 }
 
 std::string describe(const MemoryEstimate& m) {
@@ -310,7 +350,8 @@ std::string describe(const MemoryEstimate& m) {
     return s.str();
   };
   return mb(m.total()) + " MB (image " + mb(m.image) + ", noise " + mb(m.noise) + ", workspaces " + mb(m.workspaces) +
-         ", catalogue " + mb(m.catalogue) + ", mask " + mb(m.mask) + ")";
+         ", catalogue " + mb(m.catalogue) + ", mask " + mb(m.mask) +
+         (m.psf_grid > 0 ? ", PSF grid " + mb(m.psf_grid) : std::string()) + ")";
 }
 
 }  // namespace anacal::pipeline

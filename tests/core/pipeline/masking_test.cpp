@@ -270,7 +270,7 @@ TEST(Masking, NearStarFlagAndTheMemoryEstimateCountsTheMask) {
     EXPECT_EQ((flags[k] & kFlagNearStar) != 0, d2 < 40.0 * 40.0);
   }
   const MemoryEstimate plain = estimate_measure_memory(kSide, kSide, RenoiseMode::kSeed, 1);
-  const MemoryEstimate masked = estimate_measure_memory(kSide, kSide, RenoiseMode::kSeed, 1, true, true);
+  const MemoryEstimate masked = estimate_measure_memory(kSide, kSide, RenoiseMode::kSeed, 1, 0, 64, true, true);
   EXPECT_EQ(plain.mask, kSide * kSide);
   EXPECT_EQ(masked.mask - plain.mask, 16 * kSide * kSide);
 }
