@@ -1,6 +1,7 @@
 # The anacald core: plain C++ libraries, one per concern, none of which depends on gRPC.
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(wcs)
 add_subdirectory(config)
 add_subdirectory(psf)
 add_subdirectory(render)

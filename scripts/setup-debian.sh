@@ -13,6 +13,8 @@ packages=(
   libspdlog-dev libfmt-dev
   # GZIP tiles of compressed FITS images are inflated with zlib before CFITSIO decodes them
   zlib1g-dev
+  # world coordinates (core/wcs): every standard WCS form, SIP
+  wcslib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev fitsverify
   # Python client and tests (Debian's /usr/bin/python3)

@@ -1,6 +1,7 @@
 include(GoogleTest)
 anacal_gtest(test_core core/core DEPS anacal::core)
 anacal_gtest(test_io core/io DEPS anacal::io nlohmann_json::nlohmann_json)
+anacal_gtest(test_wcs core/wcs DEPS anacal::wcs anacal::io nlohmann_json::nlohmann_json)
 anacal_gtest(test_config core/config DEPS anacal::config nlohmann_json::nlohmann_json)
 anacal_gtest(test_psf core/psf DEPS anacal::psf anacal::io anacal::cosmology nlohmann_json::nlohmann_json)
 anacal_gtest(test_render core/render DEPS anacal::render anacal::psf anacal::io nlohmann_json::nlohmann_json)
