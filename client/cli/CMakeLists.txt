@@ -6,7 +6,7 @@ target_link_libraries(anacal-cli PRIVATE anacal::io anacal::psf anacal::config a
   nlohmann_json::nlohmann_json spdlog::spdlog gRPC::grpc++ protobuf::libprotobuf)
 target_link_libraries(anacal-cli PRIVATE anacal::cosmology anacal::lensing)
 target_link_libraries(anacal-cli PRIVATE anacal::analysis)
-target_link_libraries(anacal-cli PRIVATE anacal::sim anacal::render)
+target_link_libraries(anacal-cli PRIVATE anacal::sim anacal::render anacal::wcs)
 target_link_libraries(anacal-cli PRIVATE anacal::halo)
 target_link_libraries(anacal-cli PRIVATE anacal::fit)
 target_link_libraries(anacal-cli PRIVATE anacal::cov)

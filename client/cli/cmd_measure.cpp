@@ -58,6 +58,9 @@ struct MeasureOptions {
   int threads = 0;
   bool server_path = false;
   bool dry_run = false;
+  // The image's WCS (core/pipeline/sky_frame.h); --local only in this build.
+  bool ignore_wcs = false;
+  std::string shear_frame = "pixel";
 };
 
 std::string megabytes(std::int64_t bytes) {
@@ -206,6 +209,11 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
+  // The server measures with the image's WCS (checks, ra/dec) but the request has no field for
+  // these yet: refuse rather than silently measure in another frame.
+  if (o.ignore_wcs || o.shear_frame != "pixel")
+    core::fail(core::ErrorCode::kInvalidArgument,
+               std::string(o.ignore_wcs ? "--ignore-wcs" : "--shear-frame sky") + " is not sent to anacald yet; add --local");
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
@@ -368,6 +376,8 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
     config::validate(req.settings);
   }
   req.threads = o.threads;
+  req.wcs.ignore = o.ignore_wcs;
+  req.wcs.shear_frame = pipeline::parse_shear_frame(o.shear_frame);
   if (!o.noise_image.empty()) {
     req.renoise = pipeline::RenoiseMode::kNoiseImage;
     req.noise_image_path = o.noise_image;
@@ -464,6 +474,16 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
                 "Check inputs, settings and limits and print the estimated peak memory; measure nothing");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")
       ->check(number_rule("--threads", 0, 1024));
+  // World coordinates: the tolerances are pipeline/sky_frame.h's (docs/design/wcs.md).
+  cmd->add_flag("--ignore-wcs", o->ignore_wcs,
+                "Do not use the image's WCS: pixel scale from --pixel-scale or PIXSCALE, ra/dec NaN, no WCS checks. "
+                "Without it a celestial WCS sets the pixel scale (its Jacobian at the image centre) and the image is "
+                "refused (exit 3) if that scale varies by more than 1 % to a corner, the pixels are not square to "
+                "0.1 %, or --pixel-scale/PIXSCALE differs from it by more than 0.1 %");
+  cmd->add_option("--shear-frame", o->shear_frame,
+                  "pixel (default, AnaCal's: e1 > 0 along x, e2 > 0 along x = y) or sky (the local (east, north) "
+                  "frame at each source: e1 > 0 east-west, e2 > 0 north-east/south-west; needs the WCS)")
+      ->check(CLI::IsMember({"pixel", "sky"}));
   o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_measure(*o, global); });
 }

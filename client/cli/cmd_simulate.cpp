@@ -13,6 +13,8 @@
 #include "anacal/core/sha256.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/fits_image.h"
+#include "anacal/pipeline/simulate.h"
+#include "anacal/wcs/wcs.h"
 #include "anacal/psf/moffat.h"
 #include "anacal/render/catalog.h"
 #include "anacal/render/devaucouleurs_ft.h"
@@ -42,6 +44,7 @@ struct CatalogOptions {
   std::string output;
   bool overwrite = false;
   int threads = 0;
+  std::string center_radec;  // empty = pipeline::kDefaultSimulationRa/Dec
 };
 
 std::string join(const std::vector<std::string>& names) {
@@ -120,6 +123,12 @@ void run_catalog(const CatalogOptions& o, const GlobalOptions& global) {
   h.set("NOUTSIDE", static_cast<std::int64_t>(stats.outside), "auto stamps entirely outside the image");
   h.set("NNOFLUX", static_cast<std::int64_t>(stats.no_flux), "rows with every flux 0");
   h.set("PIXSCALE", o.pixel_scale, "[arcsec/pixel] pixel scale");
+  {
+    const wcs::SkyPosition centre = o.center_radec.empty()
+                                        ? wcs::SkyPosition{pipeline::kDefaultSimulationRa, pipeline::kDefaultSimulationDec}
+                                        : wcs::parse_radec(o.center_radec, "--center-radec");
+    pipeline::add_tan_wcs(h, o.nx, o.ny, o.pixel_scale, centre.ra, centre.dec);
+  }
   h.set("METHOD", o.method, "GalSim drawImage method: auto (with the pixel) or no_pixel");
   h.set("STAMP", o.stamp, "auto: GalSim's automatic stamp per galaxy; full: each over the whole image");
   h.set("RENDERER", "GalSim 2.8.4 drawImage FFT recipe (core/render)", "rendering");
@@ -186,6 +195,8 @@ void register_catalog(CLI::App& simulate, const GlobalOptions& global) {
                     ->check(number_rule("--noise-sigma", NumberRule::kNonNegative));
   cmd->add_flag("--no-noise", o->no_noise, "Noiseless image")->excludes(sigma);
   cmd->add_option("--seed", o->seed, "Noise seed (default 0)");
+  cmd->add_option("--center-radec", o->center_radec,
+                  "RA,DEC (deg, ICRS) of the image centre in the image's TAN WCS (north up, east left; default 150.1,2.2)");
   cmd->add_option("--dtype", o->dtype, "float32 (default) or float64 pixels")->check(CLI::IsMember({"float32", "float64"}));
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
   cmd->add_option("-o,--output", o->output, "Image FITS file")->required();

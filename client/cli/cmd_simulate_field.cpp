@@ -4,9 +4,11 @@
 #include <memory>
 #include <string>
 
+#include "anacal/core/error.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/pipeline/simulate.h"
 #include "anacal/sim/noise.h"
+#include "anacal/wcs/wcs.h"
 #include "commands.h"
 #include "settings_options.h"
 #include "simulate_remote.h"
@@ -38,6 +40,7 @@ struct FieldCommon {
   bool overwrite = false;
   bool local = false;
   int threads = 0;
+  std::string center_radec;  // empty = the default (pipeline::kDefaultSimulationRa/Dec)
 
   void add_to(CLI::App& cmd, std::int64_t default_size) {
     size = default_size;
@@ -82,6 +85,9 @@ struct FieldCommon {
     cmd.add_flag("--overwrite", overwrite, "Replace existing outputs");
     cmd.add_option("--threads", threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
     cmd.add_flag("--local", local, "Run in this process instead of on anacald");
+    cmd.add_option("--center-radec", center_radec,
+                   "RA,DEC (deg, ICRS) of the image centre in the image's TAN WCS (north up, east left; "
+                   "default 150.1,2.2); --local only in this build");
   }
 
   // The request of the shared pipeline (core/pipeline/simulate.h).
@@ -110,6 +116,11 @@ struct FieldCommon {
     r.psf_image = !psf_out.empty();
     r.float64 = dtype == "float64";
     r.threads = threads;
+    if (!center_radec.empty()) {
+      const wcs::SkyPosition c = wcs::parse_radec(center_radec, "--center-radec");
+      r.center_ra = c.ra;
+      r.center_dec = c.dec;
+    }
     return r;
   }
 
@@ -168,6 +179,9 @@ void run_field(const FieldCommon& common, const pipeline::SimulationRequest& req
   pipeline::check_simulation_outputs(paths);
   for (const auto& p : paths.all()) io::check_output_path(p, paths.overwrite);  // directory, name: before any work
   if (!common.local) {
+    if (!common.center_radec.empty())
+      core::fail(core::ErrorCode::kInvalidArgument,
+                 "--center-radec is not sent to anacald yet (the server uses the default 150.1,2.2); add --local");
     run_simulate_remote(request, paths, global);
     return;
   }

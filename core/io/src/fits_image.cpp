@@ -135,47 +135,6 @@ ImageShape read_image_shape(const std::string& path, const HduSelector& hdu) {
   return {info.naxes[0], info.naxes[1], info.index};
 }
 
-std::optional<double> pixel_scale_arcsec(const Header& header) {
-  auto check = [](double scale, const std::string& source) {
-    if (!(scale > 0) || !std::isfinite(scale))
-      core::fail(ErrorCode::kInvalidArgument,
-                 "pixel scale from " + source + " is not positive (" + std::to_string(scale) + " arcsec)");
-    return scale;
-  };
-  if (auto p = header.get_double("PIXSCALE")) return check(*p, "PIXSCALE");
-
-  const bool has_cd = header.contains("CD1_1") || header.contains("CD1_2") || header.contains("CD2_1") ||
-                      header.contains("CD2_2");
-  if (has_cd) {
-    const double a = header.get_double("CD1_1").value_or(0.0), b = header.get_double("CD1_2").value_or(0.0);
-    const double c = header.get_double("CD2_1").value_or(0.0), d = header.get_double("CD2_2").value_or(0.0);
-    // Columns of the CD matrix are the sky steps along x and y; square pixels need equal lengths
-    // and orthogonal steps.
-    const double lx = std::hypot(a, c), ly = std::hypot(b, d);
-    const double scale = std::sqrt(std::abs(a * d - b * c)) * 3600.0;
-    if (!(lx > 0 && ly > 0))
-      core::fail(ErrorCode::kInvalidArgument, "CD matrix is singular: pixel scale undefined");
-    if (std::abs(lx - ly) > 1e-6 * std::max(lx, ly) || std::abs(a * b + c * d) > 1e-6 * lx * ly)
-      core::fail(ErrorCode::kInvalidArgument, "CD matrix describes non-square pixels (" +
-                                                  std::to_string(lx * 3600) + " x " + std::to_string(ly * 3600) +
-                                                  " arcsec)");
-    return check(scale, "CD matrix");
-  }
-  const auto c1 = header.get_double("CDELT1"), c2 = header.get_double("CDELT2");
-  if (c1 || c2) {
-    if (!c1 || !c2)
-      core::fail(ErrorCode::kInvalidArgument, std::string("CDELT") + (c1 ? "1" : "2") + " given without CDELT" +
-                                                  (c1 ? "2" : "1"));
-    const double s1 = std::abs(*c1), s2 = std::abs(*c2);
-    if (std::abs(s1 - s2) > 1e-6 * std::max(s1, s2))
-      core::fail(ErrorCode::kInvalidArgument, "CDELT1/CDELT2 describe non-square pixels (" +
-                                                  std::to_string(s1 * 3600) + " x " + std::to_string(s2 * 3600) +
-                                                  " arcsec)");
-    return check(s1 * 3600.0, "CDELT1/CDELT2");
-  }
-  return std::nullopt;
-}
-
 void write_image(const std::string& path, const core::ImageD& image, const Header& header,
                  const ImageWriteOptions& options) {
   if (image.nx() <= 0 || image.ny() <= 0)

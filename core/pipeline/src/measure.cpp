@@ -182,7 +182,8 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   }
   const std::string image_sha = image_sha_task.get();
   if (noise_sha_task) noise_sha = noise_sha_task->get();
-  out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path);
+  out.wcs = resolve_image_wcs(image.header, out.nx, out.ny, req.image_path, req.wcs);
+  out.observation = resolve_observation(req.settings.observation, image.header, image.pixels, req.image_path, &out.wcs);
   out.warnings = out.observation.warnings;
   out.read_seconds = core::seconds_since(t0);
 
@@ -210,9 +211,10 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   po.threads = req.threads;
   po.stop = req.stop;
   po.progress = req.progress;
-  const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
+  fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
   if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
+  if (req.wcs.shear_frame == ShearFrame::kSky) rotate_to_sky_frame(*out.wcs.wcs, result.rows, result.extra);
   out.shear = fpfs::estimate_shear(result.rows);
   if (out.process.flagged > 0)
     out.warnings.push_back(std::to_string(out.process.flagged) + " of " + std::to_string(out.process.detections) +
@@ -221,6 +223,7 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   if (!out.shear.usable())
     out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
+  add_sky_columns(out.catalogue, result.rows, out.wcs, req.wcs.shear_frame);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);
   out.total_seconds = core::seconds_since(t0);
   return out;

@@ -5,18 +5,16 @@
 #include <sstream>
 
 #include "anacal/core/error.h"
+#include "anacal/core/number_text.h"
 #include "anacal/io/fits_image.h"
+#include "anacal/wcs/wcs.h"
 
 namespace anacal::pipeline {
 namespace {
 
 using core::ErrorCode;
 
-std::string pixel_scale_origin(const io::Header& header) {
-  if (header.contains("PIXSCALE")) return "header PIXSCALE";
-  if (header.contains("CD1_1") || header.contains("CD2_2")) return "header CD matrix";
-  return "header CDELT";
-}
+std::string relative(double a, double b) { return core::format_significant(std::fabs(a / b - 1.0), 3); }
 
 double median_in_place(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -48,17 +46,48 @@ double robust_noise_variance(const core::ImageD& image) {
 }
 
 ResolvedObservation resolve_observation(const config::ObservationSettings& settings, const io::Header& header,
-                                        const core::ImageD& image, const std::string& image_name) {
+                                        const core::ImageD& image, const std::string& image_name,
+                                        const ImageWcs* image_wcs) {
   ResolvedObservation r;
-  if (settings.pixel_scale) {
+  const auto header_scale = header.get_double("PIXSCALE");
+  if (image_wcs && image_wcs->wcs) {
+    // The WCS's local scale at the image centre; an explicit value must agree with it.
+    const double from_wcs = image_wcs->centre.pixel_scale;
+    auto check_agrees = [&](double given, const std::string& what) {
+      if (std::fabs(given / from_wcs - 1.0) > kPixelScaleAgreementTolerance)
+        core::fail(ErrorCode::kInvalidArgument,
+                   image_name + ": " + what + " = " + core::format_significant(given, 9) +
+                       " arcsec disagrees with the WCS pixel scale at the image centre, " +
+                       core::format_significant(from_wcs, 9) + " arcsec (relative " + relative(given, from_wcs) +
+                       ", tolerance " + core::format_significant(kPixelScaleAgreementTolerance, 3) +
+                       "); drop it, fix the header, or give --ignore-wcs to use it without the WCS");
+    };
+    if (header_scale) check_agrees(*header_scale, "the header's PIXSCALE");
+    if (settings.pixel_scale) {
+      check_agrees(*settings.pixel_scale, "--pixel-scale (observation.pixel_scale)");
+      r.pixel_scale = *settings.pixel_scale;
+      r.pixel_scale_source = "settings (agrees with the WCS)";
+    } else {
+      r.pixel_scale = from_wcs;
+      r.pixel_scale_source = "WCS Jacobian at the image centre";
+    }
+  } else if (settings.pixel_scale) {
     r.pixel_scale = *settings.pixel_scale;
     r.pixel_scale_source = "settings";
-  } else if (const auto scale = io::pixel_scale_arcsec(header)) {
-    r.pixel_scale = *scale;
-    r.pixel_scale_source = pixel_scale_origin(header);
+  } else if (header_scale) {
+    r.pixel_scale = *header_scale;
+    r.pixel_scale_source = "header PIXSCALE";
+  } else if (image_wcs && image_wcs->status.rfind("ignored", 0) == 0) {
+    core::fail(ErrorCode::kInvalidArgument,
+               image_name + ": no pixel scale: --ignore-wcs leaves PIXSCALE or --pixel-scale, and neither is given");
+  } else if (wcs::Wcs::has_wcs_cards(header)) {
+    core::fail(ErrorCode::kInvalidArgument,
+               image_name + ": no pixel scale: the header has WCS cards (CD, PC, CDELT or CRPIX) but no celestial axes "
+                            "(CTYPE1/2 = 'RA---TAN'/'DEC--TAN' or another projection), so their units are unknown; "
+                            "give --pixel-scale or a celestial WCS");
   } else {
     core::fail(ErrorCode::kInvalidArgument,
-               image_name + ": no pixel scale: the header has no PIXSCALE, CD matrix or CDELT; give --pixel-scale");
+               image_name + ": no pixel scale: the header has no celestial WCS and no PIXSCALE; give --pixel-scale");
   }
   if (settings.noise_variance) {
     r.noise_variance = *settings.noise_variance;

@@ -150,9 +150,29 @@ void validate_simulation_request(const SimulationRequest& r) {
     require(one_of(r.sign, {"+", "-", "0"}), "sign: '" + r.sign + "' is not +, - or 0");
     require(r.kappa >= 0 && r.kappa <= 0.99, "kappa: outside [0, 0.99]");
   }
+  require(std::isfinite(r.center_ra) && r.center_ra >= 0 && r.center_ra < 360, "center_ra: outside [0, 360) deg");
+  require(std::isfinite(r.center_dec) && std::fabs(r.center_dec) <= 90, "center_dec: outside [-90, 90] deg");
   if (r.max_pixels > 0 && r.size * r.size > r.max_pixels)
     core::fail(ErrorCode::kResourceExhausted, "size: " + std::to_string(r.size) + "^2 pixels exceed the limit of " +
                                                   std::to_string(r.max_pixels) + " pixels");
+}
+
+void add_tan_wcs(io::Header& h, std::int64_t nx, std::int64_t ny, double pixel_scale, double ra, double dec) {
+  const double step = pixel_scale / 3600.0;
+  h.set("WCSAXES", 2, "celestial WCS: TAN, north up, east left");
+  h.set("CTYPE1", "RA---TAN", "gnomonic projection");
+  h.set("CTYPE2", "DEC--TAN", "gnomonic projection");
+  h.set("CUNIT1", "deg", "");
+  h.set("CUNIT2", "deg", "");
+  h.set("CRPIX1", 0.5 * static_cast<double>(nx - 1) + 1.0, "image centre (FITS pixels are 1-based)");
+  h.set("CRPIX2", 0.5 * static_cast<double>(ny - 1) + 1.0, "image centre (FITS pixels are 1-based)");
+  h.set("CRVAL1", ra, "[deg] RA of the image centre");
+  h.set("CRVAL2", dec, "[deg] Dec of the image centre");
+  h.set("CD1_1", -step, "[deg/pix] east left: RA decreases along x");
+  h.set("CD1_2", 0.0, "[deg/pix]");
+  h.set("CD2_1", 0.0, "[deg/pix]");
+  h.set("CD2_2", step, "[deg/pix] north up");
+  h.set("RADESYS", "ICRS", "");
 }
 
 SimulationResult simulate_field(const SimulationRequest& o) {
@@ -172,6 +192,7 @@ SimulationResult simulate_field(const SimulationRequest& o) {
   header.set("PSFFWHM", o.psf_fwhm, "[arcsec] PSF FWHM");
   header.set("PSFBETA", o.psf_beta, "Moffat beta");
   header.set("PIXSCALE", o.pixel_scale, "[arcsec/pixel] pixel scale");
+  add_tan_wcs(header, o.size, o.size, o.pixel_scale, o.center_ra, o.center_dec);
   header.set("MAGZERO", 30.0, "magnitude zero point");
   header.set("METHOD", "auto", "GalSim drawImage method reproduced (with the pixel)");
   const psf::GSParams gs;

@@ -246,8 +246,11 @@ PixelPosition Wcs::sky_to_pixel(SkyPosition s) const {
 
 LocalFrame Wcs::local_frame(PixelPosition p) const {
   // Central differences of the gnomonic (tangent-plane) coordinates about the pixel's own sky
-  // position: exact to O(h^2) in the WCS's third derivatives, free of the RA wrap and cos(Dec).
-  constexpr double h = 0.5;
+  // position: exact to O(h^2) in the WCS's third derivatives, free of the RA wrap and cos(Dec). The
+  // step is 8 pixels: the sky positions carry ~1e-10 arcsec of rounding (RA ~ 100 deg in double),
+  // a relative 6e-11 of the difference at 0.2"/pixel, while the projections and distortions curve
+  // on scales of thousands of pixels (the O(h^2) term stays below 1e-8).
+  constexpr double h = 8.0;
   const PixelPosition pts[5] = {p, {p.x + h, p.y}, {p.x - h, p.y}, {p.x, p.y + h}, {p.x, p.y - h}};
   const std::vector<SkyPosition> s = pixel_to_sky(std::span<const PixelPosition>(pts));
   const double a0 = s[0].ra * kDeg, d0 = s[0].dec * kDeg;
@@ -314,6 +317,31 @@ void ShearRotation::apply_diagonal(double& r11, double& r22) const {
   const double n11 = c2 * r11 + s2 * r22, n22 = s2 * r11 + c2 * r22;
   r11 = n11;
   r22 = n22;
+}
+
+SkyPosition parse_radec(const std::string& text, const std::string& option) {
+  const auto comma = text.find(',');
+  auto number = [&](const std::string& part, const char* name) {
+    std::size_t used = 0;
+    double v = std::nan("");
+    try {
+      v = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    while (used < part.size() && std::isspace(static_cast<unsigned char>(part[used]))) ++used;
+    if (used == 0 || used != part.size() || !std::isfinite(v))
+      core::fail(ErrorCode::kInvalidArgument, option + " '" + text + "': " + name + " is not a number (give RA,DEC in degrees)");
+    return v;
+  };
+  if (comma == std::string::npos || text.find(',', comma + 1) != std::string::npos)
+    core::fail(ErrorCode::kInvalidArgument, option + " '" + text + "': expected RA,DEC in degrees");
+  const SkyPosition s{number(text.substr(0, comma), "RA"), number(text.substr(comma + 1), "Dec")};
+  if (s.ra < 0 || s.ra >= 360)
+    core::fail(ErrorCode::kInvalidArgument, option + " '" + text + "': RA must be in [0, 360) degrees");
+  if (std::fabs(s.dec) > 90)
+    core::fail(ErrorCode::kInvalidArgument, option + " '" + text + "': Dec must be in [-90, 90] degrees");
+  return s;
 }
 
 double angular_distance_deg(SkyPosition p, SkyPosition q) {

@@ -370,53 +370,6 @@ TEST(Header, BadCardsAreRejectedWithoutOutput) {
   EXPECT_TRUE(dir.entries().empty());
 }
 
-TEST(PixelScale, FromPixscaleCdAndCdelt) {
-  Header none;
-  EXPECT_EQ(pixel_scale_arcsec(none), std::nullopt);
-
-  Header p;
-  p.set("PIXSCALE", 0.168);
-  p.set("CDELT1", 1.0);  // PIXSCALE wins
-  EXPECT_DOUBLE_EQ(*pixel_scale_arcsec(p), 0.168);
-
-  const double s = 0.2 / 3600.0, th = 0.3;
-  Header cd;
-  cd.set("CD1_1", -s * std::cos(th));
-  cd.set("CD1_2", s * std::sin(th));
-  cd.set("CD2_1", s * std::sin(th));
-  cd.set("CD2_2", s * std::cos(th));
-  EXPECT_NEAR(*pixel_scale_arcsec(cd), 0.2, 1e-12);
-
-  Header cd_diag;  // missing off-diagonal terms are zero
-  cd_diag.set("CD1_1", -s);
-  cd_diag.set("CD2_2", s);
-  EXPECT_NEAR(*pixel_scale_arcsec(cd_diag), 0.2, 1e-12);
-
-  Header cdelt;
-  cdelt.set("CDELT1", -s);
-  cdelt.set("CDELT2", s);
-  EXPECT_NEAR(*pixel_scale_arcsec(cdelt), 0.2, 1e-12);
-
-  Header rect;
-  rect.set("CDELT1", -s);
-  rect.set("CDELT2", 1.1 * s);
-  expect_error([&] { pixel_scale_arcsec(rect); }, ErrorCode::kInvalidArgument, {"non-square"});
-  Header skew;
-  skew.set("CD1_1", s);
-  skew.set("CD1_2", 0.1 * s);
-  skew.set("CD2_2", s);
-  expect_error([&] { pixel_scale_arcsec(skew); }, ErrorCode::kInvalidArgument, {"non-square"});
-  Header half;
-  half.set("CDELT1", s);
-  expect_error([&] { pixel_scale_arcsec(half); }, ErrorCode::kInvalidArgument, {"CDELT2"});
-  Header negative;
-  negative.set("PIXSCALE", -0.2);
-  expect_error([&] { pixel_scale_arcsec(negative); }, ErrorCode::kInvalidArgument, {"PIXSCALE"});
-  Header text;
-  text.set("PIXSCALE", "0.2");
-  expect_error([&] { pixel_scale_arcsec(text); }, ErrorCode::kInvalidArgument, {"PIXSCALE"});
-}
-
 TEST(ReferenceFiles, GalsimPsfStamp) {
   const std::string path = ANACAL_REFERENCE_DIR "/galsim/stamps/psf_auto_centered.fits";
   std::ifstream mf(ANACAL_REFERENCE_DIR "/galsim/manifest.json");
@@ -447,7 +400,7 @@ TEST(ReferenceFiles, GalsimPsfStamp) {
   EXPECT_NEAR(sum, 0.9990158358853631, 1e-14);
   EXPECT_NEAR(cx / sum, entry["moments"]["cx"].get<double>(), 1e-12);
   EXPECT_NEAR(peak, 0.03364742706005294, 1e-15);  // astropy's max of the same file
-  EXPECT_EQ(pixel_scale_arcsec(r.header), std::nullopt);  // the stamp only has SCALE
+  EXPECT_FALSE(r.header.contains("PIXSCALE"));  // the stamp only has SCALE
 }
 
 TEST(ReferenceFiles, FpfsSimulatedImage) {
@@ -455,7 +408,7 @@ TEST(ReferenceFiles, FpfsSimulatedImage) {
   const auto r = read_image(path);
   EXPECT_EQ(r.pixels.nx(), 1024);
   EXPECT_EQ(r.pixels.ny(), 1024);
-  EXPECT_EQ(pixel_scale_arcsec(r.header), 0.2);
+  EXPECT_EQ(r.header.get_double("PIXSCALE"), 0.2);
   EXPECT_EQ(r.header.get_double("MAGZERO"), 30.0);
   EXPECT_EQ(r.header.get_int("SEEDGAL"), 20261201);
   double sum = 0;

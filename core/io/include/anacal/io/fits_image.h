@@ -66,11 +66,6 @@ struct ImageShape {
 };
 ImageShape read_image_shape(const std::string& path, const HduSelector& hdu = HduSelector::first_image());
 
-// Pixel scale in arcsec: PIXSCALE (arcsec) if present, else the CD matrix (CD1_1, CD1_2, CD2_1,
-// CD2_2, degrees; sqrt|det|), else CDELT1/CDELT2 (degrees). nullopt if none is present;
-// kInvalidArgument if the pixels are not square to 1e-6 or the scale is not positive.
-std::optional<double> pixel_scale_arcsec(const Header& header);
-
 enum class PixelType { kFloat32, kFloat64 };
 
 struct ImageWriteOptions {

@@ -15,6 +15,7 @@
 #include "anacal/io/fits_image.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/observation.h"
+#include "anacal/pipeline/sky_frame.h"
 
 namespace anacal::pipeline {
 
@@ -31,6 +32,9 @@ struct MeasureRequest {
   std::uint64_t noise_seed = 0;  // kSeed
   int threads = 0;               // 0 = the CPUs this process may use
   std::int64_t max_pixels = io::kDefaultMaxPixels;
+  // The image's celestial WCS: checked and used for the pixel scale, ra/dec and the shear frame
+  // unless ignored (sky_frame.h).
+  WcsOptions wcs;
   std::stop_token stop{};
   // Optional: stages "read", then the estimator's ("noise generation", "detection",
   // "measurement"), then "catalogue", with item counts, for progress reports from another thread.
@@ -43,6 +47,7 @@ struct MeasureOutcome {
   fpfs::EstimatorSummary estimator;
   fpfs::ProcessSummary process;
   ResolvedObservation observation;
+  ImageWcs wcs;  // what the catalogue's ra/dec and shear frame came from
   std::string psf_description;
   std::int64_t nx = 0, ny = 0;
   int hdu_index = 0;

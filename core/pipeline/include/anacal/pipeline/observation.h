@@ -8,22 +8,27 @@
 #include "anacal/config/settings.h"
 #include "anacal/core/image.h"
 #include "anacal/io/header.h"
+#include "anacal/pipeline/sky_frame.h"
 
 namespace anacal::pipeline {
 
 struct ResolvedObservation {
   double pixel_scale = 0;           // arcsec / pixel
-  std::string pixel_scale_source;   // "settings", "header PIXSCALE", "header CD matrix", ...
+  std::string pixel_scale_source;   // "WCS Jacobian at the image centre", "settings", "header PIXSCALE"
   double noise_variance = 0;        // per pixel
   std::string noise_variance_source;  // "settings", "header NOISEVAR", "estimated (MAD)"
   std::vector<std::string> warnings;  // e.g. the variance had to be estimated
 };
 
-// Pixel scale: the settings' value, else the header's (PIXSCALE, CD matrix, CDELT); neither is a
-// kInvalidArgument error that says how to give one. Noise variance: the settings' value, else the
+// Pixel scale: with a celestial WCS (image_wcs->wcs), its local scale at the image centre; the
+// settings' value or a header PIXSCALE must then agree with it to kPixelScaleAgreementTolerance
+// (kInvalidArgument naming both numbers), and the settings' value is used. Without one: the
+// settings' value, else PIXSCALE; else kInvalidArgument saying how to give one (also for WCS cards
+// without celestial axes, whose units are unknown). Noise variance: the settings' value, else the
 // header keyword NOISEVAR or VARIANCE, else robust_noise_variance() with a warning.
 ResolvedObservation resolve_observation(const config::ObservationSettings& settings, const io::Header& header,
-                                        const core::ImageD& image, const std::string& image_name);
+                                        const core::ImageD& image, const std::string& image_name,
+                                        const ImageWcs* image_wcs = nullptr);
 
 // Robust per-pixel noise variance of an image with sources on a flat background: from the median
 // absolute deviation of differences of horizontally adjacent pixels, which cancels smooth

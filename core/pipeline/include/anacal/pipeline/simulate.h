@@ -19,6 +19,13 @@ namespace anacal::pipeline {
 
 enum class SimulationKind { kCluster, kConstantShear };
 
+// The default sky position of simulated images (deg): the COSMOS field's centre, roughly.
+inline constexpr double kDefaultSimulationRa = 150.1, kDefaultSimulationDec = 2.2;
+
+// The TAN WCS cards of an nx x ny image centred on (ra, dec) deg: CRPIX at the image centre
+// ((n-1)/2 0-based), CD matrix from the pixel scale, north up, east left, RADESYS ICRS.
+void add_tan_wcs(io::Header& header, std::int64_t nx, std::int64_t ny, double pixel_scale, double ra, double dec);
+
 // Plain values with the CLI's defaults; names follow the CLI options.
 struct SimulationRequest {
   SimulationKind kind = SimulationKind::kCluster;
@@ -37,6 +44,9 @@ struct SimulationRequest {
   double spacing = 12.0;                   // arcsec, grid/hex
   bool pixel_centres = false;
   double pixel_scale = 0.2, psf_fwhm = 0.8, psf_beta = 2.5;
+  // The TAN WCS every simulated image carries: the image centre ((size-1)/2, 0-based) at this sky
+  // position (deg, ICRS), north up, east left (CD1_1 < 0), the pixel scale above.
+  double center_ra = kDefaultSimulationRa, center_dec = kDefaultSimulationDec;
   double noise_sigma = 0.59574;            // LSST i band; 0 = noiseless
   bool noise_image = false;                // also an independent pure-noise image
   bool truth = false;                      // also the truth catalogue

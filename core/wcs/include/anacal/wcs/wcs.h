@@ -105,6 +105,9 @@ class Wcs {
 // not fit one card are left out), then END.
 std::string header_text(const io::Header& header);
 
+// "RA,DEC" in degrees (RA in [0, 360), Dec in [-90, 90]); kInvalidArgument naming `option` otherwise.
+SkyPosition parse_radec(const std::string& text, const std::string& option);
+
 // Angular distance in degrees between two sky positions (haversine).
 double angular_distance_deg(SkyPosition a, SkyPosition b);
 
