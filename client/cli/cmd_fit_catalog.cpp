@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "anacal/analysis/profile_run.h"
+#include "anacal/analysis/sky_center.h"
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
 #include "anacal/cov/covariance_request.h"
@@ -34,6 +35,7 @@ struct CatalogFitCliOptions {
   // Profile.
   std::vector<std::string> catalogues;
   std::string center;
+  std::string center_radec;  // alternative to center: converted with the catalogues' WCS
   std::string bins = "linear:15:495:15";
   std::string bins_unit = "arcsec";
   double pixel_scale = 0;
@@ -63,9 +65,13 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   if (!o.richness_bin.empty() && o.richness_bin.size() != 2)
     core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
 
+  if (o.center.empty() && o.center_radec.empty())
+    core::fail(ErrorCode::kInvalidArgument, "give the lens centre: --center X,Y (pixels) or --center-radec RA,DEC (deg)");
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
-  q.center = analysis::parse_lens_center(o.center);
+  q.center = o.center_radec.empty()
+                 ? analysis::parse_lens_center(o.center)
+                 : analysis::lens_center_from_radec(o.catalogues, wcs::parse_radec(o.center_radec, "--center-radec"));
   q.bins = o.bins;
   q.bins_unit = o.bins_unit;
   q.z_lens = o.fit.z_lens;
@@ -164,7 +170,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                    " unit(s); covariance: " + covariance_source);
   fit::ReportNotes notes = {{"covariance_source", covariance_source},
                             {"catalogues", cats},
-                            {"center", o.center},
+                            {"center", o.center_radec.empty() ? o.center : "radec " + o.center_radec},
                             {"profile_errors", analysis::to_string(run.errors.method)}};
   if (hartlap != 1) notes.emplace_back("hartlap_factor", core::format_shortest(hartlap));
   if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
@@ -186,7 +192,10 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)")->required();
+  auto* center = cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)");
+  cmd->add_option("--center-radec", o->center_radec,
+                  "Lens centre RA,DEC in degrees (ICRS), converted to pixels with the image WCS in the catalogue headers")
+      ->excludes(center);
   o->fit.add_redshifts(*cmd);
   cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")->capture_default_str();
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical at z-lens)")

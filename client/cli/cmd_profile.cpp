@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "anacal/analysis/profile_run.h"
+#include "anacal/analysis/sky_center.h"
 #include "anacal/core/error.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/pipeline/measure.h"
@@ -20,6 +21,7 @@ namespace {
 struct ProfileOptions {
   std::vector<std::string> catalogues;
   std::string center;
+  std::string center_radec;  // alternative to center: converted with the catalogues' WCS
   std::string bins = "linear:15:495:15";
   std::string bins_unit = "arcsec";
   double z_lens = 0;
@@ -48,6 +50,8 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
   if (!o.center.empty()) q.center = analysis::parse_lens_center(o.center);
+  if (!o.center_radec.empty())
+    q.center = analysis::lens_center_from_radec(o.catalogues, wcs::parse_radec(o.center_radec, "--center-radec"));
   q.bins = o.bins;
   q.bins_given = o.bins_given;
   q.bins_unit = o.bins_unit;
@@ -92,7 +96,11 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand("profile", "Tangential shear profile of FPFS catalogues about a lens centre");
   cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column; required with catalogues)");
+  auto* center = cmd->add_option("--center", o->center,
+                                 "Lens centre X,Y in pixels (0-based, x = column; this or --center-radec with catalogues)");
+  cmd->add_option("--center-radec", o->center_radec,
+                  "Lens centre RA,DEC in degrees (ICRS), converted to pixels with the image WCS in the catalogue headers")
+      ->excludes(center);
   CLI::Option* bins = cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")
                           ->capture_default_str();
   cmd->add_option("--sums", o->sums_in, "Add the exact per-unit sums of earlier runs (--sums-out files; repeatable)")

@@ -284,6 +284,25 @@ def _():
     assert "RA" in out, out
 
 
+@check("profile / fit catalog --center-radec: the same profile as the pixel centre; refused without a WCS")
+def _():
+    common = ["--bins", "linear:5:50:3", "--no-model", "--overwrite"]
+    run("profile", path("pc_cat.fits"), "--center", "255.5,255.5", "-o", path("p_pix.csv"), *common)
+    # CRVAL (30, -20) sits at CRPIX 256.5 (1-based) = pixel 255.5.
+    run("profile", path("pc_cat.fits"), "--center-radec", "30,-20", "-o", path("p_sky.csv"), *common)
+    assert open(path("p_pix.csv")).read() == open(path("p_sky.csv")).read()
+    out = run("profile", path("nowcs_cat.fits"), "--center-radec", "30,-20", "-o", path("p_x.csv"), *common, expect=3)
+    assert "WCS" in out and "--center X,Y" in out, out
+    out = run("profile", path("pc_cat.fits"), "--center-radec", "30", "-o", path("p_x.csv"), *common, expect=3)
+    assert "RA,DEC" in out, out
+    # Two catalogues whose WCS put the centre on different pixels cannot share one pixel frame.
+    out = run("profile", path("pc_cat.fits"), path("pc_rot_cat.fits"), "--center-radec", "30.001,-20", "-o",
+              path("p_x.csv"), *common, expect=3)
+    assert "one pixel frame" in out, out
+    out = run("fit", "catalog", path("pc_cat.fits"), "--z-lens", "0.3", "--z-source", "1", "--local", expect=3)
+    assert "--center-radec" in out, out
+
+
 failed = [r for r in results if r[1]]
 for name, err in results:
     print(("FAIL " if err else "ok   ") + name)
