@@ -228,7 +228,8 @@ std::vector<KeySpec> make_specs() {
   specs.push_back(optional_number_key(
       "observation.pixel_scale", [](auto& s) -> auto& { return s.observation.pixel_scale; },
       Interval{0.0, 10.0, false, false},
-      {"Pixel scale in arcsec/pixel; null = from the image header (PIXSCALE, CD matrix or CDELT)."}));
+      {"Pixel scale in arcsec/pixel; null = from the image header: its celestial WCS (the Jacobian at",
+       "the image centre), else PIXSCALE. Given with a WCS, it must agree with it to 1e-3."}));
   specs.push_back(number_key(
       "observation.mag_zero", [](auto& s) -> auto& { return s.observation.mag_zero; },
       Interval{0.0, 50.0, false, false},
