@@ -65,8 +65,6 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   if (!o.richness_bin.empty() && o.richness_bin.size() != 2)
     core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
 
-  if (o.center.empty() && o.center_radec.empty())
-    core::fail(ErrorCode::kInvalidArgument, "give the lens centre: --center X,Y (pixels) or --center-radec RA,DEC (deg)");
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
   q.center = o.center_radec.empty()
@@ -192,10 +190,12 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
       ->required()
       ->check(CLI::ExistingFile);
-  auto* center = cmd->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)");
-  cmd->add_option("--center-radec", o->center_radec,
-                  "Lens centre RA,DEC in degrees (ICRS), converted to pixels with the image WCS in the catalogue headers")
-      ->excludes(center);
+  // Exactly one of the two centres (a usage error otherwise, as the required --center was).
+  CLI::Option_group* centre = cmd->add_option_group("lens centre", "--center X,Y or --center-radec RA,DEC");
+  centre->add_option("--center", o->center, "Lens centre X,Y in pixels (0-based, x = column)");
+  centre->add_option("--center-radec", o->center_radec,
+                     "Lens centre RA,DEC in degrees (ICRS), converted to pixels with the image WCS in the catalogue headers");
+  centre->require_option(1);
   o->fit.add_redshifts(*cmd);
   cmd->add_option("--bins", o->bins, "linear:LO:HI:N, log:LO:HI:N or edges:A,B,C,...")->capture_default_str();
   cmd->add_option("--bins-unit", o->bins_unit, "Unit of the bin edges: arcsec or mpc (physical at z-lens)")

@@ -191,6 +191,9 @@ t = Table.read('$work/extreme_cat.fits')
 flag = np.asarray(t['fpfs_flag'])
 assert flag.sum() >= 1, flag
 for c in t.colnames:
+    if c in ('ra', 'dec'):  # NaN by design: the image has no celestial WCS (WCSUSED = none)
+        assert np.all(np.isnan(np.asarray(t[c]))) and t.meta['WCSUSED'] == 'none', c
+        continue
     assert np.all(np.isfinite(np.asarray(t[c], float))), c
 assert np.all(np.asarray(t['fpfs_w'])[flag == 1] == 0)
 assert np.all(np.asarray(t['fpfs_dw_dg1'])[flag == 1] == 0)"

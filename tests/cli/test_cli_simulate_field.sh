@@ -46,7 +46,7 @@ check bad-zs 3 "$cli" simulate cluster --local --mass 1e15 --z-source 0.2 --size
 check measure 0 "$cli" measure "$work/c0.fits" --local --psf "$work/psf.fits" --noise-image "$work/n0.fits" -o "$work/cat.fits"
 pycheck measure-cat "
 from astropy.table import Table
-t=Table.read('$work/cat.fits'); assert len(t)>100 and t.meta['PIXSRC']=='header PIXSCALE' and t.meta['NOISESRC']=='header NOISEVAR'
+t=Table.read('$work/cat.fits'); assert len(t)>100 and t.meta['PIXSRC']=='WCS Jacobian at the image centre' and abs(t.meta['PIXSCALE']-0.2)<1e-9 and t.meta['NOISESRC']=='header NOISEVAR'
 "
 expect_no_temp_files
 finish

@@ -65,7 +65,7 @@ for other in ('upload', 'sp', '../here/img_anacal'):
     b = fits.open('$work/here/%s.fits' % other)['CATALOG']
     assert len(a.data) == 230 and a.columns.names == b.columns.names, other
     for c in a.columns.names:
-        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+        assert np.array_equal(a.data[c], b.data[c], equal_nan=a.data[c].dtype.kind == 'f'), (other, c)
     for k in ('CONFSHA', 'IMAGESHA', 'PSF', 'NOISEVAR', 'PIXSCALE', 'SNR_MIN'):
         assert a.header[k] == b.header[k], (other, k)
     assert b.header['IMAGE'] in ('field.fits', 'img.fits'), b.header['IMAGE']
@@ -86,7 +86,7 @@ pycheck psf-image-identical "
 from astropy.io import fits
 import numpy as np
 a = fits.open('$work/here/lp.fits')['CATALOG'].data; b = fits.open('$work/here/p.fits')['CATALOG'].data
-assert all(np.array_equal(a[c], b[c]) for c in a.columns.names)"
+assert all(np.array_equal(a[c], b[c], equal_nan=a[c].dtype.kind == 'f') for c in a.columns.names)"
 
 # gRPC failures -> exit codes (docs/cli.md).
 check outside-roots 3 "$cli" measure /etc/hostname --server-path "${opts[@]}" -o "$work/here/x.fits"

@@ -172,6 +172,10 @@ class DaemonTests(unittest.TestCase):
                 kw[name] = float(header[key])
         from_array = self.client.measure(data, psf=PSF, **kw)
         from_file = self.client.measure(self.image, psf=PSF, **kw)
+        # A bare array carries no WCS: its ra/dec are NaN where the file's come from its TAN WCS.
+        self.assertTrue(np.all(np.isnan(from_array["ra"])) and np.all(np.isnan(from_array["dec"])))
+        self.assertFalse(np.any(np.isnan(from_file["ra"])))
+        from_file["ra"], from_file["dec"] = from_array["ra"], from_array["dec"]
         assert_identical(self, from_array, from_file)
         self.assertGreater(len(from_array), 0)
 

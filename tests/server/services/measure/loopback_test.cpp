@@ -3,6 +3,8 @@
 // deadline, oversize messages, upload failures and path checks, the server serving throughout.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <thread>
 
 #include "anacal/config/config_builder.h"
@@ -11,6 +13,11 @@
 
 namespace anacal::server::testing {
 namespace {
+
+// Columns compared bit for bit: "identical" includes the NaN of ra/dec without a WCS (NaN != NaN).
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
 
 namespace fs = std::filesystem;
 
@@ -108,7 +115,7 @@ TEST_F(Loopback, ColumnsAreIdenticalToMeasureImage) {
           got.insert(got.end(), column.f8().values().begin(), column.f8().values().end());
         }
       }
-      EXPECT_EQ(got, std::get<std::vector<double>>(col.data)) << col.name;
+      EXPECT_TRUE(same_bits(got, std::get<std::vector<double>>(col.data))) << col.name;
     }
     const auto& s = *ev.summary();
     EXPECT_EQ(s.detections(), static_cast<std::int64_t>(local.process.detections));
@@ -144,7 +151,7 @@ TEST_F(Loopback, UploadedImageMeasuresLikeTheServerPath) {
   };
   const io::Table ta = file_of(a, "a.fits"), tb = file_of(b, "b.fits");
   ASSERT_EQ(ta.columns().size(), tb.columns().size());
-  for (const auto& c : ta.columns()) EXPECT_EQ(ta.as_double(c.name), tb.as_double(c.name)) << c.name;
+  for (const auto& c : ta.columns()) EXPECT_TRUE(same_bits(ta.as_double(c.name), tb.as_double(c.name))) << c.name;
   EXPECT_EQ(ta.header().get_string("IMAGE"), std::optional<std::string>("field.fits"));
   EXPECT_EQ(ta.header().get_string("IMAGESHA"), tb.header().get_string("IMAGESHA"));
 }
