@@ -58,7 +58,7 @@ struct MeasureOptions {
   int threads = 0;
   bool server_path = false;
   bool dry_run = false;
-  // The image's WCS (core/pipeline/sky_frame.h); --local only in this build.
+  // The image's WCS (core/pipeline/sky_frame.h); sent to anacald as MeasureImageRequest.wcs.
   bool ignore_wcs = false;
   std::string shear_frame = "pixel";
 };
@@ -209,11 +209,6 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
-  // The server measures with the image's WCS (checks, ra/dec) but the request has no field for
-  // these yet: refuse rather than silently measure in another frame.
-  if (o.ignore_wcs || o.shear_frame != "pixel")
-    core::fail(core::ErrorCode::kInvalidArgument,
-               std::string(o.ignore_wcs ? "--ignore-wcs" : "--shear-frame sky") + " is not sent to anacald yet; add --local");
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
@@ -284,6 +279,8 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
       note(global, "renoising with a generated noise image (seed 0); give --noise-image, --noise-seed or --no-renoise");
   }
   req.set_threads(o.threads);
+  req.mutable_wcs()->set_ignore_wcs(o.ignore_wcs);
+  req.mutable_wcs()->set_shear_frame(o.shear_frame == "sky" ? v1::SHEAR_FRAME_SKY : v1::SHEAR_FRAME_PIXEL);
   req.mutable_output()->set_format(target.format == "ecsv" ? v1::OUTPUT_FORMAT_ECSV : v1::OUTPUT_FORMAT_FITS);
   req.mutable_output()->set_overwrite(o.overwrite);
   req.set_dry_run(o.dry_run);

@@ -112,6 +112,15 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
       request.renoise() != v1::RENOISE_MODE_NOISE_IMAGE)
     fail(ErrorCode::kInvalidArgument, "noise is given but renoise is not RENOISE_MODE_NOISE_IMAGE");
 
+  // ---- world coordinates
+  req.wcs.ignore = request.wcs().ignore_wcs();
+  switch (request.wcs().shear_frame()) {
+    case v1::SHEAR_FRAME_UNSPECIFIED:
+    case v1::SHEAR_FRAME_PIXEL: req.wcs.shear_frame = pipeline::ShearFrame::kPixel; break;
+    case v1::SHEAR_FRAME_SKY: req.wcs.shear_frame = pipeline::ShearFrame::kSky; break;
+    default: fail(ErrorCode::kInvalidArgument, "wcs.shear_frame: unknown value " + std::to_string(request.wcs().shear_frame()));
+  }
+
   // ---- limits and output
   req.max_pixels = env.limits.max_pixels;
   if (request.threads() < 0) fail(ErrorCode::kInvalidArgument, "threads must be >= 0");

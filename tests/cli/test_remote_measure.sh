@@ -51,6 +51,14 @@ expect_grep dry-local-line '1024x1024, dry run: settings valid, 2 threads, estim
 check dry-remote 0 "$cli" measure "$work/root/field.fits" --server-path "${opts[@]}" --dry-run -o "$work/here/dry.fits"
 expect_grep dry-remote-line '1024x1024, dry run on 127\.0\.0\.1:[0-9]+: inputs and settings valid' "$work/out"
 [[ ! -e $work/here/dry.fits ]] && pass || fail "dry run wrote $work/here/dry.fits"
+# --shear-frame and --ignore-wcs reach the server (MeasureImageRequest.wcs): the reference field has
+# no celestial WCS, so the sky frame is refused there as with --local; --ignore-wcs measures.
+check remote-sky-frame-no-wcs 3 "$cli" measure "$work/root/field.fits" "${opts[@]}" --shear-frame sky -o "$work/here/sky.fits"
+expect_grep remote-sky-frame-msg 'needs a celestial WCS' "$work/err"
+check remote-ignore-wcs 0 "$cli" -q measure "$work/root/field.fits" "${opts[@]}" --ignore-wcs -o "$work/here/ign.fits"
+pycheck remote-ignore-wcs-header "
+from astropy.io import fits
+assert fits.getheader('$work/here/ign.fits', 'CATALOG')['WCSUSED'].startswith('ignored')"
 # The default name beside the image and the overwrite rule, as with --local.
 cp "$work/root/field.fits" "$work/here/img.fits"
 check remote-default-name 0 "$cli" measure "$work/here/img.fits" "${opts[@]}"

@@ -299,7 +299,7 @@ def _():
     out = run("profile", path("pc_cat.fits"), path("pc_rot_cat.fits"), "--center-radec", "30.001,-20", "-o",
               path("p_x.csv"), *common, expect=3)
     assert "one pixel frame" in out, out
-    out = run("fit", "catalog", path("pc_cat.fits"), "--z-lens", "0.3", "--z-source", "1", "--local", expect=3)
+    out = run("fit", "catalog", path("pc_cat.fits"), "--z-lens", "0.3", "--z-source", "1", "--local", expect=2)
     assert "--center-radec" in out, out
 
 

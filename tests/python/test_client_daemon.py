@@ -179,6 +179,22 @@ class DaemonTests(unittest.TestCase):
         assert_identical(self, from_array, from_file)
         self.assertGreater(len(from_array), 0)
 
+    def test_wcs_options_reach_the_server(self):
+        # The simulated image's TAN WCS (north up, east left): the sky frame flips e2 only, up to the
+        # local frame's turn away from the centre (the meridians converge: ~1e-5 rad here).
+        pixel = self.client.measure(self.image, psf=PSF)
+        sky = self.client.measure(self.image, psf=PSF, shear_frame="sky")
+        self.assertEqual(sky.meta["SHFRAME"], "sky")
+        self.assertEqual(pixel.meta["SHFRAME"], "pixel")
+        np.testing.assert_allclose(np.asarray(sky["fpfs_e1"]), np.asarray(pixel["fpfs_e1"]), rtol=0, atol=2e-5)
+        np.testing.assert_allclose(np.asarray(sky["fpfs_e2"]), -np.asarray(pixel["fpfs_e2"]), rtol=0, atol=2e-5)
+        self.assertFalse(np.allclose(np.asarray(sky["fpfs_e2"]), np.asarray(pixel["fpfs_e2"]), rtol=0, atol=1e-3))
+        ignored = self.client.measure(self.image, psf=PSF, ignore_wcs=True)
+        self.assertTrue(np.all(np.isnan(ignored["ra"])))
+        self.assertTrue(ignored.meta["WCSUSED"].startswith("ignored"))
+        with self.assertRaises(ValueError):
+            self.client.measure(self.image, psf=PSF, shear_frame="radec")
+
     def test_oversize_message_is_resource_exhausted(self):
         channel = grpc.insecure_channel(self.daemon.target, options=[("grpc.max_send_message_length", 64 << 20)])
         stub = measure_pb2_grpc.MeasurementServiceStub(channel)

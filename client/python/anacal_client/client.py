@@ -337,8 +337,12 @@ class Client:
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
                         output_format: Optional[str] = None, uploads: Optional[List[str]] = None,
                         progress: Optional[ProgressCallback] = None,
+                        ignore_wcs: bool = False, shear_frame: str = "pixel",
                         **settings) -> measure_pb2.MeasureImageRequest:
         """The MeasureImageRequest `measure` sends (uploads images unless server_path)."""
+        frames = {"pixel": measure_pb2.SHEAR_FRAME_PIXEL, "sky": measure_pb2.SHEAR_FRAME_SKY}
+        if shear_frame not in frames:
+            raise ValueError(f"shear_frame {shear_frame!r}: expected 'pixel' or 'sky'")
         if noise_variance is not None:
             settings["noise_variance"] = noise_variance
         if pixel_scale is not None:
@@ -356,6 +360,8 @@ class Client:
         noise = None if noise_image is None else self._source(noise_image, "noise_image", server_path,
                                                                uploads, progress)
         rq.renoise_fields(req, noise_source=noise, renoise_seed=renoise_seed, no_renoise=no_renoise)
+        req.wcs.ignore_wcs = bool(ignore_wcs)
+        req.wcs.shear_frame = frames[shear_frame]
         req.output.CopyFrom(rq.output_options(raw_columns=raw_columns, columns=columns,
                                               batch_bytes=batch_bytes, fmt=output_format,
                                               server_output_path=server_output_path, overwrite=overwrite))
@@ -372,7 +378,9 @@ class Client:
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
         Keyword settings are EstimatorConfig fields (snr_min=10, preset="paper_table1", ...); also
         hdu, columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
-        request_id. table.meta holds the header cards and table.meta['summary'] the summary.
+        request_id, ignore_wcs (True: no WCS; pixel scale from pixel_scale or PIXSCALE, ra/dec NaN)
+        and shear_frame ("pixel", AnaCal's, or "sky": e1 > 0 east-west, e2 > 0 north-east/south-west,
+        docs/design/wcs.md). table.meta holds the header cards and table.meta['summary'] the summary.
         """
         uploads: List[str] = []
 
