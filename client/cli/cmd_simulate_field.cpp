@@ -87,7 +87,7 @@ struct FieldCommon {
     cmd.add_flag("--local", local, "Run in this process instead of on anacald");
     cmd.add_option("--center-radec", center_radec,
                    "RA,DEC (deg, ICRS) of the image centre in the image's TAN WCS (north up, east left; "
-                   "default 150.1,2.2); --local only in this build");
+                   "default 150.1,2.2)");
   }
 
   // The request of the shared pipeline (core/pipeline/simulate.h).
@@ -179,9 +179,6 @@ void run_field(const FieldCommon& common, const pipeline::SimulationRequest& req
   pipeline::check_simulation_outputs(paths);
   for (const auto& p : paths.all()) io::check_output_path(p, paths.overwrite);  // directory, name: before any work
   if (!common.local) {
-    if (!common.center_radec.empty())
-      core::fail(core::ErrorCode::kInvalidArgument,
-                 "--center-radec is not sent to anacald yet (the server uses the default 150.1,2.2); add --local");
     run_simulate_remote(request, paths, global);
     return;
   }

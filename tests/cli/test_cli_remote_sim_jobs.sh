@@ -32,6 +32,13 @@ for s in ['', '_truth', '_psf', '_noise']:
     assert len(a)==len(b) and a==b, s
     assert open('$work/root/r'+s+'.fits','rb').read()!=b'', s
 "
+# --center-radec reaches the server (FieldSpec.center); RA 0 is a position, not "unset".
+check remote-center 0 run simulate cluster "${sim[@]}" --center-radec 0,-30 -o "$work/root/c.fits"
+pycheck remote-center-wcs "
+from astropy.io import fits
+h = fits.getheader('$work/root/c.fits')
+assert (h['CRVAL1'], h['CRVAL2'], h['CTYPE1']) == (0.0, -30.0, 'RA---TAN'), (h['CRVAL1'], h['CRVAL2'])
+assert h['CD1_1'] < 0 and h['CD2_2'] > 0"
 check remote-exists 2 run simulate cluster "${sim[@]}" -o "$work/root/r.fits"
 check remote-bad-c 3 run simulate cluster --mass 3e14 --size 200 -o "$work/x.fits"
 check remote-too-big 5 "$cli" --server "$server" simulate constant-shear --size 20000 -o "$work/x.fits"

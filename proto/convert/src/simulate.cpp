@@ -42,6 +42,8 @@ v1::SimulateFieldRequest to_proto(const pipeline::SimulationRequest& r) {
   f->set_truth(r.truth);
   f->set_psf_image(r.psf_image);
   f->set_float64(r.float64);
+  f->mutable_center()->set_ra(r.center_ra);
+  f->mutable_center()->set_dec(r.center_dec);
   if (r.kind == pipeline::SimulationKind::kCluster) {
     auto* c = q.mutable_cluster();
     c->set_mass(r.mass);
@@ -104,6 +106,10 @@ pipeline::SimulationRequest from_proto(const v1::SimulateFieldRequest& in, const
   }
   r.seed = f.seed();
   r.rotation = f.rotation();
+  if (f.has_center()) {
+    r.center_ra = f.center().ra();
+    r.center_dec = f.center().dec();
+  }
   switch (f.twin()) {
     case v1::TWIN_UNSPECIFIED:
     case v1::TWIN_SCENE: r.twin = "scene"; break;

@@ -229,6 +229,7 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   c.noise_image = c.truth = c.psf_image = c.float64 = true;
   c.threads = 2, c.mass = 3e14, c.concentration = 5.5, c.z_lens = 0.3, c.z_source = 1.4;
   c.lens_mode = "xlens-no-kappa", c.halo_x = 1.5, c.halo_y = -2.5;
+  c.center_ra = 0.0, c.center_dec = -89.5;  // RA 0 is a position, not "unset"
   std::string asked;
   const pipeline::SimulationRequest b = from_proto(to_proto(c), [&](const v1::ImageSource& s, const std::string&) {
     asked = s.server_path();
@@ -263,6 +264,8 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   EXPECT_EQ(b.lens_mode, c.lens_mode);
   EXPECT_EQ(b.halo_x, c.halo_x);
   EXPECT_EQ(b.halo_y, c.halo_y);
+  EXPECT_EQ(b.center_ra, c.center_ra);
+  EXPECT_EQ(b.center_dec, c.center_dec);
   EXPECT_THROW(from_proto(to_proto(c)), core::Error);  // a catalogue without a resolver
 
   pipeline::SimulationRequest k;
@@ -275,6 +278,12 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   EXPECT_EQ(kb.component, k.component);
   EXPECT_EQ(kb.sign, k.sign);
   EXPECT_EQ(kb.kappa, k.kappa);
+  // A request without a centre (older clients) simulates at the default.
+  v1::SimulateFieldRequest no_center = to_proto(k);
+  no_center.mutable_field()->clear_center();
+  const pipeline::SimulationRequest nb = from_proto(no_center);
+  EXPECT_EQ(nb.center_ra, pipeline::kDefaultSimulationRa);
+  EXPECT_EQ(nb.center_dec, pipeline::kDefaultSimulationDec);
 }
 
 }  // namespace
