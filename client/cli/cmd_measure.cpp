@@ -68,6 +68,9 @@ struct MeasureOptions {
     return !mask.empty() || !mask_hdu.empty() || !mask_bits.empty() || !star_catalog.empty() || !variance.empty() ||
            !variance_hdu.empty() || !planes.empty();
   }
+  // The image's WCS (core/pipeline/sky_frame.h); sent to anacald as MeasureImageRequest.wcs.
+  bool ignore_wcs = false;
+  std::string shear_frame = "pixel";
 };
 
 // The masking inputs of the options: --mask/--variance name files (default IMAGE's own file when
@@ -383,6 +386,8 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
       note(global, "renoising with a generated noise image (seed 0); give --noise-image, --noise-seed or --no-renoise");
   }
   req.set_threads(o.threads);
+  req.mutable_wcs()->set_ignore_wcs(o.ignore_wcs);
+  req.mutable_wcs()->set_shear_frame(o.shear_frame == "sky" ? v1::SHEAR_FRAME_SKY : v1::SHEAR_FRAME_PIXEL);
   req.mutable_output()->set_format(target.format == "ecsv" ? v1::OUTPUT_FORMAT_ECSV : v1::OUTPUT_FORMAT_FITS);
   req.mutable_output()->set_overwrite(o.overwrite);
   req.set_dry_run(o.dry_run);
@@ -477,6 +482,8 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   }
   req.psf_grid_path = o.psf_grid;
   req.threads = o.threads;
+  req.wcs.ignore = o.ignore_wcs;
+  req.wcs.shear_frame = pipeline::parse_shear_frame(o.shear_frame);
   if (!o.noise_image.empty()) {
     req.renoise = pipeline::RenoiseMode::kNoiseImage;
     req.noise_image_path = o.noise_image;
@@ -599,6 +606,16 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--planes", o->planes,
                   "Preset: lsst = IMAGE, MASK, VARIANCE planes of IMAGE's file by EXTNAME, mask bits BAD|SAT|INTRP|CR|EDGE|SUSPECT|NO_DATA")
       ->check(CLI::IsMember({"lsst"}));
+  // World coordinates: the tolerances are pipeline/sky_frame.h's (docs/design/wcs.md).
+  cmd->add_flag("--ignore-wcs", o->ignore_wcs,
+                "Do not use the image's WCS: pixel scale from --pixel-scale or PIXSCALE, ra/dec NaN, no WCS checks. "
+                "Without it a celestial WCS sets the pixel scale (its Jacobian at the image centre) and the image is "
+                "refused (exit 3) if that scale varies by more than 1 % to a corner, the pixels are not square to "
+                "0.1 %, or --pixel-scale/PIXSCALE differs from it by more than 0.1 %");
+  cmd->add_option("--shear-frame", o->shear_frame,
+                  "pixel (default, AnaCal's: e1 > 0 along x, e2 > 0 along x = y) or sky (the local (east, north) "
+                  "frame at each source: e1 > 0 east-west, e2 > 0 north-east/south-west; needs the WCS)")
+      ->check(CLI::IsMember({"pixel", "sky"}));
   o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_measure(*o, global); });
 }

@@ -51,6 +51,14 @@ expect_grep dry-local-line '1024x1024, dry run: settings valid, 2 threads, estim
 check dry-remote 0 "$cli" measure "$work/root/field.fits" --server-path "${opts[@]}" --dry-run -o "$work/here/dry.fits"
 expect_grep dry-remote-line '1024x1024, dry run on 127\.0\.0\.1:[0-9]+: inputs and settings valid' "$work/out"
 [[ ! -e $work/here/dry.fits ]] && pass || fail "dry run wrote $work/here/dry.fits"
+# --shear-frame and --ignore-wcs reach the server (MeasureImageRequest.wcs): the reference field has
+# no celestial WCS, so the sky frame is refused there as with --local; --ignore-wcs measures.
+check remote-sky-frame-no-wcs 3 "$cli" measure "$work/root/field.fits" "${opts[@]}" --shear-frame sky -o "$work/here/sky.fits"
+expect_grep remote-sky-frame-msg 'needs a celestial WCS' "$work/err"
+check remote-ignore-wcs 0 "$cli" -q measure "$work/root/field.fits" "${opts[@]}" --ignore-wcs -o "$work/here/ign.fits"
+pycheck remote-ignore-wcs-header "
+from astropy.io import fits
+assert fits.getheader('$work/here/ign.fits', 'CATALOG')['WCSUSED'].startswith('ignored')"
 # The default name beside the image and the overwrite rule, as with --local.
 cp "$work/root/field.fits" "$work/here/img.fits"
 check remote-default-name 0 "$cli" measure "$work/here/img.fits" "${opts[@]}"
@@ -65,7 +73,7 @@ for other in ('upload', 'sp', '../here/img_anacal'):
     b = fits.open('$work/here/%s.fits' % other)['CATALOG']
     assert len(a.data) == 230 and a.columns.names == b.columns.names, other
     for c in a.columns.names:
-        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+        assert np.array_equal(a.data[c], b.data[c], equal_nan=a.data[c].dtype.kind == 'f'), (other, c)
     for k in ('CONFSHA', 'IMAGESHA', 'PSF', 'NOISEVAR', 'PIXSCALE', 'SNR_MIN'):
         assert a.header[k] == b.header[k], (other, k)
     assert b.header['IMAGE'] in ('field.fits', 'img.fits'), b.header['IMAGE']
@@ -149,7 +157,7 @@ pycheck psf-image-identical "
 from astropy.io import fits
 import numpy as np
 a = fits.open('$work/here/lp.fits')['CATALOG'].data; b = fits.open('$work/here/p.fits')['CATALOG'].data
-assert all(np.array_equal(a[c], b[c]) for c in a.columns.names)"
+assert all(np.array_equal(a[c], b[c], equal_nan=a[c].dtype.kind == 'f') for c in a.columns.names)"
 
 # gRPC failures -> exit codes (docs/cli.md).
 check outside-roots 3 "$cli" measure /etc/hostname --server-path "${opts[@]}" -o "$work/here/x.fits"

@@ -221,8 +221,9 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     observation.noise_variance = masked.summary.variance_median;
   }
   out.masking = masked.summary;
+  out.wcs = resolve_image_wcs(image.header, out.nx, out.ny, req.image_path, req.wcs);
   out.observation = resolve_observation(observation, image.header, image.pixels, req.image_path,
-                                        masked.summary.counts.masked > 0 ? &masked.mask : nullptr);
+                                        masked.summary.counts.masked > 0 ? &masked.mask : nullptr, &out.wcs);
   if (masked.summary.variance_median) out.observation.noise_variance_source = "variance plane median (unmasked pixels)";
   out.warnings = out.observation.warnings;
   if (masked.summary.counts.non_finite > 0)
@@ -266,9 +267,10 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   po.stop = req.stop;
   po.progress = req.progress;
   if (grid) po.psf_model = &grid->model;
-  const fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
+  fpfs::Result result = estimator.process(image.pixels, renoising, nullptr, po);
   if (req.progress) req.progress->begin("catalogue", 0);
   out.process = result.summary;
+  if (req.wcs.shear_frame == ShearFrame::kSky) rotate_to_sky_frame(*out.wcs.wcs, result.rows, result.extra);
   out.shear = fpfs::estimate_shear(result.rows);
   if (out.process.flagged > 0)
     out.warnings.push_back(std::to_string(out.process.flagged) + " of " + std::to_string(out.process.detections) +
@@ -279,7 +281,9 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
   else if (!out.shear.usable())
     out.warnings.push_back("no usable detections (no row with fpfs_w > 0): the catalogue has no shear information");
   out.catalogue = fpfs::make_table(result.rows, result.extra);
-  // id, flags, mask_fraction: after AnaCal's columns and anacald's fpfs_* additions.
+  // ra, dec (and the sky shear frame), then id, flags, mask_fraction: after AnaCal's columns and
+  // anacald's fpfs_* additions.
+  add_sky_columns(out.catalogue, result.rows, out.wcs, req.wcs.shear_frame);
   add_source_columns(out.catalogue, result.rows, masked, req.settings.fpfs.npix, req.settings.fpfs.sigma_shapelets,
                      out.observation.pixel_scale);
   add_provenance(out.catalogue.header(), req, out, image_sha, noise_sha, psf.sha256);

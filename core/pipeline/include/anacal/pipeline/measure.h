@@ -16,6 +16,7 @@
 #include "anacal/io/table.h"
 #include "anacal/pipeline/masking.h"
 #include "anacal/pipeline/observation.h"
+#include "anacal/pipeline/sky_frame.h"
 
 namespace anacal::pipeline {
 
@@ -39,6 +40,9 @@ struct MeasureRequest {
   std::uint64_t noise_seed = 0;  // kSeed
   int threads = 0;               // 0 = the CPUs this process may use
   std::int64_t max_pixels = io::kDefaultMaxPixels;
+  // The image's celestial WCS: checked and used for the pixel scale, ra/dec and the shear frame
+  // unless ignored (sky_frame.h).
+  WcsOptions wcs;
   std::stop_token stop{};
   // Optional: stages "read", then the estimator's ("noise generation", "detection",
   // "measurement"), then "catalogue", with item counts, for progress reports from another thread.
@@ -51,6 +55,7 @@ struct MeasureOutcome {
   fpfs::EstimatorSummary estimator;
   fpfs::ProcessSummary process;
   ResolvedObservation observation;
+  ImageWcs wcs;  // what the catalogue's ra/dec and shear frame came from
   std::string psf_description;
   std::string psf_grid_description;  // "grid 3x3 (psf_grid.json)" with a PSF grid, else empty
   std::int64_t nx = 0, ny = 0;
