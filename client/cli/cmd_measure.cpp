@@ -11,6 +11,7 @@
 #include <functional>
 #include <iostream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 #include "anacal/config/config_builder.h"
@@ -38,7 +39,7 @@ struct MeasureOptions {
   std::string image;
   bool local = false;
   std::string psf_file;
-  std::string psf_grid;  // JSON cell layout naming a PSF cube (local only for now)
+  std::string psf_grid;  // JSON cell layout naming a PSF cube (read here; remote: sent typed)
   // Numbers with a *_given flag: 0 is a value (refused where a positive one is needed by
   // number_rule(), at parse time), not "unset".
   double psf_fwhm = 0, psf_beta = 0;
@@ -208,19 +209,24 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
 }
 
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
-  // Before any upload: the anacal.v1 API has no field for a PSF grid yet.
-  if (!o.psf_grid.empty())
-    core::fail(core::ErrorCode::kInvalidArgument, "--psf-grid is supported with --local only (anacald cannot take a PSF grid yet)");
+  // A PSF grid's layout JSON is read here, with --local's checks and messages, before any upload;
+  // it travels typed (PsfGrid's edges) and its cube as an upload or, with --server-path, as the
+  // path the layout names (then a path on the server).
+  std::optional<psf::GridLayoutFile> grid;
+  if (!o.psf_grid.empty()) grid.emplace(psf::read_grid_layout(o.psf_grid));
   const OutputTarget target = output_target(o);
   // Fail on a bad output before any upload; the temporary file (beside it) is created only once
   // the measurement call, with its Ctrl-C handling, is under way. With --server-path the inputs are
-  // the server's files (the server checks its own output against them).
-  check_output_before_work(o, target, o.server_path ? std::vector<std::string>{}
-                                                    : std::vector<std::string>{o.image, o.psf_file, o.noise_image});
+  // the server's files (the server checks its own output against them), the layout JSON excepted.
+  check_output_before_work(o, target,
+                           o.server_path ? std::vector<std::string>{o.psf_grid}
+                                         : std::vector<std::string>{o.image, o.psf_file, o.noise_image, o.psf_grid,
+                                                                    grid ? grid->cube_path : std::string()});
   if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
     pipeline::check_fits_input(o.image, "image");
     if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
     if (!o.noise_image.empty()) pipeline::check_fits_input(o.noise_image, "noise image");
+    if (grid) pipeline::check_fits_input(grid->cube_path, "PSF grid cube");
   }
   std::unique_ptr<io::AtomicOutput> atomic;
 
@@ -268,6 +274,14 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
     req.mutable_psf()->set_model(v1::PSF_MODEL_MOFFAT);
     if (o.psf_fwhm_given) req.mutable_psf()->set_fwhm(o.psf_fwhm);  // 0 = the server's value
     if (o.psf_beta_given) req.mutable_psf()->set_beta(o.psf_beta);
+  }
+  if (grid) {
+    v1::PsfGrid* g = req.mutable_psf_grid();
+    for (double e : grid->layout.x_edges) g->add_x_edges(e);
+    for (double e : grid->layout.y_edges) g->add_y_edges(e);
+    g->set_layout_file_name(o.psf_grid);  // messages and the PSFGRID card as with --local
+    g->set_layout_sha256(grid->layout_sha256);
+    source(grid->cube_path, g->mutable_cube());
   }
   if (!o.noise_image.empty()) {
     req.set_renoise(v1::RENOISE_MODE_NOISE_IMAGE);
@@ -341,6 +355,11 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
     file.close();
     atomic->commit();
   }
+  if (grid)
+    note(global, "PSF: " + summary.psf_description() + " for detection and the noise covariance; PSF grid " +
+                     std::to_string(grid->layout.n_cells_x) + "x" + std::to_string(grid->layout.n_cells_y) + " (" +
+                     std::filesystem::path(o.psf_grid).filename().string() +
+                     ") for each source's measurement (column psf_cell)");
   note(global, summary_line(o.image, summary.nx(), summary.ny(), summary.detections(), summary.w_positive(), summary.g1(),
                             summary.g2(), summary.sigma0(), summary.renoising(), summary.threads(),
                             summary.timings().total_s(), target.path) +
@@ -438,12 +457,13 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("image", o->image, "FITS image")->required();
   cmd->add_flag("--local", o->local, "Run the core in this process (no anacald)");
   cmd->add_flag("--server-path", o->server_path,
-                "IMAGE, --psf and --noise-image are paths on the server (under its allowed roots); no upload");
+                "IMAGE, --psf, --noise-image and the --psf-grid cube are paths on the server (under its allowed "
+                "roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
   using config::NumberRule;
   cmd->add_option("--psf-grid", o->psf_grid,
                   "PSF grid layout (JSON naming a FITS cube, one PSF per cell) for the measurement of each "
-                  "source; --psf (or the configured PSF) stays the average PSF for detection (--local only)");
+                  "source; --psf (or the configured PSF) stays the average PSF for detection");
   cmd->add_option("--psf-fwhm", o->psf_fwhm, "Moffat PSF FWHM in arcsec")
       ->excludes(psf)
       ->check(number_rule("--psf-fwhm", NumberRule::kPositive))

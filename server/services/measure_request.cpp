@@ -6,6 +6,7 @@
 #include "anacal/proto_convert/estimator.h"
 #include "anacal/core/error.h"
 #include "anacal/io/atomic_file.h"
+#include "anacal/psf/grid_psf.h"
 
 namespace anacal::server {
 namespace {
@@ -89,6 +90,35 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     config::validate(req.settings);
   } catch (const core::Error& e) {
     fail(e.code(), std::string("psf: ") + e.what());
+  }
+
+  // ---- the PSF grid: its cube through input() as every file; the layout arrives typed
+  if (request.has_psf_grid()) {
+    const v1::PsfGrid& g = request.psf_grid();
+    if (!g.cube().hdu().empty())
+      fail(ErrorCode::kInvalidArgument, "psf_grid.cube.hdu: not supported (the cube is the file's 3-D image)");
+    if (g.layout_file_name().size() > 4096)
+      fail(ErrorCode::kInvalidArgument, "psf_grid.layout_file_name: longer than 4096 bytes");
+    const std::string& sha = g.layout_sha256();
+    if (!sha.empty() && (sha.size() != 64 || sha.find_first_not_of("0123456789abcdef") != std::string::npos))
+      fail(ErrorCode::kInvalidArgument, "psf_grid.layout_sha256: must be 64 lowercase hex digits (or empty)");
+    if (g.cube().source_case() == v1::ImageSource::SOURCE_NOT_SET)
+      fail(ErrorCode::kInvalidArgument, "psf_grid.cube: give server_path or upload_id");
+    pipeline::MeasureRequest::TypedPsfGrid& t = req.psf_grid_typed;
+    t.layout.n_cells_x = g.x_edges_size() - 1;
+    t.layout.n_cells_y = g.y_edges_size() - 1;
+    t.layout.x_edges.assign(g.x_edges().begin(), g.x_edges().end());
+    t.layout.y_edges.assign(g.y_edges().begin(), g.y_edges().end());
+    t.origin.name = g.layout_file_name().empty() ? "anacal.v1.PsfGrid" : g.layout_file_name();
+    t.origin.sha256 = sha;
+    try {
+      psf::validate(t.layout);  // before the cube is opened, with the messages of --psf-grid
+    } catch (const core::Error& e) {
+      fail(e.code(), "PSF grid " + t.origin.name + ": " + e.what());
+    }
+    p.psf_grid_cube = input(g.cube(), "psf_grid.cube");
+    t.cube_path = p.psf_grid_cube.path;
+    t.cube_sha256 = p.psf_grid_cube.sha256;
   }
 
   // ---- renoising

@@ -38,7 +38,8 @@ InputResolver server_path_resolver(const ServiceEnv& env, std::string no_root_hi
 struct PreparedMeasure {
   pipeline::MeasureRequest request;  // threads = the request's (0 = the caller's budget)
   MeasureInput image;
-  std::vector<MeasureInput> inputs;  // image, PSF image, noise image: every file read
+  std::vector<MeasureInput> inputs;  // image, PSF image, PSF grid cube, noise image: every file read
+  MeasureInput psf_grid_cube;        // path empty without a PSF grid
   std::string server_output;         // confined output path, empty = stream back
   bool ecsv = false;                 // the catalogue format when written as a file
 };

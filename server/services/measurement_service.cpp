@@ -221,6 +221,9 @@ void name_client_files(io::Header& h, const PreparedMeasure& prepared) {
   if (prepared.image.upload) h.set("IMAGE", pipeline::card_text(file_base(prepared.image.display_name)), "measured image");
   if (prepared.request.renoise == pipeline::RenoiseMode::kNoiseImage && prepared.inputs.back().upload)
     h.set("NOISEIMG", pipeline::card_text(file_base(prepared.inputs.back().display_name)), "renoising noise image");
+  if (prepared.psf_grid_cube.upload)
+    h.set("PSFGCUBE", pipeline::card_text(file_base(prepared.psf_grid_cube.display_name)),
+          "PSF grid cube (FITS, plane c = iy * PSFGNX + ix)");
 }
 
 // The summary's figures of this call (fill_measure_summary() has the measurement's).

@@ -1,7 +1,9 @@
 """Request builders: Python arguments -> anacal.v1 messages. No channel needed (unit-testable)."""
 from __future__ import annotations
 
+import hashlib
 import io
+import json
 import os
 from typing import Any, Dict, Iterable, Mapping, Optional
 
@@ -110,6 +112,58 @@ def psf_spec(psf: Any, image_source) -> Optional[common_pb2.PsfSpec]:
     spec = common_pb2.PsfSpec(model=common_pb2.PSF_MODEL_IMAGE)
     spec.image.CopyFrom(image_source(psf, "psf"))
     return spec
+
+
+def psf_grid_message(grid: Any, image_source) -> Optional[measure_pb2.PsfGrid]:
+    """PsfGrid from None, a layout JSON path (as `anacal-cli measure --psf-grid`: its psf_file is
+    resolved relative to it and sent through `image_source`, its edges typed, its name and SHA-256
+    for the PSFGRID / PSFGJSHA cards), a (cube, x_edges, y_edges) tuple or a dict with those keys
+    (cube: FITS path or 3-D array [cell, y, x]), or a PsfGrid message."""
+    if grid is None:
+        return None
+    if isinstance(grid, measure_pb2.PsfGrid):
+        return grid
+    if isinstance(grid, Mapping):
+        unknown = sorted(set(grid) - {"cube", "x_edges", "y_edges"})
+        if unknown or "cube" not in grid:
+            raise ValueError("psf_grid: a dict needs cube, x_edges, y_edges" +
+                             (f" (unknown key(s) {', '.join(unknown)})" if unknown else ""))
+        grid = (grid["cube"], grid.get("x_edges", ()), grid.get("y_edges", ()))
+    if isinstance(grid, tuple):
+        if len(grid) != 3:
+            raise ValueError("psf_grid: give (cube, x_edges, y_edges)")
+        cube, xe, ye = grid
+        msg = measure_pb2.PsfGrid(x_edges=[float(v) for v in xe], y_edges=[float(v) for v in ye])
+        msg.cube.CopyFrom(image_source(cube, "psf_grid_cube"))
+        return msg
+    path = os.fspath(grid)
+    where = f"PSF grid {path}"
+    with open(path, "rb") as f:
+        data = f.read()
+    try:
+        layout = json.loads(data)
+    except ValueError as e:
+        raise ValueError(f"{where}: not valid JSON ({e})") from None
+    if not isinstance(layout, dict):
+        raise ValueError(f"{where}: must be a JSON object")
+    for key, kind in (("psf_file", str), ("n_cells_x", int), ("n_cells_y", int), ("x_edges", list),
+                      ("y_edges", list)):
+        if key not in layout:
+            raise ValueError(f'{where}: no "{key}" field')
+        if not isinstance(layout[key], kind) or isinstance(layout[key], bool):
+            raise ValueError(f'{where}: "{key}" has the wrong type ({type(layout[key]).__name__})')
+    for axis in ("x", "y"):  # the counts are not sent: the edges carry them
+        n, edges = layout[f"n_cells_{axis}"], layout[f"{axis}_edges"]
+        if n >= 1 and len(edges) != n + 1:
+            raise ValueError(f"{where}: {axis}_edges must have n_cells + 1 = {n + 1} values, got {len(edges)}")
+    if not layout["psf_file"]:
+        raise ValueError(f'{where}: "psf_file" is empty')
+    cube = os.path.join(os.path.dirname(path), layout["psf_file"])
+    msg = measure_pb2.PsfGrid(x_edges=[float(v) for v in layout["x_edges"]],
+                              y_edges=[float(v) for v in layout["y_edges"]],
+                              layout_file_name=path, layout_sha256=hashlib.sha256(data).hexdigest())
+    msg.cube.CopyFrom(image_source(cube, "psf_grid_cube"))
+    return msg
 
 
 def renoise_fields(req: measure_pb2.MeasureImageRequest, *, noise_source, renoise_seed, no_renoise) -> None:

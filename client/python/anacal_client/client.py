@@ -331,7 +331,7 @@ class Client:
     def measure_request(self, image: Any, psf: Any = None, noise_image: Any = None,
                         noise_variance: Optional[float] = None, pixel_scale: Optional[float] = None,
                         renoise_seed: Optional[int] = None, no_renoise: bool = False,
-                        server_path: bool = False, *, hdu: Optional[str] = None,
+                        server_path: bool = False, *, hdu: Optional[str] = None, psf_grid: Any = None,
                         columns: Optional[List[str]] = None, raw_columns: bool = True,
                         batch_bytes: int = 0, server_output_path: Optional[str] = None,
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
@@ -353,6 +353,9 @@ class Client:
         spec = rq.psf_spec(psf, lambda v, what: self._source(v, what, server_path, uploads, progress))
         if spec is not None:
             req.psf.CopyFrom(spec)
+        grid = rq.psf_grid_message(psf_grid, lambda v, what: self._source(v, what, server_path, uploads, progress))
+        if grid is not None:
+            req.psf_grid.CopyFrom(grid)
         noise = None if noise_image is None else self._source(noise_image, "noise_image", server_path,
                                                                uploads, progress)
         rq.renoise_fields(req, noise_source=noise, renoise_seed=renoise_seed, no_renoise=no_renoise)
@@ -370,6 +373,9 @@ class Client:
 
         image: a FITS path (uploaded unless server_path=True) or a 2-D numpy array. psf: None
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
+        psf_grid: a PSF varying across the field for each source's measurement (psf stays the
+        average PSF): a layout JSON path as `anacal-cli measure --psf-grid` (its cube uploaded,
+        or named on the server with server_path=True), or (cube, x_edges, y_edges).
         Keyword settings are the FpfsSettings fields (snr_min=10, preset="paper_table1",
         threshold_units="sigma", m00_max=-1 for no upper cut, ...; sent as EstimatorConfig.fpfs)
         and mag_zero, yaml, overrides; also

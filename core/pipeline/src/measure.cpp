@@ -116,7 +116,7 @@ void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutco
 void add_psf_grid_provenance(io::Header& h, const psf::GridPsfFile& grid) {
   const psf::GridLayout& g = grid.model.layout();
   h.set("PSFGRID", basename(grid.layout_path), "PSF grid layout (JSON): per-source measurement PSF");
-  h.set("PSFGJSHA", grid.layout_sha256, "SHA-256 of the PSF grid layout file");
+  if (!grid.layout_sha256.empty()) h.set("PSFGJSHA", grid.layout_sha256, "SHA-256 of the PSF grid layout file");
   h.set("PSFGCUBE", basename(grid.cube_path), "PSF grid cube (FITS, plane c = iy * PSFGNX + ix)");
   h.set("PSFGCSHA", grid.cube_sha256, "SHA-256 of the PSF grid cube file");
   h.set("PSFGNX", g.n_cells_x, "PSF grid cells along x");
@@ -149,6 +149,16 @@ std::string default_catalogue_path(const std::string& image_path, const std::str
     }
   }
   return (p.parent_path() / (stem + "_anacal" + extension)).string();
+}
+
+bool has_psf_grid(const MeasureRequest& req) {
+  return !req.psf_grid_path.empty() || !req.psf_grid_typed.cube_path.empty();
+}
+
+psf::GridPsfFile read_request_psf_grid(const MeasureRequest& req) {
+  if (!req.psf_grid_path.empty()) return psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix);
+  const MeasureRequest::TypedPsfGrid& t = req.psf_grid_typed;
+  return psf::load_grid_psf(t.layout, t.cube_path, req.settings.fpfs.npix, t.origin, t.cube_sha256);
 }
 
 MeasureOutcome measure_image(const MeasureRequest& req) {
@@ -209,8 +219,8 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     out.warnings.push_back("the PSF image loses " + std::to_string(100 * psf.psf.cropped_flux_fraction) +
                            "% of its flux when cropped to the stamp size");
   std::optional<psf::GridPsfFile> grid;
-  if (!req.psf_grid_path.empty()) {
-    grid.emplace(psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix));
+  if (has_psf_grid(req)) {
+    grid.emplace(read_request_psf_grid(req));
     out.psf_grid_description = grid->model.describe();
     for (std::size_t c = 0; c < grid->plane_sums.size(); ++c)
       if (std::abs(grid->plane_sums[c] - 1.0) > 1e-3)
@@ -289,7 +299,7 @@ MemoryEstimate estimate_measure_memory(const MeasureRequest& req) {
                req.image_path + ": image " + std::to_string(shape.nx) + "x" + std::to_string(shape.ny) +
                    " has more pixels than the limit of " + std::to_string(req.max_pixels));
   std::int64_t cells = 0;
-  if (!req.psf_grid_path.empty()) cells = psf::read_grid_psf(req.psf_grid_path, req.settings.fpfs.npix).model.layout().num_cells();
+  if (has_psf_grid(req)) cells = read_request_psf_grid(req).model.layout().num_cells();
   return estimate_measure_memory(shape.nx, shape.ny, req.renoise, req.threads, cells, req.settings.fpfs.npix);
 }
 

@@ -137,24 +137,36 @@ std::string grid_psf_cube_path(const std::string& layout_path) {
   return resolve_cube(layout_path, parse_layout(layout_path, read_text(layout_path, "PSF grid")));
 }
 
-GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
+GridLayoutFile read_grid_layout(const std::string& layout_path) {
   const std::string where = "PSF grid " + layout_path;
   const std::string text = read_text(layout_path, "PSF grid");
   const nlohmann::json j = parse_layout(layout_path, text);
-  GridLayout layout;
-  layout.n_cells_x = field<int>(j, "n_cells_x", where);
-  layout.n_cells_y = field<int>(j, "n_cells_y", where);
-  layout.x_edges = field<std::vector<double>>(j, "x_edges", where);
-  layout.y_edges = field<std::vector<double>>(j, "y_edges", where);
-  const std::string cube_path = resolve_cube(layout_path, j);
+  GridLayoutFile f;
+  f.layout_path = layout_path;
+  f.layout.n_cells_x = field<int>(j, "n_cells_x", where);
+  f.layout.n_cells_y = field<int>(j, "n_cells_y", where);
+  f.layout.x_edges = field<std::vector<double>>(j, "x_edges", where);
+  f.layout.y_edges = field<std::vector<double>>(j, "y_edges", where);
+  f.cube_path = resolve_cube(layout_path, j);
+  try {
+    validate(f.layout);
+  } catch (const core::Error& e) {
+    invalid(where + ": " + e.what());
+  }
+  f.layout_sha256 = core::sha256_hex(text);
+  return f;
+}
+
+GridPsfFile load_grid_psf(GridLayout layout, const std::string& cube_path, int npix, const GridLayoutOrigin& origin,
+                          const std::string& cube_sha256) {
+  const std::string where = "PSF grid " + origin.name;
   try {
     validate(layout);
   } catch (const core::Error& e) {
     invalid(where + ": " + e.what());
   }
-
   core::InputFile cube_file(cube_path, "PSF grid cube");  // a regular file before CFITSIO opens it
-  const std::string cube_sha = core::sha256_hex(cube_file);
+  const std::string cube_sha = cube_sha256.empty() ? core::sha256_hex(cube_file) : cube_sha256;
   io::FitsCube cube = io::read_image_cube(cube_path);
   if (static_cast<int>(cube.planes.size()) != layout.num_cells())
     invalid(where + ": the layout has " + std::to_string(layout.num_cells()) + " cells (" +
@@ -179,8 +191,13 @@ GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
   // Normalised exactly as --psf is (prepare_psf_image: divided by the sum), so a grid whose every
   // plane is the --psf image measures bit for bit as --psf alone.
   for (core::ImageD& p : cube.planes) p = prepare_psf_image(p, static_cast<int>(p.nx())).image;
-  GridPsf model(std::move(layout), std::move(cube.planes), std::filesystem::path(layout_path).filename().string());
-  return GridPsfFile{std::move(model), layout_path, cube_path, core::sha256_hex(text), cube_sha, std::move(sums)};
+  GridPsf model(std::move(layout), std::move(cube.planes), std::filesystem::path(origin.name).filename().string());
+  return GridPsfFile{std::move(model), origin.name, cube_path, origin.sha256, cube_sha, std::move(sums)};
+}
+
+GridPsfFile read_grid_psf(const std::string& layout_path, int npix) {
+  GridLayoutFile f = read_grid_layout(layout_path);
+  return load_grid_psf(std::move(f.layout), f.cube_path, npix, {layout_path, f.layout_sha256});
 }
 
 }  // namespace anacal::psf

@@ -15,6 +15,7 @@
 #include "anacal/io/fits_image.h"
 #include "anacal/io/table.h"
 #include "anacal/pipeline/observation.h"
+#include "anacal/psf/grid_psf.h"
 
 namespace anacal::pipeline {
 
@@ -30,6 +31,13 @@ struct MeasureRequest {
   // with the PSF of its cell; settings.observation.psf stays the average PSF for detection, kmax,
   // sigma0 and the thresholds. Adds the psf_cell column and the PSFG* header cards.
   std::string psf_grid_path;
+  // Or the layout typed (anacald's anacal.v1 PsfGrid), used when psf_grid_path is empty and
+  // psf_grid_typed.cube_path is set: the same checks, model, column and cards as the JSON file.
+  struct TypedPsfGrid {
+    psf::GridLayout layout;
+    std::string cube_path, cube_sha256;  // cube_sha256: verified by the caller (uploads), empty = computed
+    psf::GridLayoutOrigin origin;        // the client's layout file name and digest (provenance)
+  } psf_grid_typed;
   // Digests the caller has already verified (anacald's uploads); empty = compute from the file.
   std::string image_sha256, noise_image_sha256;
   std::uint64_t noise_seed = 0;  // kSeed
@@ -56,6 +64,11 @@ struct MeasureOutcome {
 };
 
 MeasureOutcome measure_image(const MeasureRequest& request);
+
+// True when the request names a PSF grid (a layout file or a typed layout).
+bool has_psf_grid(const MeasureRequest& request);
+// The request's PSF grid read and checked (psf::read_grid_psf or psf::load_grid_psf).
+psf::GridPsfFile read_request_psf_grid(const MeasureRequest& request);
 
 // Peak memory of measure_image(), before reading any pixels (docs/design/service.md §4: checked against the
 // server's budget, reported by dry runs). Conservative: the catalogue is sized for one detection

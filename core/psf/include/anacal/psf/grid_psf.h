@@ -50,12 +50,36 @@ class GridPsf final : public PsfModel {
 
 struct GridPsfFile {
   GridPsf model;
-  std::string layout_path, cube_path;   // the cube resolved relative to the layout's folder
-  std::string layout_sha256, cube_sha256;
+  std::string layout_path, cube_path;   // the layout file (or its origin's name), the cube read
+  std::string layout_sha256, cube_sha256;  // layout_sha256 empty when the origin gave none
   std::vector<double> plane_sums;        // as stored; the model's planes are divided by them
 };
 
-// Reads and validates the layout JSON and its cube: the JSON must parse and hold psf_file,
+// A layout JSON read and validated, its cube not yet opened (anacal-cli's remote measure reads this
+// much locally and sends the layout typed; read_grid_psf() goes on to the cube).
+struct GridLayoutFile {
+  GridLayout layout;
+  std::string layout_path, cube_path;  // the cube resolved relative to the layout's folder
+  std::string layout_sha256;           // of the JSON file's bytes
+};
+
+// The JSON must parse and hold psf_file, n_cells_x, n_cells_y, x_edges, y_edges of the right
+// types, and the layout must validate(); kInvalidArgument "PSF grid LAYOUT: ..." otherwise.
+GridLayoutFile read_grid_layout(const std::string& layout_path);
+
+// Where a layout came from, for messages and provenance (the JSON file, or anacald's typed
+// anacal.v1 PsfGrid with the client's file name and digest when it sent them).
+struct GridLayoutOrigin {
+  std::string name;     // "PSF grid NAME: ..." in messages; the file name in describe()
+  std::string sha256;   // of the layout file, empty when unknown
+};
+
+// The model from a validated layout and its cube (the second half of read_grid_psf(): one set of
+// checks and messages for both callers). `cube_sha256` empty = computed from the file.
+GridPsfFile load_grid_psf(GridLayout layout, const std::string& cube_path, int npix, const GridLayoutOrigin& origin,
+                          const std::string& cube_sha256 = {});
+
+// Reads and validates the layout JSON and its cube (read_grid_layout, then load_grid_psf): the JSON must parse and hold psf_file,
 // n_cells_x, n_cells_y, x_edges, y_edges of the right types; the cube must be a 3-D FITS image with
 // n_cells_x * n_cells_y planes of `npix` x `npix` (when npix > 0), finite with a positive sum;
 // each plane is then normalised to unit sum as prepare_psf_image does for --psf. Every refusal is
