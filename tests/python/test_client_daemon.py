@@ -10,6 +10,7 @@ target exists; until then the whole file is skipped, exit 77), ANACAL_CLI.
 """
 import hashlib
 import io
+import json
 import os
 import shutil
 import signal
@@ -318,6 +319,69 @@ class DaemonTests(unittest.TestCase):
             self.assertEqual(job_file["CATALOG"].data.tobytes(), s["CATALOG"].data.tobytes())
             for key in ("CONFSHA", "PSFSHA", "IMAGESHA", "NOISEVAR", "PIXSCALE"):
                 self.assertEqual(job_file["CATALOG"].header[key], s["CATALOG"].header[key], key)
+
+    def psf_grid_files(self):
+        """The varying_psf reference grid copied under the root, and the CLI's --local catalogue of
+        the reference field measured with it."""
+        ref = os.path.join(os.environ["ANACAL_REFERENCE_DIR"], "fpfs")
+        d = os.path.join(self.root, "grid")
+        if not os.path.isdir(d):
+            os.makedirs(d)
+            for name in ("psf_grid.json", "psf_grid.fits", "psf.fits"):
+                shutil.copy(os.path.join(ref, "varying_psf", name), d)
+            shutil.copy(os.path.join(ref, "isolated_exp", "image.fits"), d)
+            run_cli("-q", "measure", "--local", os.path.join(d, "image.fits"), "--psf", os.path.join(d, "psf.fits"),
+                    "--psf-grid", os.path.join(d, "psf_grid.json"), "--noise-seed", "2", "--noise-variance", "0.3549",
+                    "--pixel-scale", "0.2", "-o", os.path.join(self.tmp, "grid_local.fits"))
+        return d, Table.read(os.path.join(self.tmp, "grid_local.fits"), hdu="CATALOG")
+
+    def test_psf_grid_layout_file_or_typed_is_identical_to_local(self):
+        # measure(psf_grid="grid.json") sends the layout typed and uploads (or names) the cube; the
+        # catalogue is --local's, psf_cell and the PSFG* cards included; (cube, x_edges, y_edges)
+        # with an array cube gives the same columns.
+        d, local = self.psf_grid_files()
+        common = dict(noise_variance=0.3549, pixel_scale=0.2, renoise_seed=2)
+        image, psf, layout = (os.path.join(d, n) for n in ("image.fits", "psf.fits", "psf_grid.json"))
+        uploaded = self.client.measure(image, psf, psf_grid=layout, **common)
+        assert_identical(self, uploaded, local)
+        self.assertEqual(local.colnames[-1], "psf_cell")
+        self.assertGreater(len(set(local["psf_cell"])), 1)
+        for key in ("PSFGRID", "PSFGJSHA", "PSFGCUBE", "PSFGCSHA", "PSFGNX", "PSFGNY"):
+            self.assertEqual(uploaded.meta[key], local.meta[key], key)
+        self.assertEqual(uploaded.meta["PSFGJSHA"], hashlib.sha256(open(layout, "rb").read()).hexdigest())
+        assert_identical(self, self.client.measure(image, psf, psf_grid=layout, server_path=True, **common), local)
+        spec = json.load(open(layout))
+        cube = fits.getdata(os.path.join(d, "psf_grid.fits"))
+        typed = self.client.measure(image, psf, psf_grid=(cube, spec["x_edges"], spec["y_edges"]), **common)
+        assert_identical(self, typed, local)
+        self.assertEqual(typed.meta["PSFGRID"], "anacal.v1.PsfGrid")
+        self.assertNotIn("PSFGJSHA", typed.meta)
+        # A bad layout: INVALID_ARGUMENT with the message of --local.
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(image, psf, psf_grid=(cube, spec["x_edges"][::-1], spec["y_edges"]), **common)
+        self.assertEqual(ctx.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("x_edges must be strictly increasing", str(ctx.exception))
+        self.assert_serving()
+
+    def test_psf_grid_as_a_stream_and_as_a_job_gives_the_same_catalogue(self):
+        d, local = self.psf_grid_files()
+        req = self.client.measure_request(os.path.join(d, "image.fits"), os.path.join(d, "psf.fits"),
+                                          psf_grid=os.path.join(d, "psf_grid.json"), server_path=True,
+                                          renoise_seed=2, noise_variance=0.3549, pixel_scale=0.2, output_format="fits")
+        streamed = self.client._run_measure(req, None, 120)
+        job_req = measure_pb2.MeasureImageRequest()
+        job_req.CopyFrom(req)
+        out = os.path.join(self.root, "grid_job_anacal.fits")
+        job_req.output.server_output_path = out
+        job_req.output.overwrite = True
+        final = self.client.wait_job(self.client.submit_job(job_req)["job_id"], timeout=120)
+        self.assertEqual(final["state"], "JOB_STATE_SUCCEEDED", final)
+        with fits.open(out) as job_file, fits.open(io.BytesIO(next(iter(streamed.meta["files"].values())))) as s:
+            self.assertEqual(job_file["CATALOG"].data.tobytes(), s["CATALOG"].data.tobytes())
+            self.assertEqual(job_file["CATALOG"].columns.names[-1], "psf_cell")
+            for key in ("PSFGRID", "PSFGJSHA", "PSFGCUBE", "PSFGCSHA", "PSFSHA", "IMAGESHA"):
+                self.assertEqual(job_file["CATALOG"].header[key], s["CATALOG"].header[key], key)
+        assert_identical(self, Table.read(out, hdu="CATALOG"), local)
 
 
 @unittest.skipIf(SKIP, SKIP)

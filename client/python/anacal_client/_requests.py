@@ -66,13 +66,13 @@ def estimator_config(settings: Mapping[str, Any]) -> common_pb2.EstimatorConfig:
     return cfg
 
 
-def array_to_fits(array: Any, header: Optional[Mapping[str, Any]] = None) -> bytes:
-    """A 2-D numpy array as the bytes of a FITS file with one primary image HDU."""
+def array_to_fits(array: Any, header: Optional[Mapping[str, Any]] = None, ndim: int = 2) -> bytes:
+    """A 2-D (or `ndim`-D) numpy array as the bytes of a FITS file with one primary image HDU."""
     from astropy.io import fits
 
     data = np.asarray(array)
-    if data.ndim != 2:
-        raise ValueError(f"image array must be 2-D, got shape {data.shape}")
+    if data.ndim != ndim:
+        raise ValueError(f"image array must be {ndim}-D, got shape {data.shape}")
     if data.dtype.kind not in "fiu":
         raise ValueError(f"image array must be numeric, got dtype {data.dtype}")
     if data.dtype.kind in "iu" or data.dtype.itemsize < 4:
@@ -134,6 +134,8 @@ def psf_grid_message(grid: Any, image_source) -> Optional[measure_pb2.PsfGrid]:
             raise ValueError("psf_grid: give (cube, x_edges, y_edges)")
         cube, xe, ye = grid
         msg = measure_pb2.PsfGrid(x_edges=[float(v) for v in xe], y_edges=[float(v) for v in ye])
+        if is_array(cube):  # [cell, y, x]
+            cube = array_to_fits(cube, ndim=3)
         msg.cube.CopyFrom(image_source(cube, "psf_grid_cube"))
         return msg
     path = os.fspath(grid)

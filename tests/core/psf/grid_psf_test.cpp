@@ -77,6 +77,36 @@ TEST(GridPsfFile, ReadsTheReferenceGrid) {
   EXPECT_EQ(f.model.describe(), "grid 3x3 (psf_grid.json)");
 }
 
+// anacald's typed layout (anacal.v1 PsfGrid) goes through load_grid_psf, the second half of
+// read_grid_psf: the same planes, cells and digests as the layout file; the same messages.
+TEST(GridPsfFile, TypedLayoutGivesTheModelOfTheLayoutFile) {
+  const GridPsfFile file = read_grid_psf(reference("varying_psf/psf_grid.json"), 64);
+  const GridLayoutFile layout = read_grid_layout(reference("varying_psf/psf_grid.json"));
+  EXPECT_EQ(layout.cube_path, file.cube_path);
+  EXPECT_EQ(layout.layout_sha256, file.layout_sha256);
+  const GridPsfFile typed = load_grid_psf(layout.layout, layout.cube_path, 64, {"client/psf_grid.json", "abc"});
+  EXPECT_EQ(typed.model.describe(), "grid 3x3 (psf_grid.json)");
+  EXPECT_EQ(typed.layout_sha256, "abc");
+  EXPECT_EQ(typed.cube_sha256, file.cube_sha256);
+  ASSERT_EQ(typed.model.planes().size(), file.model.planes().size());
+  for (std::size_t c = 0; c < typed.model.planes().size(); ++c)
+    EXPECT_EQ(typed.model.planes()[c].values(), file.model.planes()[c].values()) << c;
+  EXPECT_EQ(typed.model.layout().x_edges, file.model.layout().x_edges);
+  // A digest the caller verified is kept, not recomputed.
+  EXPECT_EQ(load_grid_psf(layout.layout, layout.cube_path, 64, {"g", ""}, std::string(64, 'f')).cube_sha256,
+            std::string(64, 'f'));
+  GridLayout bad = layout.layout;
+  std::swap(bad.x_edges[1], bad.x_edges[2]);
+  try {
+    load_grid_psf(bad, layout.cube_path, 64, {"client.json", ""});
+    FAIL() << "accepted decreasing edges";
+  } catch (const core::Error& e) {
+    EXPECT_EQ(e.code(), core::ErrorCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("PSF grid client.json: x_edges must be strictly increasing"), std::string::npos)
+        << e.what();
+  }
+}
+
 class BadGridFile : public ::testing::Test {
  protected:
   void SetUp() override {

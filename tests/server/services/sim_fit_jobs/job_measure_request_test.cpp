@@ -222,5 +222,63 @@ TEST_F(JobMeasureRequestTest, OutputFormatEcsvAndTheOutputNeverReplacesAnInput) 
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "x");
 }
 
+// MeasureImageRequest.psf_grid (field 14): the typed layout and the cube reach the core as the
+// typed grid (the cube through the path policy, as every input), a bad layout is refused with
+// --psf-grid's message before the core runs, and the output may not replace the cube.
+TEST_F(JobMeasureRequestTest, PsfGridReachesTheCoreWithItsCubeThroughThePathPolicy) {
+  const fs::path cube = base / "root" / "cube.fits";
+  std::ofstream(cube) << "x";
+  std::vector<pipeline::MeasureRequest> seen;
+  EXPECT_CALL(*core, measure(_)).WillOnce(Invoke([&](const pipeline::MeasureRequest& r) {
+    seen.push_back(r);
+    return one_row();
+  }));
+  auto with_grid = [&](const std::string& id, const fs::path& cube_path) {
+    v1::SubmitJobRequest r = measure_job(id);
+    v1::PsfGrid* g = r.mutable_measure()->mutable_psf_grid();
+    g->mutable_cube()->set_server_path(cube_path.string());
+    for (double e : {-0.5, 300.0, 1023.5}) g->add_x_edges(e);
+    for (double e : {-0.5, 200.0, 600.0, 1023.5}) g->add_y_edges(e);
+    g->set_layout_file_name("dir/grid.json");
+    g->set_layout_sha256(std::string(64, 'a'));
+    return r;
+  };
+  const v1::Job job = run(with_grid("grid", cube));
+  ASSERT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.error().message();
+  ASSERT_EQ(seen.size(), 1u);
+  const pipeline::MeasureRequest::TypedPsfGrid& t = seen[0].psf_grid_typed;
+  EXPECT_TRUE(seen[0].psf_grid_path.empty());
+  EXPECT_EQ(t.cube_path, fs::canonical(cube).string());
+  EXPECT_EQ(t.layout.n_cells_x, 2);
+  EXPECT_EQ(t.layout.n_cells_y, 3);
+  EXPECT_EQ(t.layout.x_edges, (std::vector<double>{-0.5, 300.0, 1023.5}));
+  EXPECT_EQ(t.origin.name, "dir/grid.json");
+  EXPECT_EQ(t.origin.sha256, std::string(64, 'a'));
+
+  fs::create_directories(base / "outside");
+  std::ofstream(base / "outside" / "cube.fits") << "x";
+  const v1::Job outside = run(with_grid("outside", base / "outside" / "cube.fits"));
+  EXPECT_EQ(outside.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(outside.error().code(), grpc::StatusCode::PERMISSION_DENIED) << outside.error().message();
+
+  v1::SubmitJobRequest bad = with_grid("bad", cube);
+  bad.mutable_measure()->mutable_psf_grid()->set_x_edges(1, 2000.0);
+  const v1::Job refused = run(bad);
+  EXPECT_EQ(refused.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(refused.error().code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error().message(), ::testing::HasSubstr("PSF grid dir/grid.json: x_edges must be strictly increasing"));
+
+  v1::SubmitJobRequest sha = with_grid("sha", cube);
+  sha.mutable_measure()->mutable_psf_grid()->set_layout_sha256("xyz");
+  EXPECT_EQ(run(sha).error().code(), grpc::StatusCode::INVALID_ARGUMENT);
+
+  v1::SubmitJobRequest onto = with_grid("onto", cube);
+  onto.mutable_measure()->mutable_output()->set_server_output_path(cube.string());
+  onto.mutable_measure()->mutable_output()->set_overwrite(true);
+  const v1::Job replaced = run(onto);
+  EXPECT_EQ(replaced.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(replaced.error().code(), grpc::StatusCode::INVALID_ARGUMENT) << replaced.error().message();
+}
+
 }  // namespace
 }  // namespace anacal::server
