@@ -2,7 +2,7 @@
 # anacal-cli measure --psf-grid: a bad PSF grid (layout JSON or its cube) is refused before any
 # measurement with a message naming the problem and exit 3; a good one adds the psf_cell column
 # (last, int32) and the PSFG* provenance cards; a grid whose every plane is the average PSF gives
-# the catalogue of --psf alone (every fpfs_* value); remote use is refused before any upload.
+# the catalogue of --psf alone (every fpfs_* value); remote, a bad layout is refused before any upload.
 # (Agreement with AnaCal on varying_psf is in test_reference_fpfs.sh.)
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
@@ -54,8 +54,10 @@ done
 cp "$work/same.fits" "$work/cube_copy.fits"
 check grid-out-is-cube 3 "$cli" measure "$image" "${base[@]}" --psf-grid "$work/same.json" -o "$work/same.fits" --overwrite
 cmp -s "$work/same.fits" "$work/cube_copy.fits" && pass || fail "the cube was overwritten"
-check grid-remote 3 "$cli" measure "$image" --psf-grid "$d/psf_grid.json" -o "$work/x.fits"
-expect_grep grid-remote-msg 'supported with --local only' "$work/err"
+# Remote, the CLI reads the layout itself: a bad one is refused before any connection (no server
+# here), with --local's message (the remote path proper is test_remote_psf_grid.sh).
+check grid-remote-bad-layout 3 "$cli" --server 127.0.0.1:1 measure "$image" --psf-grid "$work/edges.json" -o "$work/x.fits"
+expect_grep grid-remote-bad-layout-msg 'strictly increasing' "$work/err"
 
 check grid-same 0 "$cli" measure "$image" "${base[@]}" --psf-grid "$work/same.json" -o "$work/same_cat.fits"
 expect_grep grid-note 'PSF grid 3x3 \(same.json\) for each source' "$work/err"

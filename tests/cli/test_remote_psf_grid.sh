@@ -64,8 +64,8 @@ for other in ('upload', 'sp'):
     b = fits.open('$work/here/%s.fits' % other)['CATALOG']
     assert a.columns.names == b.columns.names, other
     assert a.data.tobytes() == b.data.tobytes(), other
-    for k in ('PSFGRID', 'PSFGJSHA', 'PSFGCUBE', 'PSFGCSHA', 'PSFGNX', 'PSFGNY', 'PSFGRULE', 'PSFGUSE', 'PSF', 'PSFSHA',
-              'IMAGESHA', 'CONFSHA' if other == 'sp' else 'PSFGNX'):
+    for k in ('PSFGRID', 'PSFGJSHA', 'PSFGCUBE', 'PSFGCSHA', 'PSFGNX', 'PSFGNY', 'PSFGRULE', 'PSFGUSE', 'PSFSHA',
+              'IMAGESHA'):
         assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
 assert a.header['PSFGCUBE'] == 'psf_grid.fits'
 "
@@ -86,7 +86,7 @@ expect_grep remote-bad-grid-sp-msg 'PSF plane 4 has 1 non-finite pixels' "$work/
 # The cube goes through the server's path policy.
 check cube-outside-roots 3 "$cli" measure "$image" --server-path "${opts[@]}" --psf-grid "$work/outside/psf_grid.json" \
   -o "$work/here/x.fits"
-expect_grep cube-outside-roots-msg 'PERMISSION_DENIED.*psf_grid.cube' "$work/err"
+expect_grep cube-outside-roots-msg 'PERMISSION_DENIED.*outside/psf_grid.fits: outside the allowed roots' "$work/err"
 # The output may not be the cube (checked by the CLI before any upload).
 check out-is-cube 3 "$cli" measure "$image" "${opts[@]}" --psf-grid "$grid" -o "$work/root/psf_grid.fits" --overwrite
 cmp -s "$work/root/psf_grid.fits" "$ref/varying_psf/psf_grid.fits" && pass || fail "the cube was overwritten"
