@@ -348,9 +348,11 @@ class DaemonTests(unittest.TestCase):
         self.assertGreater(len(set(local["psf_cell"])), 1)
         for key in ("PSFGRID", "PSFGJSHA", "PSFGCUBE", "PSFGCSHA", "PSFGNX", "PSFGNY"):
             self.assertEqual(uploaded.meta[key], local.meta[key], key)
-        self.assertEqual(uploaded.meta["PSFGJSHA"], hashlib.sha256(open(layout, "rb").read()).hexdigest())
+        with open(layout, "rb") as f:
+            layout_bytes = f.read()
+        self.assertEqual(uploaded.meta["PSFGJSHA"], hashlib.sha256(layout_bytes).hexdigest())
         assert_identical(self, self.client.measure(image, psf, psf_grid=layout, server_path=True, **common), local)
-        spec = json.load(open(layout))
+        spec = json.loads(layout_bytes)
         cube = fits.getdata(os.path.join(d, "psf_grid.fits"))
         typed = self.client.measure(image, psf, psf_grid=(cube, spec["x_edges"], spec["y_edges"]), **common)
         assert_identical(self, typed, local)
