@@ -5,6 +5,7 @@
 // and the catalogue file the server streams back is written here atomically.
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,7 @@
 #include "anacal/core/threads.h"
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
+#include "anacal/mask/mask.h"
 #include "anacal/pipeline/measure.h"
 #include "anacal/psf/grid_psf.h"
 #include "anacal/v1/measure.grpc.pb.h"
@@ -61,7 +63,48 @@ struct MeasureOptions {
   int threads = 0;
   bool server_path = false;
   bool dry_run = false;
+  // Masking (issue 15 item 2): planes of other files or of IMAGE's file, bright stars, a preset.
+  std::string mask, mask_hdu, mask_bits, star_catalog, variance, variance_hdu, planes;
+  bool masking_given() const {
+    return !mask.empty() || !mask_hdu.empty() || !mask_bits.empty() || !star_catalog.empty() || !variance.empty() ||
+           !variance_hdu.empty() || !planes.empty();
+  }
 };
+
+// The masking inputs of the options: --mask/--variance name files (default IMAGE's own file when
+// only --mask-hdu/--variance-hdu is given); --planes lsst picks IMAGE, MASK and VARIANCE by EXTNAME
+// (each unless given otherwise) and the LSST/HSC bad-pixel planes as mask bits (mask::lsst_mask_bits).
+pipeline::MaskInputs masking_inputs(const MeasureOptions& o, io::HduSelector& image_hdu) {
+  pipeline::MaskInputs m;
+  const bool lsst = o.planes == "lsst";
+  if (lsst && o.hdu.empty()) image_hdu = io::HduSelector::name("IMAGE");
+  if (!o.mask.empty() || !o.mask_hdu.empty() || lsst) {
+    m.mask_path = o.mask.empty() ? o.image : o.mask;
+    m.mask_hdu = !o.mask_hdu.empty()          ? io::HduSelector::parse(o.mask_hdu)
+                 : lsst && o.mask.empty()     ? io::HduSelector::name("MASK")
+                                              : io::HduSelector::first_image();
+  }
+  m.mask_bits = o.mask_bits;
+  m.lsst_bits = lsst;
+  if (!o.variance.empty() || !o.variance_hdu.empty() || lsst) {
+    m.variance_path = o.variance.empty() ? o.image : o.variance;
+    m.variance_hdu = !o.variance_hdu.empty()      ? io::HduSelector::parse(o.variance_hdu)
+                     : lsst && o.variance.empty() ? io::HduSelector::name("VARIANCE")
+                                                  : io::HduSelector::first_image();
+  }
+  m.star_catalog_path = o.star_catalog;
+  return m;
+}
+
+std::string masking_text(const pipeline::MaskSummary& m, const pipeline::ResolvedObservation& obs) {
+  std::ostringstream s;
+  s.precision(4);
+  s << "masked " << m.counts.masked << " pixels (" << 100 * m.counts.masked_fraction() << "%: mask plane "
+    << m.counts.pixel_mask << " with bits " << m.bits << ", star discs " << m.counts.star_disc << ", non-finite "
+    << m.counts.non_finite << ")";
+  if (m.variance_median) s << "; noise variance " << obs.noise_variance << " = variance plane median over unmasked pixels";
+  return s.str();
+}
 
 std::string megabytes(std::int64_t bytes) {
   std::ostringstream s;
@@ -208,6 +251,60 @@ void delete_upload(v1::MeasurementService::Stub& stub, const std::string& id, co
   (void)stub.DeleteUpload(&call.context(), req, &r);  // best effort: the spool TTL cleans up otherwise
 }
 
+// Remote masking: planes of IMAGE's own file travel as ImageSource.mask_hdu / mask_bits / weight_hdu,
+// files of their own as MeasureImageRequest.mask / variance / star_catalog (uploaded or server
+// paths); the server reads them as --local does. Plane names and the lsst preset's bits are
+// resolved here from the mask header of the local file (numbers only with --server-path).
+using SourceFn = std::function<void(const std::string&, v1::ImageSource*)>;
+void set_remote_masking(const MeasureOptions& o, v1::MeasureImageRequest& req, const SourceFn& source) {
+  io::HduSelector image_hdu = io::HduSelector::parse(o.hdu);
+  const pipeline::MaskInputs m = masking_inputs(o, image_hdu);
+  v1::ImageSource& image = *req.mutable_image();
+  if (o.planes == "lsst" && o.hdu.empty()) image.set_hdu("IMAGE");
+  if (!o.star_catalog.empty() && !o.server_path && !core::InputFile(o.star_catalog, "star catalogue").starts_with("SIMPLE  ="))
+    core::fail(core::ErrorCode::kInvalidArgument, "--star-catalog " + o.star_catalog +
+                                                      ": only FITS star catalogues are uploaded to anacald; convert it "
+                                                      "or add --local");
+  if (!m.mask_path.empty()) {
+    const std::string hdu = !o.mask_hdu.empty() ? o.mask_hdu : o.mask.empty() ? "MASK" : "";
+    std::uint32_t bits32 = 0;
+    const bool number = !m.mask_bits.empty() && std::isdigit(static_cast<unsigned char>(m.mask_bits[0]));
+    if (!m.mask_bits.empty() || m.lsst_bits) {
+      if (!number && o.server_path)
+        core::fail(core::ErrorCode::kUnimplemented,
+                   "mask-plane names and --planes lsst bits are resolved from the local file's header: with "
+                   "--server-path give --mask-bits as a number");
+      const io::Header header = number ? io::Header() : io::read_header(m.mask_path, io::HduSelector::parse(hdu));
+      const mask::MaskBits bits = !m.mask_bits.empty() ? mask::parse_mask_bits(m.mask_bits, header)
+                                                       : mask::lsst_mask_bits(header);
+      if (*bits > 0xFFFFFFFFu)
+        core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits " + mask::describe(bits) +
+                                                          ": anacald takes the low 32 bits only (ImageSource.mask_bits)");
+      bits32 = static_cast<std::uint32_t>(*bits);
+    }
+    if (o.mask.empty()) {
+      image.set_mask_hdu(hdu);
+      image.set_mask_bits(bits32);
+    } else {
+      source(o.mask, req.mutable_mask());
+      req.mutable_mask()->set_hdu(hdu);
+      req.mutable_mask()->set_mask_bits(bits32);
+    }
+  } else if (!m.mask_bits.empty()) {
+    core::fail(core::ErrorCode::kInvalidArgument, "--mask-bits selects bits of a mask plane: give --mask or --mask-hdu");
+  }
+  if (!m.variance_path.empty()) {
+    const std::string hdu = !o.variance_hdu.empty() ? o.variance_hdu : o.variance.empty() ? "VARIANCE" : "";
+    if (o.variance.empty()) {
+      image.set_weight_hdu(hdu);
+    } else {
+      source(o.variance, req.mutable_variance());
+      req.mutable_variance()->set_hdu(hdu);
+    }
+  }
+  if (!o.star_catalog.empty()) source(o.star_catalog, req.mutable_star_catalog());
+}
+
 void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // A PSF grid's layout JSON is read here, with --local's checks and messages, before any upload;
   // it travels typed (PsfGrid's edges) and its cube as an upload or, with --server-path, as the
@@ -220,12 +317,16 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   // the server's files (the server checks its own output against them), the layout JSON excepted.
   check_output_before_work(o, target,
                            o.server_path ? std::vector<std::string>{o.psf_grid}
-                                         : std::vector<std::string>{o.image, o.psf_file, o.noise_image, o.psf_grid,
+                                         : std::vector<std::string>{o.image, o.psf_file, o.noise_image, o.mask, o.variance,
+                                                                    o.star_catalog, o.psf_grid,
                                                                     grid ? grid->cube_path : std::string()});
   if (!o.server_path) {  // what the server would refuse after the upload: FIFOs, devices, truncated files
     pipeline::check_fits_input(o.image, "image");
     if (!o.psf_file.empty()) pipeline::check_fits_input(o.psf_file, "PSF");
     if (!o.noise_image.empty()) pipeline::check_fits_input(o.noise_image, "noise image");
+    if (!o.mask.empty()) pipeline::check_fits_input(o.mask, "mask");
+    if (!o.variance.empty()) pipeline::check_fits_input(o.variance, "variance plane");
+    if (!o.star_catalog.empty()) pipeline::check_fits_input(o.star_catalog, "star catalogue");
     if (grid) pipeline::check_fits_input(grid->cube_path, "PSF grid cube");
   }
   std::unique_ptr<io::AtomicOutput> atomic;
@@ -251,8 +352,9 @@ void run_measure_remote(const MeasureOptions& o, const GlobalOptions& global) {
   v1::MeasureImageRequest req;
   req.set_request_id("cli-" + std::to_string(::getpid()) + "-" +
                      std::to_string(std::chrono::system_clock::now().time_since_epoch().count()));
-  source(o.image, req.mutable_image());
   req.mutable_image()->set_hdu(o.hdu);
+  if (o.masking_given()) set_remote_masking(o, req, source);  // its refusals come before the image's upload
+  source(o.image, req.mutable_image());
   auto* est = req.mutable_estimator();
   for (const auto& file : o.settings.config_files) est->add_yaml(read_text_file(file));
   for (const auto& s : o.settings.overrides) est->add_overrides(s);
@@ -385,6 +487,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   pipeline::MeasureRequest req;
   req.image_path = o.image;
   req.hdu = io::HduSelector::parse(o.hdu);
+  req.masking = masking_inputs(o, req.hdu);
   req.settings = layered.build();
   if (!o.psf_file.empty()) {
     req.settings.observation.psf.model = "image";
@@ -414,7 +517,8 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
   check_output_before_work(o, target, {o.image, o.noise_image, o.psf_grid,
                                        o.psf_grid.empty() ? std::string() : psf::grid_psf_cube_path(o.psf_grid),
                                        req.settings.observation.psf.model == "image" ? req.settings.observation.psf.file
-                                                                                     : std::string()});
+                                                                                     : std::string(),
+                                       o.mask, o.variance, o.star_catalog});
 
   if (o.dry_run) {
     const pipeline::MemoryEstimate m = pipeline::estimate_measure_memory(req);
@@ -439,6 +543,7 @@ void run_measure(const MeasureOptions& o, const GlobalOptions& global) {
                             static_cast<std::int64_t>(out.process.w_positive), out.shear.g1, out.shear.g2,
                             out.estimator.sigmas.sigma0, fpfs::to_string(out.process.renoising), out.process.threads,
                             out.total_seconds, output));
+  if (req.masking.any() || out.masking.counts.masked > 0) note(global, masking_text(out.masking, out.observation));
   if (global.verbose) {
     std::ostringstream t;
     t.precision(3);
@@ -457,8 +562,8 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("image", o->image, "FITS image")->required();
   cmd->add_flag("--local", o->local, "Run the core in this process (no anacald)");
   cmd->add_flag("--server-path", o->server_path,
-                "IMAGE, --psf, --noise-image and the --psf-grid cube are paths on the server (under its allowed "
-                "roots); no upload");
+                "IMAGE, --psf, --noise-image, --mask, --variance, --star-catalog and the --psf-grid cube are paths "
+                "on the server (under its allowed roots); no upload");
   auto* psf = cmd->add_option("--psf", o->psf_file, "PSF image (FITS); centred, cropped/padded to npix, sum 1");
   using config::NumberRule;
   cmd->add_option("--psf-grid", o->psf_grid,
@@ -497,6 +602,22 @@ void register_measure(CLI::App& app, const GlobalOptions& global) {
                 "Check inputs, settings and limits and print the estimated peak memory; measure nothing");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = the CPUs this process may use)")
       ->check(number_rule("--threads", 0, 1024));
+  cmd->add_option("--mask", o->mask, "Pixel mask plane (FITS image, the image's shape); nonzero = masked, or see --mask-bits")
+      ->each([o](const std::string& v) {
+        if (v.empty()) core::fail(core::ErrorCode::kInvalidArgument, "--mask: empty path");
+      });
+  cmd->add_option("--mask-hdu", o->mask_hdu, "HDU of the mask plane: index or EXTNAME (default: of --mask, else IMAGE's file)");
+  cmd->add_option("--mask-bits", o->mask_bits,
+                  "Mask values that mask a pixel: a bit mask (decimal or 0x hex) or plane names BAD,SAT,... (MP_* cards); "
+                  "default any nonzero");
+  cmd->add_option("--star-catalog", o->star_catalog,
+                  "Bright stars: FITS table (or CSV) with columns x, y, r in pixels; discs masked by AnaCal's rule");
+  cmd->add_option("--variance", o->variance,
+                  "Variance plane (FITS image); its median over unmasked pixels is the noise variance");
+  cmd->add_option("--variance-hdu", o->variance_hdu, "HDU of the variance plane (default: of --variance, else IMAGE's file)");
+  cmd->add_option("--planes", o->planes,
+                  "Preset: lsst = IMAGE, MASK, VARIANCE planes of IMAGE's file by EXTNAME, mask bits BAD|SAT|INTRP|CR|EDGE|SUSPECT|NO_DATA")
+      ->check(CLI::IsMember({"lsst"}));
   o->settings.add_to(*cmd);
   cmd->callback([o, &global] { run_measure(*o, global); });
 }

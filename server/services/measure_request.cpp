@@ -14,6 +14,25 @@ namespace {
 using core::ErrorCode;
 using core::fail;
 
+// Mask and variance planes of the image's own file (ImageSource.mask_hdu, mask_bits, weight_hdu):
+// what `measure --local --mask-hdu/--variance-hdu/--mask-bits` reads (pipeline/masking.h). The file
+// is the image (already through the path policy or verified as an upload), so is its digest.
+void add_image_planes(const v1::ImageSource& image, const MeasureInput& in, pipeline::MaskInputs& m) {
+  if (!image.mask_hdu().empty()) {
+    m.mask_path = in.path;
+    m.mask_hdu = io::HduSelector::parse(image.mask_hdu());
+    m.mask_sha256 = in.sha256;
+    if (image.mask_bits() != 0) m.mask_bits = std::to_string(image.mask_bits());
+  } else if (image.mask_bits() != 0) {
+    fail(ErrorCode::kInvalidArgument, "image.mask_bits selects bits of a mask plane: set image.mask_hdu too");
+  }
+  if (!image.weight_hdu().empty()) {  // a variance plane: its median over unmasked pixels is the noise variance
+    m.variance_path = in.path;
+    m.variance_hdu = io::HduSelector::parse(image.weight_hdu());
+    m.variance_sha256 = in.sha256;
+  }
+}
+
 }  // namespace
 
 void confine_settings_paths(config::Settings& s, const config::Settings& defaults, const PathPolicy& paths) {
@@ -51,8 +70,10 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
   PreparedMeasure p;
   pipeline::MeasureRequest& req = p.request;
   auto input = [&](const v1::ImageSource& source, const std::string& field) {
-    if (!source.weight_hdu().empty() || !source.mask_hdu().empty())
-      fail(ErrorCode::kUnimplemented, field + ": weight_hdu and mask_hdu are not implemented in v1");
+    if (field != "image" && (!source.weight_hdu().empty() || !source.mask_hdu().empty()))
+      fail(ErrorCode::kInvalidArgument, field + ": weight_hdu and mask_hdu are planes of the image's file; set them on image");
+    if (field != "image" && field != "mask" && source.mask_bits() != 0)
+      fail(ErrorCode::kInvalidArgument, field + ": mask_bits applies to image (with mask_hdu) or mask only");
     MeasureInput in = resolve(source, field);
     p.inputs.push_back(in);
     return in;
@@ -119,6 +140,32 @@ PreparedMeasure prepare_measure(const v1::MeasureImageRequest& request, const Se
     p.psf_grid_cube = input(g.cube(), "psf_grid.cube");
     t.cube_path = p.psf_grid_cube.path;
     t.cube_sha256 = p.psf_grid_cube.sha256;
+  }
+
+  // ---- masking: planes of the image's file, or files of their own (before the noise image,
+  // which stays the last of p.inputs)
+  add_image_planes(request.image(), p.image, req.masking);
+  if (!req.masking.mask_path.empty()) p.mask = p.image;
+  if (!req.masking.variance_path.empty()) p.variance = p.image;
+  if (request.has_mask()) {
+    if (!p.mask.path.empty()) fail(ErrorCode::kInvalidArgument, "give image.mask_hdu or mask, not both");
+    p.mask = input(request.mask(), "mask");
+    req.masking.mask_path = p.mask.path;
+    req.masking.mask_hdu = io::HduSelector::parse(request.mask().hdu());
+    req.masking.mask_sha256 = p.mask.sha256;
+    if (request.mask().mask_bits() != 0) req.masking.mask_bits = std::to_string(request.mask().mask_bits());
+  }
+  if (request.has_variance()) {
+    if (!p.variance.path.empty()) fail(ErrorCode::kInvalidArgument, "give image.weight_hdu or variance, not both");
+    p.variance = input(request.variance(), "variance");
+    req.masking.variance_path = p.variance.path;
+    req.masking.variance_hdu = io::HduSelector::parse(request.variance().hdu());
+    req.masking.variance_sha256 = p.variance.sha256;
+  }
+  if (request.has_star_catalog()) {
+    p.star_catalog = input(request.star_catalog(), "star_catalog");
+    req.masking.star_catalog_path = p.star_catalog.path;
+    req.masking.star_catalog_sha256 = p.star_catalog.sha256;
   }
 
   // ---- renoising

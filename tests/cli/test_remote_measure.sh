@@ -72,6 +72,69 @@ for other in ('upload', 'sp', '../here/img_anacal'):
 "
 if [[ -n ${FITSVERIFY:-} ]]; then expect_ok fitsverify "$FITSVERIFY" -q "$work/here/upload.fits"; fi
 
+# Mask and variance planes of the image's file (ImageSource.mask_hdu / mask_bits / weight_hdu):
+# --planes lsst through an upload and a server path equals --local; other files stay local-only.
+"$py" - "$work/root" "$ref/image.fits" "$ref/../mask/mask.fits" <<'EOF2'
+import sys, warnings
+import numpy as np
+from astropy.io import fits
+warnings.simplefilter("ignore")
+root, img, mask = sys.argv[1:]
+image = fits.getdata(img).astype(float)
+planes = np.where(fits.getdata(mask) > 0, 1 << 3, 0).astype(np.int32) | np.where(image > 3, 1 << 5, 0).astype(np.int32)
+h = fits.Header(); h["MP_CR"] = 3; h["MP_DETECTED"] = 5
+fits.HDUList([fits.PrimaryHDU(), fits.ImageHDU(image, name="IMAGE"), fits.ImageHDU(planes, header=h, name="MASK"),
+              fits.ImageHDU(np.full(image.shape, 0.3549), name="VARIANCE")]).writeto(f"{root}/lsst.fits")
+EOF2
+popts=(--no-renoise --psf-fwhm 0.8 --threads 2 --pixel-scale 0.2 --planes lsst)
+check planes-local 0 "$cli" measure "$work/root/lsst.fits" --local "${popts[@]}" -o "$work/here/planes_local.fits"
+check planes-upload 0 "$cli" measure "$work/root/lsst.fits" "${popts[@]}" -o "$work/here/planes_upload.fits"
+check planes-server-path-names 1 "$cli" measure "$work/root/lsst.fits" --server-path "${popts[@]}" -o "$work/here/x.fits"
+expect_grep planes-server-path-names-msg 'with --server-path give --mask-bits as a number' "$work/err"
+check planes-server-path 0 "$cli" measure "$work/root/lsst.fits" --server-path "${popts[@]}" --mask-bits 8 \
+  -o "$work/here/planes_sp.fits"
+# Files of their own (MeasureImageRequest.mask / variance / star_catalog), uploaded or server paths.
+cp "$ref/../mask/mask.fits" "$ref/../stars/stars.fits" "$work/root/"
+"$py" -c "
+import numpy as np; from astropy.io import fits
+fits.PrimaryHDU(np.full((1024, 1024), 0.3549)).writeto('$work/root/variance.fits')"
+fopts=(--no-renoise --psf-fwhm 0.8 --threads 2 --mask "$work/root/mask.fits" --star-catalog "$work/root/stars.fits"
+       --variance "$work/root/variance.fits")
+check files-local 0 "$cli" measure "$work/root/field.fits" --local "${fopts[@]}" -o "$work/here/files_local.fits"
+check files-upload 0 "$cli" measure "$work/root/field.fits" "${fopts[@]}" -o "$work/here/files_upload.fits"
+check files-server-path 0 "$cli" measure "$work/root/field.fits" --server-path "${fopts[@]}" -o "$work/here/files_sp.fits"
+check files-outside-root 3 "$cli" measure "$work/root/field.fits" --server-path --no-renoise --psf-fwhm 0.8 \
+  --mask "$ref/../mask/mask.fits" -o "$work/here/x.fits"
+pycheck files-identical-to-local "
+from astropy.io import fits
+import numpy as np
+a = fits.open('$work/here/files_local.fits')['CATALOG']
+assert a.header['NMASKPIX'] == 47794 and a.header['NSTARDSC'] == 15 and a.header['VARMED'] == 0.3549
+for other in ('files_upload', 'files_sp'):
+    b = fits.open('$work/here/%s.fits' % other)['CATALOG']
+    assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
+    for c in a.columns.names:
+        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+    for k in ('NMASKPIX', 'NSTARPIX', 'NMASKED', 'MASKSHA', 'STARSHA', 'VARSHA', 'VARMED', 'NOISEVAR'):
+        assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
+h = fits.open('$work/here/files_upload.fits')['CATALOG'].header
+assert (h['MASK'], h['STARCAT'], h['VARPLANE']) == ('mask.fits', 'stars.fits', 'variance.fits'), h['MASK']
+"
+pycheck planes-identical-to-local "
+from astropy.io import fits
+import numpy as np
+a = fits.open('$work/here/planes_local.fits')['CATALOG']
+assert a.header['NMASKPIX'] == 47794 and a.header['MASKBITS'] == '0x8', a.header['MASKBITS']
+for other in ('planes_upload', 'planes_sp'):
+    b = fits.open('$work/here/%s.fits' % other)['CATALOG']
+    assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
+    for c in a.columns.names:
+        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+    for k in ('NMASKPIX', 'MASKBITS', 'MASKHDU', 'VARHDU', 'VARMED', 'NOISESRC', 'NOISEVAR'):
+        assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
+assert fits.open('$work/here/planes_upload.fits')['CATALOG'].header['MASK'] == 'lsst.fits'
+"
+
 # ECSV to stdout, the same text as --local apart from the DATE card.
 check local-ecsv 0 "$cli" -q measure "$work/root/field.fits" --local "${opts[@]}" -o - --format ecsv
 grep -v -e DATE -e GITSHA "$work/out" >"$work/local.ecsv"

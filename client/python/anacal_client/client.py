@@ -331,7 +331,10 @@ class Client:
     def measure_request(self, image: Any, psf: Any = None, noise_image: Any = None,
                         noise_variance: Optional[float] = None, pixel_scale: Optional[float] = None,
                         renoise_seed: Optional[int] = None, no_renoise: bool = False,
-                        server_path: bool = False, *, hdu: Optional[str] = None, psf_grid: Any = None,
+                        server_path: bool = False, *, hdu: Optional[str] = None,
+                        mask_hdu: Optional[str] = None, mask_bits: int = 0,
+                        variance_hdu: Optional[str] = None, mask: Any = None, variance: Any = None,
+                        star_catalog: Any = None, psf_grid: Any = None,
                         columns: Optional[List[str]] = None, raw_columns: bool = True,
                         batch_bytes: int = 0, server_output_path: Optional[str] = None,
                         overwrite: bool = False, threads: int = 0, request_id: Optional[str] = None,
@@ -350,6 +353,30 @@ class Client:
         req.image.CopyFrom(self._source(image, "image", server_path, uploads, progress))
         if hdu is not None:
             req.image.hdu = str(hdu)
+        # Mask and variance planes of the image's own file (anacal-cli --mask-hdu/--variance-hdu):
+        # mask_bits = 0 masks every nonzero value; the variance plane's median over unmasked
+        # pixels is the noise variance.
+        if mask_hdu is not None:
+            req.image.mask_hdu = str(mask_hdu)
+        if mask_bits:
+            req.image.mask_bits = int(mask_bits)
+        if variance_hdu is not None:
+            req.image.weight_hdu = str(variance_hdu)
+        # ... or files of their own (FITS paths, uploaded unless server_path): then mask_hdu and
+        # variance_hdu name their HDUs and mask_bits applies to the mask file.
+        if mask is not None:
+            req.mask.CopyFrom(self._source(mask, "mask", server_path, uploads, progress))
+            req.image.mask_hdu, req.image.mask_bits = "", 0
+            if mask_hdu is not None:
+                req.mask.hdu = str(mask_hdu)
+            req.mask.mask_bits = int(mask_bits)
+        if variance is not None:
+            req.variance.CopyFrom(self._source(variance, "variance", server_path, uploads, progress))
+            req.image.weight_hdu = ""
+            if variance_hdu is not None:
+                req.variance.hdu = str(variance_hdu)
+        if star_catalog is not None:
+            req.star_catalog.CopyFrom(self._source(star_catalog, "star_catalog", server_path, uploads, progress))
         spec = rq.psf_spec(psf, lambda v, what: self._source(v, what, server_path, uploads, progress))
         if spec is not None:
             req.psf.CopyFrom(spec)
@@ -379,7 +406,10 @@ class Client:
         Keyword settings are the FpfsSettings fields (snr_min=10, preset="paper_table1",
         threshold_units="sigma", m00_max=-1 for no upper cut, ...; sent as EstimatorConfig.fpfs)
         and mag_zero, yaml, overrides; also
-        hdu, columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
+        hdu, mask_hdu, mask_bits, variance_hdu (planes of the image's file: masked pixels are zeroed
+        in the image and renoising noise, the variance plane's median is the noise variance), mask,
+        variance, star_catalog (FITS files of their own; the star catalogue a table with x, y, r in
+        pixels), columns, raw_columns, batch_bytes, server_output_path, overwrite, threads,
         request_id. table.meta holds the header cards and table.meta['summary'] the summary.
         """
         uploads: List[str] = []
