@@ -56,7 +56,7 @@ io::Header celestial(const char* form, double rot_deg = 20.0) {
 
 ResolvedObservation resolve(const io::Header& h, config::ObservationSettings s = {}, WcsOptions o = {}) {
   const ImageWcs w = resolve_image_wcs(h, kSide, kSide, "img.fits", o);
-  return resolve_observation(s, h, core::ImageD(kSide, kSide), "img.fits", &w);
+  return resolve_observation(s, h, core::ImageD(kSide, kSide), "img.fits", nullptr, &w);
 }
 
 TEST(ImageWcs, EveryStandardFormGivesTheJacobianScale) {
