@@ -71,10 +71,11 @@ check lsst 0 "$cli" measure "$work/lsst.fits" --local --psf "$psf" --noise-image
 expect_grep lsst-bits 'mask plane 47794 with bits 0xb\b' "$work/err"
 expect_grep lsst-variance 'noise variance 0\.3549 = variance plane median' "$work/err"
 pycheck lsst-equals-mask "
+import numpy as np
 from astropy.table import Table
 from astropy.io import fits
 a, b = Table.read('$work/lsst_anacal.fits'), Table.read('$work/mask.fits')
-assert len(a) == len(b) and all((a[c] == b[c]).all() for c in b.colnames), 'catalogues differ'
+assert len(a) == len(b) and all(np.array_equal(a[c], b[c], equal_nan=a[c].dtype.kind == 'f') for c in b.colnames), 'catalogues differ'
 h = fits.getheader('$work/lsst_anacal.fits', 1)
 assert h['IMAGEHDU'] == 1 and h['MASKHDU'] == 2 and h['VARHDU'] == 3 and h['VARMED'] == 0.3549
 assert h['NOISESRC'].startswith('variance plane median')

@@ -122,7 +122,7 @@ for other in ('files_upload', 'files_sp'):
     b = fits.open('$work/here/%s.fits' % other)['CATALOG']
     assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
     for c in a.columns.names:
-        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+        assert np.array_equal(a.data[c], b.data[c], equal_nan=a.data[c].dtype.kind == 'f'), (other, c)
     for k in ('NMASKPIX', 'NSTARPIX', 'NMASKED', 'MASKSHA', 'STARSHA', 'VARSHA', 'VARMED', 'NOISEVAR'):
         assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
 h = fits.open('$work/here/files_upload.fits')['CATALOG'].header
@@ -137,7 +137,7 @@ for other in ('planes_upload', 'planes_sp'):
     b = fits.open('$work/here/%s.fits' % other)['CATALOG']
     assert len(a.data) == len(b.data) and a.columns.names == b.columns.names, other
     for c in a.columns.names:
-        assert np.array_equal(a.data[c], b.data[c]), (other, c)
+        assert np.array_equal(a.data[c], b.data[c], equal_nan=a.data[c].dtype.kind == 'f'), (other, c)
     for k in ('NMASKPIX', 'MASKBITS', 'MASKHDU', 'VARHDU', 'VARMED', 'NOISESRC', 'NOISEVAR'):
         assert a.header[k] == b.header[k], (other, k, a.header[k], b.header[k])
 assert fits.open('$work/here/planes_upload.fits')['CATALOG'].header['MASK'] == 'lsst.fits'

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <fstream>
 #include <limits>
 #include <variant>
@@ -56,13 +58,30 @@ MeasureRequest request(const Inputs& in) {
   return req;
 }
 
-// Every column of two catalogues, value for value (NaN == NaN).
+// Two columns bit for bit (so NaN ra/dec of an image without a WCS compare equal).
+bool same_bits(const io::ColumnData& a, const io::ColumnData& b) {
+  if (a.index() != b.index()) return false;
+  return std::visit(
+      [&b](const auto& x) {
+        using V = std::decay_t<decltype(x)>;
+        const V& y = std::get<V>(b);
+        if constexpr (std::is_same_v<V, std::vector<bool>>) {
+          return x == y;
+        } else {
+          return x.size() == y.size() &&
+                 (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(typename V::value_type)) == 0);
+        }
+      },
+      a);
+}
+
+// Every column of two catalogues, bit for bit (NaN == NaN).
 void expect_same_columns(const io::Table& a, const io::Table& b) {
   ASSERT_EQ(a.columns().size(), b.columns().size());
   ASSERT_EQ(a.num_rows(), b.num_rows());
   for (std::size_t c = 0; c < a.columns().size(); ++c) {
     EXPECT_EQ(a.columns()[c].name, b.columns()[c].name);
-    EXPECT_TRUE(a.columns()[c].data == b.columns()[c].data) << a.columns()[c].name;
+    EXPECT_TRUE(same_bits(a.columns()[c].data, b.columns()[c].data)) << a.columns()[c].name;
   }
 }
 
