@@ -203,6 +203,20 @@ class DaemonTests(unittest.TestCase):
         assert_identical(self, from_array, from_file)
         self.assertGreater(len(from_array), 0)
 
+    def test_measure_an_astropy_hdulist_or_hdu_equals_its_file(self):
+        # Issue 15 item 4: measure(path_or_hdulist): an HDUList (or one HDU) is uploaded with its
+        # headers, so the WCS, PIXSCALE and NOISEVAR of the file still apply: same catalogue bits.
+        from_file = self.client.measure(self.image, psf=PSF)
+        with fits.open(self.image) as hdul:
+            from_hdulist = self.client.measure(hdul, psf=PSF)
+            hdu = next(h for h in hdul if h.data is not None and h.data.ndim == 2)
+            from_hdu = self.client.measure(fits.ImageHDU(data=hdu.data, header=hdu.header), psf=PSF)
+        self.assertFalse(np.any(np.isnan(from_hdulist["ra"])))
+        assert_identical(self, from_hdulist, from_file)
+        assert_identical(self, from_hdu, from_file)
+        with self.assertRaisesRegex(TypeError, "image: give a FITS path, an astropy HDUList"):
+            self.client.measure(object(), psf=PSF)
+
     def test_wcs_options_reach_the_server(self):
         # The simulated image's TAN WCS (north up, east left): the sky frame flips e2 only, up to the
         # local frame's turn away from the centre (the meridians converge: ~1e-5 rad here).

@@ -85,6 +85,27 @@ def array_to_fits(array: Any, header: Optional[Mapping[str, Any]] = None, ndim: 
     return buf.getvalue()
 
 
+def hdus_to_fits(value: Any) -> Optional[bytes]:
+    """The bytes of an astropy HDUList or single HDU as a FITS file, headers kept (WCS, PIXSCALE,
+    NOISEVAR, EXTNAMEs of mask/variance planes); None if `value` is no astropy HDU object. A lone
+    ImageHDU or BinTableHDU goes after an empty primary HDU, as in a file."""
+    try:
+        from astropy.io import fits
+    except ImportError:  # astropy absent: no HDU object can have been made
+        return None
+    if isinstance(value, fits.HDUList):
+        hdul = value
+    elif isinstance(value, fits.PrimaryHDU):
+        hdul = fits.HDUList([value])
+    elif isinstance(value, (fits.ImageHDU, fits.CompImageHDU, fits.BinTableHDU)):
+        hdul = fits.HDUList([fits.PrimaryHDU(), value])
+    else:
+        return None
+    buf = io.BytesIO()
+    hdul.writeto(buf, output_verify="exception")
+    return buf.getvalue()
+
+
 def is_array(value: Any) -> bool:
     return isinstance(value, np.ndarray) or (hasattr(value, "__array__") and not isinstance(value, (str, bytes, os.PathLike)))
 

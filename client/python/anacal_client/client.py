@@ -305,13 +305,21 @@ class Client:
                 progress: Optional[ProgressCallback]) -> common_pb2.ImageSource:
         if isinstance(value, common_pb2.ImageSource):
             return value
+        hdus = rq.hdus_to_fits(value)
+        if hdus is not None:
+            uploads.append(self.upload(hdus, file_name=f"{what}.fits", progress=progress))
+            return common_pb2.ImageSource(upload_id=uploads[-1])
         if rq.is_array(value):
             uploads.append(self.upload(rq.array_to_fits(value), file_name=f"{what}.fits", progress=progress))
             return common_pb2.ImageSource(upload_id=uploads[-1])
         if isinstance(value, (bytes, bytearray)):
             uploads.append(self.upload(bytes(value), file_name=f"{what}.fits", progress=progress))
             return common_pb2.ImageSource(upload_id=uploads[-1])
-        path = os.fspath(value)
+        try:
+            path = os.fspath(value)
+        except TypeError:
+            raise TypeError(f"{what}: give a FITS path, an astropy HDUList or HDU, a numpy array or FITS bytes, "
+                            f"not {type(value).__name__}") from None
         if server_path:
             return common_pb2.ImageSource(server_path=path if os.path.isabs(path) else os.path.abspath(path))
         if not os.path.isfile(path):
@@ -404,7 +412,7 @@ class Client:
                 timeout: Optional[float] = None, **options):
         """Measure an image; returns an astropy Table of the catalogue.
 
-        image: a FITS path (uploaded unless server_path=True) or a 2-D numpy array. psf: None
+        image: a FITS path (uploaded unless server_path=True), an astropy HDUList or HDU (its headers kept: WCS, PIXSCALE, NOISEVAR, plane EXTNAMEs; uploaded) or a 2-D numpy array. psf: None
         (server default), a FITS path/array, or dict(model="moffat", fwhm=..., beta=...).
         psf_grid: a PSF varying across the field for each source's measurement (psf stays the
         average PSF): a layout JSON path as `anacal-cli measure --psf-grid` (its cube uploaded,
