@@ -233,6 +233,18 @@ void name_client_files(io::Header& h, const PreparedMeasure& prepared) {
           "PSF grid cube (FITS, plane c = iy * PSFGNX + ix)");
 }
 
+// Every text card (e.g. PSF, the PSF description naming its file) with upload spool paths replaced
+// by the client's file names: a catalogue never tells a client where the server keeps its files.
+template <typename Scrub>
+void scrub_cards(io::Header& h, const Scrub& scrub) {
+  for (const io::HeaderCard& card : std::vector<io::HeaderCard>(h.cards())) {
+    const auto* text = std::get_if<std::string>(&card.value);
+    if (!text) continue;
+    std::string clean = scrub(*text);
+    if (clean != *text) h.set(card.key, pipeline::card_text(clean), card.comment);
+  }
+}
+
 // The summary's figures of this call (fill_measure_summary() has the measurement's).
 void fill_call_figures(v1::MeasureSummary& s, const MeasureRun& run, const MeasureBudget& budget,
                        const PreparedMeasure& prepared, double write_s, double total_s) {
@@ -270,6 +282,7 @@ grpc::Status MeasurementServiceImpl::MeasureImage(grpc::ServerContext* context, 
     }
     MeasureRun run = run_admitted(*core_, env_, req, budget, stop, context->deadline(), events.measure_progress());
     name_client_files(run.outcome.catalogue.header(), prepared);
+    scrub_cards(run.outcome.catalogue.header(), scrub);
     for (const auto& w : run.outcome.warnings) events.warn(scrub(w));
 
     // The catalogue: a file on the server, or streamed as file bytes or columnar batches.

@@ -217,6 +217,19 @@ class DaemonTests(unittest.TestCase):
         with self.assertRaisesRegex(TypeError, "image: give a FITS path, an astropy HDUList"):
             self.client.measure(object(), psf=PSF)
 
+    def test_an_uploaded_psf_is_named_by_its_file_name_never_by_the_spool_path(self):
+        # The PSF card holds the PSF description, which names the PSF file: for an upload it must be
+        # the client's name; no header card may tell a client where the server spools its files.
+        psf = os.path.join(self.tmp, "my_psf.fits")
+        run_cli("psf", "render", "--fwhm", str(PSF["fwhm"]), "--beta", str(PSF["beta"]), "--size", "64",
+                "--pixel-scale", "0.2", "--normalize", "-o", psf)
+        t = self.client.measure(self.image, psf=psf)
+        self.assertIn("my_psf.fits", t.meta["PSF"])
+        for key, value in t.meta.items():
+            if isinstance(value, str):
+                self.assertNotIn("spool", value, key)
+                self.assertNotIn("anacald-", value, key)
+
     def test_wcs_options_reach_the_server(self):
         # The simulated image's TAN WCS (north up, east left): the sky frame flips e2 only, up to the
         # local frame's turn away from the centre (the meridians converge: ~1e-5 rad here).
