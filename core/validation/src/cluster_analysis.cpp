@@ -443,6 +443,109 @@ SmoothResponse fit_smooth_response(const std::vector<double>& theta, const std::
   return s;
 }
 
+namespace {
+
+struct Line {
+  bool ok = false;
+  double a = kNaN, s = kNaN, chi2 = 0;
+  int points = 0;
+};
+
+// Weighted least squares of the bin means on the bin centres with the given weights.
+Line weighted_line(const ResponseHistogram& h, const std::vector<double>& w) {
+  double S = 0, Sx = 0, Sy = 0, Sxx = 0, Sxy = 0;
+  Line l;
+  for (std::size_t b = 0; b < h.count.size(); ++b) {
+    if (!(w[b] > 0) || h.count[b] <= 0) continue;
+    const double x = 0.5 * (h.edges[b] + h.edges[b + 1]), y = h.sum_r[b].value() / static_cast<double>(h.count[b]);
+    S += w[b], Sx += w[b] * x, Sy += w[b] * y, Sxx += w[b] * x * x, Sxy += w[b] * x * y;
+    ++l.points;
+  }
+  const double det = S * Sxx - Sx * Sx;
+  if (l.points < 2 || !(det > 0)) return l;
+  l.s = (S * Sxy - Sx * Sy) / det;
+  l.a = (Sxx * Sy - Sx * Sxy) / det;
+  l.ok = true;
+  for (std::size_t b = 0; b < h.count.size(); ++b) {
+    if (!(w[b] > 0) || h.count[b] <= 0) continue;
+    const double x = 0.5 * (h.edges[b] + h.edges[b + 1]), y = h.sum_r[b].value() / static_cast<double>(h.count[b]);
+    l.chi2 += w[b] * (y - l.a - l.s * x) * (y - l.a - l.s * x);
+  }
+  return l;
+}
+
+ResponseHistogram minus(ResponseHistogram a, const ResponseHistogram& b) {
+  for (std::size_t k = 0; k < a.count.size(); ++k) {
+    a.count[k] -= b.count[k];
+    a.sum_r[k] -= b.sum_r[k];
+    a.sum_r2[k] -= b.sum_r2[k];
+  }
+  return a;
+}
+
+// The area-weighted mean convergence of the annulus [lo, hi) arcsec.
+double annulus_kappa(const lensing::NfwLens& lens, double lo, double hi) {
+  const double kin = lo > 0 ? lens.radial(lo).mean_kappa * lo * lo : 0.0;
+  return (lens.radial(hi).mean_kappa * hi * hi - kin) / (hi * hi - lo * lo);
+}
+
+}  // namespace
+
+double PooledResponseModel::ratio(double kappa_inner, double kappa_outer) const {
+  return usable ? at(kappa_inner) / at(kappa_outer) : kNaN;
+}
+
+double PooledResponseModel::ratio_err(double kappa_inner, double kappa_outer) const {
+  if (!usable || loo_intercept.empty()) return kNaN;
+  std::vector<double> loo;
+  for (std::size_t k = 0; k < loo_intercept.size(); ++k)
+    loo.push_back((loo_intercept[k] + loo_slope[k] * kappa_inner) / (loo_intercept[k] + loo_slope[k] * kappa_outer));
+  return jackknife_error(loo);
+}
+
+PooledResponseModel fit_pooled_response(const std::vector<std::map<int, ResponseHistogram>>& per_halo) {
+  PooledResponseModel m;
+  std::optional<ResponseHistogram> total;
+  std::map<int, ResponseHistogram> units;
+  for (const auto& halo : per_halo) {
+    if (halo.empty()) continue;
+    ++m.haloes;
+    for (const auto& [id, h] : halo) {
+      if (total) *total += h; else total = h;
+      if (auto it = units.find(id); it != units.end()) it->second += h; else units.emplace(id, h);
+    }
+  }
+  m.units = static_cast<int>(units.size());
+  m.intercept = m.intercept_err = m.slope = m.slope_err = kNaN;
+  if (!total) return m;
+  // Fixed weights from the total (the estimator stays linear in the sums, as the jackknife wants).
+  std::vector<double> w(total->count.size(), 0.0);
+  for (std::size_t b = 0; b < w.size(); ++b) {
+    const double n = static_cast<double>(total->count[b]);
+    if (n < 2) continue;
+    const double mean = total->sum_r[b].value() / n;
+    const double var = (total->sum_r2[b].value() / n - mean * mean) * n / (n - 1);
+    if (var > 0) w[b] = n / var;
+  }
+  const Line l = weighted_line(*total, w);
+  if (!l.ok) return m;
+  m.usable = true;
+  m.intercept = l.a;
+  m.slope = l.s;
+  m.chi2 = l.chi2;
+  m.dof = l.points - 2;
+  if (m.units >= kMinJackknife) {
+    for (const auto& [id, u] : units) {
+      const Line r = weighted_line(minus(*total, u), w);
+      m.loo_intercept.push_back(r.a);
+      m.loo_slope.push_back(r.s);
+    }
+    m.intercept_err = jackknife_error(m.loo_intercept);
+    m.slope_err = jackknife_error(m.loo_slope);
+  }
+  return m;
+}
+
 std::vector<AcrossMasses> across_masses(const std::vector<ClusterHaloSummary>& haloes) {
   std::vector<AcrossMasses> result;
   std::vector<std::string> estimators;
@@ -519,6 +622,8 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
   // Per (mass, estimator, mode): each realisation's response histogram over radius, for the
   // exact-minus-no-kappa comparison paired by realisation.
   std::map<std::tuple<double, std::string, ClusterLensMode>, std::map<int, Hist>> radius_hists;
+  // The same over kappa, for the response line pooled over the haloes.
+  std::map<std::tuple<double, std::string, ClusterLensMode>, std::map<int, ResponseHistogram>> kappa_hists;
   if (std::find(config.modes.begin(), config.modes.end(), ClusterLensMode::kExact) != config.modes.end())
     for (double rmin : config.rmin_mpc) {
       FitBins fb{bin_groups(stored, config.bin_edges_arcsec, rmin * scaling.arcsec_per_mpc()), {}};
@@ -662,6 +767,10 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
           for (std::size_t k = 0; k < rs.size(); ++k) per_realisation.emplace(rs[k]->realisation, by_r[k]);
         }
         hs.response_kappa = trend(hk, by_k, /*reference_last=*/false);
+        {
+          auto& per_realisation = kappa_hists[{th.m200c_msun, estimator, mode}];
+          for (std::size_t k = 0; k < rs.size(); ++k) per_realisation.emplace(rs[k]->realisation, by_k[k].h);
+        }
 
         // NFW fits, exact mode only (the no-kappa fields are not NFW lensing). Every fit kind is
         // fitted on the same samples: the stack, each realisation, the stack less each realisation
@@ -827,6 +936,29 @@ ClusterValidationSummary summarise_cluster_validation(const ClusterValidationCon
       loo.push_back(diff(ra, rb));
     }
     h.response_ratio_minus_no_kappa_err = jackknife_error(loo);
+  }
+  // The response line pooled over the haloes of each (estimator, mode), and from it each halo's
+  // innermost-to-outermost ratio.
+  std::map<std::pair<std::string, ClusterLensMode>, PooledResponseModel> models;
+  {
+    std::map<std::pair<std::string, ClusterLensMode>, std::vector<std::map<int, ResponseHistogram>>> groups;
+    for (auto& [key, per_realisation] : kappa_hists)
+      groups[{std::get<1>(key), std::get<2>(key)}].push_back(std::move(per_realisation));
+    for (const auto& [key, per_halo] : groups) models[key] = fit_pooled_response(per_halo);
+  }
+  for (ClusterHaloSummary& h : out.haloes) {
+    h.response_ratio_model = h.response_ratio_model_err = h.kappa_inner = h.kappa_outer = kNaN;
+    const auto it = models.find({h.estimator, h.mode});
+    const auto& bins = h.response_radius.bins;
+    if (it == models.end() || bins.empty()) continue;
+    const auto last = std::find_if(bins.rbegin(), bins.rend(), [](const ResponseBin& b) { return b.n > 0; });
+    if (last == bins.rend()) continue;
+    const lensing::NfwLens lens = lensing::NfwHalo(h.mass, h.concentration, config.z_lens, config.z_source).lens();
+    h.kappa_inner = annulus_kappa(lens, bins.front().lo, bins.front().hi);
+    h.kappa_outer = annulus_kappa(lens, last->lo, last->hi);
+    h.response_ratio_model = it->second.ratio(h.kappa_inner, h.kappa_outer);
+    h.response_ratio_model_err = it->second.ratio_err(h.kappa_inner, h.kappa_outer);
+    if (h.headline) out.response_model[h.mode == ClusterLensMode::kExact ? 0 : 1] = it->second;
   }
   for (int m = 0; m < 2; ++m) {
     const ClusterLensMode mode = m == 0 ? ClusterLensMode::kExact : ClusterLensMode::kNoKappa;

@@ -117,6 +117,11 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
                        {{"value", h.response_ratio_minus_no_kappa},
                         {"err", h.response_ratio_minus_no_kappa_err},
                         {"paired_realisations", h.response_pairs}}},
+                      {"response_ratio_model",
+                       {{"value", h.response_ratio_model},
+                        {"err", h.response_ratio_model_err},
+                        {"kappa_inner", h.kappa_inner},
+                        {"kappa_outer", h.kappa_outer}}},
                       {"simulate_seconds", h.simulate_seconds},
                       {"measure_seconds", h.measure_seconds}});
   }
@@ -136,7 +141,17 @@ std::string cluster_summary_json(const ClusterValidationSummary& s, const Cluste
   auto response_json = [&s](int m) -> json {
     return {{"haloes", s.response_haloes[m]},           {"inner_outer_ratio", s.response_ratio_mean[m]},
             {"inner_outer_ratio_err", s.response_ratio_err[m]}, {"dr_dkappa", s.dr_dkappa_mean[m]},
-            {"dr_dkappa_err", s.dr_dkappa_err[m]}};
+            {"dr_dkappa_err", s.dr_dkappa_err[m]},
+            {"pooled_line",
+             {{"usable", s.response_model[m].usable},
+              {"haloes", s.response_model[m].haloes},
+              {"jackknife_units", s.response_model[m].units},
+              {"intercept", s.response_model[m].intercept},
+              {"intercept_err", s.response_model[m].intercept_err},
+              {"slope", s.response_model[m].slope},
+              {"slope_err", s.response_model[m].slope_err},
+              {"chi2", s.response_model[m].chi2},
+              {"dof", s.response_model[m].dof}}}};
   };
   json j = {{"command", "validate cluster"},
             {"fingerprint", s.fingerprint},
@@ -202,6 +217,10 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
       o << "  response inner/outer bin " << num(rr.bins.front().ratio_to_last) << " +- "
         << num(rr.bins.front().ratio_to_last_err) << "; dR/dkappa " << num(h.response_kappa.slope) << " +- "
         << num(h.response_kappa.slope_err) << "\n";
+    if (std::isfinite(h.response_ratio_model))
+      o << "  response inner/outer from the pooled R(kappa) line " << num(h.response_ratio_model) << " +- "
+        << num(h.response_ratio_model_err) << " (annulus kappa " << num(h.kappa_inner) << " / " << num(h.kappa_outer)
+        << ")\n";
     if (h.mode == ClusterLensMode::kExact && h.response_pairs > 0)
       o << "  response ratio exact - no-kappa " << num(h.response_ratio_minus_no_kappa) << " +- "
         << num(h.response_ratio_minus_no_kappa_err) << " (paired over " << h.response_pairs << " realisations)\n";
@@ -223,6 +242,13 @@ std::string cluster_summary_text(const ClusterValidationSummary& s, const Cluste
         << num(s.response_ratio_mean[m]) << " +- " << num(s.response_ratio_err[m]) << ", dR/dkappa "
         << num(s.dr_dkappa_mean[m]) << " +- " << num(s.dr_dkappa_err[m]) << " (" << s.response_haloes[m]
         << " haloes, inverse-variance mean)\n";
+  for (int m = 0; m < 2; ++m)
+    if (s.response_model[m].usable)
+      o << "all haloes [" << (m == 0 ? "exact" : "no-kappa") << "]: pooled R(kappa) = " << num(s.response_model[m].intercept)
+        << " +- " << num(s.response_model[m].intercept_err) << " + (" << num(s.response_model[m].slope) << " +- "
+        << num(s.response_model[m].slope_err) << ") kappa, chi2 " << num(s.response_model[m].chi2, 3) << "/"
+        << s.response_model[m].dof << " (" << s.response_model[m].haloes << " haloes, jackknife over "
+        << s.response_model[m].units << " realisation indices)\n";
   o << "all masses: m = a + b g^2: a " << num(s.bias_a) << " +- " << num(s.bias_a_err) << ", b " << num(s.bias_b)
     << " +- " << num(s.bias_b_err) << " (" << s.bias_points << " bins)\n";
   return o.str();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <unistd.h>
 
 #include "anacal/core/error.h"
@@ -178,6 +179,11 @@ TEST_F(ClusterValidationTest, NoKappaResponseHasNoKappaTrend) {
   EXPECT_LT(std::fabs(nk.response_kappa.slope), 3 * nk.response_kappa.slope_err)
       << nk.response_kappa.slope << " +- " << nk.response_kappa.slope_err;
   EXPECT_TRUE(nk.fits.empty());  // no NFW fit of shear-only fields
+  // The pooled line of each mode: usable, and flat without kappa.
+  ASSERT_TRUE(s.response_model[1].usable);
+  ASSERT_TRUE(std::isfinite(s.response_model[1].slope_err));
+  EXPECT_LT(std::fabs(s.response_model[1].slope), 3 * s.response_model[1].slope_err);
+  EXPECT_EQ(s.response_model[0].units, 4);
   const ClusterHaloSummary& ex = s.haloes[0];
   EXPECT_FALSE(ex.fits.empty());
   ASSERT_EQ(ex.fits.size(), 12u);  // {per-bin, global, smooth} x {c fixed, c free} x 2 cuts
@@ -186,6 +192,10 @@ TEST_F(ClusterValidationTest, NoKappaResponseHasNoKappaTrend) {
   EXPECT_TRUE(ex.fits[0].stack_usable) << ex.fits[0].stack_message;
   EXPECT_EQ(ex.fits[0].realisations_fitted, 4);
   EXPECT_TRUE(std::isfinite(ex.fits[0].mean_mass_bias_err));
+  // The model ratio at the annuli's NFW kappa (inner [8, 20) arcsec above the outer [29, 38)).
+  EXPECT_GT(ex.kappa_inner, ex.kappa_outer);
+  ASSERT_TRUE(std::isfinite(ex.response_ratio_model_err));
+  EXPECT_NEAR(ex.response_ratio_model, s.response_model[0].ratio(ex.kappa_inner, ex.kappa_outer), 1e-15);
 }
 
 TEST_F(ClusterValidationTest, ScaleCutIsMadePerGalaxy) {
@@ -481,6 +491,61 @@ TEST(SmoothResponse, FitsTheLineWeightedByCountsAndNeedsTwoRadii) {
   EXPECT_FALSE(fit_smooth_response(theta, r, {0, 0, 7, 0}).usable);
   EXPECT_FALSE(fit_smooth_response({}, {}, {}).usable);
   EXPECT_TRUE(std::isnan(SmoothResponse{}.at(100)));
+}
+
+// The response line pooled over haloes: exact on responses that lie on a line; its jackknife
+// unit is the realisation index (realisation k of every halo together), so three haloes sharing
+// six indices give six units, not eighteen; the errors follow the spread of the units and vanish
+// with it; fewer than three units give no error; one populated bin gives no line.
+TEST(PooledResponse, FitsOneLineOverHaloesAndJackknifesOverRealisationIndices) {
+  const std::vector<double> edges = {0, 0.1, 0.2, 0.4};
+  const double a = 0.24, s = 0.06;
+  auto halo = [&](int realisations, double scatter) {
+    std::map<int, ResponseHistogram> out;
+    for (int id = 0; id < realisations; ++id) {
+      ResponseHistogram h(edges);
+      for (std::size_t b = 0; b + 1 < edges.size(); ++b) {
+        const double x = 0.5 * (edges[b] + edges[b + 1]);
+        // Two entries per bin, symmetric about a value that moves from realisation to realisation.
+        const double shift = scatter * ((id % 3) - 1.0) * (b + 1.0);
+        for (double d : {-0.01, 0.01}) h.add(x, a + s * x + shift + d);
+      }
+      out.emplace(id, h);
+    }
+    return out;
+  };
+  const PooledResponseModel exact = fit_pooled_response({halo(6, 0), halo(6, 0), halo(4, 0)});
+  ASSERT_TRUE(exact.usable);
+  EXPECT_EQ(exact.haloes, 3);
+  EXPECT_EQ(exact.units, 6);
+  EXPECT_EQ(exact.dof, 1);
+  EXPECT_NEAR(exact.intercept, a, 1e-12);
+  EXPECT_NEAR(exact.slope, s, 1e-12);
+  EXPECT_NEAR(exact.slope_err, 0, 1e-12);
+  EXPECT_NEAR(exact.ratio(0.3, 0.01), (a + 0.3 * s) / (a + 0.01 * s), 1e-12);
+  EXPECT_NEAR(exact.ratio_err(0.3, 0.01), 0, 1e-12);
+
+  const PooledResponseModel noisy = fit_pooled_response({halo(6, 0.002), halo(6, 0.002), halo(4, 0.002)});
+  ASSERT_TRUE(noisy.usable);
+  EXPECT_GT(noisy.slope_err, 1e-4);
+  EXPECT_GT(noisy.ratio_err(0.3, 0.01), 1e-4);
+  const PooledResponseModel noisier = fit_pooled_response({halo(6, 0.004), halo(6, 0.004), halo(4, 0.004)});
+  EXPECT_GT(noisier.slope_err, 1.8 * noisy.slope_err);  // twice the spread between units (the weights move a little)
+
+  const PooledResponseModel two_units = fit_pooled_response({halo(2, 0.002)});
+  EXPECT_TRUE(two_units.usable);
+  EXPECT_TRUE(std::isnan(two_units.slope_err));
+  EXPECT_TRUE(std::isnan(two_units.ratio_err(0.3, 0.01)));
+
+  std::map<int, ResponseHistogram> one_bin;
+  for (int id = 0; id < 4; ++id) {
+    ResponseHistogram h(edges);
+    h.add(0.05, 0.2);
+    h.add(0.05, 0.3);
+    one_bin.emplace(id, h);
+  }
+  EXPECT_FALSE(fit_pooled_response({one_bin}).usable);
+  EXPECT_FALSE(fit_pooled_response({}).usable);
 }
 
 }  // namespace

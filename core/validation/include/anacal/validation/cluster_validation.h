@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <stop_token>
 #include <string>
@@ -281,6 +282,9 @@ struct ClusterHaloSummary {
   // innermost-to-outermost response ratio of exact minus that of no-kappa (NaN without a pair).
   double response_ratio_minus_no_kappa = 0, response_ratio_minus_no_kappa_err = 0;
   int response_pairs = 0;
+  // The innermost-to-outermost response ratio from the pooled R(kappa) line of this mode, at the
+  // area-weighted NFW kappa of the two annuli (NaN without a usable line).
+  double response_ratio_model = 0, response_ratio_model_err = 0, kappa_inner = 0, kappa_outer = 0;
   double simulate_seconds = 0, measure_seconds = 0;
 };
 
@@ -299,6 +303,27 @@ struct AcrossMasses {
   double mean_of_realisations = 0;       // the same mean over the per-realisation means
 };
 
+// The mean response as one straight line in kappa pooled over haloes, R(kappa) = a + s kappa:
+// every halo's response-vs-kappa histogram (kappa of the exact NFW model at each detection) summed,
+// the line fitted to the bin means at the bin centres with fixed weights n_b / var_b of the total.
+// Per-bin responses are noisy (the per-detection response scatters ~4x its mean), but the kappa
+// dependence is one law for every mass: pooling the haloes measures it where no single radial bin
+// of one halo can. Errors: delete-one jackknife over the units; a unit is one realisation index
+// with that realisation of every halo (independent fields: each (mass, realisation) has its own seed).
+struct PooledResponseModel {
+  bool usable = false;    // a line through >= 2 populated bins
+  int haloes = 0, units = 0;
+  double intercept = 0, intercept_err = 0, slope = 0, slope_err = 0, chi2 = 0;
+  int dof = 0;
+  std::vector<double> loo_intercept, loo_slope;  // the leave-one-unit-out lines (>= 3 units, else empty)
+  double at(double kappa) const { return intercept + slope * kappa; }
+  // R(kappa_inner) / R(kappa_outer) and its jackknife error (NaN without >= 3 units).
+  double ratio(double kappa_inner, double kappa_outer) const;
+  double ratio_err(double kappa_inner, double kappa_outer) const;
+};
+// per_halo[h]: realisation id -> that realisation's histogram (all with the same edges).
+PooledResponseModel fit_pooled_response(const std::vector<std::map<int, ResponseHistogram>>& per_halo);
+
 struct ClusterValidationSummary {
   std::string fingerprint;
   std::vector<ClusterHaloSummary> haloes;  // config order, modes inside; absent ones skipped
@@ -308,6 +333,7 @@ struct ClusterValidationSummary {
   double response_ratio_mean[2] = {0, 0}, response_ratio_err[2] = {0, 0};
   double dr_dkappa_mean[2] = {0, 0}, dr_dkappa_err[2] = {0, 0};
   int response_haloes[2] = {0, 0};
+  PooledResponseModel response_model[2];  // the headline estimator's haloes of each mode
   // m = a + b g^2 over every exact-mode bin of every halo.
   double bias_a = 0, bias_a_err = 0, bias_b = 0, bias_b_err = 0, bias_chi2 = 0;
   int bias_points = 0;
