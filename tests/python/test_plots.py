@@ -30,6 +30,14 @@ with tempfile.TemporaryDirectory() as work:
     assert all(a["masses"] <= 2 for a in across), across
     resp = d["response_across_haloes"]
     assert resp["exact"]["haloes"] <= 2 and resp["no-kappa"]["haloes"] <= 2, resp
+    # The response line pooled over both masses, jackknifed over the 3 realisation indices, and
+    # each halo's inner/outer ratio from it.
+    line = resp["exact"]["pooled_line"]
+    assert line["usable"] and line["haloes"] == 2 and line["jackknife_units"] == 3, line
+    for h in d["haloes"]:
+        model = h["response_ratio_model"]
+        assert model["kappa_inner"] > model["kappa_outer"] > 0, model
+        assert abs(model["value"] - 1) < 0.5 and model["err"] > 0, model
     outdir = os.path.join(work, "plots")
     files = plots.cluster_figures(summary, outdir, rmin=0.05)
     names = sorted(os.path.basename(f) for f in files)

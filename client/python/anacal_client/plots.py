@@ -8,6 +8,7 @@ with a path or the parsed dict. Needs matplotlib (Debian: python3-matplotlib); i
 only here, so the rest of the client works without it. Each function returns the files written.
 """
 import json
+import math
 import os
 import sys
 from typing import Any, Dict, List, Mapping, Optional, Union
@@ -127,6 +128,23 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
         a2.errorbar([(b["kappa_lo"] + b["kappa_hi"]) / 2 for b in kb], [_nan(b["ratio"]) for b in kb],
                     _err(b["ratio_err"] for b in kb), fmt=style, mfc="none" if style == "s" else None,
                     label=hh["lens_mode"])
+    # The pooled R(kappa) line of all haloes (exact mode) and the inner/outer ratio it gives.
+    # The pooled R(kappa) line of all haloes (exact mode; the summary's line is the headline
+    # estimator's) and the inner/outer ratio it gives.
+    pooled = d.get("response_across_haloes", {}).get("exact", {}).get("pooled_line", {})
+    model = ref.get("response_ratio_model", {})
+    if math.isfinite(_nan(model.get("value"))):
+        rb = ref["response_vs_radius"]["bins"]
+        a1.errorbar([(rb[0]["theta_lo"] + rb[0]["theta_hi"]) / 2], [model["value"]], _err([model.get("err")]),
+                    fmt="*", color="C3", ms=10, label="from the R(kappa) line pooled over the masses")
+        kb = [b for b in ref["response_vs_kappa"]["bins"] if b["n"] > 0]
+        if kb and pooled.get("usable") and ref.get("headline", True):
+            k0 = (kb[0]["kappa_lo"] + kb[0]["kappa_hi"]) / 2
+            kk = [k0 + (kb[-1]["kappa_hi"] - k0) * i / 50 for i in range(51)]
+            line = lambda k: pooled["intercept"] + pooled["slope"] * k
+            a2.plot(kk, [line(k) / line(k0) for k in kk], "-", color="C3",
+                    label=f"pooled line, {pooled['haloes']} haloes: dR/dkappa {pooled['slope']:.3f} +- "
+                          f"{_nan(pooled['slope_err']):.3f}")
     a1.set(xlabel="theta [arcsec]", ylabel="<R_T> / <R_T>(outermost bin)",
            title=f"response vs radius, {ref['mass']:.3g} Msun")
     a2.set(xlabel="kappa", ylabel="<R> / <R>(lowest kappa bin)", title="response vs kappa")
