@@ -4,6 +4,8 @@
 
 #include <exception>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "anacal/core/error.h"
 #include "anacal/core/version.h"
@@ -12,6 +14,7 @@
 #include "exit_codes.h"
 #include "jobs_command.h"
 #include "remote/remote.h"
+#include "suggest.h"
 
 namespace anacal::cli {
 
@@ -21,11 +24,28 @@ void note(const GlobalOptions& global, const std::string& message) {
 
 namespace {
 
+// --help shows each option's default, except sentinels that mean "unset" (a 0 where the option
+// must be > 0, -1, nan, an empty list), required options, and options whose description states
+// the real default ("(default: from the header)"): there the captured value would mislead.
+void tidy_help_defaults(CLI::App& app) {
+  for (CLI::Option* opt : app.get_options()) {
+    const std::string d = opt->get_default_str(), type = opt->get_type_name();
+    const bool positive_only = type.find(":> 0") != std::string::npos || type.find("in [1") != std::string::npos;
+    if (d.empty()) continue;
+    if (opt->get_required() || d == "[]" || d == "nan" || d == "-1" || (d == "0" && positive_only) ||
+        opt->get_description().find("(default") != std::string::npos)
+      opt->default_str("");
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) tidy_help_defaults(*sub);
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"anacal-cli: simulate cluster fields, measure shears with AnaCal/FPFS, fit masses"};
   app.require_subcommand(1);
   app.set_version_flag("--version",
                        "anacal-cli " + core::product_version() + " (git " + core::git_revision() + ")");
+  // Every option shows its default in --help (subcommands copy these option defaults).
+  app.option_defaults()->always_capture_default();
   GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Print only errors");
   app.add_flag("-v,--verbose", global.verbose, "Also print the effective configuration");
@@ -48,13 +68,20 @@ int run(int argc, char** argv) {
   register_simulate_fields(*app.get_subcommand("simulate"), global);
   register_jobs(app, global);
   register_validate_cluster(validate_parent(app), global);
+  tidy_help_defaults(app);
+  // `anacal-cli --local fit profile ...`: the per-command --local may also come first.
+  const std::vector<std::string> args = move_command_flags(app, {argv + 1, argv + argc}, {"--local"});
+  std::vector<const char*> parse_argv = {argv[0]};
+  for (const std::string& a : args) parse_argv.push_back(a.c_str());
   try {
-    app.parse(argc, argv);
+    app.parse(static_cast<int>(parse_argv.size()), parse_argv.data());
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();  // a command's own exit status (e.g. health: 4 = not serving)
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);  // prints help/version to stdout, usage errors to stderr
-    return rc == 0 ? kExitOk : kExitUsage;
+    if (rc == 0) return kExitOk;
+    if (const auto hint = suggestion(app, args)) std::cerr << "anacal-cli: " << *hint << '\n';
+    return kExitUsage;
   }
   return kExitOk;
 }
