@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include "anacal/core/error.h"
 #include "anacal/v1/jobs.grpc.pb.h"
 #include "jobs_command.h"
+#include "remote_files.h"
 #include "remote/remote.h"
 
 namespace anacal::cli {
@@ -126,10 +128,50 @@ void submit_measure(const SubmitMeasureOptions& o, const GlobalOptions& global) 
   if (code != 0) exit_with(code);
 }
 
+// `jobs fetch`: the outputs of a succeeded job into DIR, named as on the server. Every target is
+// checked before the download and the files appear only once all arrived whole (StreamedFiles).
+void fetch(const std::string& id, const std::string& dir, bool overwrite, const GlobalOptions& global) {
+  auto stub = stub_for(global);
+  v1::Job job;
+  {
+    remote::Call call(global.remote, std::chrono::seconds(30));
+    v1::GetJobRequest g;
+    g.set_job_id(id);
+    remote::check(stub->GetJob(&call.context(), g, &job), "GetJob", global.remote);
+  }
+  if (job.state() != v1::JOB_STATE_SUCCEEDED)
+    core::fail(core::ErrorCode::kFailedPrecondition,
+               "job " + id + " is " + state_name(job.state()) + ": only a succeeded job has results to fetch");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir))
+    core::fail(core::ErrorCode::kPermissionDenied, dir + ": not a directory we can create or use");
+  std::map<std::string, std::string> targets;
+  for (const std::string& p : job.result_location()) {
+    const std::string name = std::filesystem::path(p).filename().string();
+    if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos || targets.count(name))
+      core::fail(core::ErrorCode::kDataLoss, "job " + id + ": the server lists an unusable result name '" + p + "'");
+    const std::string local = (std::filesystem::path(dir) / name).string();
+    if (!overwrite && std::filesystem::exists(local))
+      core::fail(core::ErrorCode::kAlreadyExists, local + ": exists (give --overwrite to replace it)");
+    targets.emplace(name, local);
+  }
+  StreamedFiles files(targets, overwrite);
+  remote::Call call(global.remote, std::chrono::hours(1));
+  v1::FetchJobResultRequest r;
+  r.set_job_id(id);
+  auto reader = stub->FetchJobResult(&call.context(), r);
+  v1::FileChunk chunk;
+  while (reader->Read(&chunk)) files.add(chunk);
+  remote::check(reader->Finish(), "FetchJobResult", global.remote);
+  files.commit_all();
+  for (const auto& [name, local] : targets) std::cout << local << '\n';
+}
+
 }  // namespace
 
 void register_jobs(CLI::App& app, const GlobalOptions& global) {
-  CLI::App* jobs = app.add_subcommand("jobs", "Long-running work on anacald (submit, list, get, cancel, watch)");
+  CLI::App* jobs = app.add_subcommand("jobs", "Long-running work on anacald (submit, list, get, cancel, watch, fetch)");
   jobs->require_subcommand(1);
 
   auto m = std::make_shared<SubmitMeasureOptions>();
@@ -166,6 +208,17 @@ void register_jobs(CLI::App& app, const GlobalOptions& global) {
     }
     for (const auto& j : r.jobs()) std::cout << line_of(j) << '\n';
   });
+
+  {
+    auto id = std::make_shared<std::string>();
+    auto dir = std::make_shared<std::string>(".");
+    auto overwrite = std::make_shared<bool>(false);
+    CLI::App* f = jobs->add_subcommand("fetch", "Download a succeeded job's output files into a directory");
+    f->add_option("job_id", *id, "Job id (from submit or list)")->required();
+    f->add_option("-o,--output-dir", *dir, "Directory for the files (created if missing); names as on the server");
+    f->add_flag("--overwrite", *overwrite, "Replace files that exist");
+    f->callback([id, dir, overwrite, &global] { fetch(*id, *dir, *overwrite, global); });
+  }
 
   for (const char* name : {"get", "cancel", "watch"}) {
     auto id = std::make_shared<std::string>();

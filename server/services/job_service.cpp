@@ -12,6 +12,7 @@
 #include "anacal/io/atomic_file.h"
 #include "anacal/io/table.h"
 #include "call_stop.h"
+#include "file_stream.h"
 #include "fit_service.h"
 #include "measure_request.h"
 #include "proto_convert.h"
@@ -343,6 +344,48 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* context, const v1::Wa
     }
   } catch (...) {
     return status_of_current_exception({.call = "WatchJob"});
+  }
+}
+
+// A result file may be streamed if it lies in the job's own directory or passes the path policy
+// (server output paths were checked at submit; the journal they come from is re-read at start).
+grpc::Status JobServiceImpl::FetchJobResult(grpc::ServerContext* context, const v1::FetchJobResultRequest* request,
+                                            grpc::ServerWriter<v1::FileChunk>* writer) {
+  CallStop stop(context, env_.shutdown);
+  try {
+    std::vector<std::string> paths;
+    {
+      std::lock_guard lock(mutex_);
+      purge_expired_locked();
+      const std::shared_ptr<Record> r = find_locked(request->job_id());
+      if (r->job.state() != v1::JOB_STATE_SUCCEEDED)
+        core::fail(ErrorCode::kFailedPrecondition, "job " + request->job_id() + " is " + v1::JobState_Name(r->job.state()) +
+                                                       ": only a succeeded job has results to fetch");
+      paths.assign(r->job.result_location().begin(), r->job.result_location().end());
+    }
+    std::error_code ec;
+    const fs::path own = fs::weakly_canonical(env_.results_dir / request->job_id(), ec);
+    for (const std::string& p : paths) {
+      fs::path file = fs::weakly_canonical(p, ec);
+      const auto rel = file.lexically_relative(own);
+      const bool inside = !ec && !rel.empty() && *rel.begin() != "..";
+      if (!inside) file = env_.paths.input(p);  // kPermissionDenied outside the allowed roots
+      if (!fs::is_regular_file(file))
+        core::fail(ErrorCode::kNotFound, "job " + request->job_id() + ": result " + fs::path(p).filename().string() +
+                                             " is gone from the server (its result TTL may have passed)");
+      const std::string name = fs::path(p).filename().string();
+      const bool ok = stream_file(file.string(), name, name, static_cast<std::size_t>(env_.limits.chunk_bytes),
+                                  [&](const v1::FileChunk& chunk) {
+                                    if (writer->Write(chunk)) return true;
+                                    stop.write_failed();
+                                    return false;
+                                  },
+                                  stop.token());
+      if (!ok) throw core::Error(ErrorCode::kCancelled, "FetchJobResult: streaming stopped");
+    }
+    return grpc::Status::OK;
+  } catch (...) {
+    return status_of_current_exception({.call = "FetchJobResult", .logger = env_.logger, .stopped = stop.stop_error()});
   }
 }
 

@@ -53,6 +53,8 @@ class JobServiceImpl final : public v1::JobService::Service {
   grpc::Status CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request, v1::Job* response) override;
   grpc::Status WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
                         grpc::ServerWriter<v1::JobEvent>* writer) override;
+  grpc::Status FetchJobResult(grpc::ServerContext* context, const v1::FetchJobResultRequest* request,
+                              grpc::ServerWriter<v1::FileChunk>* writer) override;
 
   // Stops running jobs (journaled CANCELLED: stopped by the shutdown), leaves queued ones QUEUED
   // in the journal for the next start, and joins the workers (idempotent).

@@ -63,8 +63,22 @@ check list 0 run jobs list
 expect_grep list-has "$job  SUCCEEDED  measure" "$work/out"
 check unknown 3 run jobs get job-nope
 check unknown-cancel 3 run jobs cancel job-nope
+# jobs fetch: the job's catalogue, byte for byte, into a new directory; not over an existing
+# file without --overwrite; nothing for unknown or failed jobs.
+check fetch 0 run jobs fetch "$job" -o "$work/fetched/sub"
+expect_grep fetch-lists "fetched/sub/r_anacal.fits" "$work/out"
+cmp -s "$work/fetched/sub/r_anacal.fits" "$work/results/$job/r_anacal.fits" && pass || fail "fetched catalogue differs"
+check fetch-exists 2 run jobs fetch "$job" -o "$work/fetched/sub"
+expect_grep fetch-exists-msg "r_anacal.fits: exists \(give --overwrite" "$work/err"
+check fetch-overwrite 0 run jobs fetch "$job" -o "$work/fetched/sub" --overwrite
+cmp -s "$work/fetched/sub/r_anacal.fits" "$work/results/$job/r_anacal.fits" && pass || fail "overwritten catalogue differs"
+check fetch-unknown 3 run jobs fetch job-nope -o "$work/fetched/none"
 check outside 0 run jobs submit-measure /etc/hostname
-check outside-watch 3 run jobs watch "$(cat "$work/out")"
+failed_job=$(cat "$work/out")
+check outside-watch 3 run jobs watch "$failed_job"
 expect_grep outside-denied "FAILED" "$work/out"
+check fetch-failed 3 run jobs fetch "$failed_job" -o "$work/fetched/failed"
+expect_grep fetch-failed-msg "is FAILED: only a succeeded job has results" "$work/err"
+[[ -z $(ls -A "$work/fetched/failed" 2>/dev/null) ]] && pass || fail "a failed fetch left files"
 expect_no_temp_files
 finish

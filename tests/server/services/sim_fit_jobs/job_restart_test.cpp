@@ -10,11 +10,14 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <fstream>
 #include <future>
+#include <map>
 #include <sstream>
 #include <thread>
 
 #include "anacal/core/error.h"
+#include "anacal/core/sha256.h"
 #include "job_journal.h"
 #include "job_test_support.h"
 
@@ -57,6 +60,77 @@ TEST_F(JobRestartTest, AFinishedJobIsServedAfterARestartWithItsResultFiles) {
   EXPECT_EQ(submit(tiny_simulation("kept")).job_id(), job.job_id());
   submit(tiny_simulation("kept", /*seed=*/2), &st);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+}
+
+// Reads FetchJobResult to the end: file name -> bytes, checked against each last chunk's size and
+// SHA-256.
+std::map<std::string, std::string> fetch(v1::JobService::Stub& stub, const std::string& id, grpc::Status* status) {
+  grpc::ClientContext ctx;
+  v1::FetchJobResultRequest r;
+  r.set_job_id(id);
+  auto reader = stub.FetchJobResult(&ctx, r);
+  std::map<std::string, std::string> files;
+  v1::FileChunk c;
+  while (reader->Read(&c)) {
+    std::string& f = files[c.name()];
+    EXPECT_EQ(c.offset(), static_cast<std::int64_t>(f.size()));
+    f += c.data();
+    if (c.last()) {
+      EXPECT_EQ(c.total_bytes(), static_cast<std::int64_t>(f.size()));
+      EXPECT_EQ(c.sha256(), core::sha256_hex(f));
+    }
+  }
+  *status = reader->Finish();
+  return files;
+}
+
+// Protects: FetchJobResult streams every result of a succeeded job byte for byte (also after a
+// restart), refuses jobs that have not succeeded, and never streams a file that is neither in the
+// job's own directory nor under the allowed roots, even if the journal names one.
+TEST_F(JobRestartTest, FetchStreamsTheResultsAndOnlyFilesThePolicyAllows) {
+  start({});
+  const v1::Job job = submit(tiny_simulation("fetched"));
+  grpc::Status st;
+  const v1::Job done = watch_to_end(*stub, job.job_id(), &st);
+  ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error().message();
+  restart();
+  const auto files = fetch(*stub, job.job_id(), &st);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(files.size(), 4u);
+  for (const auto& p : done.result_location()) {
+    const auto it = files.find(fs::path(p).filename().string());
+    ASSERT_NE(it, files.end()) << p;
+    EXPECT_EQ(it->second, read_file(p)) << p;
+  }
+  fetch(*stub, "job-nope", &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::NOT_FOUND);
+
+  // A record whose result points outside (an edited journal): refused, nothing of it sent.
+  const fs::path secret = base / "secret.txt";
+  std::ofstream(secret) << "not for clients\n";
+  LoadedJournal journal = load_job_journal(env->results_dir);
+  ASSERT_EQ(journal.jobs.size(), 1u);
+  JobEntry entry = journal.jobs[0];
+  entry.job.add_result_location(secret.string());
+  server.reset();
+  service.reset();
+  write_job_entry(env->results_dir, entry);
+  restart();
+  const auto leaked = fetch(*stub, job.job_id(), &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED) << st.error_message();
+  for (const auto& [name, bytes] : leaked) EXPECT_EQ(bytes.find("not for clients"), std::string::npos) << name;
+
+  // A job that did not succeed has nothing to fetch.
+  auto sim = std::make_shared<MockSimulationCore>();
+  EXPECT_CALL(*sim, simulate(_)).WillOnce(until_stopped);
+  JobCores stopped;
+  stopped.simulate = sim;
+  restart(stopped);
+  const v1::Job running = submit(tiny_simulation("running"));
+  wait_state(running.job_id(), v1::JOB_STATE_RUNNING);
+  fetch(*stub, running.job_id(), &st);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(st.error_message(), HasSubstr("only a succeeded job has results"));
 }
 
 // Protects: the TTL runs on the wall clock across restarts; an expired job goes with its files.
