@@ -348,6 +348,18 @@ class DaemonTests(unittest.TestCase):
         self.assertEqual(self.client.get_job(job["job_id"])["state"], "JOB_STATE_SUCCEEDED")
         written = final["result_location"][0] if final.get("result_location") else out
         assert_identical(self, Table.read(written, hdu="CATALOG"), self.local)
+        # fetch_job: the bytes of the server's file, in memory and into a directory (not over an
+        # existing file without overwrite=True).
+        fetched = self.client.fetch_job(job["job_id"])
+        with open(written, "rb") as f:
+            self.assertEqual(fetched, {os.path.basename(written): f.read()})
+        into = os.path.join(self.tmp, "fetched")
+        paths = self.client.fetch_job(job["job_id"], into)
+        self.assertEqual(paths, {os.path.basename(written): os.path.join(into, os.path.basename(written))})
+        assert_identical(self, Table.read(paths[os.path.basename(written)], hdu="CATALOG"), self.local)
+        with self.assertRaises(FileExistsError):
+            self.client.fetch_job(job["job_id"], into)
+        self.client.fetch_job(job["job_id"], into, overwrite=True)
 
     def test_the_same_request_as_a_stream_and_as_a_job_gives_the_same_catalogue(self):
         # One request path (issue 14): MeasureImage and a measure job build the request with the

@@ -691,6 +691,37 @@ class Client:
         for ev in self._jobs.WatchJob(jobs_pb2.WatchJobRequest(job_id=job_id), **kw):
             yield message_to_dict(ev.job)
 
+    @translated
+    def fetch_job(self, job_id: str, directory: Optional[PathLike] = None, *, overwrite: bool = False,
+                  timeout: Optional[float] = None) -> Dict[str, Union[bytes, str]]:
+        """The output files of a succeeded job (FetchJobResult), each checked against its size
+        and SHA-256. Without `directory`: {file name: bytes}. With it: every file is written
+        there atomically under its server name (the directory is created; existing files need
+        overwrite=True, checked before anything is downloaded) and {file name: local path} is
+        returned."""
+        targets: Dict[str, str] = {}
+        if directory is not None:
+            job = self.get_job(job_id)
+            if job.get("state") != "JOB_STATE_SUCCEEDED":
+                raise ValueError(f"job {job_id} is {job.get('state')}: only a succeeded job has results to fetch")
+            os.makedirs(os.fspath(directory), exist_ok=True)
+            for p in job.get("result_location", []):
+                name = os.path.basename(p)
+                targets[name] = os.path.join(os.fspath(directory), name)
+                if os.path.exists(targets[name]) and not overwrite:
+                    raise FileExistsError(f"{targets[name]} exists (pass overwrite=True)")
+        files = _FileCollector()
+        for chunk in self._jobs.FetchJobResult(jobs_pb2.FetchJobResultRequest(job_id=job_id), **self._kw(timeout)):
+            files.add(chunk)
+        done = files.finish()
+        if directory is None:
+            return dict(done)
+        for name, data in done.items():
+            if name not in targets:
+                raise ValueError(f"job {job_id}: the server sent '{name}', which the job does not list")
+            _write_atomic(targets[name], data, overwrite)
+        return {name: targets[name] for name in done}
+
     def wait_job(self, job_id: str, timeout: Optional[float] = None) -> Dict[str, Any]:
         """Watch until the job ends; returns its last state."""
         last = self.get_job(job_id)
