@@ -105,6 +105,22 @@ TEST(Threads, FollowTheAffinityMask) {
   EXPECT_EQ(resolve_threads(3), 3);
 }
 
+// A CPU quota (docker --cpus, a Kubernetes CPU limit) caps the threads like the affinity mask:
+// cpu.max "150000 100000" is 1.5 CPUs -> 2 threads; "max" is no quota; junk is ignored.
+TEST(Threads, CgroupCpuMaxGivesTheQuotaRoundedUp) {
+  EXPECT_EQ(cpus_from_cpu_max("200000 100000"), 2);
+  EXPECT_EQ(cpus_from_cpu_max("150000 100000\n"), 2);
+  EXPECT_EQ(cpus_from_cpu_max("50000 100000"), 1);
+  EXPECT_EQ(cpus_from_cpu_max("1000 100000"), 1);
+  EXPECT_EQ(cpus_from_cpu_max("800000 100000"), 8);
+  EXPECT_EQ(cpus_from_cpu_max("max 100000"), std::nullopt);
+  EXPECT_EQ(cpus_from_cpu_max(""), std::nullopt);
+  EXPECT_EQ(cpus_from_cpu_max("100000"), std::nullopt);
+  EXPECT_EQ(cpus_from_cpu_max("abc 100000"), std::nullopt);
+  EXPECT_EQ(cpus_from_cpu_max("100000 0"), std::nullopt);
+  EXPECT_EQ(cpus_from_cpu_max("-1 100000"), std::nullopt);
+}
+
 TEST(Fft2D, RoundTripAndKnownMode) {
   const int ny = 12, nx = 16;
   const Fft2D& fft = Fft2D::get(ny, nx);
