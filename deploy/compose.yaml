@@ -5,6 +5,7 @@ services:
     build:
       context: ..
       dockerfile: deploy/Dockerfile
+      target: anacald
     command: ["--config", "/etc/anacal/anacald.yaml", "--listen", "0.0.0.0:50051", "--allow-insecure-remote"]
     volumes:
       - ./anacald.yaml:/etc/anacal/anacald.yaml:ro

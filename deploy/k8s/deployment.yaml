@@ -28,7 +28,7 @@ spec:
           type: RuntimeDefault
       containers:
         - name: anacald
-          image: anacal/anacald:0.1
+          image: anacal/anacald:0.1   # docker build --target anacald
           imagePullPolicy: IfNotPresent
           args: ["--config", "/etc/anacal/anacald.yaml"]
           ports:
@@ -36,9 +36,14 @@ spec:
               containerPort: 50051
               protocol: TCP
           env:
-            # threads = 0 uses the CPUs of the affinity mask; keep it equal to the CPU request.
+            # The worker threads = the CPU request (rounded up to whole CPUs); anacald would also
+            # find the limit's quota itself (cgroup cpu.max), but the request is what is reserved.
             - name: ANACALD_THREADS
-              value: "2"
+              valueFrom:
+                resourceFieldRef:
+                  containerName: anacald
+                  resource: requests.cpu
+                  divisor: "1"
           resources:
             requests:
               cpu: "2"
@@ -46,18 +51,28 @@ spec:
             limits:
               cpu: "2"
               memory: 8Gi
-          readinessProbe:
-            exec:
-              command: ["/opt/anacal/bin/anacal-cli", "--server", "127.0.0.1:50051", "health"]
-            initialDelaySeconds: 5
-            periodSeconds: 10
+          # Native gRPC probes (Kubernetes >= 1.24) on anacald's grpc.health.v1 service: SERVING
+          # once the PSF and settings are loaded, NOT_SERVING while it drains. The start-up probe
+          # gives a slow start (a large PSF grid) 2 minutes; readiness tolerates 3 missed checks
+          # (a busy pod answers health on its own thread, but a GC pause or a full node should not
+          # take it out of the Service); liveness restarts only a pod that stopped answering.
+          startupProbe:
+            grpc:
+              port: 50051
+            periodSeconds: 2
             timeoutSeconds: 5
-            failureThreshold: 1
+            failureThreshold: 60
+          readinessProbe:
+            grpc:
+              port: 50051
+            periodSeconds: 5
+            timeoutSeconds: 5
+            successThreshold: 1
+            failureThreshold: 3
           livenessProbe:
-            exec:
-              command: ["/opt/anacal/bin/anacal-cli", "--server", "127.0.0.1:50051", "health"]
-            initialDelaySeconds: 30
-            periodSeconds: 30
+            grpc:
+              port: 50051
+            periodSeconds: 20
             timeoutSeconds: 10
             failureThreshold: 3
           securityContext:

@@ -5,6 +5,8 @@
 # Needs the Python client on PYTHONPATH (the anacal_client wheel, or <build>/python).
 #SBATCH --job-name=anacal-pool
 #SBATCH --nodes=1
+#SBATCH --constraint=cpu
+#SBATCH --qos=regular
 #SBATCH --ntasks-per-node=4
 #SBATCH --cpus-per-task=2
 #SBATCH --mem-per-cpu=4G

@@ -32,8 +32,11 @@ CONTRACT_FLAGS = {
     "--tls-client-ca", "--token-file", "--allow-insecure-remote", "--log-format", "--log-level", "--version"}
 CONFIG_KEYS = {f[2:].replace("-", "_") for f in CONTRACT_FLAGS} - {"config", "version"} | {"allowed_roots"}
 DEFAULT_EXIT_TIMEOUT = 60
-# Packages the tests need beyond scripts/setup-debian.sh's list (wheel build, YAML lint).
-BUILD_EXTRAS = {"python3-pip", "python3-setuptools", "python3-wheel", "python3-yaml"}
+# Packages the image build needs beyond scripts/setup-debian.sh's list (the wheel build).
+BUILD_EXTRAS = {"python3-pip", "python3-setuptools", "python3-wheel"}
+# setup-debian.sh's packages for tests, benchmarks and checks only: the image builds no tests.
+TEST_ONLY = {"libgtest-dev", "libgmock-dev", "libbenchmark-dev", "fitsverify", "python3-numpy", "python3-astropy",
+             "python3-matplotlib", "python3-yaml", "openssl"}
 # Present in debian:bookworm-slim (Priority: required), so the runtime stage need not list them.
 SLIM_BASE = {"libc6", "libgcc-s1", "libstdc++6", "zlib1g", "libzstd1", "liblzma5", "libbz2-1.0", "libcrypt1",
              "libselinux1", "libpcre2-8-0", "libsystemd0", "libgcrypt20", "libgpg-error0", "liblz4-1",
@@ -113,7 +116,12 @@ def daemon_invocations():
     """Every anacald argument list used in deploy/ (the image's CMD, compose, systemd, k8s, Slurm)."""
     out = {}
     text = read("Dockerfile")
-    out["Dockerfile CMD"] = json.loads(re.search(r"^CMD (\[.*\])", text, re.M).group(1))
+    self_check = json.loads(re.search(r"^ENTRYPOINT (\[.*\])", text, re.M).group(1))
+    assert self_check == ["/opt/anacal/bin/anacal-entrypoint"], self_check
+    entry = read("entrypoint.sh").replace("\\\n", " ")
+    default = re.search(r'exec "\$prefix/bin/anacald" (--config .*)', entry).group(1)
+    out["entrypoint default"] = default.replace('"${ANACALD_CONFIG:-/etc/anacal/anacald.yaml}"',
+                                                "/etc/anacal/anacald.yaml").split()
     out["compose"] = yaml_docs("compose.yaml")[0]["services"]["anacald"]["command"]
     unit = systemd_unit(read("systemd/anacald.service"))
     out["systemd"] = unit["Service"]["ExecStart"][0].split()[1:]
@@ -165,8 +173,14 @@ class YamlAndManifests(unittest.TestCase):
         self.assertTrue(pod["securityContext"]["runAsNonRoot"])
         (c,) = pod["containers"]
         self.assertTrue(c["image"])
-        for probe in ("readinessProbe", "livenessProbe"):
-            self.assertTrue(is_health_probe(c[probe]["exec"]["command"]), c[probe])
+        # Native gRPC probes on the daemon's port; readiness tolerates missed checks (it flapped
+        # with failureThreshold 1); the threads follow the CPU request.
+        for probe in ("startupProbe", "readinessProbe", "livenessProbe"):
+            self.assertEqual(c[probe]["grpc"]["port"], 50051, c[probe])
+            self.assertGreaterEqual(c[probe]["failureThreshold"], 3, probe)
+        (threads,) = [e for e in c["env"] if e["name"] == "ANACALD_THREADS"]
+        self.assertEqual(threads["valueFrom"]["resourceFieldRef"]["resource"], "requests.cpu")
+        self.assertEqual(threads["valueFrom"]["resourceFieldRef"]["containerName"], c["name"])
         for part in ("requests", "limits"):
             self.assertIn("cpu", c["resources"][part])
             self.assertIn("memory", c["resources"][part])
@@ -217,7 +231,12 @@ class Systemd(unittest.TestCase):
     def test_unit_fields(self):
         unit = systemd_unit(read("systemd/anacald.service"))
         s = unit["Service"]
-        self.assertEqual(s["Type"], ["simple"])
+        # Started = answering health on the configured socket (Type=exec + a readiness wait).
+        self.assertEqual(s["Type"], ["exec"])
+        (post,) = s["ExecStartPost"]
+        socket = [a for a in yaml_docs("anacald.yaml")[0]["listen"] if a.startswith("unix:")][0]
+        self.assertIn(f"--server {socket} health", post)
+        self.assertIn("exit 1", post)
         exit_timeout = yaml_docs("anacald.yaml")[0].get("exit_timeout", DEFAULT_EXIT_TIMEOUT)
         self.assertGreater(seconds(s["TimeoutStopSec"][0]), seconds(exit_timeout))
         self.assertNotEqual(s["User"], ["root"])
@@ -404,8 +423,11 @@ class Dockerfile(unittest.TestCase):
     def test_stages_user_and_healthcheck(self):
         text = read("Dockerfile")
         stages = list(dockerfile_stages())
-        self.assertEqual(stages, ["build", "debian:bookworm-slim"])
+        self.assertEqual(stages, ["build", "anacald", "anacal"])
         self.assertRegex(text, r"(?m)^FROM debian:bookworm AS build$")
+        self.assertRegex(text, r"(?m)^FROM debian:bookworm-slim AS anacald$")
+        self.assertRegex(text, r"(?m)^FROM anacald AS anacal$")
+        self.assertIn("ENV PYTHONPATH=/opt/anacal/python", text)
         self.assertRegex(text, r"(?m)^USER anacal$")
         self.assertIn("--uid 10001", text)
         hc = re.search(r"HEALTHCHECK[^\n]*\\\n\s*CMD (\[.*\])", text)
@@ -415,11 +437,16 @@ class Dockerfile(unittest.TestCase):
     def test_build_packages_match_setup_debian(self):
         build = set(dockerfile_stages()["build"])
         setup = setup_debian_packages()
-        self.assertFalse(setup - build, f"setup-debian.sh packages missing from the build stage: {setup - build}")
+        self.assertEqual(setup - build, TEST_ONLY, "setup-debian.sh packages missing from the build stage")
         self.assertFalse(build - setup - BUILD_EXTRAS, f"build-stage packages not in setup-debian.sh: {build - setup}")
 
     def test_runtime_packages_exist_and_cover_the_linked_libraries(self):
-        runtime = set(dockerfile_stages()["debian:bookworm-slim"])
+        runtime = set(dockerfile_stages()["anacald"])
+        python = set(dockerfile_stages()["anacal"])
+        self.assertLessEqual({"python3", "python3-numpy", "python3-astropy", "python3-grpcio", "python3-protobuf"}, python)
+        status = subprocess.run(["dpkg-query", "-W", "-f=${Package} ${Status}\n", *sorted(python)],
+                                capture_output=True, text=True)
+        self.assertEqual({l.split()[0] for l in status.stdout.splitlines() if "install ok installed" in l}, python)
         status = subprocess.run(["dpkg-query", "-W", "-f=${Package} ${Status}\n", *sorted(runtime)],
                                 capture_output=True, text=True)
         installed = {l.split()[0] for l in status.stdout.splitlines() if "install ok installed" in l}
@@ -448,6 +475,7 @@ class Dockerfile(unittest.TestCase):
             if "CMakeLists.txt" in names:
                 with open(os.path.join(root, "CMakeLists.txt")) as f:
                     rules += f.read()
+        text += read("entrypoint.sh").replace("$prefix", "/opt/anacal").replace('$program', "anacal-cli")
         for name in ("anacald", "anacal-cli"):
             self.assertIn(f"/opt/anacal/bin/{name}", text)
             if name == "anacald" and not ANACALD:
