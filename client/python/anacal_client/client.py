@@ -622,13 +622,43 @@ class Client:
     @translated
     def fit_profile(self, theta_lo, theta_hi, g_t, *, sigma=None, covariance=None,
                     covariance_server_path=None, timeout: Optional[float] = None,
-                    **options) -> Dict[str, Any]:
-        """NFW fit of a binned profile (arcsec bins); options are FitProfileRequest fields
-        (z_lens, z_source, concentration="free"|"fixed"|"relation", rmin_mpc, walkers, steps,
-        seed, optimize_only, ...). Returns the FitProfileResponse as a dict."""
+                    **options) -> "FitResult":
+        """NFW fit of a binned profile (arcsec bins) on the server; options are FitProfileRequest
+        fields (z_lens, z_source, concentration="free"|"fixed"|"relation", rmin_mpc, walkers,
+        steps, seed, optimize_only, ...). Returns a FitResult in the schema of `anacal-cli fit
+        profile --format json` (the same as anacal_client.fit_profile, which runs in this process);
+        `result["key"]` reads that JSON."""
+        from .analysis import FitResult
         req = self.fit_request(theta_lo, theta_hi, g_t, sigma=sigma, covariance=covariance,
                                covariance_server_path=covariance_server_path, **options)
-        return self._retrying(lambda: message_to_dict(self._fit.FitProfile(req, **self._kw(timeout))))
+        resp = self._retrying(lambda: self._fit.FitProfile(req, **self._kw(timeout)))
+        return FitResult.from_json(json.loads(resp.json))
+
+    # The light steps run in this process (anacal_client.analysis) with the same results; they are
+    # here too so that a notebook needs one object.
+    @staticmethod
+    def shear(catalogues, **options) -> "ShearResult":
+        """anacal_client.shear (in this process)."""
+        from .analysis import shear
+        return shear(catalogues, **options)
+
+    @staticmethod
+    def profile(catalogues, center=None, **options):
+        """anacal_client.profile (in this process): an astropy Table with units."""
+        from .analysis import profile
+        return profile(catalogues, center, **options)
+
+    @staticmethod
+    def fit_catalog(catalogues, center=None, **options) -> "FitResult":
+        """anacal_client.fit_catalog (in this process)."""
+        from .analysis import fit_catalog
+        return fit_catalog(catalogues, center, **options)
+
+    @staticmethod
+    def covariance(richness_bin, **options) -> "CovarianceResult":
+        """anacal_client.covariance (in this process)."""
+        from .analysis import covariance
+        return covariance(richness_bin, **options)
 
     @staticmethod
     def fit_request(theta_lo, theta_hi, g_t, **options) -> fit_pb2.FitProfileRequest:

@@ -23,7 +23,7 @@ def main() -> int:
         fit = client.fit_profile(edges[:-1], edges[1:], g_t, sigma=sigma, z_lens=0.25, z_source=1.0,
                                  concentration="relation", relation="ishiyama21", rmin_mpc=0.2,
                                  walkers=32, steps=2000, seed=1)
-    m = fit["log10_mass"]
+    m = fit["log10_mass"]  # a FitResult: the CLI's JSON schema (also fit.log10_mass.median)
     print(f"log10 M200c = {m['median']:.3f} +{m['p84'] - m['median']:.3f} -{m['median'] - m['p16']:.3f}; "
           f"chi2/dof = {fit['chi2_per_dof']:.2f}; usable = {fit['usable']}")
     return 0
