@@ -58,4 +58,11 @@ print(f"recovered M200c = {med:.3e} Msun  (+{hi - med:.2e} / -{med - lo:.2e}, 16
 print(f"  concentration {fit['concentration']['median']:.3f} (c(M) Table), chi2 {fit['chi2']:.2f} for "
       f"{fit.get('dof', '?')} dof, converged {fit['converged']}, usable {fit.get('usable')}; {seconds} s after the build")
 PY
-echo "main job done: fields, catalogues, profile.csv and fit.json in $out"
+# The picture: the profile with its errors, the cross shear and the fitted NFW model with its band.
+if PYTHONPATH="$build/python${PYTHONPATH:+:$PYTHONPATH}" ANACAL_CLI="$cli" "${PYTHON:-/usr/bin/python3}" \
+    -m anacal_client.plots profile "$out/profile.csv" "$out/fit.json" "$out/profile.png" >/dev/null; then
+  echo "profile plot: $out/profile.png"
+else
+  echo "main job: the profile plot failed (needs python3-matplotlib); the numbers above stand" >&2
+fi
+echo "main job done: fields, catalogues, profile.csv, fit.json and profile.png in $out"

@@ -62,6 +62,23 @@ with tempfile.TemporaryDirectory() as work:
     except ValueError as e:
         assert "nonsense" in str(e), e
 
+    # A user's profile and fit (fit catalog -o writes the profile and its .model): one PNG, written
+    # atomically; an unusable fit still draws, saying so.
+    ref = os.path.join(os.environ["ANACAL_REFERENCE_DIR"], "fpfs", "isolated_exp")
+    cat = os.path.join(work, "cat.fits")
+    subprocess.run([cli, "-q", "measure", os.path.join(ref, "image.fits"), "--local", "--psf", os.path.join(ref, "psf.fits"),
+                    "--threads", "1", "-o", cat], check=True)
+    prof = os.path.join(work, "prof.csv")
+    with open(os.path.join(work, "fit.json"), "w") as out:
+        subprocess.run([cli, "-q", "fit", "catalog", cat, "--local", "--center", "511.5,511.5", "--bins",
+                        "linear:10:90:4", "--z-lens", "0.25", "--z-source", "1", "--errors", "shape", "--steps", "100",
+                        "--burn", "50", "--threads", "1", "-o", prof, "--format", "json"], check=True, stdout=out)
+    assert os.path.exists(prof + ".model")
+    png = plots.profile_figure(prof, os.path.join(work, "fit.json"), os.path.join(work, "p", "profile.png"))
+    assert open(png, "rb").read(8) == PNG, png
+    assert not [n for n in os.listdir(os.path.dirname(png)) if ".tmp" in n]
+    assert plots.main(["profile", prof, os.path.join(work, "fit.json"), os.path.join(work, "p2.png")]) == 0
+
     cs = {"groups": 4, "entries": [
         {"population": pop, "gamma": g, "kappa": 0.0, "g_true": g, "galaxies": 100,
          "forced": {"m": 0.001 * i, "m_err": 0.002}, "detect": {"m": 0.002 * i, "m_err": 0.004}}

@@ -1,10 +1,12 @@
-"""Validation plots (docs/validation.md) from the JSON summaries of `anacal-cli validate`.
+"""Plots: a user's profile and its NFW fit, and the validation figures (docs/validation.md) from
+the JSON summaries of `anacal-cli validate`.
 
+    python3 -m anacal_client.plots profile PROFILE.csv FIT.json OUT.png
     python3 -m anacal_client.plots cluster SUMMARY.json OUTDIR
     python3 -m anacal_client.plots constant-shear SUMMARY.json OUTDIR
 
-or, from Python, `cluster_figures(summary, outdir)` / `constant_shear_figures(summary, outdir)`
-with a path or the parsed dict. Needs matplotlib (Debian: python3-matplotlib); it is imported
+or, from Python, `profile_figure(profile, fit, out_png)`, `cluster_figures(summary, outdir)` /
+`constant_shear_figures(summary, outdir)` with paths or the parsed data. Needs matplotlib (Debian: python3-matplotlib); it is imported
 only here, so the rest of the client works without it. Each function returns the files written.
 """
 import json
@@ -173,12 +175,18 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
     _save(fig, outdir, "mass_bias.png", written)
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    drawn, why_not = 0, []
     for conc, style, shift in (("fixed", "o", 1.0), ("free", "s", 1.03)):
         m_true, m_fit, lo, hi, m_err = [], [], [], [], []
         for h in exact:
             f = _fit(h, "per-bin", conc, rmin)
-            if f is None or not f["stack"]["usable"]:
+            if f is None:
+                why_not.append(f"{h['mass']:.3g}, c {conc}: no fit at the {rmin} Mpc cut")
                 continue
+            if not f["stack"]["usable"]:
+                why_not.append(f"{h['mass']:.3g}, c {conc}: {f['stack'].get('message') or 'not usable'}")
+                continue
+            drawn += 1
             s = f["stack"]
             m_true.append(h["mass"])
             m_fit.append(h["mass"] * (1 + s["mass_bias"]))
@@ -190,6 +198,12 @@ def cluster_figures(summary, outdir: str, reference_mass: float = 1e15, rmin: fl
                     capsize=2, label=f"c {conc} (error: jackknife over realisations)")
     lim = [min(h["mass"] for h in exact) / 1.5, max(h["mass"] for h in exact) * 1.5]
     a1.plot(lim, lim, "k-", lw=0.5)
+    if why_not:  # an empty or partial panel says why
+        text = ("no usable stack fit:\n" if drawn == 0 else "left out:\n") + "\n".join(why_not[:8]) + \
+            (f"\n... and {len(why_not) - 8} more" if len(why_not) > 8 else "")
+        for a in (a1, a2):
+            a.text(0.02, 0.02 if drawn else 0.5, text, transform=a.transAxes, fontsize=7, va="bottom" if drawn else "center",
+                   color="C3")
     a1.set(xscale="log", yscale="log", xlabel="true M200c [Msun]", ylabel="fitted M200c [Msun]",
            title=f"stacked fits, per-bin response, {rmin} Mpc cut")
     a2.set(xscale="log", xlabel="true M200c [Msun]", ylabel="mass bias [%]",
@@ -210,7 +224,8 @@ def constant_shear_figures(summary, outdir: str) -> List[str]:
     d = _load(summary)
     os.makedirs(outdir, exist_ok=True)
     written: List[str] = []
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=False)
+    from matplotlib.ticker import MaxNLocator
+    fig, axes = plt.subplots(1, 2, figsize=(11, 6), sharey=False)
     for ax, pop in zip(axes, ("isolated", "blended")):
         entries = [e for e in d["entries"] if e["population"] == pop]
         kappas = sorted({e["kappa"] for e in entries})
@@ -224,20 +239,117 @@ def constant_shear_figures(summary, outdir: str) -> List[str]:
         for fit in d.get("fits", []):
             if fit.get("population") == pop and fit.get("estimate", "forced") == "forced" and "b" in fit:
                 gg = np.linspace(0, max([e["g_true"] for e in entries] + [0.02]) * 1.05, 100)
-                ax.plot(gg, fit["a"] + fit["b"] * gg ** 2, "k-", lw=0.8,
-                        label=f"a + b g^2 (forced, kappa {fit.get('kappa', 'all')}):"
-                              f" b = {fit['b']:.2f} +- {fit['b_err']:.2f}")
+                k = fit.get("kappa", "all")
+                colour = f"C{kappas.index(k)}" if k in kappas else "k"
+                ax.plot(gg, fit["a"] + fit["b"] * gg ** 2, "-" if colour == "k" else "--", color=colour, lw=0.8,
+                        label=f"a + b g^2, forced, kappa {k}: b = {fit['b']:.2f} +- {fit['b_err']:.2f}")
         ax.axhline(0, color="grey", lw=0.5)
         ax.set(xlabel="g_true", ylabel="m", title=f"{pop} population, {d['groups']} groups")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+        ax.xaxis.set_major_locator(MaxNLocator(6))
+        ax.yaxis.set_major_locator(MaxNLocator(7))
+        if not entries:
+            ax.text(0.5, 0.5, f"no {pop} entries in this run", transform=ax.transAxes, ha="center", color="C3")
+        elif ax.get_legend_handles_labels()[0]:  # below the axes: the points stay visible
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
     _save(fig, outdir, "constant_shear_m.png", written)
     plt.close("all")
     return written
 
 
+def _nfw_g_t(theta, mass: float, concentration: float, z_lens: float, z_source: float, constants: str):
+    """g_T(theta) of the NFW halo from `anacal-cli model nfw` (the fit's own model code)."""
+    import subprocess
+    from .analysis import cli_path
+    out = subprocess.run([cli_path(), "-q", "model", "nfw", "--mass", repr(float(mass)), "--concentration",
+                          repr(float(concentration)), "--z-lens", repr(float(z_lens)), "--z-source",
+                          repr(float(z_source)), "--constants", constants, "--theta",
+                          ",".join(repr(float(t)) for t in theta), "--format", "json"],
+                         check=True, capture_output=True, text=True).stdout
+    return [row["g_t"] for row in json.loads(out)["profile"]]
+
+
+def _model_weights(path: str):
+    """The `.model` file `fit catalog -o` writes: per bin, the (theta, weight) nodes of its forward model."""
+    bins: Dict[int, List] = {}
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or line.startswith("bin,") or not line.strip():
+                continue
+            b, theta, w = line.split(",")
+            bins.setdefault(int(b), []).append((float(theta), float(w)))
+    return bins
+
+
+def profile_figure(profile, fit, out_png: str, model: Optional[str] = None) -> str:
+    """The tangential shear profile with its errors, the cross shear, the fitted NFW model (best
+    fit; the forward model of each bin when `model` (the `.model` file beside a `fit catalog -o`
+    profile) is there) and the band of models between the mass posterior's 16 and 84 % points.
+
+    profile: a profile CSV (`anacal-cli profile` / `fit catalog -o`) or a Table from
+    anacal_client.profile; fit: `fit ... --format json` output (path or dict) or a FitResult."""
+    import numpy as np
+    from .analysis import FitResult, _read_profile_csv
+    plt = _pyplot()
+    table = _read_profile_csv(os.fspath(profile)) if isinstance(profile, (str, os.PathLike)) else profile
+    if model is None and isinstance(profile, (str, os.PathLike)) and os.path.exists(os.fspath(profile) + ".model"):
+        model = os.fspath(profile) + ".model"
+    f = fit.to_dict() if isinstance(fit, FitResult) else _load(fit)
+    lo, hi = np.asarray(table["theta_lo"], float), np.asarray(table["theta_hi"], float)
+    mid = np.asarray(table["theta_mean"], float) if "theta_mean" in table.colnames else np.sqrt(lo * hi)
+    g_t, g_x = np.asarray(table["g_t"], float), np.asarray(table["g_x"], float) if "g_x" in table.colnames else None
+    err = np.asarray(table["g_t_err"], float) if "g_t_err" in table.colnames else None
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    a1.errorbar(mid, g_t, _err(err) if err is not None else None, fmt="o", color="C0", capsize=2, label="g_T (data)")
+    if g_x is not None:
+        ex = np.asarray(table["g_x_err"], float) if "g_x_err" in table.colnames else None
+        a2.errorbar(mid, g_x, _err(ex) if ex is not None else None, fmt="s", color="C1", mfc="none", capsize=2,
+                    label="g_X (cross shear)")
+    a2.axhline(0, color="grey", lw=0.5)
+    title = "tangential shear profile"
+    lm, cm = f.get("log10_mass") or {}, f.get("concentration") or {}
+    best = f.get("best_fit") or {}
+    zl, zs, constants = f.get("z_lens"), f.get("z_source"), f.get("constants", "lenstronomy")
+    if zl and zs and best.get("m200c_msun"):
+        c_best = best.get("concentration") or cm.get("median")
+        tt = np.geomspace(max(lo.min(), 1e-3), hi.max(), 80)
+        a1.plot(tt, _nfw_g_t(tt, best["m200c_msun"], c_best, zl, zs, constants), "-", color="C3",
+                label=f"NFW best fit: M200c {best['m200c_msun']:.3g} Msun, c {c_best:.3g}")
+        if lm.get("p16") is not None and lm.get("p84") is not None:
+            c_med = cm.get("median", c_best)
+            band = [_nfw_g_t(tt, 10 ** lm[q], c_med, zl, zs, constants) for q in ("p16", "p84")]
+            a1.fill_between(tt, band[0], band[1], color="C3", alpha=0.2,
+                            label=f"mass 16-84 %: 10^{lm['p16']:.3f} - 10^{lm['p84']:.3f} Msun")
+        if model and os.path.exists(model):
+            weights = _model_weights(model)
+            nodes = sorted({t for nw in weights.values() for t, _ in nw})
+            g_nodes = dict(zip(nodes, _nfw_g_t(nodes, best["m200c_msun"], c_best, zl, zs, constants)))
+            mb = [sum(w * g_nodes[t] for t, w in weights[b]) for b in sorted(weights)]
+            a1.plot([mid[b] for b in sorted(weights) if b < len(mid)], mb[:len(mid)], "D", color="C3", mfc="none",
+                    label="model of each bin (forward model over its sources)")
+        title += f" and NFW fit\n(chi2 {f.get('chi2', float('nan')):.1f} / {f.get('dof', '?')} dof" + \
+            ("" if f.get("usable", True) else f"; NOT usable: {f.get('message', '')}") + ")"
+    elif f:
+        title += " (the fit has no best-fit mass or redshifts to draw)"
+    if f.get("scale_cut_arcsec"):
+        a1.axvline(f["scale_cut_arcsec"], color="grey", ls=":", label=f"scale cut {f['scale_cut_arcsec']:.0f}\"")
+    a1.set(xscale="log", ylabel="g_T", title=title)
+    a1.title.set_fontsize(9)
+    a1.axhline(0, color="grey", lw=0.5)
+    a1.legend(fontsize=7)
+    a2.set(xlabel="theta [arcsec]", ylabel="g_X")
+    a2.legend(fontsize=7)
+    os.makedirs(os.path.dirname(os.path.abspath(out_png)), exist_ok=True)
+    written: List[str] = []
+    _save(fig, os.path.dirname(os.path.abspath(out_png)), os.path.basename(out_png), written)
+    plt.close(fig)
+    return written[0]
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if len(argv) == 4 and argv[0] == "profile":
+        print(profile_figure(argv[1], argv[2], argv[3]))
+        return 0
     if len(argv) != 3 or argv[0] not in ("cluster", "constant-shear"):
         sys.stderr.write(__doc__)
         return 2
