@@ -19,6 +19,7 @@
 #include "commands.h"
 #include "settings_options.h"
 #include "fit_remote.h"
+#include "remote/remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -76,7 +77,7 @@ void run_covariance(const CovarianceOptions& o, const GlobalOptions& global) {
   q.sigma_gamma = o.sigma_gamma;
   q.threads = o.threads;
   const cov::CovarianceConfig c = cov::covariance_config(q);
-  if (!o.local) {  // anacald's FitService computes the same matrix and returns the same files
+  if (!o.local && remote::server_named(global.remote)) {  // anacald's FitService computes the same matrix and returns the same files
     { const io::AtomicOutput refuse_existing(o.output, o.overwrite); }  // before the call, not after it
     const v1::CovarianceResponse resp = covariance_remote(q, global);
     write_text(o.output, o.format == "json" ? resp.json() : resp.csv(), o.overwrite);
@@ -134,7 +135,7 @@ void register_covariance(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing output");
   cmd->add_option("--format", o->format, "csv (the fit's covariance file) or json (inputs, matrix, sigma, terms)")
       ->check(CLI::IsMember({"csv", "json"}))->capture_default_str();
-  cmd->add_flag("--local", o->local, "Compute in this process (default: on anacald, see --server)");
+  cmd->add_flag("--local", o->local, "Compute in this process (the default unless --server or ANACAL_SERVER names an anacald)");
   cmd->callback([o, &global] { run_covariance(*o, global); });
 }
 

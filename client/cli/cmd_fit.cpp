@@ -21,6 +21,7 @@
 #include "commands.h"
 #include "fit_options.h"
 #include "fit_remote.h"
+#include "remote/remote.h"
 
 namespace anacal::cli {
 namespace {
@@ -70,7 +71,7 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
                      ", z " + core::format_significant(o.fit.z_lens, 17) + " -> " + core::format_significant(o.fit.z_source, 17) + ", " + o.fit.cosmology + ", " +
                      std::string(cosmology::to_string(cosmology::parse_constant_set(o.fit.constants, "--constants"))) +
                      " constants, model " + o.fit.model + ", concentration " + o.fit.concentration);
-  if (!o.local) {  // anacald's FitService runs the same core function and returns the same report
+  if (!o.local && remote::server_named(global.remote)) {  // anacald's FitService runs the same core function and returns the same report
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
     if (!resp.usable()) note(global, "fit profile: the fit is not usable: " + resp.message());
@@ -103,7 +104,7 @@ void add_fit_profile(CLI::App& fit, const GlobalOptions& global) {
   o->fit.add_scale_cut(*cmd);
   o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-  cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
+  cmd->add_flag("--local", o->local, "Run the fit in this process (the default unless --server or ANACAL_SERVER names an anacald)");
   cmd->callback([o, &global] { run_fit_profile(*o, global); });
 }
 
@@ -118,7 +119,7 @@ struct BiasCliOptions {
 
 void run_fit_bias(const BiasCliOptions& o, const GlobalOptions& global) {
   const fit::BiasTable t = fit::read_bias_csv(o.table);
-  if (!o.local) {
+  if (!o.local && remote::server_named(global.remote)) {
     const v1::FitBiasResponse resp = fit_bias_remote(t.g_true, t.m, t.sigma_m, o.relative_sigma, o.table, global);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
     return;
@@ -135,7 +136,7 @@ void add_fit_bias(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_flag("--relative-sigma", o->relative_sigma,
                 "Scale the covariance by chi2/dof (curve_fit's absolute_sigma=False; default absolute)");
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-  cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
+  cmd->add_flag("--local", o->local, "Run the fit in this process (the default unless --server or ANACAL_SERVER names an anacald)");
   cmd->callback([o, &global] { run_fit_bias(*o, global); });
 }
 

@@ -24,6 +24,7 @@
 #include "settings_options.h"
 #include "fit_options.h"
 #include "fit_remote.h"
+#include "remote/remote.h"
 #include "anacal/proto_repeated.h"
 
 namespace anacal::cli {
@@ -123,7 +124,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     c.variant = o.variant;
     c.threads = o.fit.threads;
     double n_clusters = 0;
-    if (o.local) {
+    if (o.local || !remote::server_named(global.remote)) {
       const cov::CovarianceResult cr = cov::run_covariance(c);
       r.data.covariance = cr.total;
       n_clusters = cr.n_clusters;
@@ -171,7 +172,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                             {"center", o.center_radec.empty() ? o.center : "radec " + o.center_radec},
                             {"profile_errors", analysis::to_string(run.errors.method)}};
   if (hartlap != 1) notes.emplace_back("hartlap_factor", core::format_shortest(hartlap));
-  if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
+  if (!o.local && remote::server_named(global.remote)) {  // the profile is built here from the local catalogues; anacald fits it
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
     if (!resp.usable()) note(global, "fit catalog: the fit is not usable: " + resp.message());
@@ -237,7 +238,7 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Also write the profile CSV (and PROFILE.model)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
-  cmd->add_flag("--local", o->local, "Fit in this process (default: on anacald, see --server)");
+  cmd->add_flag("--local", o->local, "Fit in this process (the default unless --server or ANACAL_SERVER names an anacald)");
   cmd->callback([o, &global] { run_fit_catalog(*o, global); });
 }
 

@@ -29,6 +29,18 @@ check local-before 0 "$cli" --local info
 if grep -v '^uptime\|seconds' "$work/out" | cmp -s - <(grep -v '^uptime\|seconds' "$work/info-after"); then pass; else
   fail "--local info and info --local differ"; diff "$work/out" "$work/info-after" | head; fi
 
+# The light commands run here unless a server is named: no daemon needed by default, and a named
+# one is used (an address without a daemon is exit 4, not a silent local run).
+check light-local-default 0 env -u ANACAL_SERVER "$cli" covariance --richness-bin 120,200 --bins linear:15:495:3 \
+  -o "$work/cov.csv"
+[[ -s $work/cov.csv ]] && pass || fail "covariance without a server wrote nothing"
+check light-named-server 4 env -u ANACAL_SERVER "$cli" --server 127.0.0.1:1 covariance --richness-bin 120,200 \
+  --bins linear:15:495:3 -o "$work/cov2.csv"
+check light-env-server 4 env ANACAL_SERVER=127.0.0.1:1 "$cli" covariance --richness-bin 120,200 \
+  --bins linear:15:495:3 -o "$work/cov3.csv"
+check light-local-wins 0 env ANACAL_SERVER=127.0.0.1:1 "$cli" covariance --local --richness-bin 120,200 \
+  --bins linear:15:495:3 -o "$work/cov4.csv"
+
 # Defaults in every help; sentinels hidden.
 check help-simulate 0 "$cli" simulate cluster --help
 expect_grep help-simulate-size '--size INT:in \[64, 20000\]=5000' "$work/out"

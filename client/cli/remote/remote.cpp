@@ -92,6 +92,8 @@ void add_remote_options(CLI::App& app, RemoteOptions& o) {
       ->type_name("S");
 }
 
+bool server_named(const RemoteOptions& options) { return !env_or("ANACAL_SERVER", options.server).empty(); }
+
 Target target(const RemoteOptions& options) {
   Target t;
   t.display = env_or("ANACAL_SERVER", options.server);

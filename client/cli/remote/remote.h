@@ -46,6 +46,11 @@ Target target(const RemoteOptions& options);
 
 std::shared_ptr<grpc::Channel> make_channel(const RemoteOptions& options);
 
+// Whether a server was named (--server or $ANACAL_SERVER). The light commands (fit, covariance)
+// run in this process unless one was: they take a second on a laptop, and a default address
+// without a daemon there would only fail (docs/cli.md "Where commands run").
+bool server_named(const RemoteOptions& options);
+
 // The ONE client code table (docs/cli.md, "Exit codes"): gRPC code -> core ErrorCode
 // (error_code_for_grpc) -> exit code (exit_code_for, exit_codes.h). So: OK 0; CANCELLED 130;
 // INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED, FAILED_PRECONDITION, DATA_LOSS, OUT_OF_RANGE 3;
