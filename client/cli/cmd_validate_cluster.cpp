@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "anacal/analysis/bins.h"
 #include "anacal/core/error.h"
 #include "anacal/lensing/paper_table.h"
 #include "anacal/validation/cluster_validation.h"
@@ -29,7 +30,7 @@ struct ValidateClusterOptions {
   std::vector<double> rmin_mpc = validation::ClusterValidationConfig{}.rmin_mpc;
   std::vector<double> cut_radii_mpc = validation::ClusterValidationConfig{}.cut_radii_mpc;
   int bootstrap = validation::ClusterValidationConfig{}.bootstrap_resamples;
-  std::vector<double> bins;
+  std::vector<std::string> bins;  // profile's grammar (linear:LO:HI:N, log:..., edges:...) or bare edges
   int threads = 0;
   std::string format = "text";
   bool local = false;
@@ -98,7 +99,13 @@ void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& 
   c.rmin_mpc = o.rmin_mpc;
   c.cut_radii_mpc = o.cut_radii_mpc;
   c.bootstrap_resamples = o.bootstrap;
-  if (!o.bins.empty()) c.bin_edges_arcsec = o.bins;
+  if (!o.bins.empty()) {
+    // One --bins grammar with `profile` and `fit catalog`; a bare list of edges (as before) is edges:.
+    std::string joined;
+    for (const std::string& b : o.bins) joined += (joined.empty() ? "" : ",") + b;
+    c.bin_edges_arcsec =
+        analysis::BinSpec::parse(joined.find(':') != std::string::npos ? joined : "edges:" + joined).edges;
+  }
   c.seed = o.seed;
   if (o.noise_sigma >= 0) c.noise_sigma = o.noise_sigma;
   if (o.density > 0) c.density_arcmin2 = o.density;
@@ -197,9 +204,10 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
   cmd->add_option("--bootstrap", o->bootstrap, "Bootstrap resamples of the realisations per mass (the weights across masses)")
       ->check(number_rule("--bootstrap", 0, 100000))
       ->capture_default_str();
-  cmd->add_option("--bins", o->bins, "Radial bin edges in arcsec (default the paper's 15..495 by 32)")
-      ->check(number_rule("--bins", config::NumberRule::kNonNegative))
-      ->delimiter(',');
+  cmd->add_option("--bins", o->bins,
+                  "Radial bins in arcsec, as for profile: linear:LO:HI:N, log:LO:HI:N or edges:A,B,... (a bare list "
+                  "of edges is edges:; default the paper's linear:15:495:15)")
+      ->type_name("SPEC");
   cmd->add_option("--seed", o->seed, "Base seed (the field of a mass and realisation is fixed by it)");
   cmd->add_option("--noise-sigma", o->noise_sigma, "Pixel noise sigma (default LSST i band 0.59574; 0 = noiseless)")
       ->check(number_rule("--noise-sigma", config::NumberRule::kNonNegative));

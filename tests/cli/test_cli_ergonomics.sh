@@ -41,6 +41,17 @@ check light-env-server 4 env ANACAL_SERVER=127.0.0.1:1 "$cli" covariance --richn
 check light-local-wins 0 env ANACAL_SERVER=127.0.0.1:1 "$cli" covariance --local --richness-bin 120,200 \
   --bins linear:15:495:3 -o "$work/cov4.csv"
 
+# One --bins grammar: validate cluster takes profile's specs; a bare list (as before) is edges:, so
+# both name the same configuration (the results of one are found by the other's fingerprint).
+tiny=(--local --masses 2e15:4 --realisations 1 --size 400 --noise-sigma 0.1 --rmin-mpc 0 --cut-radii-mpc 0.05
+      --lens-mode exact --threads 1 --results-dir "$work/vbins" --format json)
+check bins-bare 0 "$cli" validate cluster "${tiny[@]}" --bins 8 20 38
+check bins-spec 0 "$cli" validate cluster "${tiny[@]}" --analyse-only --bins edges:8,20,38
+check bins-other 3 "$cli" validate cluster "${tiny[@]}" --analyse-only --bins linear:8:38:2
+expect_grep bins-other-msg "no results of this configuration" "$work/err"
+check bins-bad 3 "$cli" validate cluster "${tiny[@]}" --bins linear:38:8:2
+expect_grep bins-bad-msg "bins 'linear:38:8:2': needs 0 <= LO < HI" "$work/err"
+
 # Defaults in every help; sentinels hidden.
 check help-simulate 0 "$cli" simulate cluster --help
 expect_grep help-simulate-size '--size INT:in \[64, 20000\]=5000' "$work/out"
