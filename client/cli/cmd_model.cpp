@@ -30,8 +30,7 @@ namespace {
 
 [[noreturn]] void bad_option(const std::string& option, double value, const std::string& rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << option << " " << rule << " (got " << value << ")";
+  msg << option << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 

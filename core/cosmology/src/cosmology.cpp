@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/cosmology/integrate.h"
 
@@ -20,8 +21,7 @@ constexpr double kIntegrationTolerance = 1e-14;
 
 [[noreturn]] void invalid(const std::string& what, double value, const std::string& rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << what << " " << rule << " (got " << value << ")";
+  msg << what << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/core/threads.h"
 #include "anacal/cosmology/integrate.h"
@@ -24,8 +25,7 @@ constexpr int kEllNodes = 12;
 
 [[noreturn]] void invalid(const std::string& what, double value, const std::string& rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << "covariance: " << what << " " << rule << " (got " << value << ")";
+  msg << "covariance: " << what << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <thread>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/core/threads.h"
 #include "anacal/cosmology/integrate.h"
@@ -17,8 +18,7 @@ constexpr int kNodesPerPanel = 16;
 
 [[noreturn]] void invalid(const std::string& what, double value, const std::string& rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << "Limber spectra: " << what << " " << rule << " (got " << value << ")";
+  msg << "Limber spectra: " << what << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
 
@@ -114,9 +115,8 @@ HalfPlane deconvolution_factors(const HalfPlane& p, double pixel_scale, double k
   const Complex p0 = p(0, 0);
   if (!(std::abs(p0.imag()) <= kMaxImagP0) || !(p0.real() > 0)) {
     std::ostringstream msg;
-    msg.precision(17);
-    msg << "PSF transform at k = 0 must be real and positive (|Im| <= " << kMaxImagP0 << "), got " << p0.real()
-        << (p0.imag() < 0 ? " - " : " + ") << std::abs(p0.imag()) << "i";
+    msg << "PSF transform at k = 0 must be real and positive (|Im| <= " << kMaxImagP0 << "), got " << core::format_shortest(p0.real())
+        << (p0.imag() < 0 ? " - " : " + ") << core::format_shortest(std::abs(p0.imag())) << "i";
     core::fail(core::ErrorCode::kInvalidArgument, msg.str());
   }
   const double floor = kMinDeconvRatio * p0.real();

@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/halo/mass_function.h"
 
@@ -19,8 +20,7 @@ double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::numbers::sqrt2); 
 double MassRichnessRelation::mean_ln_lambda(double m) const {
   if (!std::isfinite(m) || m <= 0) {
     std::ostringstream msg;
-    msg.precision(17);
-    msg << "mass-richness relation: M200c must be finite and > 0 Msun/h (got " << m << ")";
+    msg << "mass-richness relation: M200c must be finite and > 0 Msun/h (got " << core::format_shortest(m) << ")";
     invalid(msg.str());
   }
   return ln_a + b * std::log(m / pivot_msun_h);

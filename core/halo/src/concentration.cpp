@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 
 namespace anacal::halo {
@@ -13,8 +14,7 @@ namespace {
 
 [[noreturn]] void invalid(const std::string& what, double value, const std::string& rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << what << " " << rule << " (got " << value << ")";
+  msg << what << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 

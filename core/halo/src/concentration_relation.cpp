@@ -4,6 +4,7 @@
 #include <sstream>
 #include <string>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/halo/concentration.h"
 #include "anacal/lensing/paper_table.h"
@@ -48,14 +49,12 @@ std::string_view to_string(ConcentrationRelation relation) {
 double concentration_relation(double m200c_msun, double z, ConcentrationRelation which) {
   if (!std::isfinite(m200c_msun) || m200c_msun <= 0) {
     std::ostringstream msg;
-    msg.precision(17);
-    msg << "concentration relation: M200c must be finite and > 0 Msun (got " << m200c_msun << ")";
+    msg << "concentration relation: M200c must be finite and > 0 Msun (got " << core::format_shortest(m200c_msun) << ")";
     core::fail(core::ErrorCode::kInvalidArgument, msg.str());
   }
   if (!std::isfinite(z) || z < 0) {
     std::ostringstream msg;
-    msg.precision(17);
-    msg << "concentration relation: z must be finite and >= 0 (got " << z << ")";
+    msg << "concentration relation: z must be finite and >= 0 (got " << core::format_shortest(z) << ")";
     core::fail(core::ErrorCode::kInvalidArgument, msg.str());
   }
   switch (which) {

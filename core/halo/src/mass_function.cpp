@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 
 namespace anacal::halo {
@@ -25,9 +26,8 @@ double interp(double x, const std::array<double, 9>& y) {
 
 void check_mass_and_z(double m, double z) {
   std::ostringstream msg;
-  msg.precision(17);
   if (!std::isfinite(m) || m <= 0) {
-    msg << "halo mass (Msun/h) must be finite and > 0 (got " << m << ")";
+    msg << "halo mass (Msun/h) must be finite and > 0 (got " << core::format_shortest(m) << ")";
     core::fail(core::ErrorCode::kInvalidArgument, msg.str());
   }
   if (!std::isfinite(z) || z < 0) {

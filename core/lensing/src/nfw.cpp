@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "anacal/core/number_text.h"
 #include "anacal/core/error.h"
 #include "anacal/lensing/nfw_functions.h"
 
@@ -17,8 +18,7 @@ const double kOnePlusLnHalf = 1.0 - std::numbers::ln2;
 
 [[noreturn]] void invalid(const char* what, double value, const char* rule) {
   std::ostringstream msg;
-  msg.precision(17);
-  msg << what << " " << rule << " (got " << value << ")";
+  msg << what << " " << rule << " (got " << core::format_shortest(value) << ")";
   core::fail(core::ErrorCode::kInvalidArgument, msg.str());
 }
 
