@@ -173,7 +173,7 @@ const std::vector<Field>& fields() {
       string_field("port_file", &DaemonConfig::port_file,
                    "Once serving, write the bound port of the first TCP listener here (atomically)"),
       int_field("threads", &DaemonConfig::threads,
-                "Worker slots and CPU budget (0 = CPUs of sched_getaffinity; at most 4 x those CPUs)"),
+                "Worker slots and CPU budget (0 = the CPUs the process may use: affinity mask and CPU quota; at most 4 x those CPUs)"),
       int_field("max_queued", &DaemonConfig::max_queued, "Requests waiting for a worker; beyond: RESOURCE_EXHAUSTED"),
       list_field("allowed_root", &DaemonConfig::allowed_roots,
                  "Repeatable: server-side paths only below these directories (none = server paths refused)"),
@@ -459,6 +459,16 @@ ParsedCommandLine parse_command_line(int argc, const char* const* argv, const En
     auto* opt = app.add_option(flag_name(f.key), flag_values[f.key], f.help)->expected(1);
     if (f.kind == Kind::kList) opt->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
     else opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    // --help: what each value is, and the built-in default (values are parsed as text by the
+    // layered config, so CLI11 would call every one TEXT and show none).
+    static const std::map<Kind, const char*> type_names = {{Kind::kString, "TEXT"},  {Kind::kList, "TEXT"},
+                                                           {Kind::kInt, "INT"},      {Kind::kInt64, "INT"},
+                                                           {Kind::kBytes, "BYTES"},  {Kind::kSeconds, "SECONDS"}};
+    opt->type_name(f.key == "listen" ? "ADDR" : type_names.at(f.kind));
+    const Values defaults = f.get(DaemonConfig{});
+    std::string shown;
+    for (const auto& v : defaults) shown += (shown.empty() ? "" : ",") + v;
+    if (!shown.empty()) opt->default_str(shown);
   }
   app.add_flag("--version", version, "Print the version and the linked library versions, then exit");
   std::string footer = "Environment: ANACALD_CONFIG";

@@ -62,4 +62,13 @@ if grep -qE -- '--z-lens FLOAT:> 0=0' "$work/out"; then fail "a required option 
 check help-measure 0 "$cli" measure --help
 if grep -qE -- '--pixel-scale FLOAT:> 0=0|--psf-fwhm FLOAT:> 0=0' "$work/out"; then
   fail "measure --help shows the 0 sentinels"; grep -E -- '--pixel-scale|--psf-fwhm' "$work/out"; else pass; fi
+# anacald's help names each value's kind and default (not TEXT for all).
+anacald=${ANACALD:-$(dirname "$cli")/../../server/anacald}
+if [[ -x $anacald ]]; then
+  check anacald-help 0 "$anacald" --help
+  expect_grep anacald-help-threads '--threads INT=0' "$work/out"
+  expect_grep anacald-help-bytes '--max-upload-bytes BYTES=[0-9]+' "$work/out"
+  expect_grep anacald-help-seconds '--exit-timeout SECONDS=60' "$work/out"
+  expect_grep anacald-help-listen '--listen ADDR=127.0.0.1:50051' "$work/out"
+fi
 finish
