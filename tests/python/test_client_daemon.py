@@ -194,6 +194,13 @@ class DaemonTests(unittest.TestCase):
         for key, name in (("NOISEVAR", "noise_variance"), ("PIXSCALE", "pixel_scale")):
             if key in header:
                 kw[name] = float(header[key])
+        # Without a pixel scale the error names the keyword (the server's text keeps the CLI flag).
+        self.assertIn("pixel_scale", kw)
+        with self.assertRaises(AnacalError) as ctx:
+            self.client.measure(data, psf=PSF, noise_variance=kw.get("noise_variance", 0.35))
+        self.assertIn("pixel_scale=", str(ctx.exception))
+        self.assertNotIn("--pixel-scale", str(ctx.exception))
+        self.assertIn("--pixel-scale", ctx.exception.details())
         from_array = self.client.measure(data, psf=PSF, **kw)
         from_file = self.client.measure(self.image, psf=PSF, **kw)
         # A bare array carries no WCS: its ra/dec are NaN where the file's come from its TAN WCS.

@@ -25,7 +25,8 @@ class AnacalError(grpc.RpcError):
         return self.status
 
     def details(self) -> str:
-        return self.message
+        """The server's own message (str(err) words it for Python: keyword names, not CLI flags)."""
+        return getattr(self, "server_message", None) or self.message
 
     @property
     def code_name(self) -> str:
@@ -35,12 +36,33 @@ class AnacalError(grpc.RpcError):
         return f"{self.status.name}: {self.message}"
 
 
+# The server words some errors for anacal-cli users ("give --pixel-scale"); a Python user reads
+# the keyword argument of Client.measure instead. `details()` keeps the server's text.
+_FLAG_KEYWORDS = [("--ignore-wcs", "ignore_wcs=True"), ("--overwrite", "overwrite=True"),
+                  ("--pixel-scale", "pixel_scale="), ("--noise-variance", "noise_variance="),
+                  ("--shear-frame", "shear_frame="), ("--mask-bits", "mask_bits="), ("--mask-hdu", "mask_hdu="),
+                  ("--variance-hdu", "variance_hdu="), ("--psf-grid", "psf_grid="), ("--mask", "mask="),
+                  ("--psf", "psf=")]
+
+
+def pythonic(message: str) -> str:
+    """CLI wording -> Client keyword arguments: "--set fpfs.snr_min=-1" -> "snr_min=-1",
+    "--pixel-scale" -> "pixel_scale=" (flags the client has no keyword for are left as they are)."""
+    import re
+    message = re.sub(r"--set (?:fpfs\.)?([A-Za-z_][\w.]*)=", r"\1=", message)
+    for flag, keyword in _FLAG_KEYWORDS:
+        message = re.sub(re.escape(flag) + r"(?![\w-])=?", keyword, message)
+    return message
+
+
 def from_rpc_error(err: grpc.RpcError) -> AnacalError:
     if isinstance(err, AnacalError):
         return err
     code = err.code() if hasattr(err, "code") else grpc.StatusCode.UNKNOWN
     details = err.details() if hasattr(err, "details") else str(err)
-    return AnacalError(code or grpc.StatusCode.UNKNOWN, details or "", cause=err)
+    out = AnacalError(code or grpc.StatusCode.UNKNOWN, pythonic(details or ""), cause=err)
+    out.server_message = details or ""
+    return out
 
 
 def translated(fn: F) -> F:
