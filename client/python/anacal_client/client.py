@@ -737,6 +737,8 @@ class Client:
             os.makedirs(os.fspath(directory), exist_ok=True)
             for p in job.get("result_location", []):
                 name = os.path.basename(p)
+                if name in ("", ".", "..") or name in targets:
+                    raise ValueError(f"job {job_id}: the server lists an unusable result name '{p}'")
                 targets[name] = os.path.join(os.fspath(directory), name)
                 if os.path.exists(targets[name]) and not overwrite:
                     raise FileExistsError(f"{targets[name]} exists (pass overwrite=True)")
@@ -747,7 +749,7 @@ class Client:
         if directory is None:
             return dict(done)
         for name, data in done.items():
-            if name not in targets:
+            if name not in targets or os.path.basename(name) != name:
                 raise ValueError(f"job {job_id}: the server sent '{name}', which the job does not list")
             _write_atomic(targets[name], data, overwrite)
         return {name: targets[name] for name in done}
