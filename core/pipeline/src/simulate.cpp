@@ -58,6 +58,7 @@ sim::FieldOptions field_options(const SimulationRequest& r) {
   }
   f.noise_sigma = r.noise_sigma;
   f.renoise_image = r.noise_image;
+  f.noise_generator = sim::parse_noise_generator(r.noise_generator);
   f.threads = r.threads;
   f.stop = r.stop;
   return f;
@@ -137,6 +138,9 @@ void validate_simulation_request(const SimulationRequest& r) {
   require(std::isfinite(r.psf_beta), "psf_beta: must be finite");
   require(r.noise_sigma >= 0 && std::isfinite(r.noise_sigma), "noise_sigma: must be >= 0");
   require(r.threads >= 0 && r.threads <= 1024, "threads: outside [0, 1024]");
+  require(one_of(r.render_fft, {"galsim", "compact"}), "render_fft: '" + r.render_fft + "' is not galsim or compact");
+  require(one_of(r.noise_generator, {"polar", "boxmuller"}),
+          "noise_generator: '" + r.noise_generator + "' is not polar or boxmuller");
   if (r.kind == SimulationKind::kCluster) {
     require(r.mass > 0 && std::isfinite(r.mass), "mass: must be positive");
     require(r.concentration >= 0, "concentration: must be positive (0 = the paper's Table value)");
@@ -182,6 +186,7 @@ SimulationResult simulate_field(const SimulationRequest& o) {
   const auto psf = std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(o.psf_beta, o.psf_fwhm));
   render::RenderSettings rs;
   rs.pixel_scale = o.pixel_scale;
+  rs.fft_rule = render::parse_fft_rule(o.render_fft);
   const render::Renderer renderer(psf, rs);
   const sim::FieldOptions fo = field_options(o);
   sim::FieldResult r = sim::simulate_field(fo, model, renderer);
@@ -195,6 +200,9 @@ SimulationResult simulate_field(const SimulationRequest& o) {
   add_tan_wcs(header, o.size, o.size, o.pixel_scale, o.center_ra, o.center_dec);
   header.set("MAGZERO", 30.0, "magnitude zero point");
   header.set("METHOD", "auto", "GalSim drawImage method reproduced (with the pixel)");
+  header.set("RENDFFT", render::fft_rule_name(rs.fft_rule),
+             rs.fft_rule == render::FftRule::kCompact ? "FFT sizes: smallest with folding < 1e-5 of peak"
+                                                      : "FFT sizes: GalSim's (>= GSMINFFT)");
   const psf::GSParams gs;
   header.set("GSFOLD", gs.folding_threshold, "GSParams folding_threshold");
   header.set("GSMAXK", gs.maxk_threshold, "GSParams maxk_threshold");

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <numbers>
@@ -74,6 +75,10 @@ struct Renderer::PsfSource {
   core::ImageD image;                            // sum 1, centre (N/2, N/2)
   double stepk = 0, maxk = 0;                    // rad/arcsec
   std::string description;
+  // For FftRule::kCompact (analytic-x PSFs only): the unit-flux PSF's central surface brightness
+  // times pixel area (an upper bound of any stamp's peak per unit flux) and its FWHM in pixels.
+  bool compact_ok = false;
+  double peak_per_flux = 0, fwhm_pixels = 0;
 };
 
 struct Renderer::Cache {
@@ -92,8 +97,31 @@ Renderer::Renderer(std::shared_ptr<const psf::Profile> psf, RenderSettings setti
   src->stepk = psf->stepk();
   src->maxk = psf->maxk();
   src->description = psf->describe();
+  if (psf->analytic_x()) {
+    const double s = settings.pixel_scale, p0 = psf->xvalue(0, 0);
+    if (std::isfinite(p0) && p0 > 0) {
+      // FWHM from the profile along +x (round PSFs; an elliptical one is covered by the safety
+      // factor of folding_estimate): bisection for P(r) = P(0)/2 in [0, 50 px].
+      double lo = 0, hi = 50;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (psf->xvalue(mid * s, 0) > 0.5 * p0 ? lo : hi) = mid;
+      }
+      src->peak_per_flux = p0 * s * s / psf->flux();
+      src->fwhm_pixels = 2 * hi;
+      src->compact_ok = true;
+    }
+  }
   src->analytic = std::move(psf);
   psf_ = std::move(src);
+}
+
+const char* fft_rule_name(FftRule rule) { return rule == FftRule::kCompact ? "compact" : "galsim"; }
+
+FftRule parse_fft_rule(const std::string& name) {
+  if (name == "galsim") return FftRule::kGalSim;
+  if (name == "compact") return FftRule::kCompact;
+  core::fail(ErrorCode::kInvalidArgument, "render FFT rule must be galsim or compact, got '" + name + "'");
 }
 
 Renderer::Renderer(std::shared_ptr<const PsfSource> psf, RenderSettings settings, const GSParams& gsparams)
@@ -196,8 +224,112 @@ Stamp Renderer::draw_stamp(const KProfile& galaxy, double x, double y) const {
   stamp.y0 = l.y0;
   stamp.fft_size = l.fft_size;
   stamp.image = core::ImageD(l.nx, l.ny);
+  if (settings_.fft_rule == FftRule::kCompact && draw_compact(galaxy, l, stamp)) return stamp;
   draw(galaxy, l, stamp.image.data(), l.nx, false);
   return stamp;
+}
+
+Stamp Renderer::draw_stamp_on(const KProfile& galaxy, double x, double y, int n) const {
+  StampLayout l = auto_layout(galaxy, x, y);
+  if (n % 2 != 0 || n < psf::recentred_size(l.nx, l.ny, l.ix, l.iy) || l.k_size != l.fft_size)
+    core::fail(ErrorCode::kInvalidArgument, "draw_stamp_on: FFT size " + std::to_string(n) + " cannot hold the stamp");
+  l.fft_size = l.k_size = n;
+  Stamp stamp;
+  stamp.x0 = l.x0;
+  stamp.y0 = l.y0;
+  stamp.fft_size = n;
+  stamp.image = core::ImageD(l.nx, l.ny);
+  draw(galaxy, l, stamp.image.data(), l.nx, false);
+  return stamp;
+}
+
+namespace {
+// Even sizes 2^a 3^b 5^c below GalSim's minimum_fft_size (FFTW is fast at them).
+constexpr int kCompactSizes[] = {32, 36, 40, 48, 54, 60, 64, 72, 80, 90, 96, 100, 108, 120};
+// Calibration of folding_estimate (compact_fft_test's spread of exp, deV, bulge + disk): the
+// measured error is at most 0.86 of the estimate, typically 0.45 - 0.65.
+constexpr double kWingFactor = 1.7, kRingingFactor = 0.85;
+}  // namespace
+
+// The stamp read off an n-periodic grid gets, at each pixel p, the light of the profile at p + m n
+// for every lattice vector m != 0. Two parts of that light are estimated:
+//  * the wings: the nearest copies lie beyond distance d = n - (the stamp's half width + 1) along
+//    x or y, on the lines |x| = d (|y| <= half height + 1) and |y| = d. There the convolved
+//    profile is taken as flux x PSF (the PSF's power-law wing of a compact galaxy) plus the
+//    galaxy's own surface brightness one PSF FWHM closer in (its tail blurred by the PSF core),
+//    x pixel area; the largest of 9 points per line (x kWingFactor for the next copies and the pixel);
+//  * the ringing: the k grid ends at Nyquist where F is not zero (1e-4 of the flux for a compact
+//    galaxy), and that step makes a tail ~ 1/(2 pi^2 x) x the integral of |F| along the edge,
+//    which folds in slowly (~n^-2.5 observed); estimated at d with the edge integral of |F|
+//    (x kRingingFactor).
+// Calibrated and tested against the exact stamps (tests/core/render/compact_fft_test.cpp).
+double Renderer::nyquist_edge(const KProfile& galaxy) const {
+  const double s = settings_.pixel_scale;
+  const bool with_pixel = settings_.method == psf::DrawMethod::kAuto;
+  const psf::Profile& p = *psf_->analytic;
+  constexpr int kPoints = 16;
+  double sum = 0;
+  for (int i = 0; i <= kPoints; ++i) {
+    const double k = kPi * (-1.0 + 2.0 * i / kPoints), w = (i == 0 || i == kPoints) ? 0.5 : 1.0;
+    const double sinc = with_pixel ? psf::pixel_sinc(0.5) * psf::pixel_sinc(k / (2 * kPi)) : 1.0;
+    for (const auto& [kx, ky] : {std::pair{kPi, k}, std::pair{k, kPi}})
+      sum += w * std::abs(galaxy.kvalue(kx / s, ky / s) * p.kvalue(kx / s, ky / s)) / p.flux() * sinc;
+  }
+  return sum * (2 * kPi / kPoints);  // both edges, integral over k
+}
+
+double Renderer::folding_estimate(const KProfile& galaxy, const StampLayout& l, int n) const {
+  if (!psf_->compact_ok || !galaxy.analytic_x()) return std::numeric_limits<double>::infinity();
+  return folding_estimate(galaxy, l, n, nyquist_edge(galaxy));
+}
+
+double Renderer::folding_estimate(const KProfile& galaxy, const StampLayout& l, int n, double edge) const {
+  const double s = settings_.pixel_scale, flux = galaxy.flux();
+  const psf::Profile& p = *psf_->analytic;
+  const double hx = std::max(l.ix, l.nx - l.ix) + 1.0, hy = std::max(l.iy, l.ny - l.iy) + 1.0;
+  const double dx = n - hx, dy = n - hy;  // nearest copy along x, along y
+  if (!(dx > 0) || !(dy > 0)) return std::numeric_limits<double>::infinity();
+  const double reach = psf_->fwhm_pixels;
+  const auto value = [&](double x, double y) {
+    const double r = std::hypot(x, y), shrink = r > reach ? (r - reach) / r : 0.0;
+    return flux * p.xvalue(x * s, y * s) / p.flux() + galaxy.xvalue(shrink * x * s, shrink * y * s);
+  };
+  double worst = 0;
+  constexpr int kPoints = 9;
+  for (int i = 0; i < kPoints; ++i) {
+    const double t = -1.0 + 2.0 * i / (kPoints - 1);
+    for (const double sign : {-1.0, 1.0}) {
+      worst = std::max({worst, std::abs(value(sign * dx, t * hy)), std::abs(value(t * hx, sign * dy))});
+    }
+  }
+  const double ringing = edge / (2 * kPi * kPi * std::min(dx, dy));
+  return kWingFactor * worst * s * s + kRingingFactor * ringing;
+}
+
+bool Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, Stamp& stamp) const {
+  if (!psf_->compact_ok || !galaxy.analytic_x() || l.k_size != l.fft_size) return false;
+  const long long need = std::max<long long>(l.good_size, psf::recentred_size(l.nx, l.ny, l.ix, l.iy));
+  const double tolerance = settings_.compact_tolerance;
+  // No stamp peak exceeds flux x the PSF's central pixel value: sizes failing against that bound
+  // are skipped undrawn; the others are drawn and checked against the stamp's own peak.
+  const double peak_bound = std::abs(galaxy.flux()) * psf_->peak_per_flux;
+  const double edge = nyquist_edge(galaxy);
+  for (const int n : kCompactSizes) {
+    if (n < need) continue;
+    if (n >= l.fft_size) break;
+    const double folding = folding_estimate(galaxy, l, n, edge);
+    if (!(folding < tolerance * peak_bound)) continue;
+    StampLayout c = l;
+    c.fft_size = c.k_size = n;
+    draw(galaxy, c, stamp.image.data(), l.nx, false);
+    double peak = 0;
+    for (const double v : stamp.image.values()) peak = std::max(peak, std::abs(v));
+    if (folding < tolerance * peak) {
+      stamp.fft_size = n;
+      return true;
+    }
+  }
+  return false;
 }
 
 void Renderer::draw_full(const KProfile& galaxy, double x, double y, core::ImageD& image, bool add) const {

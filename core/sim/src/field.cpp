@@ -162,10 +162,11 @@ FieldResult simulate_field(const FieldOptions& o, const SourceLensingModel& lens
   // 4. Noise: the image noise and, for renoising, an independent field with the same sigma. Keyed
   // by (seed, rotation, field) only: both shear signs share them, both twins have their own.
   const auto t3 = Clock::now();
-  if (o.noise_sigma > 0) add_white_noise(out.image, {o.noise_sigma, o.seed, static_cast<std::uint64_t>(o.rotation), NoiseField::kImage}, threads);
+  const auto rotation = static_cast<std::uint64_t>(o.rotation);
+  if (o.noise_sigma > 0) add_white_noise(out.image, {o.noise_sigma, o.seed, rotation, NoiseField::kImage, o.noise_generator}, threads);
   if (o.renoise_image) {
     out.noise_image.emplace(o.nx, o.ny);
-    add_white_noise(*out.noise_image, {o.noise_sigma, o.seed, static_cast<std::uint64_t>(o.rotation), NoiseField::kRenoise}, threads);
+    add_white_noise(*out.noise_image, {o.noise_sigma, o.seed, rotation, NoiseField::kRenoise, o.noise_generator}, threads);
   }
   out.noise_seconds = core::seconds_since(t3);
   out.total_seconds = core::seconds_since(t0);
@@ -236,6 +237,7 @@ void describe_field(const FieldOptions& o, io::Header& h) {
   h.set("RANDORI", o.random_orientation, "random orientation U(0, 2 pi) per source");
   h.set("DRAWPAD", o.draw_padding_pixels, "[pix] draw sources up to this far outside");
   h.set("NOISESIG", o.noise_sigma, "pixel noise sigma (0: noiseless)");
+  h.set("NOISEGEN", noise_generator_name(o.noise_generator), "normal generator: polar or boxmuller (simulation.md 1.4)");
   // The measurement reads NOISEVAR; a noiseless image has none (its variance must be given).
   if (o.noise_sigma > 0) h.set("NOISEVAR", o.noise_sigma * o.noise_sigma, "pixel noise variance");
 }

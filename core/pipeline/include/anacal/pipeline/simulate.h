@@ -52,6 +52,10 @@ struct SimulationRequest {
   bool truth = false;                      // also the truth catalogue
   bool psf_image = false;                  // also the PSF image for measurement
   bool float64 = false;                    // float64 pixels instead of float32
+  // Opt-in speed (issue 16; docs/design/simulation.md §1.4, §4.4); the defaults are every
+  // existing bit.
+  std::string render_fft = "galsim";       // galsim, or compact: smaller FFTs where folding < 1e-5 of the peak
+  std::string noise_generator = "polar";   // polar, or boxmuller: the vectorised generator
   int threads = 0;                         // 0 = the CPUs this process may use
   std::int64_t max_pixels = 0;             // 0 = no limit; else size^2 above it is kResourceExhausted
   std::stop_token stop{};

@@ -27,10 +27,23 @@
 
 namespace anacal::render {
 
+// How the FFT size of an automatic stamp is chosen (docs/design/simulation.md §4.4).
+enum class FftRule {
+  kGalSim,   // GalSim's: good_fft_size(stamp), at least minimum_fft_size (128): bit-exact default
+  kCompact,  // opt-in: the smallest fast size >= the stamp whose estimated folding (aliasing)
+             // error is below compact_tolerance x the stamp's peak; GalSim's size when none is
+};
+
 struct RenderSettings {
   double pixel_scale = 0.2;                      // arcsec / pixel
   psf::DrawMethod method = psf::DrawMethod::kAuto;  // kAuto: with the pixel; kNoPixel: without
+  FftRule fft_rule = FftRule::kGalSim;
+  double compact_tolerance = 1e-5;               // kCompact: folding error / stamp peak
 };
+
+// "galsim" / "compact" (the CLI's and the FITS card's spelling).
+const char* fft_rule_name(FftRule rule);
+FftRule parse_fft_rule(const std::string& name);  // kInvalidArgument naming the accepted values
 
 // A drawn stamp: image pixel (i, j) is field pixel (x0 + i, y0 + j).
 struct Stamp {
@@ -74,8 +87,15 @@ class Renderer {
   StampLayout auto_layout(const KProfile& galaxy, double x, double y) const;
   StampLayout full_layout(const KProfile& galaxy, double x, double y, int nx, int ny) const;
 
-  // GalSim's automatic stamp of `galaxy` centred at (x, y). Thread-safe.
+  // GalSim's automatic stamp of `galaxy` centred at (x, y), on the FFT size settings().fft_rule
+  // gives (stamp.fft_size says which). Thread-safe.
   Stamp draw_stamp(const KProfile& galaxy, double x, double y) const;
+  // For tests and diagnostics of kCompact: the automatic stamp forced onto an n x n FFT (n even,
+  // at least the stamp), and the estimated largest folding error (flux per pixel) of that grid
+  // (infinite when there is no analytic-x PSF or galaxy to estimate it from).
+  Stamp draw_stamp_on(const KProfile& galaxy, double x, double y, int n) const;
+  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n) const;
+
   // `galaxy` centred at (x, y) drawn over the whole of `image`, replacing or adding to its
   // pixels. Thread-safe for distinct images.
   void draw_full(const KProfile& galaxy, double x, double y, core::ImageD& image, bool add = false) const;
@@ -86,6 +106,11 @@ class Renderer {
   Renderer(std::shared_ptr<const PsfSource> psf, RenderSettings settings, const GSParams& gsparams);
   StampLayout layout(const KProfile& galaxy, int nx, int ny, int ix, int iy, double sx, double sy) const;
   void draw(const KProfile& galaxy, const StampLayout& layout, double* out, std::int64_t out_stride, bool add) const;
+  // kCompact: draws `stamp` on the smallest accepted compact size; false when none is smaller
+  // than GalSim's (the caller then draws the GalSim way).
+  bool draw_compact(const KProfile& galaxy, const StampLayout& layout, Stamp& stamp) const;
+  double nyquist_edge(const KProfile& galaxy) const;  // integral of |F| along the Nyquist edges
+  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n, double edge) const;
 
   std::shared_ptr<const PsfSource> psf_;
   RenderSettings settings_;

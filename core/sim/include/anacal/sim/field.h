@@ -17,6 +17,7 @@
 #include "anacal/io/table.h"
 #include "anacal/render/renderer.h"
 #include "anacal/sim/layout.h"
+#include "anacal/sim/noise.h"
 #include "anacal/sim/population.h"
 #include "anacal/sim/source_lensing.h"
 
@@ -57,6 +58,7 @@ struct FieldOptions {
   double draw_padding_pixels = 200;  // sources whose image lies farther outside are not drawn
   double noise_sigma = 0;            // 0 = noiseless
   bool renoise_image = false;        // also make an independent pure-noise image (same sigma)
+  NoiseGenerator noise_generator = NoiseGenerator::kPolar;  // of both noise fields
   int threads = 0;                   // 0 = the CPUs this process may use
   std::stop_token stop{};
 };
