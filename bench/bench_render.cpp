@@ -16,9 +16,12 @@ namespace {
 
 using namespace anacal;
 
-const render::Renderer& renderer() {
+// compact: the opt-in FftRule::kCompact (issue 16) instead of GalSim's 128^2 minimum.
+const render::Renderer& renderer(bool compact = false) {
   static const render::Renderer r(std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8)));
-  return r;
+  static const render::Renderer c(std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8)),
+                                  render::RenderSettings{0.2, psf::DrawMethod::kAuto, render::FftRule::kCompact});
+  return compact ? c : r;
 }
 
 std::vector<render::GalaxySpec> galaxies(double disk_hlr, double bulge_hlr, double bulge_fraction, int n) {
@@ -44,18 +47,20 @@ std::vector<render::GalaxySpec> galaxies(double disk_hlr, double bulge_hlr, doub
 }
 
 // One automatic stamp per iteration: build the profile, size the stamp, draw it.
-void draw_stamps(benchmark::State& state, double disk_hlr, double bulge_hlr, double bulge_fraction) {
+void draw_stamps(benchmark::State& state, double disk_hlr, double bulge_hlr, double bulge_fraction, bool compact = false) {
   const auto specs = galaxies(disk_hlr, bulge_hlr, bulge_fraction, 256);
-  (void)renderer().draw_stamp(*render::make_galaxy(specs[0]), specs[0].x, specs[0].y);  // tables, plans
+  for (const auto& s : specs) (void)renderer(compact).draw_stamp(*render::make_galaxy(s), s.x, s.y);  // tables, plans
   std::size_t i = 0;
-  double pixels = 0;
+  double pixels = 0, fft = 0;
   for (auto _ : state) {
     const render::GalaxySpec& s = specs[i++ % specs.size()];
-    const render::Stamp stamp = renderer().draw_stamp(*render::make_galaxy(s), s.x, s.y);
+    const render::Stamp stamp = renderer(compact).draw_stamp(*render::make_galaxy(s), s.x, s.y);
     pixels += static_cast<double>(stamp.image.size());
+    fft += stamp.fft_size;
     benchmark::DoNotOptimize(stamp.image.data());
   }
   state.counters["stamp_px"] = std::sqrt(pixels / static_cast<double>(state.iterations()));
+  state.counters["fft"] = fft / static_cast<double>(state.iterations());
   state.counters["galaxies/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
@@ -63,7 +68,15 @@ void BM_FaintExponential(benchmark::State& s) { draw_stamps(s, 0.3, 0, 0); }
 void BM_BrightExponential(benchmark::State& s) { draw_stamps(s, 1.5, 0, 0); }
 void BM_DeVaucouleurs(benchmark::State& s) { draw_stamps(s, 0, 0.3, 1); }
 void BM_BulgePlusDisk(benchmark::State& s) { draw_stamps(s, 0.5, 0.25, 0.3); }
+void BM_FaintExponentialCompact(benchmark::State& s) { draw_stamps(s, 0.3, 0, 0, true); }
+void BM_BrightExponentialCompact(benchmark::State& s) { draw_stamps(s, 1.5, 0, 0, true); }
+void BM_DeVaucouleursCompact(benchmark::State& s) { draw_stamps(s, 0, 0.3, 1, true); }
+void BM_BulgePlusDiskCompact(benchmark::State& s) { draw_stamps(s, 0.5, 0.25, 0.3, true); }
 BENCHMARK(BM_FaintExponential)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FaintExponentialCompact)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BrightExponentialCompact)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DeVaucouleursCompact)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BulgePlusDiskCompact)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BrightExponential)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DeVaucouleurs)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BulgePlusDisk)->Unit(benchmark::kMicrosecond);
@@ -78,13 +91,21 @@ void BM_RenderField(benchmark::State& state) {
   core::ImageD field(1000, 1000);
   for (auto _ : state) {
     std::fill(field.values().begin(), field.values().end(), 0.0);
-    render::render_catalog(specs, renderer(), render::StampMode::kAuto, field, static_cast<int>(state.range(0)));
+    render::render_catalog(specs, renderer(state.range(1) != 0), render::StampMode::kAuto, field, static_cast<int>(state.range(0)));
     benchmark::DoNotOptimize(field.data());
   }
   state.counters["galaxies/s"] =
       benchmark::Counter(static_cast<double>(state.iterations() * specs.size()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RenderField)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arguments: threads, compact (0: GalSim's FFT sizes, 1: FftRule::kCompact).
+BENCHMARK(BM_RenderField)
+    ->ArgNames({"threads", "compact"})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

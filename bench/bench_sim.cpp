@@ -16,16 +16,22 @@ namespace {
 
 using namespace anacal;
 
+// Arguments: size, threads, fast (0: GalSim FFT rule + polar noise, today's bits; 1: the opt-in
+// compact FFT rule + Box-Muller noise of issue 16).
 void BM_ClusterField(benchmark::State& state) {
   const lensing::NfwHalo halo(1e15, 3.95, 0.25, 1.0);
   const auto model = sim::SourceLensingModel::nfw(halo.lens(), sim::LensMode::kNfwExact, {});
-  const render::Renderer renderer(std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8)));
+  const bool fast = state.range(2) != 0;
+  render::RenderSettings rs;
+  rs.fft_rule = fast ? render::FftRule::kCompact : render::FftRule::kGalSim;
+  const render::Renderer renderer(std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(2.5, 0.8)), rs);
   sim::FieldOptions o;
   o.nx = o.ny = state.range(0);
   o.seed = 1;
   o.noise_sigma = sim::kLsstIBandNoiseSigma;
   o.renoise_image = true;
   o.threads = static_cast<int>(state.range(1));
+  o.noise_generator = fast ? sim::NoiseGenerator::kBoxMuller : sim::NoiseGenerator::kPolar;
   sim::FieldResult r;
   for (auto _ : state) {
     r = sim::simulate_field(o, model, renderer);
@@ -38,9 +44,11 @@ void BM_ClusterField(benchmark::State& state) {
   state.counters["us_per_source"] = 1e6 * r.render_seconds / static_cast<double>(r.truth.size());
 }
 BENCHMARK(BM_ClusterField)
-    ->ArgNames({"size", "threads"})
-    ->Args({5000, 1})
-    ->Args({5000, 2})
+    ->ArgNames({"size", "threads", "fast"})
+    ->Args({5000, 1, 0})
+    ->Args({5000, 2, 0})
+    ->Args({5000, 1, 1})
+    ->Args({5000, 2, 1})
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -33,13 +33,6 @@ using core::ErrorCode;
 using cplx = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 
-// PSF (x pixel) on the k grid px = 0..nk/2, py = -nk/2..nk/2 (row py + nk/2).
-struct KTable {
-  int n = 0, nk = 0;
-  bool real = true;
-  std::vector<double> re, im;
-};
-
 // Per-thread FFT buffers, one set per FFT size.
 struct Scratch {
   core::FftwArray<cplx> half, row_in;
@@ -69,6 +62,13 @@ Scratch& scratch_for(const detail::BandInverse& fft, int nk) {
 }
 
 }  // namespace
+
+// PSF (x pixel) on the k grid px = 0..nk/2, py = -nk/2..nk/2 (row py + nk/2).
+struct Renderer::KTable {
+  int n = 0, nk = 0;
+  bool real = true;
+  std::vector<double> re, im;
+};
 
 struct Renderer::PsfSource {
   std::shared_ptr<const psf::Profile> analytic;  // null for an image PSF
@@ -222,11 +222,17 @@ Stamp Renderer::draw_stamp(const KProfile& galaxy, double x, double y) const {
   Stamp stamp;
   stamp.x0 = l.x0;
   stamp.y0 = l.y0;
-  stamp.fft_size = l.fft_size;
   stamp.image = core::ImageD(l.nx, l.ny);
-  if (settings_.fft_rule == FftRule::kCompact && draw_compact(galaxy, l, stamp)) return stamp;
-  draw(galaxy, l, stamp.image.data(), l.nx, false);
+  stamp.fft_size = draw_auto_into(galaxy, l, stamp.image.data());
   return stamp;
+}
+
+int Renderer::draw_auto_into(const KProfile& galaxy, const StampLayout& l, double* out) const {
+  if (settings_.fft_rule == FftRule::kCompact) {
+    if (const int n = draw_compact(galaxy, l, out)) return n;
+  }
+  draw(galaxy, l, out, l.nx, false);  // writes every pixel
+  return l.fft_size;
 }
 
 Stamp Renderer::draw_stamp_on(const KProfile& galaxy, double x, double y, int n) const {
@@ -257,79 +263,113 @@ constexpr double kWingFactor = 1.7, kRingingFactor = 0.85;
 //    x or y, on the lines |x| = d (|y| <= half height + 1) and |y| = d. There the convolved
 //    profile is taken as flux x PSF (the PSF's power-law wing of a compact galaxy) plus the
 //    galaxy's own surface brightness one PSF FWHM closer in (its tail blurred by the PSF core),
-//    x pixel area; the largest of 9 points per line (x kWingFactor for the next copies and the pixel);
+//    x pixel area: the PSF's largest at the 4 nearest points plus the galaxy's largest of 9
+//    points per line (x kWingFactor for the next copies and the pixel);
 //  * the ringing: the k grid ends at Nyquist where F is not zero (1e-4 of the flux for a compact
 //    galaxy), and that step makes a tail ~ 1/(2 pi^2 x) x the integral of |F| along the edge,
 //    which folds in slowly (~n^-2.5 observed); estimated at d with the edge integral of |F|
 //    (x kRingingFactor).
 // Calibrated and tested against the exact stamps (tests/core/render/compact_fft_test.cpp).
-double Renderer::nyquist_edge(const KProfile& galaxy) const {
-  const double s = settings_.pixel_scale;
-  const bool with_pixel = settings_.method == psf::DrawMethod::kAuto;
-  const psf::Profile& p = *psf_->analytic;
-  constexpr int kPoints = 16;
-  double sum = 0;
-  for (int i = 0; i <= kPoints; ++i) {
-    const double k = kPi * (-1.0 + 2.0 * i / kPoints), w = (i == 0 || i == kPoints) ? 0.5 : 1.0;
-    const double sinc = with_pixel ? psf::pixel_sinc(0.5) * psf::pixel_sinc(k / (2 * kPi)) : 1.0;
-    for (const auto& [kx, ky] : {std::pair{kPi, k}, std::pair{k, kPi}})
-      sum += w * std::abs(galaxy.kvalue(kx / s, ky / s) * p.kvalue(kx / s, ky / s)) / p.flux() * sinc;
+// One pass over a coarse k grid (period kCoarse pixels, dk = 2 pi / kCoarse, up to Nyquist):
+// the stamp's centre pixel (the periodic sum at kCoarse adds the light 24 px away: an upper
+// estimate of the centre value, which the drawn stamp's peak then confirms) and the integral of
+// |F| along the Nyquist edges kx = pi and ky = pi (trapezoid rule), F = galaxy x PSF x pixel.
+Renderer::CoarseK Renderer::coarse_k(const KProfile& galaxy, const StampLayout& l) const {
+  constexpr int kCoarse = 24, half = kCoarse / 2;
+  const double s = settings_.pixel_scale, dk = 2.0 * kPi / kCoarse;
+  const std::shared_ptr<const KTable> table = psf_table(kCoarse, kCoarse);
+  const bool real_gal = galaxy.real_k();
+  cplx g[half + 1];
+  double gr[half + 1];
+  CoarseK out;
+  double centre = 0, edge = 0;
+  cplx phase_x[half + 1], phase_y[kCoarse + 1];  // e^{-i k.shift}, separable
+  for (int p = 0; p <= half; ++p) phase_x[p] = std::polar(1.0, -(p * dk) * l.sx);
+  for (int p = -half; p <= half; ++p) phase_y[p + half] = std::polar(1.0, -(p * dk) * l.sy);
+  for (int py = -half; py <= half; ++py) {
+    const std::size_t r = static_cast<std::size_t>(py + half);
+    const KLine line{0.0, py * dk / s, dk / s, 0.0, half + 1};
+    if (real_gal) {
+      std::fill(gr, gr + half + 1, 0.0);
+      galaxy.add_k_real(line, 1.0, gr);
+      for (int px = 0; px <= half; ++px) g[px] = gr[px];
+    } else {
+      std::fill(g, g + half + 1, cplx{});
+      galaxy.add_k(line, 1.0, g);
+    }
+    const double wy = std::abs(py) == half ? 0.5 : 1.0;
+    for (int px = 0; px <= half; ++px) {
+      const cplx f = g[px] * cplx(table->re[r * (half + 1) + px], table->im[r * (half + 1) + px]);
+      const double wx = (px == 0 || px == half) ? 1.0 : 2.0;
+      centre += wy * wx * (f * phase_x[px] * phase_y[r]).real();
+      if (px == half) edge += wy * std::abs(f);                                   // kx = pi, all ky
+      if (std::abs(py) == half) edge += (px == 0 || px == half ? 0.5 : 1.0) * std::abs(f);  // ky = +-pi, kx >= 0
+    }
   }
-  return sum * (2 * kPi / kPoints);  // both edges, integral over k
+  out.centre = centre / (kCoarse * kCoarse);
+  out.edge = edge * dk;
+  return out;
 }
 
 double Renderer::folding_estimate(const KProfile& galaxy, const StampLayout& l, int n) const {
   if (!psf_->compact_ok || !galaxy.analytic_x()) return std::numeric_limits<double>::infinity();
-  return folding_estimate(galaxy, l, n, nyquist_edge(galaxy));
+  return folding_estimate(galaxy, l, n, coarse_k(galaxy, l).edge);
 }
 
-double Renderer::folding_estimate(const KProfile& galaxy, const StampLayout& l, int n, double edge) const {
+double Renderer::folding_estimate(const KProfile& galaxy, const StampLayout& l, int n, double edge,
+                                  double give_up) const {
   const double s = settings_.pixel_scale, flux = galaxy.flux();
   const psf::Profile& p = *psf_->analytic;
   const double hx = std::max(l.ix, l.nx - l.ix) + 1.0, hy = std::max(l.iy, l.ny - l.iy) + 1.0;
   const double dx = n - hx, dy = n - hy;  // nearest copy along x, along y
   if (!(dx > 0) || !(dy > 0)) return std::numeric_limits<double>::infinity();
+  // The cheap part first: a size the ringing alone rules out needs no profile evaluations.
+  const double ringing = kRingingFactor * edge / (2 * kPi * kPi * std::min(dx, dy));
+  if (!(ringing < give_up)) return ringing;
+  // The PSF's wing at the 4 nearest points (for a round PSF, the largest on the lines), then the
+  // galaxy's along the lines; the two maxima add (an upper bound of the maximum of the sum).
+  double psf_wing = 0;
+  for (const auto& [x, y] : {std::pair{dx, 0.0}, std::pair{-dx, 0.0}, std::pair{0.0, dy}, std::pair{0.0, -dy}})
+    psf_wing = std::max(psf_wing, std::abs(p.xvalue(x * s, y * s)));
+  psf_wing *= std::abs(flux) / p.flux() * s * s * kWingFactor;
+  if (!(ringing + psf_wing < give_up)) return ringing + psf_wing;
   const double reach = psf_->fwhm_pixels;
-  const auto value = [&](double x, double y) {
+  const auto galaxy_value = [&](double x, double y) {
     const double r = std::hypot(x, y), shrink = r > reach ? (r - reach) / r : 0.0;
-    return flux * p.xvalue(x * s, y * s) / p.flux() + galaxy.xvalue(shrink * x * s, shrink * y * s);
+    return std::abs(galaxy.xvalue(shrink * x * s, shrink * y * s));
   };
   double worst = 0;
   constexpr int kPoints = 9;
   for (int i = 0; i < kPoints; ++i) {
     const double t = -1.0 + 2.0 * i / (kPoints - 1);
-    for (const double sign : {-1.0, 1.0}) {
-      worst = std::max({worst, std::abs(value(sign * dx, t * hy)), std::abs(value(t * hx, sign * dy))});
-    }
+    for (const double sign : {-1.0, 1.0})
+      worst = std::max({worst, galaxy_value(sign * dx, t * hy), galaxy_value(t * hx, sign * dy)});
   }
-  const double ringing = edge / (2 * kPi * kPi * std::min(dx, dy));
-  return kWingFactor * worst * s * s + kRingingFactor * ringing;
+  return ringing + psf_wing + kWingFactor * worst * s * s;
 }
 
-bool Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, Stamp& stamp) const {
-  if (!psf_->compact_ok || !galaxy.analytic_x() || l.k_size != l.fft_size) return false;
+int Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, double* out) const {
+  if (!psf_->compact_ok || !galaxy.analytic_x() || l.k_size != l.fft_size) return 0;
   const long long need = std::max<long long>(l.good_size, psf::recentred_size(l.nx, l.ny, l.ix, l.iy));
   const double tolerance = settings_.compact_tolerance;
-  // No stamp peak exceeds flux x the PSF's central pixel value: sizes failing against that bound
-  // are skipped undrawn; the others are drawn and checked against the stamp's own peak.
-  const double peak_bound = std::abs(galaxy.flux()) * psf_->peak_per_flux;
-  const double edge = nyquist_edge(galaxy);
+  // The peak from the coarse k sum picks the size; the drawn stamp's own peak must confirm it
+  // (if not, that peak picks again: at most a second draw).
+  const CoarseK coarse = coarse_k(galaxy, l);
+  double peak = std::min(std::abs(coarse.centre), std::abs(galaxy.flux()) * psf_->peak_per_flux);
   for (const int n : kCompactSizes) {
     if (n < need) continue;
     if (n >= l.fft_size) break;
-    const double folding = folding_estimate(galaxy, l, n, edge);
-    if (!(folding < tolerance * peak_bound)) continue;
+    const double folding = folding_estimate(galaxy, l, n, coarse.edge, tolerance * peak);
+    if (!(folding < tolerance * peak)) continue;
     StampLayout c = l;
     c.fft_size = c.k_size = n;
-    draw(galaxy, c, stamp.image.data(), l.nx, false);
-    double peak = 0;
-    for (const double v : stamp.image.values()) peak = std::max(peak, std::abs(v));
-    if (folding < tolerance * peak) {
-      stamp.fft_size = n;
-      return true;
-    }
+    draw(galaxy, c, out, l.nx, false);
+    peak = 0;
+    const std::size_t pixels = static_cast<std::size_t>(l.nx) * static_cast<std::size_t>(l.ny);
+    for (std::size_t i = 0; i < pixels; ++i) peak = std::max(peak, std::abs(out[i]));
+    if (folding < tolerance * peak) return n;
   }
-  return false;
+  return 0;
 }
 
 void Renderer::draw_full(const KProfile& galaxy, double x, double y, core::ImageD& image, bool add) const {
@@ -338,12 +378,11 @@ void Renderer::draw_full(const KProfile& galaxy, double x, double y, core::Image
   draw(galaxy, l, image.data(), image.nx(), add);
 }
 
-void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, std::int64_t stride, bool add) const {
-  const int n = l.fft_size, nk = l.k_size, half_nk = nk / 2;
+// The PSF (x pixel) table for an n x n grid with an nk x nk k grid, made once per size.
+std::shared_ptr<const Renderer::KTable> Renderer::psf_table(int n, int nk) const {
+  const int half_nk = nk / 2;
   const double s = settings_.pixel_scale;
   const double dk = 2.0 * kPi / n;
-
-  // The PSF (x pixel) table for this grid, made once.
   std::shared_ptr<const KTable> table;
   {
     std::lock_guard lock(cache_->mutex);
@@ -395,6 +434,16 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
     }
     table = slot;
   }
+
+  return table;
+}
+
+void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, std::int64_t stride, bool add) const {
+  const int n = l.fft_size, nk = l.k_size, half_nk = nk / 2;
+  const double s = settings_.pixel_scale;
+  const double dk = 2.0 * kPi / n;
+
+  const std::shared_ptr<const KTable> table = psf_table(n, nk);
 
   const detail::BandInverse& fft = detail::BandInverse::get(n);
   const int nkx = fft.nkx();
@@ -507,16 +556,54 @@ void Renderer::draw(const KProfile& galaxy, const StampLayout& l, double* out, s
   }
 }
 
-void add_stamp(core::ImageD& field, const Stamp& stamp) {
-  const std::int64_t i0 = std::max<std::int64_t>(0, -stamp.x0), j0 = std::max<std::int64_t>(0, -stamp.y0);
-  const std::int64_t i1 = std::min<std::int64_t>(stamp.image.nx(), field.nx() - stamp.x0);
-  const std::int64_t j1 = std::min<std::int64_t>(stamp.image.ny(), field.ny() - stamp.y0);
+namespace {
+// Adds the nx x ny pixels `src` (origin x0, y0 in the field) where they overlap `field`, only
+// field rows [row_begin, row_end).
+void add_pixels(core::ImageD& field, std::int64_t x0, std::int64_t y0, std::int64_t nx, std::int64_t ny, const double* src,
+                std::int64_t row_begin, std::int64_t row_end) {
+  row_begin = std::max<std::int64_t>(row_begin, 0);
+  row_end = std::min(row_end, field.ny());
+  const std::int64_t i0 = std::max<std::int64_t>(0, -x0), j0 = std::max<std::int64_t>(0, row_begin - y0);
+  const std::int64_t i1 = std::min<std::int64_t>(nx, field.nx() - x0);
+  const std::int64_t j1 = std::min<std::int64_t>(ny, row_end - y0);
   for (std::int64_t j = j0; j < j1; ++j) {
-    const double* src = stamp.image.data() + j * stamp.image.nx();
-    double* dst = field.data() + (stamp.y0 + j) * field.nx() + stamp.x0;
-    for (std::int64_t i = i0; i < i1; ++i) dst[i] += src[i];
+    const double* row = src + j * nx;
+    double* dst = field.data() + (y0 + j) * field.nx() + x0;
+    for (std::int64_t i = i0; i < i1; ++i) dst[i] += row[i];
   }
 }
+}  // namespace
+
+void add_stamp(core::ImageD& field, const Stamp& stamp) {
+  add_pixels(field, stamp.x0, stamp.y0, stamp.image.nx(), stamp.image.ny(), stamp.image.data(), 0, field.ny());
+}
+
+namespace {
+// A growing buffer of uninitialised doubles (the stamps of one worker in a block): kept across
+// blocks so that stamps neither zero nor fault in fresh memory (page faults were ~10% of a
+// cluster field's rendering); addressed by offsets, as growing moves it.
+class StampArena {
+ public:
+  std::size_t append(std::size_t n) {
+    if (size_ + n > capacity_) {
+      const std::size_t capacity = std::max(2 * capacity_, size_ + n);
+      std::unique_ptr<double[]> grown(new double[capacity]);
+      std::copy_n(data_.get(), size_, grown.get());
+      data_ = std::move(grown);
+      capacity_ = capacity;
+    }
+    const std::size_t offset = size_;
+    size_ += n;
+    return offset;
+  }
+  double* at(std::size_t offset) { return data_.get() + offset; }
+  void clear() { size_ = 0; }
+
+ private:
+  std::unique_ptr<double[]> data_;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+}  // namespace
 
 CatalogRenderStats render_catalog(const std::vector<GalaxySpec>& galaxies, const Renderer& renderer, StampMode mode,
                                   core::ImageD& field, int threads) {
@@ -528,13 +615,22 @@ CatalogRenderStats render_catalog(const std::vector<GalaxySpec>& galaxies, const
   const bool full = mode == StampMode::kFull;
   enum class Outcome { kDrawn, kOutside, kNoFlux };
   std::vector<Outcome> outcome(block);
-  std::vector<Stamp> stamps(block);
+  std::vector<Stamp> stamps(full ? block : 0);
+  // Automatic stamps: pixels in the drawing worker's arena.
+  struct Placed {
+    int worker = 0;
+    std::size_t offset = 0;
+    StampLayout layout;
+  };
+  std::vector<Placed> placed(block);
+  std::vector<StampArena> arenas(static_cast<std::size_t>(workers));
   for (std::size_t start = 0; start < galaxies.size(); start += block) {
     const std::size_t count = std::min(block, galaxies.size() - start);
     std::atomic<std::size_t> next{0};
     std::exception_ptr error;
     std::mutex error_mutex;
-    const auto work = [&] {
+    for (auto& a : arenas) a.clear();
+    const auto work = [&](int worker) {
       try {
         for (std::size_t i; (i = next.fetch_add(1)) < count;) {
           const GalaxySpec& spec = galaxies[start + i];
@@ -555,7 +651,10 @@ CatalogRenderStats render_catalog(const std::vector<GalaxySpec>& galaxies, const
             outcome[i] = Outcome::kOutside;
             continue;
           }
-          stamps[i] = renderer.draw_stamp(*gal, spec.x, spec.y);
+          StampArena& arena = arenas[static_cast<std::size_t>(worker)];
+          const std::size_t offset = arena.append(static_cast<std::size_t>(l.nx) * static_cast<std::size_t>(l.ny));
+          renderer.draw_auto_into(*gal, l, arena.at(offset));
+          placed[i] = {worker, offset, l};
           outcome[i] = Outcome::kDrawn;
         }
       } catch (...) {
@@ -566,23 +665,45 @@ CatalogRenderStats render_catalog(const std::vector<GalaxySpec>& galaxies, const
     };
     const int n_threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(workers), count));
     if (n_threads <= 1) {
-      work();
+      work(0);
     } else {
       std::vector<std::thread> pool;
-      for (int t = 0; t < n_threads; ++t) pool.emplace_back(work);
+      for (int t = 0; t < n_threads; ++t) pool.emplace_back(work, t);
       for (auto& t : pool) t.join();
     }
     if (error) std::rethrow_exception(error);
     for (std::size_t i = 0; i < count; ++i) {
       switch (outcome[i]) {
-        case Outcome::kDrawn:
-          add_stamp(field, stamps[i]);
-          stamps[i].image = core::ImageD();
-          ++stats.drawn;
-          break;
+        case Outcome::kDrawn: ++stats.drawn; break;
         case Outcome::kOutside: ++stats.outside; break;
         case Outcome::kNoFlux: ++stats.no_flux; break;
       }
+    }
+    if (full) {
+      for (std::size_t i = 0; i < count; ++i) {
+        if (outcome[i] != Outcome::kDrawn) continue;
+        add_stamp(field, stamps[i]);
+        stamps[i].image = core::ImageD();
+      }
+      continue;
+    }
+    // Added in catalogue order; the workers take bands of field rows, so every pixel still gets
+    // its stamps in catalogue order (the same bits for any thread count).
+    const auto add_band = [&](std::int64_t row_begin, std::int64_t row_end) {
+      for (std::size_t i = 0; i < count; ++i) {
+        if (outcome[i] != Outcome::kDrawn) continue;
+        const Placed& p = placed[i];
+        add_pixels(field, p.layout.x0, p.layout.y0, p.layout.nx, p.layout.ny,
+                   arenas[static_cast<std::size_t>(p.worker)].at(p.offset), row_begin, row_end);
+      }
+    };
+    if (n_threads <= 1) {
+      add_band(0, field.ny());
+    } else {
+      std::vector<std::thread> pool;
+      const std::int64_t band = (field.ny() + n_threads - 1) / n_threads;
+      for (int t = 0; t < n_threads; ++t) pool.emplace_back(add_band, t * band, std::min(field.ny(), (t + 1) * band));
+      for (auto& t : pool) t.join();
     }
   }
   return stats;

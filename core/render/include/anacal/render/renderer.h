@@ -16,6 +16,7 @@
 //     k grid is extended and folded when it does not reach maxk (never for PSF maxk < pi/pixel).
 // The centroid lands exactly on (x, y).
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -90,6 +91,10 @@ class Renderer {
   // GalSim's automatic stamp of `galaxy` centred at (x, y), on the FFT size settings().fft_rule
   // gives (stamp.fft_size says which). Thread-safe.
   Stamp draw_stamp(const KProfile& galaxy, double x, double y) const;
+  // The automatic stamp of `layout` (from auto_layout) into out[0 .. nx*ny), every pixel
+  // overwritten (row-major, stride nx); returns the FFT size used. draw_stamp without the image.
+  int draw_auto_into(const KProfile& galaxy, const StampLayout& layout, double* out) const;
+
   // For tests and diagnostics of kCompact: the automatic stamp forced onto an n x n FFT (n even,
   // at least the stamp), and the estimated largest folding error (flux per pixel) of that grid
   // (infinite when there is no analytic-x PSF or galaxy to estimate it from).
@@ -103,14 +108,23 @@ class Renderer {
  private:
   struct PsfSource;
   struct Cache;
+  struct KTable;
+  std::shared_ptr<const KTable> psf_table(int n, int nk) const;
   Renderer(std::shared_ptr<const PsfSource> psf, RenderSettings settings, const GSParams& gsparams);
   StampLayout layout(const KProfile& galaxy, int nx, int ny, int ix, int iy, double sx, double sy) const;
   void draw(const KProfile& galaxy, const StampLayout& layout, double* out, std::int64_t out_stride, bool add) const;
-  // kCompact: draws `stamp` on the smallest accepted compact size; false when none is smaller
-  // than GalSim's (the caller then draws the GalSim way).
-  bool draw_compact(const KProfile& galaxy, const StampLayout& layout, Stamp& stamp) const;
-  double nyquist_edge(const KProfile& galaxy) const;  // integral of |F| along the Nyquist edges
-  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n, double edge) const;
+  // kCompact: draws the stamp into `out` on the smallest accepted compact size and returns it; 0
+  // when none is smaller than GalSim's (the caller then draws the GalSim way).
+  int draw_compact(const KProfile& galaxy, const StampLayout& layout, double* out) const;
+  struct CoarseK {
+    double centre = 0;  // the stamp's centre pixel, roughly (flux per pixel)
+    double edge = 0;    // integral of |F| along the Nyquist edges
+  };
+ public:
+  CoarseK coarse_k(const KProfile& galaxy, const StampLayout& layout) const;
+  // Stops early (returning a value >= give_up) once the estimate reaches give_up.
+  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n, double edge,
+                          double give_up = std::numeric_limits<double>::infinity()) const;
 
   std::shared_ptr<const PsfSource> psf_;
   RenderSettings settings_;
