@@ -37,6 +37,7 @@ struct FieldCommon {
   bool no_noise = false;
   std::string noise_image_out, truth_out, psf_out, output;
   std::string dtype = "float32";
+  std::string render_fft = "galsim", noise_generator = "polar";
   bool overwrite = false;
   bool local = false;
   int threads = 0;
@@ -82,6 +83,13 @@ struct FieldCommon {
     cmd.add_option("--psf-out", psf_out, "The PSF image for measurement (64x64, pixel response, centre 32, sum 1)");
     cmd.add_option("-o,--output", output, "Image FITS file")->required();
     cmd.add_option("--dtype", dtype, "float32 or float64 pixels")->check(CLI::IsMember({"float32", "float64"}));
+    cmd.add_option("--render-fft", render_fft,
+                   "FFT sizes: galsim (GalSim's, >= 128: the default, exact) or compact (the smallest whose folding "
+                   "error is < 1e-5 of each stamp's peak: faster, not GalSim's bits)")
+        ->check(CLI::IsMember({"galsim", "compact"}));
+    cmd.add_option("--noise-generator", noise_generator,
+                   "Normal deviates: polar (the default) or boxmuller (vectorised, faster; a different noise field)")
+        ->check(CLI::IsMember({"polar", "boxmuller"}));
     cmd.add_flag("--overwrite", overwrite, "Replace existing outputs");
     cmd.add_option("--threads", threads, "Worker threads (0 = the CPUs this process may use)")->check(number_rule("--threads", 0, 1024));
     cmd.add_flag("--local", local, "Run in this process instead of on anacald");
@@ -115,6 +123,8 @@ struct FieldCommon {
     r.truth = !truth_out.empty();
     r.psf_image = !psf_out.empty();
     r.float64 = dtype == "float64";
+    r.render_fft = render_fft;
+    r.noise_generator = noise_generator;
     r.threads = threads;
     if (!center_radec.empty()) {
       const wcs::SkyPosition c = wcs::parse_radec(center_radec, "--center-radec");

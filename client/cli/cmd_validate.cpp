@@ -48,6 +48,7 @@ struct ValidateOptions {
   std::string blended_positions = "sheared";
   bool unit_weight = false;
   double threshold_noise_sigma = 0;
+  std::string render_fft = "galsim", noise_generator = "polar";
   SettingsOptions settings;         // the estimator: --preset, --config, --set (fpfs.* only)
 };
 
@@ -74,6 +75,8 @@ validation::ConstantShearConfig make_config(const ValidateOptions& o) {
   c.blended_positions = validation::blended_positions_from_string(o.blended_positions);
   c.unit_weight = o.unit_weight;
   c.threshold_noise_sigma = o.threshold_noise_sigma;
+  c.render_fft = render::parse_fft_rule(o.render_fft);
+  c.noise_generator = sim::parse_noise_generator(o.noise_generator);
   c.seed = o.seed;
   c.fpfs = o.settings.build_fpfs_only("validate constant-shear");
   validation::validate(c);
@@ -172,6 +175,10 @@ nlohmann::json summary_json(const validation::ConstantShearConfig& c, const vali
                  {"blended_positions", validation::to_string(c.blended_positions)}, {"unit_weight", c.unit_weight},
                  {"threshold_noise_sigma", c.threshold_noise_sigma},
                  {"rotations", 4}, {"shear_component", 1}, {"fpfs_preset", c.fpfs.preset}};
+  // The opt-in speed options, only when used (the default reports stay as they were).
+  if (c.render_fft != render::FftRule::kGalSim) j["config"]["render_fft"] = render::fft_rule_name(c.render_fft);
+  if (c.noise_generator != sim::NoiseGenerator::kPolar)
+    j["config"]["noise_generator"] = sim::noise_generator_name(c.noise_generator);
   return j;
 }
 
@@ -294,6 +301,13 @@ void register_validate(CLI::App& app, const GlobalOptions& global) {
                  "Pixel noise sigma the estimator's thresholds assume (default 0 = the image noise): one selection "
                  "for a noise scan")
       ->check(number_rule("--threshold-noise-sigma", config::NumberRule::kNonNegative));
+  cs->add_option("--render-fft", o->render_fft,
+                 "galsim (GalSim's FFT sizes, the default) or compact (faster; folding < 1e-5 of each stamp's peak; "
+                 "a new fingerprint)")
+      ->check(CLI::IsMember({"galsim", "compact"}));
+  cs->add_option("--noise-generator", o->noise_generator,
+                 "polar (the default) or boxmuller (vectorised, faster; other noise fields; a new fingerprint)")
+      ->check(CLI::IsMember({"polar", "boxmuller"}));
   o->settings.add_to(*cs);
   cs->callback([o, &global] { run_constant_shear(*o, global); });
 }

@@ -26,6 +26,7 @@ struct ValidateClusterOptions {
   std::string results_dir = "cluster_validation";
   std::string lens_mode = "both";
   std::string design = "scene";
+  std::string render_fft = "galsim", noise_generator = "polar";
   std::vector<double> rmin_mpc = validation::ClusterValidationConfig{}.rmin_mpc;
   std::vector<double> cut_radii_mpc = validation::ClusterValidationConfig{}.cut_radii_mpc;
   int bootstrap = validation::ClusterValidationConfig{}.bootstrap_resamples;
@@ -95,6 +96,8 @@ void run_validate_cluster(const ValidateClusterOptions& o, const GlobalOptions& 
                                   : std::vector<validation::ClusterLensMode>{
                                         validation::cluster_lens_mode_from_string(o.lens_mode)};
   c.design = validation::cluster_design_from_string(o.design);
+  c.render_fft = render::parse_fft_rule(o.render_fft);
+  c.noise_generator = sim::parse_noise_generator(o.noise_generator);
   c.rmin_mpc = o.rmin_mpc;
   c.cut_radii_mpc = o.cut_radii_mpc;
   c.bootstrap_resamples = o.bootstrap;
@@ -183,6 +186,13 @@ void register_validate_cluster(CLI::App& validate, const GlobalOptions& global) 
                   "with +gamma and -gamma; reports the paper's estimator and the odd part)")
       ->check(CLI::IsMember({"scene", "noise-cancelling"}))
       ->capture_default_str();
+  cmd->add_option("--render-fft", o->render_fft,
+                  "galsim (GalSim's FFT sizes, the default) or compact (faster; folding < 1e-5 of each stamp's peak; "
+                  "a new fingerprint)")
+      ->check(CLI::IsMember({"galsim", "compact"}));
+  cmd->add_option("--noise-generator", o->noise_generator,
+                  "polar (the default) or boxmuller (vectorised, faster; other noise fields; a new fingerprint)")
+      ->check(CLI::IsMember({"polar", "boxmuller"}));
   cmd->add_option("--rmin-mpc", o->rmin_mpc,
                   "Inner scale cuts of the fits, physical Mpc (each a --cut-radii-mpc value or a bin edge)")
       ->check(number_rule("--rmin-mpc", config::NumberRule::kNonNegative))

@@ -9,10 +9,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "anacal/analysis/tangential.h"
 #include "anacal/core/error.h"
+#include "anacal/core/fast_normal.h"
 #include "anacal/core/random.h"
 #include "anacal/core/sha256.h"
 #include "anacal/fit/nfw_model.h"
@@ -137,6 +139,9 @@ std::string cluster_fingerprint(const ClusterValidationConfig& c) {
     << "," << g17(f.omega_r2) << "," << g17(f.r2_min) << "," << g17(f.omega_v) << "," << g17(f.v_min) << ","
     << g17(f.snr_min) << "," << g17(f.c0) << "," << (f.m00_max ? g17(*f.m00_max) : "none") << ","
     << (f.threshold_units == config::ThresholdUnits::kSigma ? "sigma" : "absolute");
+  // Later options, written only when not at their default (stored results keep their fingerprint).
+  if (c.render_fft != render::FftRule::kGalSim) s << ";render_fft=" << render::fft_rule_name(c.render_fft);
+  if (c.noise_generator != sim::NoiseGenerator::kPolar) s << ";noise_generator=" << sim::noise_generator_name(c.noise_generator);
   return core::sha256_hex(s.str());
 }
 
@@ -221,6 +226,7 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
   const auto moffat = std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(config.psf_beta, config.psf_fwhm));
   render::RenderSettings rs;
   rs.pixel_scale = config.pixel_scale;
+  rs.fft_rule = config.render_fft;
   const render::Renderer renderer(moffat, rs);
 
   config::PsfSettings ps;
@@ -251,6 +257,7 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
     fo.twin = cancelling ? sim::TwinKind::kShape : sim::TwinKind::kScene;
     fo.shear_sign = member < 2 ? 1 : -1;  // the image noise is keyed by (seed, rotation): shared by the signs
     fo.noise_sigma = config.noise_sigma;
+    fo.noise_generator = config.noise_generator;
     fo.threads = threads;
     fo.stop = stop;
     sim::FieldResult field = sim::simulate_field(fo, model, renderer);
@@ -261,9 +268,18 @@ ClusterRealisationResult run_cluster_unit(const ClusterValidationConfig& config,
     po.threads = threads;
     po.stop = stop;
     // Keyed by the rotation only, so the two shear signs share their renoising noise too.
-    const fpfs::Renoising renoise = config.renoise && config.noise_sigma > 0
-                                        ? fpfs::Renoising::seed(core::stream_key(out.seed, 0x72656e6fULL, rot))
-                                        : fpfs::Renoising::none();
+    const std::uint64_t renoise_key = core::stream_key(out.seed, 0x72656e6fULL, rot);
+    const bool renoising = config.renoise && config.noise_sigma > 0;
+    // Box-Muller: the same key's deviates from that generator, made here (the estimator's seeded
+    // renoising is the polar one).
+    std::optional<core::ImageD> renoise_image;
+    if (renoising && config.noise_generator == sim::NoiseGenerator::kBoxMuller) {
+      renoise_image.emplace(config.size, config.size);
+      core::add_fast_normals(renoise_key, 0, renoise_image->size(), config.noise_sigma, renoise_image->data());
+    }
+    const fpfs::Renoising renoise = !renoising      ? fpfs::Renoising::none()
+                                    : renoise_image ? fpfs::Renoising::image(*renoise_image)
+                                                    : fpfs::Renoising::seed(renoise_key);
     const fpfs::Result r = estimator.process(field.image, renoise, nullptr, po);
     ClusterMemberSums m{analysis::ProfileSums(bins), ResponseHistogram(config.bin_edges_arcsec),
                         ResponseHistogram(config.kappa_edges), static_cast<std::int64_t>(r.rows.size()),

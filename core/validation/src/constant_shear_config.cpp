@@ -101,6 +101,9 @@ std::string fingerprint(const ConstantShearConfig& c) {
   if (c.blended_positions != BlendedPositions::kSheared) text += "blended_positions " + std::string(to_string(c.blended_positions)) + "\n";
   if (c.unit_weight) text += "unit_weight 1\n";
   if (c.threshold_noise_sigma > 0) text += "threshold_noise_sigma " + exact(c.threshold_noise_sigma) + "\n";
+  if (c.render_fft != render::FftRule::kGalSim) text += "render_fft " + std::string(render::fft_rule_name(c.render_fft)) + "\n";
+  if (c.noise_generator != sim::NoiseGenerator::kPolar)
+    text += "noise_generator " + std::string(sim::noise_generator_name(c.noise_generator)) + "\n";
   return core::sha256_hex(text);
 }
 

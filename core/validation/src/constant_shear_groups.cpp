@@ -167,7 +167,7 @@ struct GroupRunner::Impl {
       : config(c),
         fingerprint(validation::fingerprint(c)),
         psf(std::make_shared<psf::Moffat>(psf::Moffat::from_fwhm(c.psf_beta, c.psf_fwhm))),
-        renderer(psf, render::RenderSettings{c.pixel_scale, psf::DrawMethod::kAuto}),
+        renderer(psf, render::RenderSettings{c.pixel_scale, psf::DrawMethod::kAuto, c.render_fft}),
         estimator(estimator_options(c)),
         isolated(isolated_population(c.isolated_mag_min, c.isolated_mag_max, c.isolated_hlr_min)),
         blended(sim::CatsimStandInOptions{}) {}
@@ -179,7 +179,7 @@ struct GroupRunner::Impl {
 
   void add_noise(core::ImageD& image, std::uint64_t key, std::uint64_t rotation, sim::NoiseField field, int threads) const {
     if (!noisy()) return;
-    sim::add_white_noise(image, {config.noise_sigma, key, rotation, field}, threads);
+    sim::add_white_noise(image, {config.noise_sigma, key, rotation, field, config.noise_generator}, threads);
   }
 
   // Measures one image twice (forced at `centres`, then with detection) into sums[sign].

@@ -42,6 +42,8 @@ v1::SimulateFieldRequest to_proto(const pipeline::SimulationRequest& r) {
   f->set_truth(r.truth);
   f->set_psf_image(r.psf_image);
   f->set_float64(r.float64);
+  f->set_render_fft(r.render_fft == "compact" ? v1::RENDER_FFT_COMPACT : v1::RENDER_FFT_GALSIM);
+  f->set_noise_generator(r.noise_generator == "boxmuller" ? v1::NOISE_GENERATOR_BOXMULLER : v1::NOISE_GENERATOR_POLAR);
   f->mutable_center()->set_ra(r.center_ra);
   f->mutable_center()->set_dec(r.center_dec);
   if (r.kind == pipeline::SimulationKind::kCluster) {
@@ -156,6 +158,18 @@ pipeline::SimulationRequest from_proto(const v1::SimulateFieldRequest& in, const
   r.truth = f.truth();
   r.psf_image = f.psf_image();
   r.float64 = f.float64();
+  switch (f.render_fft()) {
+    case v1::RENDER_FFT_UNSPECIFIED:
+    case v1::RENDER_FFT_GALSIM: r.render_fft = "galsim"; break;
+    case v1::RENDER_FFT_COMPACT: r.render_fft = "compact"; break;
+    default: bad_field("field.render_fft: unknown value " + std::to_string(f.render_fft()));
+  }
+  switch (f.noise_generator()) {
+    case v1::NOISE_GENERATOR_UNSPECIFIED:
+    case v1::NOISE_GENERATOR_POLAR: r.noise_generator = "polar"; break;
+    case v1::NOISE_GENERATOR_BOXMULLER: r.noise_generator = "boxmuller"; break;
+    default: bad_field("field.noise_generator: unknown value " + std::to_string(f.noise_generator()));
+  }
   r.threads = in.threads();
   return r;
 }

@@ -14,6 +14,30 @@ using core::ErrorCode;
   core::fail(ErrorCode::kInvalidArgument, field + ": unspecified (0) or unknown enum value");
 }
 
+// The opt-in speed options; unspecified is the default (clients that predate them).
+v1::RenderFft render_fft_to_proto(render::FftRule r) {
+  return r == render::FftRule::kCompact ? v1::RENDER_FFT_COMPACT : v1::RENDER_FFT_GALSIM;
+}
+render::FftRule render_fft_from_proto(v1::RenderFft r) {
+  switch (r) {
+    case v1::RENDER_FFT_UNSPECIFIED:
+    case v1::RENDER_FFT_GALSIM: return render::FftRule::kGalSim;
+    case v1::RENDER_FFT_COMPACT: return render::FftRule::kCompact;
+    default: core::fail(ErrorCode::kInvalidArgument, "config.render_fft: unknown value " + std::to_string(r));
+  }
+}
+v1::NoiseGenerator noise_generator_to_proto(sim::NoiseGenerator g) {
+  return g == sim::NoiseGenerator::kBoxMuller ? v1::NOISE_GENERATOR_BOXMULLER : v1::NOISE_GENERATOR_POLAR;
+}
+sim::NoiseGenerator noise_generator_from_proto(v1::NoiseGenerator g) {
+  switch (g) {
+    case v1::NOISE_GENERATOR_UNSPECIFIED:
+    case v1::NOISE_GENERATOR_POLAR: return sim::NoiseGenerator::kPolar;
+    case v1::NOISE_GENERATOR_BOXMULLER: return sim::NoiseGenerator::kBoxMuller;
+    default: core::fail(ErrorCode::kInvalidArgument, "config.noise_generator: unknown value " + std::to_string(g));
+  }
+}
+
 }  // namespace
 
 config::FpfsSettings from_proto(const v1::ValidationFpfsSettings& p, const std::string& field) {
@@ -92,6 +116,8 @@ v1::ConstantShearValidationConfig to_proto(const validation::ConstantShearConfig
                                                                                    : v1::VALIDATION_BLENDED_POSITIONS_SHEARED);
   p.set_unit_weight(c.unit_weight);
   p.set_threshold_noise_sigma(c.threshold_noise_sigma);
+  p.set_render_fft(render_fft_to_proto(c.render_fft));
+  p.set_noise_generator(noise_generator_to_proto(c.noise_generator));
   return p;
 }
 
@@ -134,6 +160,8 @@ validation::ConstantShearConfig from_proto(const v1::ConstantShearValidationConf
   }
   c.unit_weight = p.unit_weight();
   c.threshold_noise_sigma = p.threshold_noise_sigma();
+  c.render_fft = render_fft_from_proto(p.render_fft());
+  c.noise_generator = noise_generator_from_proto(p.noise_generator());
   return c;
 }
 
@@ -180,6 +208,8 @@ v1::ClusterValidationConfig to_proto(const validation::ClusterValidationConfig& 
   p.set_bootstrap_resamples(c.bootstrap_resamples);
   p.set_design(c.design == validation::ClusterDesign::kNoiseCancelling ? v1::VALIDATION_DESIGN_NOISE_CANCELLING
                                                                          : v1::VALIDATION_DESIGN_SCENE);
+  p.set_render_fft(render_fft_to_proto(c.render_fft));
+  p.set_noise_generator(noise_generator_to_proto(c.noise_generator));
   return p;
 }
 
@@ -216,6 +246,8 @@ validation::ClusterValidationConfig from_proto(const v1::ClusterValidationConfig
     case v1::VALIDATION_DESIGN_NOISE_CANCELLING: c.design = validation::ClusterDesign::kNoiseCancelling; break;
     default: core::fail(ErrorCode::kInvalidArgument, "config.design: unknown value " + std::to_string(p.design()));
   }
+  c.render_fft = render_fft_from_proto(p.render_fft());
+  c.noise_generator = noise_generator_from_proto(p.noise_generator());
   return c;
 }
 

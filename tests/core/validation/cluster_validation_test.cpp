@@ -485,3 +485,38 @@ TEST(SmoothResponse, FitsTheLineWeightedByCountsAndNeedsTwoRadii) {
 
 }  // namespace
 }  // namespace anacal::validation
+
+namespace anacal::validation {
+namespace {
+
+// The opt-in speed options of issue 16 (render_fft, noise_generator) must not move the stored
+// results of the default configuration (the headline campaign's files are checked by their
+// fingerprint): they enter it only when set. Set, a unit runs (the Box-Muller renoising noise is
+// made by the validation itself) and gives other numbers from the same galaxies.
+TEST(ClusterValidationSpeedOptions, EnterTheFingerprintOnlyWhenSet) {
+  const ClusterValidationConfig base;
+  EXPECT_EQ(cluster_fingerprint(base), "PINNED_DEFAULT");
+  ClusterValidationConfig compact = base, boxmuller = base;
+  compact.render_fft = render::FftRule::kCompact;
+  boxmuller.noise_generator = sim::NoiseGenerator::kBoxMuller;
+  EXPECT_NE(cluster_fingerprint(compact), cluster_fingerprint(base));
+  EXPECT_NE(cluster_fingerprint(boxmuller), cluster_fingerprint(base));
+  EXPECT_NE(cluster_fingerprint(compact), cluster_fingerprint(boxmuller));
+
+  ClusterValidationConfig tiny = tiny_config();
+  tiny.size = 300;
+  ClusterValidationConfig fast = tiny;
+  fast.render_fft = render::FftRule::kCompact;
+  fast.noise_generator = sim::NoiseGenerator::kBoxMuller;
+  const ClusterRealisationResult a = run_cluster_unit(tiny, {}, 2), b = run_cluster_unit(fast, {}, 2);
+  EXPECT_NE(a.fingerprint, b.fingerprint);
+  ASSERT_EQ(a.members.size(), b.members.size());
+  for (std::size_t m = 0; m < a.members.size(); ++m) {
+    EXPECT_EQ(a.members[m].sources, b.members[m].sources);  // the same galaxies
+    EXPECT_GT(b.members[m].detections, 0);
+    EXPECT_FALSE(a.members[m] == b.members[m]);             // other noise
+  }
+}
+
+}  // namespace
+}  // namespace anacal::validation

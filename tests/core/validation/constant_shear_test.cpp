@@ -327,3 +327,32 @@ TEST(ConstantShear, NoiseSigmaKeepsTheGalaxiesAndThresholdSigmaSetsTheSelection)
 
 }  // namespace
 }  // namespace anacal::validation
+
+namespace anacal::validation {
+namespace {
+
+// Issue 16's opt-in speed options: in the fingerprint only when set (the default keeps the one
+// pinned above), and carried into the runs.
+TEST(ConstantShearSpeedOptions, EnterTheFingerprintOnlyWhenSet) {
+  const ConstantShearConfig base;
+  ConstantShearConfig compact = base, boxmuller = base;
+  compact.render_fft = render::FftRule::kCompact;
+  boxmuller.noise_generator = sim::NoiseGenerator::kBoxMuller;
+  EXPECT_NE(fingerprint(compact), fingerprint(base));
+  EXPECT_NE(fingerprint(boxmuller), fingerprint(base));
+  EXPECT_NE(fingerprint(compact), fingerprint(boxmuller));
+
+  ConstantShearConfig tiny = tiny_isolated(), fast = tiny_isolated();
+  fast.render_fft = render::FftRule::kCompact;
+  fast.noise_generator = sim::NoiseGenerator::kBoxMuller;
+  const std::vector<EntryKey> keys = entries_of(tiny);
+  const GroupResult a = GroupRunner(tiny).run(0, keys), b = GroupRunner(fast).run(0, keys);
+  ASSERT_EQ(a.entries.size(), 1u);
+  ASSERT_EQ(b.entries.size(), 1u);
+  EXPECT_EQ(a.entries[0].galaxies, b.entries[0].galaxies);  // the same galaxies
+  EXPECT_NE(a.entries[0].forced, b.entries[0].forced);      // other noise
+  EXPECT_EQ(b.fingerprint, fingerprint(fast));
+}
+
+}  // namespace
+}  // namespace anacal::validation

@@ -527,6 +527,7 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   c.threads = 2, c.mass = 3e14, c.concentration = 5.5, c.z_lens = 0.3, c.z_source = 1.4;
   c.lens_mode = "xlens-no-kappa", c.halo_x = 1.5, c.halo_y = -2.5;
   c.center_ra = 0.0, c.center_dec = -89.5;  // RA 0 is a position, not "unset"
+  c.render_fft = "compact", c.noise_generator = "boxmuller";
   std::string asked;
   const pipeline::SimulationRequest b = from_proto(to_proto(c), [&](const v1::ImageSource& s, const std::string&) {
     asked = s.server_path();
@@ -563,6 +564,8 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   EXPECT_EQ(b.halo_y, c.halo_y);
   EXPECT_EQ(b.center_ra, c.center_ra);
   EXPECT_EQ(b.center_dec, c.center_dec);
+  EXPECT_EQ(b.render_fft, "compact");
+  EXPECT_EQ(b.noise_generator, "boxmuller");
   EXPECT_THROW(from_proto(to_proto(c)), core::Error);  // a catalogue without a resolver
 
   pipeline::SimulationRequest k;
@@ -581,6 +584,15 @@ TEST(SimulateConvert, RoundTripsKeepEveryField) {
   const pipeline::SimulationRequest nb = from_proto(no_center);
   EXPECT_EQ(nb.center_ra, pipeline::kDefaultSimulationRa);
   EXPECT_EQ(nb.center_dec, pipeline::kDefaultSimulationDec);
+  // Unset speed options (older clients) are the exact defaults; unknown values are refused.
+  EXPECT_EQ(nb.render_fft, "galsim");
+  EXPECT_EQ(nb.noise_generator, "polar");
+  v1::SimulateFieldRequest bad = to_proto(k);
+  bad.mutable_field()->set_render_fft(static_cast<v1::RenderFft>(7));
+  EXPECT_THROW(from_proto(bad), core::Error);
+  bad = to_proto(k);
+  bad.mutable_field()->set_noise_generator(static_cast<v1::NoiseGenerator>(9));
+  EXPECT_THROW(from_proto(bad), core::Error);
 }
 
 }  // namespace

@@ -28,6 +28,7 @@
 #include "anacal/analysis/profile_sums.h"
 #include "anacal/config/settings.h"
 #include "anacal/lensing/paper_table.h"
+#include "anacal/render/renderer.h"
 #include "anacal/sim/noise.h"
 
 namespace anacal::validation {
@@ -79,6 +80,11 @@ struct ClusterValidationConfig {
   double noiseless_threshold_variance = sim::kLsstIBandNoiseSigma * sim::kLsstIBandNoiseSigma;
   config::FpfsSettings fpfs;
   double z_lens = 0.25, z_source = 1.0;
+  // Opt-in speed (issue 16): FFT sizes of the rendering and the generator of every normal deviate
+  // (image noise and the renoising noise). In the fingerprint only when not the default, so the
+  // results stored with the defaults keep theirs.
+  render::FftRule render_fft = render::FftRule::kGalSim;
+  sim::NoiseGenerator noise_generator = sim::NoiseGenerator::kPolar;
 
   // Binning of the stored sums (arcsec; the paper's 15 linear bins by default) and of kappa.
   std::vector<double> bin_edges_arcsec = {15, 47, 79, 111, 143, 175, 207, 239, 271, 303, 335, 367, 399, 431, 463, 495};

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "anacal/config/settings.h"
+#include "anacal/render/renderer.h"
 #include "anacal/sim/noise.h"
 #include "anacal/sim/source_lensing.h"
 #include "anacal/validation/bias_sums.h"
@@ -96,6 +97,10 @@ struct ConstantShearConfig {
   // noise_sigma is, so a noise scan keeps one selection; 0: the image's noise (noiseless images:
   // noiseless_threshold_variance).
   double threshold_noise_sigma = 0;
+  // Opt-in speed (issue 16), as for the cluster validation: in the fingerprint only when not the
+  // default.
+  render::FftRule render_fft = render::FftRule::kGalSim;
+  sim::NoiseGenerator noise_generator = sim::NoiseGenerator::kPolar;
 };
 
 // kInvalidArgument naming the option: empty lists, |gamma| outside (0, 0.5), kappa outside [0, 0.5),
