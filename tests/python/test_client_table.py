@@ -217,6 +217,15 @@ class BuilderTests(unittest.TestCase):
         self.assertEqual(client.simulate_request("cluster", twin="scene").field.twin, simulate_pb2.TWIN_SCENE)
         with self.assertRaisesRegex(ValueError, "twin: unknown value 'both'"):
             client.simulate_request("cluster", twin="both")
+        # Issue 16's opt-in speed options by their CLI names; unset is the exact default.
+        fast = client.simulate_request("cluster", render_fft="compact", noise_generator="boxmuller").field
+        self.assertEqual((fast.render_fft, fast.noise_generator),
+                         (c.RENDER_FFT_COMPACT, c.NOISE_GENERATOR_BOXMULLER))
+        plain = client.simulate_request("cluster").field
+        self.assertEqual((plain.render_fft, plain.noise_generator),
+                         (c.RENDER_FFT_UNSPECIFIED, c.NOISE_GENERATOR_UNSPECIFIED))
+        with self.assertRaisesRegex(ValueError, "render_fft: unknown value 'fast'"):
+            client.simulate_request("cluster", render_fft="fast")
         with self.assertRaisesRegex(ValueError, "unknown simulation option.*sizee"):
             client.simulate_request("cluster", mass=1e15, sizee=10)
         client.close()

@@ -559,7 +559,8 @@ class Client:
                          **options) -> SimulationResult:
         """An NFW cluster field (ClusterSpec: mass, concentration, z_lens, z_source, lens_mode,
         halo_x, halo_y; FieldSpec: size, seed, rotation, twin ("scene" or "shape"), shear_sign
-        (1 or -1), noise_image, truth, psf_image, ...).
+        (1 or -1), noise_image, truth, psf_image, render_fft ("galsim" or, faster, "compact"),
+        noise_generator ("polar" or, faster, "boxmuller"), ...).
         out: an image path (other outputs beside it as <stem>_<name>.fits) or {name: path}."""
         if mass is not None:
             options["mass"] = mass

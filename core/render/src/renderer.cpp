@@ -250,8 +250,11 @@ Stamp Renderer::draw_stamp_on(const KProfile& galaxy, double x, double y, int n)
 }
 
 namespace {
-// Even sizes 2^a 3^b 5^c below GalSim's minimum_fft_size (FFTW is fast at them).
-constexpr int kCompactSizes[] = {32, 36, 40, 48, 54, 60, 64, 72, 80, 90, 96, 100, 108, 120};
+// Even sizes below GalSim's minimum_fft_size at which the band inverse (FFTW_ESTIMATE plans) is
+// faster than at 128 (measured for a 48-row stamp, relative to 128: 32 0.32, 36 0.37, 40 0.5,
+// 44 0.42, 48 0.35, 50 0.44, 56 0.51, 64 0.51, 72 0.70; but 54 0.68, 60 0.95, 80 1.34, 96 1.56,
+// 112 1.76: FFTW's estimated plans for those are slow), so above 72 the rule keeps 128.
+constexpr int kCompactSizes[] = {32, 36, 40, 44, 48, 50, 56, 64, 72};
 // Calibration of folding_estimate (compact_fft_test's spread of exp, deV, bulge + disk): the
 // measured error is at most 0.86 of the estimate, typically 0.45 - 0.65.
 constexpr double kWingFactor = 1.7, kRingingFactor = 0.85;

@@ -33,7 +33,9 @@ struct Case {
 
 // A spread: exponentials from hlr 0.05" to 2", de Vaucouleurs from 0.05" to 0.6", bulge + disk,
 // fluxes 1 .. 1e5, intrinsic |e| up to 0.6, lensing |g| up to 0.3 and mu up to 2, sub-pixel offsets.
-std::vector<Case> spread(int n, std::uint64_t seed) {
+// small: the sizes whose stamps can go compact (exponentials to 0.5", de Vaucouleurs 0.02" to
+// 0.12", disks of bulge + disk to 0.25"), as most of a cluster field's faint sources are.
+std::vector<Case> spread(int n, std::uint64_t seed, bool small = false) {
   core::Rng rng(seed, 7);
   std::vector<Case> out;
   for (int i = 0; i < n; ++i) {
@@ -45,13 +47,14 @@ std::vector<Case> spread(int n, std::uint64_t seed) {
     const int kind = i % 3;  // exp, deV, bulge + disk
     const double e = 0.6 * rng.uniform(), phi = 2 * M_PI * rng.uniform();
     if (kind == 0 || kind == 2) {
-      s.hlr_disk = 0.05 * std::pow(40.0, rng.uniform());  // 0.05" .. 2"
+      s.hlr_disk = small ? 0.05 * std::pow(kind == 0 ? 10.0 : 5.0, rng.uniform()) : 0.05 * std::pow(40.0, rng.uniform());
       s.flux_disk = kind == 0 ? flux : 0.7 * flux;
       s.e1_disk = e * std::cos(phi);
       s.e2_disk = e * std::sin(phi);
     }
     if (kind == 1 || kind == 2) {
-      s.hlr_bulge = kind == 1 ? 0.05 * std::pow(12.0, rng.uniform()) : 0.5 * s.hlr_disk;
+      const double dev_hlr = small ? 0.02 * std::pow(6.0, rng.uniform()) : 0.05 * std::pow(12.0, rng.uniform());
+      s.hlr_bulge = kind == 1 ? dev_hlr : 0.5 * s.hlr_disk;
       s.flux_bulge = kind == 1 ? flux : 0.3 * flux;
       s.e1_bulge = 0.5 * e * std::cos(phi);
       s.e2_bulge = 0.5 * e * std::sin(phi);
@@ -91,46 +94,89 @@ TEST(CompactFft, DefaultRuleIsGalSims) {
   }
 }
 
-TEST(CompactFft, StampsMatchTheGalSimRule) {
+struct SpreadResult {
+  double worst[3] = {0, 0, 0};  // exp, deV, bulge + disk: max |compact - galsim| / peak
+  int compact[3] = {0, 0, 0}, total[3] = {0, 0, 0};
+  std::string histogram;
+};
+
+SpreadResult compare(const std::vector<Case>& cases) {
   const Renderer exact(reference_psf());
   const Renderer compact(reference_psf(), compact_settings());
-  double worst_exp = 0, worst_other = 0;
+  SpreadResult out;
   std::map<int, int> sizes;
-  for (const Case& c : spread(600, 11)) {
+  int i = 0;
+  for (const Case& c : cases) {
+    const int kind = i++ % 3;
     const auto gal = make_galaxy(c.spec);
     const Stamp a = exact.draw_stamp(*gal, c.spec.x, c.spec.y);
     const Stamp b = compact.draw_stamp(*gal, c.spec.x, c.spec.y);
-    ASSERT_EQ(a.x0, b.x0);
-    ASSERT_EQ(a.y0, b.y0);
-    ASSERT_EQ(a.image.nx(), b.image.nx());
-    ASSERT_EQ(a.image.ny(), b.image.ny());
-    ASSERT_LE(b.fft_size, a.fft_size);
-    ASSERT_GE(b.fft_size, std::max(b.image.nx(), b.image.ny()));
+    EXPECT_EQ(a.x0, b.x0);
+    EXPECT_EQ(a.y0, b.y0);
+    EXPECT_EQ(a.image.nx(), b.image.nx());
+    EXPECT_EQ(a.image.ny(), b.image.ny());
+    EXPECT_LE(b.fft_size, a.fft_size);
+    EXPECT_GE(b.fft_size, std::max(b.image.nx(), b.image.ny()));
     ++sizes[b.fft_size];
     double diff = 0;
-    for (std::size_t i = 0; i < a.image.size(); ++i) diff = std::max(diff, std::abs(a.image.values()[i] - b.image.values()[i]));
-    const double rel = diff / max_abs(a.image);
-    (c.exponential ? worst_exp : worst_other) = std::max(c.exponential ? worst_exp : worst_other, rel);
+    for (std::size_t k = 0; k < a.image.size(); ++k) diff = std::max(diff, std::abs(a.image.values()[k] - b.image.values()[k]));
+    out.worst[kind] = std::max(out.worst[kind], diff / max_abs(a.image));
+    ++out.total[kind];
+    if (b.fft_size < a.fft_size) ++out.compact[kind];
     if (b.fft_size == a.fft_size) {
       EXPECT_EQ(diff, 0.0) << "same size, same bits";
     }
   }
-  EXPECT_LT(worst_exp, 1e-5);
-  EXPECT_LT(worst_other, 1e-5) << "de Vaucouleurs / bulge + disk";
-  // The test has power only if most stamps really are compact.
-  int smaller = 0, total = 0;
-  for (const auto& [n, count] : sizes) {
-    total += count;
-    if (n < 128) smaller += count;
+  for (const auto& [n, count] : sizes) out.histogram += " " + std::to_string(n) + ":" + std::to_string(count);
+  return out;
+}
+
+void report(const char* name, const SpreadResult& r) {
+  std::printf("%s: fft sizes%s\n  compact exp %d/%d deV %d/%d bd %d/%d; worst |compact - galsim| / peak: exp %.3g, deV %.3g, bd %.3g\n",
+              name, r.histogram.c_str(), r.compact[0], r.total[0], r.compact[1], r.total[1], r.compact[2], r.total[2],
+              r.worst[0], r.worst[1], r.worst[2]);
+}
+
+TEST(CompactFft, StampsMatchTheGalSimRule) {
+  // The broad spread: compact where it can be, GalSim's size (and bits) elsewhere.
+  const SpreadResult broad = compare(spread(450, 11));
+  report("broad spread", broad);
+  for (int k = 0; k < 3; ++k) EXPECT_LT(broad.worst[k], 1e-5) << k;
+  EXPECT_GT(broad.compact[0], broad.total[0] / 5);
+  // The small ones: the exponentials go compact most of the time. (De Vaucouleurs profiles ring
+  // more at Nyquist: their folding needs >= 80^2, where FFTW's estimated plans are slower than at
+  // 128^2, so the rule keeps them on 128^2; see the next test for their accuracy.)
+  const SpreadResult small = compare(spread(450, 12, true));
+  report("small spread", small);
+  for (int k = 0; k < 3; ++k) EXPECT_LT(small.worst[k], 1e-5) << k;
+  EXPECT_GT(small.compact[0], small.total[0] / 2);
+}
+
+// The estimate the rule relies on also bounds de Vaucouleurs and bulge + disk stamps: on the
+// smallest of 72, 80, 90, 96, 100, 108, 120 it accepts, the stamp is within 1e-5 of its peak.
+TEST(CompactFft, FoldingEstimateBoundsDeVaucouleursAndBulgeDisk) {
+  const Renderer exact(reference_psf());
+  double worst = 0;
+  int used = 0;
+  for (const Case& c : spread(300, 13, true)) {
+    if (c.exponential) continue;
+    const auto gal = make_galaxy(c.spec);
+    const Stamp a = exact.draw_stamp(*gal, c.spec.x, c.spec.y);
+    const StampLayout l = exact.auto_layout(*gal, c.spec.x, c.spec.y);
+    const double peak = max_abs(a.image);
+    for (const int n : {72, 80, 90, 96, 100, 108, 120}) {
+      if (n < std::max(l.nx, l.ny) || n >= a.fft_size || !(exact.folding_estimate(*gal, l, n) < 1e-5 * peak)) continue;
+      const Stamp b = exact.draw_stamp_on(*gal, c.spec.x, c.spec.y, n);
+      double diff = 0;
+      for (std::size_t k = 0; k < a.image.size(); ++k) diff = std::max(diff, std::abs(a.image.values()[k] - b.image.values()[k]));
+      worst = std::max(worst, diff / peak);
+      ++used;
+      break;
+    }
   }
-  EXPECT_GT(smaller, total / 2);
-  std::string histogram;
-  for (const auto& [n, count] : sizes) histogram += " " + std::to_string(n) + ":" + std::to_string(count);
-  RecordProperty("fft_sizes", histogram);
-  RecordProperty("worst_exp", std::to_string(worst_exp));
-  RecordProperty("worst_dev_bd", std::to_string(worst_other));
-  std::printf("compact sizes:%s\nworst |compact - galsim| / peak: exp %.3g, deV/bd %.3g\n", histogram.c_str(), worst_exp,
-              worst_other);
+  std::printf("de Vaucouleurs and bulge + disk on the accepted size: %d stamps, worst %.3g of the peak\n", used, worst);
+  EXPECT_GT(used, 100);
+  EXPECT_LT(worst, 1e-5);
 }
 
 TEST(CompactFft, FaintTypicalDisksUseSmallGrids) {
@@ -149,7 +195,7 @@ TEST(CompactFft, FaintTypicalDisksUseSmallGrids) {
 TEST(CompactFft, WholeFieldMatchesTheGalSimRule) {
   std::vector<GalaxySpec> specs;
   core::Rng rng(5, 1);
-  for (const Case& c : spread(700, 21)) {
+  for (const Case& c : spread(700, 21, true)) {
     GalaxySpec s = c.spec;
     s.x = -40 + 1080 * rng.uniform();  // some stamps cross the edges
     s.y = -40 + 1080 * rng.uniform();

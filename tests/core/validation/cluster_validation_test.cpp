@@ -495,7 +495,7 @@ namespace {
 // made by the validation itself) and gives other numbers from the same galaxies.
 TEST(ClusterValidationSpeedOptions, EnterTheFingerprintOnlyWhenSet) {
   const ClusterValidationConfig base;
-  EXPECT_EQ(cluster_fingerprint(base), "PINNED_DEFAULT");
+  EXPECT_EQ(cluster_fingerprint(base), "2ac0e9fff3aa1b94966e6e020aeedb7dd17215d99f57f34d075898d97c650033");
   ClusterValidationConfig compact = base, boxmuller = base;
   compact.render_fft = render::FftRule::kCompact;
   boxmuller.noise_generator = sim::NoiseGenerator::kBoxMuller;
@@ -504,7 +504,7 @@ TEST(ClusterValidationSpeedOptions, EnterTheFingerprintOnlyWhenSet) {
   EXPECT_NE(cluster_fingerprint(compact), cluster_fingerprint(boxmuller));
 
   ClusterValidationConfig tiny = tiny_config();
-  tiny.size = 300;
+  tiny.size = 240;
   ClusterValidationConfig fast = tiny;
   fast.render_fft = render::FftRule::kCompact;
   fast.noise_generator = sim::NoiseGenerator::kBoxMuller;
