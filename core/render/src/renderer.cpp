@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -355,10 +356,16 @@ int Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, double*
   if (!psf_->compact_ok || !galaxy.analytic_x() || l.k_size != l.fft_size) return 0;
   const long long need = std::max<long long>(l.good_size, psf::recentred_size(l.nx, l.ny, l.ix, l.iy));
   const double tolerance = settings_.compact_tolerance;
+  // Cheap exits first: no compact size holds the stamp, or even the largest fails against the
+  // peak bound (flux x the PSF's central pixel) with the wings alone (no edge integral yet).
+  const int largest = kCompactSizes[std::size(kCompactSizes) - 1];
+  if (need > largest || largest >= l.fft_size) return 0;
+  const double peak_bound = std::abs(galaxy.flux()) * psf_->peak_per_flux;
+  if (!(folding_estimate(galaxy, l, largest, 0.0, tolerance * peak_bound) < tolerance * peak_bound)) return 0;
   // The peak from the coarse k sum picks the size; the drawn stamp's own peak must confirm it
   // (if not, that peak picks again: at most a second draw).
   const CoarseK coarse = coarse_k(galaxy, l);
-  double peak = std::min(std::abs(coarse.centre), std::abs(galaxy.flux()) * psf_->peak_per_flux);
+  double peak = std::min(std::abs(coarse.centre), peak_bound);
   for (const int n : kCompactSizes) {
     if (n < need) continue;
     if (n >= l.fft_size) break;
