@@ -53,6 +53,28 @@ BENCHMARK(BM_ClusterField)
     ->UseRealTime()
     ->Iterations(1);
 
+// The noise alone (issue 16: both fields <= 0.2 s on 2 threads): one 5000 x 5000 field of
+// add_white_noise into an image allocated (and faulted in) outside the timing. Arguments: threads,
+// generator (0 polar, 1 boxmuller).
+void BM_NoiseField(benchmark::State& state) {
+  core::ImageD image(5000, 5000);
+  sim::NoiseSpec spec;
+  spec.seed = 1;
+  spec.generator = state.range(1) != 0 ? sim::NoiseGenerator::kBoxMuller : sim::NoiseGenerator::kPolar;
+  for (auto _ : state) {
+    sim::add_white_noise(image, spec, static_cast<int>(state.range(0)));
+    benchmark::DoNotOptimize(image.data());
+  }
+}
+BENCHMARK(BM_NoiseField)
+    ->ArgNames({"threads", "boxmuller"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

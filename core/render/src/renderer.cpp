@@ -16,6 +16,7 @@
 #include <mutex>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <thread>
 #include <utility>
@@ -256,6 +257,17 @@ namespace {
 // 44 0.42, 48 0.35, 50 0.44, 56 0.51, 64 0.51, 72 0.70; but 54 0.68, 60 0.95, 80 1.34, 96 1.56,
 // 112 1.76: FFTW's estimated plans for those are slow), so above 72 the rule keeps 128.
 constexpr int kCompactSizes[] = {32, 36, 40, 44, 48, 50, 56, 64, 72};
+// For galaxies whose k values are expensive (de Vaucouleurs, sums: several times an exponential's
+// per point), 80 and 96 also pay: their k grid is 40% and 57% of 128's, which outweighs the
+// slower transform (measured: bulge + disk and de Vaucouleurs stamps ~20% faster on them).
+constexpr int kCompactSizesCostlyK[] = {32, 36, 40, 44, 48, 50, 56, 64, 72, 80, 96};
+
+// A lone exponential, possibly transformed: the cheapest k values (sqrt and a division).
+bool cheap_k(const KProfile& galaxy) {
+  const psf::Profile* p = &galaxy;
+  if (const auto* t = dynamic_cast<const Transform*>(p)) p = t->original().get();
+  return dynamic_cast<const Exponential*>(p) != nullptr;
+}
 // Calibration of folding_estimate (compact_fft_test's spread of exp, deV, bulge + disk): the
 // measured error is at most 0.86 of the estimate, typically 0.45 - 0.65.
 constexpr double kWingFactor = 1.7, kRingingFactor = 0.85;
@@ -358,7 +370,8 @@ int Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, double*
   const double tolerance = settings_.compact_tolerance;
   // Cheap exits first: no compact size holds the stamp, or even the largest fails against the
   // peak bound (flux x the PSF's central pixel) with the wings alone (no edge integral yet).
-  const int largest = kCompactSizes[std::size(kCompactSizes) - 1];
+  const std::span<const int> sizes = cheap_k(galaxy) ? std::span<const int>(kCompactSizes) : std::span<const int>(kCompactSizesCostlyK);
+  const int largest = sizes.back();
   if (need > largest || largest >= l.fft_size) return 0;
   const double peak_bound = std::abs(galaxy.flux()) * psf_->peak_per_flux;
   if (!(folding_estimate(galaxy, l, largest, 0.0, tolerance * peak_bound) < tolerance * peak_bound)) return 0;
@@ -366,7 +379,7 @@ int Renderer::draw_compact(const KProfile& galaxy, const StampLayout& l, double*
   // (if not, that peak picks again: at most a second draw).
   const CoarseK coarse = coarse_k(galaxy, l);
   double peak = std::min(std::abs(coarse.centre), peak_bound);
-  for (const int n : kCompactSizes) {
+  for (const int n : sizes) {
     if (n < need) continue;
     if (n >= l.fft_size) break;
     const double folding = folding_estimate(galaxy, l, n, coarse.edge, tolerance * peak);
