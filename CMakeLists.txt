@@ -50,6 +50,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 (core/core)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 

@@ -14,7 +14,7 @@ RUN apt-get update && apt-get install -y --no-install-recommends \
       g++ cmake make pkg-config git \
       protobuf-compiler protobuf-compiler-grpc libgrpc++-dev libprotobuf-dev grpc-proto \
       libeigen3-dev libfftw3-dev libcfitsio-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev \
-      libspdlog-dev libfmt-dev zlib1g-dev wcslib-dev \
+      libspdlog-dev libfmt-dev zlib1g-dev wcslib-dev libssl-dev \
       python3 python3-grpcio python3-protobuf python3-pip python3-setuptools python3-wheel \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -32,7 +32,7 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/opt/a
 # ---- the daemon image: shared libraries only (from ldd of the two binaries) -------------------
 FROM debian:bookworm-slim AS anacald
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libfftw3-double3 libcfitsio10 libwcs7 libyaml-cpp0.7 libspdlog1.10 libfmt9 \
+      libgrpc++1.51 libprotobuf32 libfftw3-double3 libcfitsio10 libwcs7 libyaml-cpp0.7 libspdlog1.10 libfmt9 libssl3 \
       ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/anacald --create-home anacal \

@@ -15,6 +15,8 @@ packages=(
   zlib1g-dev
   # world coordinates (core/wcs): every standard WCS form, SIP
   wcslib-dev
+  # SHA-256 of inputs and outputs (core/core: OpenSSL's libcrypto, EVP interface)
+  libssl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev fitsverify
   # Python client and tests (Debian's /usr/bin/python3)

@@ -1,3 +1,4 @@
-anacal_core_library(core DEPS PkgConfig::FFTW3 Threads::Threads)
+# SHA-256 through libcrypto stays private: no OpenSSL header is part of the core API.
+anacal_core_library(core DEPS PkgConfig::FFTW3 Threads::Threads PRIVATE_DEPS OpenSSL::Crypto)
 add_dependencies(anacal_core anacal_build_info)
 target_include_directories(anacal_core PUBLIC "${ANACAL_GENERATED_DIR}")

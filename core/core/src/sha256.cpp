@@ -1,108 +1,73 @@
 #include "anacal/core/sha256.h"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <memory>
-#include <vector>
+#include <openssl/evp.h>
+
+#include <utility>
 
 #include "anacal/core/error.h"
 #include "anacal/core/input_file.h"
-#include "anacal/core/detail/sha256_blocks.h"
 
 namespace anacal::core {
-namespace sha256_detail {
-
-const std::array<std::uint32_t, 64> kRound = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
-
 namespace {
-constexpr std::uint32_t rotr(std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
-void compress_block(State& state, const std::uint8_t* block) {
-  std::array<std::uint32_t, 64> w;
-  for (int i = 0; i < 16; ++i) {
-    w[i] = (std::uint32_t(block[4 * i]) << 24) | (std::uint32_t(block[4 * i + 1]) << 16) |
-           (std::uint32_t(block[4 * i + 2]) << 8) | std::uint32_t(block[4 * i + 3]);
-  }
-  for (int i = 16; i < 64; ++i) {
-    const std::uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
-    const std::uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
-    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
-  }
-  auto [a, b, c, d, e, f, g, h] = state;
-  for (int i = 0; i < 64; ++i) {
-    const std::uint32_t s1 = rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25);
-    const std::uint32_t ch = (e & f) ^ (~e & g);
-    const std::uint32_t t1 = h + s1 + ch + kRound[i] + w[i];
-    const std::uint32_t s0 = rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22);
-    const std::uint32_t maj = (a & b) ^ (a & c) ^ (b & c);
-    const std::uint32_t t2 = s0 + maj;
-    h = g;
-    g = f;
-    f = e;
-    e = d + t1;
-    d = c;
-    c = b;
-    b = a;
-    a = t1 + t2;
-  }
-  const std::array<std::uint32_t, 8> add = {a, b, c, d, e, f, g, h};
-  for (int i = 0; i < 8; ++i) state[i] += add[i];
+EVP_MD_CTX* ctx(void* p) { return static_cast<EVP_MD_CTX*>(p); }
+
+// libcrypto fails only when it cannot allocate (or the digest is missing from a broken install).
+[[noreturn]] void crypto_failure(const char* what) {
+  fail(ErrorCode::kInternal, std::string("SHA-256: OpenSSL ") + what + " failed");
 }
+
+EVP_MD_CTX* new_context() {
+  EVP_MD_CTX* c = EVP_MD_CTX_new();
+  if (!c) crypto_failure("EVP_MD_CTX_new");
+  if (EVP_DigestInit_ex(c, EVP_sha256(), nullptr) != 1) {
+    EVP_MD_CTX_free(c);
+    crypto_failure("EVP_DigestInit_ex");
+  }
+  return c;
+}
+
 }  // namespace
 
-void compress_portable(State& state, const std::uint8_t* data, std::size_t blocks) {
-  for (; blocks > 0; --blocks, data += 64) compress_block(state, data);
+Sha256::Sha256() : context_(new_context()) {}
+
+Sha256::~Sha256() { EVP_MD_CTX_free(ctx(context_)); }
+
+Sha256::Sha256(const Sha256& other) : context_(EVP_MD_CTX_new()) {
+  if (!context_) crypto_failure("EVP_MD_CTX_new");
+  if (EVP_MD_CTX_copy_ex(ctx(context_), ctx(other.context_)) != 1) {
+    EVP_MD_CTX_free(ctx(context_));
+    crypto_failure("EVP_MD_CTX_copy_ex");
+  }
 }
 
-}  // namespace sha256_detail
+Sha256& Sha256::operator=(const Sha256& other) {
+  if (this != &other) {
+    Sha256 copy(other);
+    std::swap(context_, copy.context_);
+  }
+  return *this;
+}
 
-Sha256::Sha256()
-    : state_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+Sha256::Sha256(Sha256&& other) noexcept : context_(std::exchange(other.context_, nullptr)) {}
+
+Sha256& Sha256::operator=(Sha256&& other) noexcept {
+  std::swap(context_, other.context_);
+  return *this;
+}
 
 void Sha256::update(const void* data, std::size_t size) {
-  static const sha256_detail::BlockFunction compress = sha256_detail::selected_compress();
-  const auto* bytes = static_cast<const std::uint8_t*>(data);
-  length_bytes_ += size;
-  if (buffered_ > 0) {
-    const std::size_t take = std::min(size, buffer_.size() - buffered_);
-    std::memcpy(buffer_.data() + buffered_, bytes, take);
-    buffered_ += take;
-    bytes += take;
-    size -= take;
-    if (buffered_ < buffer_.size()) return;
-    compress(state_, buffer_.data(), 1);
-    buffered_ = 0;
-  }
-  const std::size_t whole = size / 64;  // straight from the caller's buffer, no copy
-  if (whole > 0) compress(state_, bytes, whole);
-  bytes += 64 * whole;
-  size -= 64 * whole;
-  std::memcpy(buffer_.data(), bytes, size);
-  buffered_ = size;
+  if (size == 0) return;
+  if (!context_) fail(ErrorCode::kInternal, "SHA-256: update of a moved-from digest");
+  if (EVP_DigestUpdate(ctx(context_), data, size) != 1) crypto_failure("EVP_DigestUpdate");
 }
 
 std::array<std::uint8_t, 32> Sha256::digest() {
-  const std::uint64_t bits = length_bytes_ * 8;
-  const std::uint8_t pad = 0x80;
-  update(&pad, 1);
-  const std::uint8_t zero = 0;
-  while (buffered_ != 56) update(&zero, 1);
-  std::uint8_t len[8];
-  for (int i = 0; i < 8; ++i) len[i] = static_cast<std::uint8_t>(bits >> (56 - 8 * i));
-  update(len, 8);
-  std::array<std::uint8_t, 32> out;
-  for (int i = 0; i < 8; ++i) {
-    for (int j = 0; j < 4; ++j) out[4 * i + j] = static_cast<std::uint8_t>(state_[i] >> (24 - 8 * j));
-  }
+  if (!context_) fail(ErrorCode::kInternal, "SHA-256: digest of a moved-from digest");
+  std::array<std::uint8_t, 32> out{};
+  unsigned int length = 0;
+  if (EVP_DigestFinal_ex(ctx(context_), out.data(), &length) != 1 || length != out.size())
+    crypto_failure("EVP_DigestFinal_ex");
   return out;
 }
 

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "anacal/core/chunk_worker.h"
-#include "anacal/core/detail/sha256_blocks.h"
 #include "anacal/core/error.h"
 #include "anacal/core/fft.h"
 #include "anacal/core/sha256.h"
@@ -34,6 +33,7 @@ TEST(Sha256, ChunkingDoesNotChangeTheDigest) {
   std::uint32_t x = 12345;
   for (auto& c : data) c = static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
   const std::string whole = sha256_hex(data);
+  EXPECT_EQ(whole, "135cd35cf77077933677c00887ef0df05ba8883817d015596b2ddb9a0ad29d24");  // Python's hashlib
   for (std::size_t step : {1u, 3u, 63u, 64u, 65u, 1000u}) {
     Sha256 h;
     for (std::size_t i = 0; i < data.size(); i += step) h.update(std::string_view(data).substr(i, step));
@@ -41,19 +41,34 @@ TEST(Sha256, ChunkingDoesNotChangeTheDigest) {
   }
 }
 
-// The SHA-extension path must agree with the portable one block for block (skipped on CPUs without it).
-TEST(Sha256, HardwareBlocksMatchPortable) {
-  const auto hw = sha256_detail::hardware_compress();
-  if (!hw) GTEST_SKIP() << "no SHA extensions on this CPU";
-  std::vector<std::uint8_t> data(64 * 37);
+// Copies carry the state so far; a moved-to digest continues where the source stopped. (Sinks
+// and hashers are kept in containers and passed around.)
+TEST(Sha256, CopiesAndMovesKeepTheState) {
+  Sha256 a;
+  a.update("abc");
+  Sha256 copy = a;
+  copy.update("dbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq");
+  Sha256 moved = std::move(a);
+  EXPECT_EQ(moved.hex_digest(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(copy.hex_digest(), sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"));
+  Sha256 assigned;
+  assigned.update("unrelated");
+  Sha256 source;
+  source.update("abc");
+  assigned = source;
+  EXPECT_EQ(assigned.hex_digest(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+// Multi-megabyte input in uneven pieces (as the 1 MiB file reads and upload chunks arrive), against
+// the digest of the same bytes from Python's hashlib (and the former hand-written implementation).
+TEST(Sha256, LongInputMatchesAnIndependentDigest) {
+  std::string data(3'000'017, '\0');
   std::uint32_t x = 99;
-  for (auto& b : data) b = static_cast<std::uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
-  for (std::size_t blocks : {1u, 2u, 37u}) {
-    sha256_detail::State a = {1, 2, 3, 4, 5, 6, 7, 0xffffffffu}, b = a;
-    sha256_detail::compress_portable(a, data.data(), blocks);
-    hw(b, data.data(), blocks);
-    EXPECT_EQ(a, b) << blocks << " blocks";
-  }
+  for (auto& c : data) c = static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
+  Sha256 h;
+  for (std::size_t i = 0, step = 1; i < data.size(); i += step, step = step * 7 % 1'048'583 + 1)
+    h.update(std::string_view(data).substr(i, step));
+  EXPECT_EQ(h.hex_digest(), "9c14e389fa38db44ff5e2f7682f515f07af98811543fc7b770d164e9e953a883");
 }
 
 TEST(ChunkWorker, ConsumesInOrderAndRecyclesBuffers) {

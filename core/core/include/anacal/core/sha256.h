@@ -1,5 +1,7 @@
 #pragma once
-// SHA-256 (FIPS 180-4) for configuration digests and file checksums in provenance headers.
+// SHA-256 (FIPS 180-4) for configuration digests and file checksums in provenance headers, through
+// OpenSSL's libcrypto (EVP interface): it picks the fastest code for the CPU (SHA extensions,
+// AVX2, ...) at run time.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -11,16 +13,19 @@ namespace anacal::core {
 class Sha256 {
  public:
   Sha256();
+  ~Sha256();
+  Sha256(const Sha256& other);  // copies the state so far
+  Sha256& operator=(const Sha256& other);
+  Sha256(Sha256&& other) noexcept;
+  Sha256& operator=(Sha256&& other) noexcept;
+
   void update(const void* data, std::size_t size);
   void update(std::string_view text) { update(text.data(), text.size()); }
   std::array<std::uint8_t, 32> digest();  // finalises; the object must not be updated afterwards
   std::string hex_digest();
 
  private:
-  std::array<std::uint32_t, 8> state_;
-  std::array<std::uint8_t, 64> buffer_{};
-  std::size_t buffered_ = 0;
-  std::uint64_t length_bytes_ = 0;
+  void* context_ = nullptr;  // EVP_MD_CTX (no OpenSSL header here)
 };
 
 std::string sha256_hex(std::string_view text);
