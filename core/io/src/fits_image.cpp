@@ -4,10 +4,16 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <optional>
+#include <type_traits>
 #include <vector>
 
+#include "anacal/core/chunk_worker.h"
 #include "anacal/core/error.h"
+#include "anacal/core/input_file.h"
+#include "anacal/core/sha256.h"
 #include "anacal/io/atomic_file.h"
 #include "fits_handle.h"
 
@@ -41,6 +47,127 @@ HduInfo select_hdu(const FitsFile& file, const HduSelector& sel, bool need_image
                                                    found->describe() + "]");
   }
   return *found;
+}
+
+// The pixels of an uncompressed image HDU decoded from big-endian bytes as CFITSIO decodes them
+// for a TDOUBLE read (getcold.c: (double) raw, or raw * BSCALE + BZERO unless BSCALE = 1 and
+// BZERO = 0; integer BLANK -> NaN; float NaN/Inf kept), bit for bit (tests compare the two).
+struct RawLayout {
+  int bitpix = 0;
+  std::int64_t data_start = 0;  // byte offset of the first pixel
+  double scale = 1, zero = 0;
+  std::optional<long long> blank;  // integer images only
+};
+
+template <typename Raw, typename Bits>
+std::int64_t decode_block(const unsigned char* in, std::size_t n, double* out, const RawLayout& l) {
+  const bool scaled = !(l.scale == 1. && l.zero == 0.);
+  std::int64_t nonfinite = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    Bits bits;
+    std::memcpy(&bits, in + k * sizeof(Bits), sizeof(Bits));
+    if constexpr (sizeof(Bits) == 2) bits = __builtin_bswap16(bits);
+    if constexpr (sizeof(Bits) == 4) bits = __builtin_bswap32(bits);
+    if constexpr (sizeof(Bits) == 8) bits = __builtin_bswap64(bits);
+    Raw raw;
+    std::memcpy(&raw, &bits, sizeof(Raw));
+    double v;
+    if constexpr (std::is_integral_v<Raw>) {
+      // CFITSIO compares with BLANK cast to the pixel type (an out-of-range BLANK wraps as there).
+      if (l.blank && raw == static_cast<Raw>(*l.blank)) {
+        out[k] = std::numeric_limits<double>::quiet_NaN();
+        ++nonfinite;
+        continue;
+      }
+    }
+    v = scaled ? static_cast<double>(raw) * l.scale + l.zero : static_cast<double>(raw);
+    nonfinite += !std::isfinite(v);
+    out[k] = v;
+  }
+  return nonfinite;
+}
+
+std::int64_t decode(const unsigned char* in, std::size_t n, double* out, const RawLayout& l) {
+  switch (l.bitpix) {
+    case 8: return decode_block<std::uint8_t, std::uint8_t>(in, n, out, l);
+    case 16: return decode_block<std::int16_t, std::uint16_t>(in, n, out, l);
+    case 32: return decode_block<std::int32_t, std::uint32_t>(in, n, out, l);
+    case -32: return decode_block<float, std::uint32_t>(in, n, out, l);
+    case -64: return decode_block<double, std::uint64_t>(in, n, out, l);
+  }
+  core::fail(ErrorCode::kInternal, "decode: BITPIX " + std::to_string(l.bitpix));
+}
+
+// The layout when the single pass can read the HDU (an uncompressed image of a BITPIX whose
+// conversion decode() repeats); nullopt sends the read through CFITSIO.
+std::optional<RawLayout> raw_layout(fitsfile* f, int bitpix, bool compressed) {
+  if (compressed || (bitpix != 8 && bitpix != 16 && bitpix != 32 && bitpix != -32 && bitpix != -64)) return std::nullopt;
+  RawLayout l;
+  l.bitpix = bitpix;
+  int status = 0;
+  LONGLONG headstart = 0, datastart = 0, dataend = 0;
+  if (fits_get_hduaddrll(f, &headstart, &datastart, &dataend, &status) != 0) return std::nullopt;
+  l.data_start = datastart;
+  // The keywords CFITSIO scales with (parsed by CFITSIO itself, so the numbers are its numbers).
+  double v = 0;
+  if (fits_read_key_dbl(f, "BSCALE", &v, nullptr, &status) == 0) l.scale = v;
+  status = 0;
+  if (fits_read_key_dbl(f, "BZERO", &v, nullptr, &status) == 0) l.zero = v;
+  status = 0;
+  if (bitpix > 0) {
+    LONGLONG blank = 0;
+    if (fits_read_key_lnglng(f, "BLANK", &blank, nullptr, &status) == 0) l.blank = blank;
+    status = 0;
+  }
+  return l;
+}
+
+// Reads the whole file once in 1 MiB chunks (a multiple of every pixel size, and the data start at
+// a 2880-byte block, so no pixel straddles two chunks): the pixels are decoded on this thread while
+// a second one hashes the chunks (when `sha` is set).
+std::int64_t read_single_pass(const std::string& path, const RawLayout& l, std::int64_t pixels, double* out,
+                              std::string* sha) {
+  core::InputFile in(path);
+  const std::int64_t width = std::abs(l.bitpix) / 8;
+  const std::int64_t data_end = l.data_start + pixels * width;
+  if (data_end > in.size())
+    core::fail(ErrorCode::kDataLoss, path + ": truncated FITS file: the pixels end at byte " + std::to_string(data_end) +
+                                         " but the file has " + std::to_string(in.size()) + " bytes");
+  core::Sha256 hash;
+  std::optional<core::ChunkWorker> hasher;
+  if (sha) hasher.emplace([&hash](const std::string& c) { hash.update(c.data(), c.size()); }, 2);
+  constexpr std::size_t kChunk = std::size_t{1} << 20;
+  std::string buffer;
+  std::int64_t offset = 0, nonfinite = 0;
+  for (;;) {
+    if (hasher) buffer = hasher->recycled();
+    buffer.resize(kChunk);
+    std::size_t got = 0;  // fill the whole chunk (a short read is not the end)
+    while (got < kChunk) {
+      const std::size_t n = in.read(buffer.data() + got, kChunk - got);
+      if (n == 0) break;
+      got += n;
+    }
+    if (got == 0) break;
+    buffer.resize(got);
+    // The part of [offset, offset + got) that holds pixels.
+    const std::int64_t lo = std::max(offset, l.data_start), hi = std::min(offset + static_cast<std::int64_t>(got), data_end);
+    if (hi > lo) {
+      const std::int64_t first = (lo - l.data_start) / width;
+      nonfinite += decode(reinterpret_cast<const unsigned char*>(buffer.data()) + (lo - offset),
+                          static_cast<std::size_t>((hi - lo) / width), out + first, l);
+    }
+    offset += static_cast<std::int64_t>(got);
+    if (hasher) {
+      hasher->push(std::move(buffer));
+      buffer = std::string();
+    }
+  }
+  if (hasher) {
+    hasher->finish();
+    *sha = hash.hex_digest();
+  }
+  return nonfinite;
 }
 
 }  // namespace
@@ -96,18 +223,28 @@ FitsImage read_image(const std::string& path, const ImageReadOptions& options) {
   out.bitpix = info.bitpix;
   out.pixels = core::ImageD(nx, ny);
 
-  // Integer images may mark undefined pixels with BLANK; they become NaN (then counted below).
-  double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool integer = info.bitpix > 0;
-  LONGLONG first[2] = {1, 1};
-  int anynul = 0;
-  fits_read_pixll(f, TDOUBLE, first, static_cast<LONGLONG>(nx * ny), integer || compressed ? &nan : nullptr,
-                  out.pixels.data(), &anynul, &status);
-  detail::check_fits(status, ErrorCode::kDataLoss, path, "cannot read the pixels of " + what + " (truncated or corrupt)");
+  std::int64_t bad = 0;
+  const std::optional<RawLayout> layout =
+      options.single_pass ? raw_layout(f, info.bitpix, compressed != 0) : std::nullopt;
+  if (layout) {
+    bad = read_single_pass(path, *layout, nx * ny, out.pixels.data(), options.file_sha256);
+  } else {
+    // Integer images may mark undefined pixels with BLANK; they become NaN (then counted below).
+    double nan = std::numeric_limits<double>::quiet_NaN();
+    const bool integer = info.bitpix > 0;
+    LONGLONG first[2] = {1, 1};
+    int anynul = 0;
+    fits_read_pixll(f, TDOUBLE, first, static_cast<LONGLONG>(nx * ny), integer || compressed ? &nan : nullptr,
+                    out.pixels.data(), &anynul, &status);
+    detail::check_fits(status, ErrorCode::kDataLoss, path, "cannot read the pixels of " + what + " (truncated or corrupt)");
+    const auto& v = out.pixels.values();
+    bad = std::count_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); });
+    if (options.file_sha256) *options.file_sha256 = core::sha256_file_hex(path);
+  }
+  if (options.nonfinite_pixels) *options.nonfinite_pixels = bad;
 
   if (!options.allow_nonfinite) {
     const auto& v = out.pixels.values();
-    const auto bad = std::count_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); });
     if (bad > 0)
       core::fail(ErrorCode::kInvalidArgument, path + ": " + std::to_string(bad) + " of " +
                                                   std::to_string(v.size()) + " pixels in " + what +

@@ -34,10 +34,13 @@ std::string name_of(const std::string& path) { return card_text(std::filesystem:
 
 }  // namespace
 
-PreparedMask prepare_mask(const MaskInputs& in, core::ImageD& image, std::int64_t max_pixels) {
+PreparedMask prepare_mask(const MaskInputs& in, core::ImageD& image, std::int64_t max_pixels,
+                          std::int64_t known_nonfinite) {
   PreparedMask p;
   p.mask = mask::MaskImage(image.nx(), image.ny(), 0);
-  mask::mask_nonfinite(p.mask, image);
+  if (known_nonfinite != 0) mask::mask_nonfinite(p.mask, image);
+  // Nothing can be masked: the counts are known without a pass over the mask and the image.
+  const bool none_masked = known_nonfinite == 0 && in.mask_path.empty() && in.star_catalog_path.empty();
   if (!in.mask_path.empty()) {
     const io::FitsImage plane = read_plane(in.mask_path, in.mask_hdu, max_pixels, "mask");
     const mask::MaskBits bits = !in.mask_bits.empty() ? mask::parse_mask_bits(in.mask_bits, plane.header)
@@ -57,14 +60,18 @@ PreparedMask prepare_mask(const MaskInputs& in, core::ImageD& image, std::int64_
     p.summary.star_discs = p.discs.size();
     p.summary.star_catalog_sha256 = file_sha256(in.star_catalog_path, in.star_catalog_sha256, "star catalogue");
   }
-  p.summary.counts = mask::count(p.mask);
+  if (none_masked) {
+    p.summary.counts.pixels = static_cast<std::int64_t>(p.mask.size());
+  } else {
+    p.summary.counts = mask::count(p.mask);
+  }
   if (p.summary.counts.masked == p.summary.counts.pixels)
     core::fail(ErrorCode::kInvalidArgument,
                "every pixel of the " + std::to_string(image.nx()) + "x" + std::to_string(image.ny()) +
                    " image is masked (pixel mask " + std::to_string(p.summary.counts.pixel_mask) + ", star discs " +
                    std::to_string(p.summary.counts.star_disc) + ", non-finite " +
                    std::to_string(p.summary.counts.non_finite) + " pixels): nothing is left to measure");
-  mask::zero_masked(image, p.mask);
+  if (p.summary.counts.masked > 0) mask::zero_masked(image, p.mask);
   return p;
 }
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
 #include <iomanip>
 #include <optional>
 #include <sstream>
@@ -31,34 +32,6 @@ std::string card_text(std::string_view text) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// The SHA-256 of an opened input on its own thread, or `known` (a digest the caller verified).
-// Destroyed before get(), it stops the hashing at the next chunk and joins (std::jthread).
-class BackgroundChecksum {
- public:
-  BackgroundChecksum(core::InputFile file, std::string known) : hex_(std::move(known)) {
-    if (!hex_.empty()) return;
-    thread_ = std::jthread([this, f = std::move(file)](std::stop_token stop) mutable {
-      try {
-        hex_ = core::sha256_hex(f, stop);
-      } catch (...) {
-        error_ = std::current_exception();
-      }
-    });
-  }
-  BackgroundChecksum(const BackgroundChecksum&) = delete;
-  BackgroundChecksum& operator=(const BackgroundChecksum&) = delete;
-  std::string get() {
-    if (thread_.joinable()) thread_.join();
-    if (error_) std::rethrow_exception(error_);
-    return hex_;
-  }
-
- private:
-  std::string hex_;
-  std::exception_ptr error_;
-  std::jthread thread_;  // last: joined before the results above are destroyed
-};
 
 std::string file_sha256_of(const std::string& path, const std::string& known) {
   if (!known.empty()) return known;
@@ -187,38 +160,53 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     check_fits_blocks(*noise_file, "noise image");
   }
   if (req.settings.observation.psf.model == "image") check_fits_input(req.settings.observation.psf.file, "PSF");
-  // File checksums for the provenance header run beside the FITS reads (they cost as much); an
-  // error on the way out stops them at the next chunk instead of waiting for the whole file.
-  BackgroundChecksum image_sha_task(std::move(image_file), req.image_sha256);
-  std::optional<BackgroundChecksum> noise_sha_task;
-  if (noise_file) noise_sha_task.emplace(std::move(*noise_file), req.noise_image_sha256);
+  // Each input is read once: its SHA-256 for the provenance header is computed from the same reads
+  // that fill the pixels (io::read_image, ImageReadOptions::file_sha256), on a second thread, unless
+  // the caller already verified it (an upload). The noise image is read beside the image.
+  std::string image_sha = req.image_sha256, noise_sha = req.noise_image_sha256;
+  std::int64_t image_nonfinite = 0;
   io::ImageReadOptions read;
   read.hdu = req.hdu;
   read.max_pixels = req.max_pixels;
   read.allow_nonfinite = true;  // NaN/Inf pixels are masked (prepare_mask), not fatal
-  io::FitsImage image = io::read_image(req.image_path, read);
-  out.nx = image.pixels.nx();
-  out.ny = image.pixels.ny();
-  out.hdu_index = image.hdu_index;
-
-  io::FitsImage noise;
-  std::string noise_sha;
-  if (req.renoise == RenoiseMode::kNoiseImage) {
+  read.file_sha256 = image_sha.empty() ? &image_sha : nullptr;
+  read.nonfinite_pixels = &image_nonfinite;
+  std::future<io::FitsImage> noise_read;
+  if (with_noise_image) {
     io::ImageReadOptions nread;
     nread.max_pixels = req.max_pixels;
     nread.allow_nonfinite = true;  // masked pixels are zeroed below; the estimator refuses any left
-    noise = io::read_image(req.noise_image_path, nread);
-    if (noise.pixels.nx() != out.nx || noise.pixels.ny() != out.ny)
-      core::fail(core::ErrorCode::kInvalidArgument,
-                 req.noise_image_path + ": the noise image is " + std::to_string(noise.pixels.nx()) + "x" +
-                     std::to_string(noise.pixels.ny()) + " but the image is " + std::to_string(out.nx) + "x" +
-                     std::to_string(out.ny));
+    nread.file_sha256 = noise_sha.empty() ? &noise_sha : nullptr;
+    noise_read = std::async(std::launch::async, [&req, nread] { return io::read_image(req.noise_image_path, nread); });
   }
-  const std::string image_sha = image_sha_task.get();
-  if (noise_sha_task) noise_sha = noise_sha_task->get();
+  // The image's error first when both fail (the noise read is waited for either way).
+  std::exception_ptr image_error;
+  io::FitsImage image;
+  try {
+    image = io::read_image(req.image_path, read);
+  } catch (...) {
+    image_error = std::current_exception();
+  }
+  io::FitsImage noise;
+  if (with_noise_image) {
+    try {
+      noise = noise_read.get();
+    } catch (...) {
+      if (!image_error) throw;
+    }
+  }
+  if (image_error) std::rethrow_exception(image_error);
+  out.nx = image.pixels.nx();
+  out.ny = image.pixels.ny();
+  out.hdu_index = image.hdu_index;
+  if (with_noise_image && (noise.pixels.nx() != out.nx || noise.pixels.ny() != out.ny))
+    core::fail(core::ErrorCode::kInvalidArgument,
+               req.noise_image_path + ": the noise image is " + std::to_string(noise.pixels.nx()) + "x" +
+                   std::to_string(noise.pixels.ny()) + " but the image is " + std::to_string(out.nx) + "x" +
+                   std::to_string(out.ny));
   // Masking (masking.h): the effective mask, the image zeroed there, the variance plane's median.
-  PreparedMask masked = prepare_mask(req.masking, image.pixels, req.max_pixels);
-  if (with_noise_image) mask::zero_masked(noise.pixels, masked.mask);
+  PreparedMask masked = prepare_mask(req.masking, image.pixels, req.max_pixels, image_nonfinite);
+  if (with_noise_image && masked.summary.counts.masked > 0) mask::zero_masked(noise.pixels, masked.mask);
   config::ObservationSettings observation = req.settings.observation;
   if (!req.masking.variance_path.empty()) {
     if (observation.noise_variance)

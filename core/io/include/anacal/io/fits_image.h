@@ -46,6 +46,14 @@ struct ImageReadOptions {
   HduSelector hdu = HduSelector::first_image();
   std::int64_t max_pixels = kDefaultMaxPixels;
   bool allow_nonfinite = false;  // NaN/Inf pixels are an error unless allowed
+  // When set: the SHA-256 (hex) of the whole file, as core::sha256_file_hex gives it. For an
+  // uncompressed image of BITPIX 8/16/32/-32/-64 it comes from the same reads that fill the pixels
+  // (one pass over the file, hashed on a second thread); otherwise the file is hashed after the read.
+  std::string* file_sha256 = nullptr;
+  // When set: the number of NaN/Inf pixels (BLANK ones included), counted while converting.
+  std::int64_t* nonfinite_pixels = nullptr;
+  // false: always decode through CFITSIO (tests compare the two paths bit for bit).
+  bool single_pass = true;
 };
 
 struct FitsImage {

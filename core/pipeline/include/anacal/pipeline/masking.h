@@ -49,7 +49,11 @@ struct PreparedMask {
   std::vector<mask::StarDisc> discs;
   MaskSummary summary;
 };
-PreparedMask prepare_mask(const MaskInputs& inputs, core::ImageD& image, std::int64_t max_pixels);
+// `known_nonfinite`: the image's NaN/Inf count when the reader counted them (io::ImageReadOptions::
+// nonfinite_pixels), so that an image without any, and no plane or stars, is not scanned again;
+// -1 = unknown.
+PreparedMask prepare_mask(const MaskInputs& inputs, core::ImageD& image, std::int64_t max_pixels,
+                          std::int64_t known_nonfinite = -1);
 
 // The median of the variance plane over the unmasked pixels (kInvalidArgument if the plane has
 // another shape, or any unmasked value is not finite and > 0: counted, the first one named).
