@@ -6,6 +6,8 @@
 #   and reused. Each run prints the stage timings of `anacal-cli -v measure`, the wall clock,
 #   the CPU time (user + sys) and the peak RSS from /usr/bin/time -v; then the medians and the
 #   load average. The catalogue of the first run is kept as DIR/catalogue-SIZE.fits for cmp checks.
+#   ANACAL_BENCH_PREFIX: a command put before anacal-cli (e.g. a wrapper that disables transparent
+#   huge pages with prctl(PR_SET_THP_DISABLE), to see what the huge-page advice buys).
 set -eu
 build=${1:?build dir}; repeats=${2:-5}; size=${3:-4096}; threads=${4:-2}
 cli=$build/client/cli/anacal-cli
@@ -39,7 +41,7 @@ fi
 stages=() walls=() cpus=() rss=()
 for i in $(seq "$repeats"); do
   out=$dir/run.fits
-  log=$(/usr/bin/time -v "$cli" -v measure "$image" --local --psf "$psf" --noise-image "$noise" --threads "$threads" \
+  log=$(/usr/bin/time -v ${ANACAL_BENCH_PREFIX:-} "$cli" -v measure "$image" --local --psf "$psf" --noise-image "$noise" --threads "$threads" \
     --overwrite -o "$out" 2>&1)
   [[ $i == 1 ]] && cp "$out" "$dir/catalogue-$size.fits"
   t=$(grep -o 'timings: .*' <<<"$log" | head -1)

@@ -308,6 +308,9 @@ MemoryEstimate estimate_measure_memory(std::int64_t nx, std::int64_t ny, Renoise
   m.noise = renoise == RenoiseMode::kNone ? 0 : 8 * pixels;
   constexpr std::int64_t kPatchPixels = std::int64_t{fpfs::PatchGrid::kPatch} * fpfs::PatchGrid::kPatch;
   m.workspaces = std::max(1, core::resolve_threads(threads)) * (8 + 2 * 16) * kPatchPixels;  // real + 2 half spectra
+  // The single-pass reads (io::read_image): per file being read, 1 MiB being decoded, one being
+  // hashed and two queued for the hashing thread; the image and the noise image are read together.
+  m.workspaces += (renoise == RenoiseMode::kNoiseImage ? 2 : 1) * 4 * (std::int64_t{1} << 20);
   const std::int64_t rows = pixels / 256 + 1;
   m.catalogue = rows * 2 * static_cast<std::int64_t>(sizeof(fpfs::FpfsRow));
   // The effective mask always (NaN/Inf pixels); a mask plane is read as float64 and freed before
