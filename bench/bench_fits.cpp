@@ -84,6 +84,23 @@ void BM_ReadImage(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * kPixelBytes);
 }
 
+// What measure asks of each input: the pixels, the NaN/Inf count and the file's SHA-256, in one
+// pass (range 1) or through CFITSIO followed by a second read for the digest (range 0).
+void BM_ReadImageWithSha256(benchmark::State& state) {
+  auto& w = ws();
+  anacal::io::ImageReadOptions o;
+  o.single_pass = state.range(0) == 1;
+  std::string sha;
+  std::int64_t nonfinite = 0;
+  o.file_sha256 = &sha;
+  o.nonfinite_pixels = &nonfinite;
+  for (auto _ : state) {
+    auto img = anacal::io::read_image(w.fits_path, o);
+    benchmark::DoNotOptimize(img.pixels.data());
+  }
+  state.SetBytesProcessed(state.iterations() * kPixelBytes);
+}
+
 // Baseline 1: fread of the whole FITS file into memory (the same bytes, no decoding).
 void BM_FreadBytes(benchmark::State& state) {
   auto& w = ws();
@@ -118,6 +135,7 @@ void BM_FreadSwapToDouble(benchmark::State& state) {
 BENCHMARK(BM_WriteImageFloat32)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FwriteFloat32)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ReadImage)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ReadImageWithSha256)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FreadBytes)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FreadSwapToDouble)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -20,13 +20,15 @@ std::string file_sha256(const std::string& path, const std::string& known, const
   return core::sha256_hex(file);
 }
 
+// `sha256`: set to the file's SHA-256 from the same reads (io::read_image's single pass).
 io::FitsImage read_plane(const std::string& path, const io::HduSelector& hdu, std::int64_t max_pixels,
-                         const std::string& what) {
+                         const std::string& what, std::string* sha256 = nullptr) {
   check_fits_input(path, what);
   io::ImageReadOptions read;
   read.hdu = hdu;
   read.max_pixels = max_pixels;
   read.allow_nonfinite = true;  // checked where it matters (unmasked pixels)
+  read.file_sha256 = sha256;
   return io::read_image(path, read);
 }
 
@@ -42,14 +44,15 @@ PreparedMask prepare_mask(const MaskInputs& in, core::ImageD& image, std::int64_
   // Nothing can be masked: the counts are known without a pass over the mask and the image.
   const bool none_masked = known_nonfinite == 0 && in.mask_path.empty() && in.star_catalog_path.empty();
   if (!in.mask_path.empty()) {
-    const io::FitsImage plane = read_plane(in.mask_path, in.mask_hdu, max_pixels, "mask");
+    std::string sha = in.mask_sha256;  // an upload's verified digest, else from the read
+    const io::FitsImage plane = read_plane(in.mask_path, in.mask_hdu, max_pixels, "mask", sha.empty() ? &sha : nullptr);
     const mask::MaskBits bits = !in.mask_bits.empty() ? mask::parse_mask_bits(in.mask_bits, plane.header)
                                 : in.lsst_bits        ? mask::lsst_mask_bits(plane.header)
                                                       : mask::MaskBits{};
     p.summary.bits = mask::describe(bits);
     p.summary.mask_hdu = plane.hdu_index;
     mask::add_pixel_mask(p.mask, plane.pixels, bits, in.mask_path);
-    p.summary.mask_sha256 = file_sha256(in.mask_path, in.mask_sha256, "mask");
+    p.summary.mask_sha256 = sha;
   } else if (!in.mask_bits.empty()) {
     core::fail(ErrorCode::kInvalidArgument, "--mask-bits selects bits of a mask plane: give --mask or --mask-hdu");
   }
@@ -75,8 +78,9 @@ PreparedMask prepare_mask(const MaskInputs& in, core::ImageD& image, std::int64_
   return p;
 }
 
-double variance_plane_median(const MaskInputs& in, const mask::MaskImage& mask, std::int64_t max_pixels, int* hdu_index) {
-  const io::FitsImage plane = read_plane(in.variance_path, in.variance_hdu, max_pixels, "variance plane");
+double variance_plane_median(const MaskInputs& in, const mask::MaskImage& mask, std::int64_t max_pixels, int* hdu_index,
+                             std::string* sha256) {
+  const io::FitsImage plane = read_plane(in.variance_path, in.variance_hdu, max_pixels, "variance plane", sha256);
   if (hdu_index) *hdu_index = plane.hdu_index;
   const core::ImageD& v = plane.pixels;
   if (v.nx() != mask.nx() || v.ny() != mask.ny())

@@ -33,12 +33,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string file_sha256_of(const std::string& path, const std::string& known) {
-  if (!known.empty()) return known;
-  core::InputFile file(path, "variance plane");
-  return core::sha256_hex(file);
-}
-
 std::string basename(const std::string& path) { return card_text(std::filesystem::path(path).filename().string()); }
 
 void add_provenance(io::Header& h, const MeasureRequest& req, const MeasureOutcome& out, const std::string& image_sha,
@@ -152,13 +146,8 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
     core::fail(core::ErrorCode::kInvalidArgument, "renoising from an image needs a noise image path");
   // FITS files are whole 2880-byte blocks: one cut anywhere else is truncated, even where the HDU
   // read happens to be complete (anacald refuses such uploads the same way).
-  core::InputFile image_file(req.image_path, "image");
-  check_fits_blocks(image_file, "image");
-  std::optional<core::InputFile> noise_file;
-  if (with_noise_image) {
-    noise_file.emplace(req.noise_image_path, "noise image");
-    check_fits_blocks(*noise_file, "noise image");
-  }
+  check_fits_input(req.image_path, "image");
+  if (with_noise_image) check_fits_input(req.noise_image_path, "noise image");
   if (req.settings.observation.psf.model == "image") check_fits_input(req.settings.observation.psf.file, "PSF");
   // Each input is read once: its SHA-256 for the provenance header is computed from the same reads
   // that fill the pixels (io::read_image, ImageReadOptions::file_sha256), on a second thread, unless
@@ -213,9 +202,10 @@ MeasureOutcome measure_image(const MeasureRequest& req) {
       core::fail(core::ErrorCode::kInvalidArgument,
                  "a variance plane and a configured noise variance (--noise-variance or observation.noise_variance) "
                  "were both given: drop one");
-    masked.summary.variance_median =
-        variance_plane_median(req.masking, masked.mask, req.max_pixels, &masked.summary.variance_hdu);
-    masked.summary.variance_sha256 = file_sha256_of(req.masking.variance_path, req.masking.variance_sha256);
+    std::string sha = req.masking.variance_sha256;  // an upload's verified digest, else from the read
+    masked.summary.variance_median = variance_plane_median(req.masking, masked.mask, req.max_pixels,
+                                                           &masked.summary.variance_hdu, sha.empty() ? &sha : nullptr);
+    masked.summary.variance_sha256 = sha;
     observation.noise_variance = masked.summary.variance_median;
   }
   out.masking = masked.summary;

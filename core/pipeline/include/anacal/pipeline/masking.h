@@ -57,8 +57,9 @@ PreparedMask prepare_mask(const MaskInputs& inputs, core::ImageD& image, std::in
 
 // The median of the variance plane over the unmasked pixels (kInvalidArgument if the plane has
 // another shape, or any unmasked value is not finite and > 0: counted, the first one named).
+// `sha256`: set to the plane file's SHA-256, from the same reads as its pixels.
 double variance_plane_median(const MaskInputs& inputs, const mask::MaskImage& mask, std::int64_t max_pixels,
-                             int* hdu_index = nullptr);
+                             int* hdu_index = nullptr, std::string* sha256 = nullptr);
 
 // Bits of the `flags` column (int32). Documented in the header (FLAGn cards) and docs/cli.md.
 inline constexpr std::int32_t kFlagEdge = 1;       // the npix x npix measurement stamp crosses the image edge
