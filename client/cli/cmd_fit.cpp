@@ -14,6 +14,7 @@
 #include "anacal/core/number_text.h"
 #include "anacal/cosmology/constants.h"
 #include "anacal/fit/bias_fit.h"
+#include "anacal/fit/chain_file.h"
 #include "anacal/fit/fit_io.h"
 #include "anacal/fit/fit_report.h"
 #include "anacal/fit/fit_request.h"
@@ -29,6 +30,12 @@ using core::ErrorCode;
 
 [[noreturn]] void bad(const std::string& message) { core::fail(ErrorCode::kInvalidArgument, message); }
 
+std::string index_list(const std::vector<std::size_t>& v) {
+  std::string s;
+  for (std::size_t i : v) s += (s.empty() ? "" : ",") + std::to_string(i);
+  return s;
+}
+
 // ---- fit profile -----------------------------------------------------------------------------
 
 struct ProfileFitCliOptions {
@@ -37,6 +44,8 @@ struct ProfileFitCliOptions {
   FitModelOptions fit{"area-average"};
   std::string model_file;
   std::string format = "text";
+  std::string chain_out;
+  bool overwrite = false;
   bool local = false;
 };
 
@@ -47,10 +56,23 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
   r.covariance_label = o.covariance;
   o.fit.apply(r);
   fit::check_fit_settings(r);  // before reading any file
+  std::vector<std::string> inputs = {o.profile};
+  if (!o.covariance.empty()) inputs.push_back(o.covariance);
+  o.fit.check_chain_out(o.chain_out, o.local, o.overwrite, inputs);
 
   r.data = fit::read_profile_csv(o.profile);
+  const std::size_t bins_read = r.data.g_t.size();
+  const std::vector<std::size_t> dropped = fit::drop_empty_bins(r.data);
+  if (!dropped.empty()) {
+    const std::string list = index_list(dropped);
+    note(global, "fit profile: " + o.profile + ": bin(s) " + list + " have no sources (g_t = NaN): left out of the fit");
+    notes.emplace_back("empty_bins_left_out", list);
+  }
   if (!o.covariance.empty()) {
-    r.data.covariance = fit::read_covariance_csv(o.covariance, r.data.g_t.size());
+    // All bins (its empty bins' rows and columns are dropped) or the bins with sources.
+    r.data.covariance = fit::covariance_for_kept_bins(
+        fit::read_covariance_csv(o.covariance, dropped.empty() ? bins_read : 0), bins_read, dropped, o.covariance);
+    fit::validate_covariance(r.data.covariance, o.covariance);
     r.data.source = o.profile + " with " + o.covariance;
     if (o.covariance_units > 0) {
       const double hartlap = fit::apply_hartlap_correction(r, o.covariance_units, o.covariance);
@@ -77,6 +99,11 @@ void run_fit_profile(const ProfileFitCliOptions& o, const GlobalOptions& global)
     return;
   }
   const fit::FitSummary s = fit::run_profile_fit(r);
+  if (!o.chain_out.empty()) {
+    fit::write_chain_fits(o.chain_out, s, o.overwrite);
+    note(global, "fit profile: chain (" + std::to_string(s.chain.kept_steps) + " steps x " + std::to_string(s.chain.walkers) +
+                     " walkers) -> " + o.chain_out);
+  }
   std::cout << (o.format == "json" ? fit::fit_summary_json(s, r, notes) : fit::fit_summary_text(s, notes));
   if (!s.usable) note(global, "fit profile: the fit is not usable: " + s.message);
 }
@@ -103,6 +130,10 @@ void add_fit_profile(CLI::App& fit, const GlobalOptions& global) {
   o->fit.add_scale_cut(*cmd);
   o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  cmd->add_option("--chain-out", o->chain_out,
+                  "Write the MCMC chain as a FITS table (step, walker, log10_mass, concentration, log_prob; "
+                  "needs --local and the MCMC)");
+  cmd->add_flag("--overwrite", o->overwrite, "Replace an existing --chain-out file");
   cmd->add_flag("--local", o->local, "Run the fit in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_fit_profile(*o, global); });
 }

@@ -16,6 +16,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
 #include "anacal/cov/covariance_request.h"
+#include "anacal/fit/chain_file.h"
 #include "anacal/fit/fit_io.h"
 #include "anacal/fit/fit_report.h"
 #include "anacal/fit/fit_request.h"
@@ -55,6 +56,7 @@ struct CatalogFitCliOptions {
   bool local = false;
   // Outputs.
   std::string output;
+  std::string chain_out;
   bool overwrite = false;
 };
 
@@ -64,6 +66,10 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   fit::check_fit_settings(r);
   if (!o.richness_bin.empty() && o.richness_bin.size() != 2)
     core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
+  std::vector<std::string> inputs = o.catalogues;
+  if (!o.covariance.empty()) inputs.push_back(o.covariance);
+  o.fit.check_chain_out(o.chain_out, o.local, o.overwrite, inputs);
+  if (!o.chain_out.empty() && !o.output.empty()) io::check_outputs_distinct({o.chain_out, o.output, o.output + ".model"});
 
   analysis::ProfileRequest q;
   q.catalogues = o.catalogues;
@@ -86,6 +92,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   if (!o.output.empty()) {
     out.profile = o.output;
     out.model = o.output + ".model";
+    out.table = analysis::profile_table_options(q, o.output, "auto", "anacal", "arcsec");  // .ecsv or CSV
     out.overwrite = o.overwrite;
     // Neither output may replace a catalogue it is computed from.
     for (const auto& path : {out.profile, out.model}) io::check_output_not_input(path, o.catalogues);
@@ -104,13 +111,20 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     r.data.g_t.push_back(b.g_t);
     r.data.sigma.push_back(b.g_t_err);
   }
+  const std::size_t bins_all = r.data.g_t.size();
+  const std::vector<std::size_t> dropped = fit::drop_empty_bins(r.data);
+  if (!dropped.empty()) {
+    note(global, "fit catalog: " + analysis::empty_bins_warning(run));
+  }
   const std::size_t nbins = r.data.g_t.size();
   const bool resampled = run.errors.method == analysis::ErrorMethod::kJackknife ||
                          run.errors.method == analysis::ErrorMethod::kBootstrap;
   std::string covariance_source;
   double hartlap = 1;
   if (!o.covariance.empty()) {
-    r.data.covariance = fit::read_covariance_csv(o.covariance, nbins);
+    r.data.covariance = fit::covariance_for_kept_bins(fit::read_covariance_csv(o.covariance, dropped.empty() ? bins_all : 0),
+                                                      bins_all, dropped, o.covariance);
+    fit::validate_covariance(r.data.covariance, o.covariance);
     r.covariance_label = o.covariance;
     covariance_source = "file " + o.covariance;
   } else if (!o.richness_bin.empty()) {
@@ -132,6 +146,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
       r.data.covariance = repeated::to_vector(cr.matrix());
       n_clusters = cr.n_clusters();
     }
+    r.data.covariance = fit::covariance_for_kept_bins(std::move(r.data.covariance), bins_all, dropped, "the richness-bin covariance");
     fit::validate_covariance(r.data.covariance, "the richness-bin covariance");
     r.covariance_label = "richness bin " + core::format_shortest(c.richness_lo) + "," + core::format_shortest(c.richness_hi);
     covariance_source = "Gaussian covariance of richness bin [" + core::format_shortest(c.richness_lo) + ", " +
@@ -142,7 +157,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     // the Hartlap factor, which also refuses K <= bins + 2 (K <= bins is singular).
     const std::size_t units = run.parts.size();
     const std::string what = "the profile's " + analysis::to_string(run.errors.method) + " covariance";
-    r.data.covariance = run.profile.cov_t;
+    r.data.covariance = fit::covariance_for_kept_bins(run.profile.cov_t, bins_all, dropped, what);
     try {
       hartlap = fit::apply_hartlap_correction(r, units, what);
     } catch (const core::Error& e) {
@@ -171,6 +186,11 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
                             {"center", o.center_radec.empty() ? o.center : "radec " + o.center_radec},
                             {"profile_errors", analysis::to_string(run.errors.method)}};
   if (hartlap != 1) notes.emplace_back("hartlap_factor", core::format_shortest(hartlap));
+  if (!dropped.empty()) {
+    std::string list;
+    for (std::size_t b : dropped) list += (list.empty() ? "" : ",") + std::to_string(b);
+    notes.emplace_back("empty_bins_left_out", list);
+  }
   if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
@@ -178,6 +198,11 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     return;
   }
   const fit::FitSummary s = fit::run_profile_fit(r);
+  if (!o.chain_out.empty()) {
+    fit::write_chain_fits(o.chain_out, s, o.overwrite);
+    note(global, "fit catalog: chain (" + std::to_string(s.chain.kept_steps) + " steps x " + std::to_string(s.chain.walkers) +
+                     " walkers) -> " + o.chain_out);
+  }
   std::cout << (o.format == "json" ? fit::fit_summary_json(s, r, notes) : fit::fit_summary_text(s, notes));
   if (!s.usable) note(global, "fit catalog: the fit is not usable: " + s.message);
 }
@@ -235,7 +260,10 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   o->fit.add_sampler(*cmd);
   o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-  cmd->add_option("-o,--output", o->output, "Also write the profile CSV (and PROFILE.model)");
+  cmd->add_option("-o,--output", o->output, "Also write the profile (.ecsv = ECSV, else CSV; and PROFILE.model)");
+  cmd->add_option("--chain-out", o->chain_out,
+                  "Write the MCMC chain as a FITS table (step, walker, log10_mass, concentration, log_prob; "
+                  "needs --local and the MCMC)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
   cmd->add_flag("--local", o->local, "Fit in this process (default: on anacald, see --server)");
   cmd->callback([o, &global] { run_fit_catalog(*o, global); });

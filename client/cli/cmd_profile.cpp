@@ -2,6 +2,7 @@
 // shear profile of FPFS catalogues about a lens centre (core/analysis), with the response of each
 // bin, errors from shape noise, a delete-one-catalogue jackknife or a bootstrap over catalogues,
 // the forward-model nodes beside it (PROFILE.model) and optionally the covariance of g_t.
+#include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,9 @@ struct ProfileOptions {
   int subbin_nodes = 8;
   bool allow_outside_center = false;
   std::string output;
+  std::string format = "auto";
+  std::string style = "anacal";
+  std::string radius_unit = "arcsec";
   bool overwrite = false;
 };
 
@@ -70,6 +74,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   analysis::ProfileRun run = analysis::prepare_profile(q);
   analysis::ProfileOutputs out;
   out.profile = o.output;
+  out.table = analysis::profile_table_options(run.request, o.output, o.format, o.style, o.radius_unit);
   out.model = o.no_model ? "" : (o.model_out.empty() ? o.output + ".model" : o.model_out);
   out.covariance = o.covariance_out;
   out.sums = o.sums_out;
@@ -82,6 +87,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
   io::check_outputs_distinct(outputs);
   analysis::check_profile_outputs(run, out);
   analysis::compute_profile(run);
+  if (const std::string w = analysis::empty_bins_warning(run); !w.empty()) note(global, "warning: " + w);
   analysis::write_profile_outputs(run, out);
   note(global, "profile: " + std::to_string(run.bins.size()) + " bins, " + std::to_string(run.binned) + " of " +
                    std::to_string(run.rows) + " sources in bins, " + std::to_string(o.catalogues.size()) +
@@ -94,7 +100,7 @@ void run_profile(const GlobalOptions& global, const ProfileOptions& o) {
 void register_profile(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<ProfileOptions>();
   CLI::App* cmd = app.add_subcommand("profile", "Tangential shear profile of FPFS catalogues about a lens centre");
-  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS or ECSV) from anacal-cli measure, stacked")
       ->check(CLI::ExistingFile);
   auto* center = cmd->add_option("--center", o->center,
                                  "Lens centre X,Y in pixels (0-based, x = column; this or --center-radec with catalogues)");
@@ -140,7 +146,23 @@ void register_profile(CLI::App& app, const GlobalOptions& global) {
       ->check(number_rule("--subbin-nodes", 1, 32))
       ->capture_default_str();
   cmd->add_flag("--allow-outside-center", o->allow_outside_center, "Accept a centre outside the image");
-  cmd->add_option("-o,--output", o->output, "Profile CSV")->required()->each([](const std::string& v) {
+  cmd->add_option("--format", o->format,
+                  "Profile table: auto (from the extension: .ecsv = ECSV with units, else CSV), csv (one header "
+                  "line, no comments: astropy ascii.csv, pandas), commented-csv (metadata as '# key: value' lines "
+                  "first) or ecsv")
+      ->check(CLI::IsMember({"auto", "csv", "commented-csv", "ecsv"}))
+      ->capture_default_str();
+  cmd->add_option("--style", o->style,
+                  "Column names: anacal (theta_lo,theta_hi,theta_mean,g_t,...) or clmm (radius_min,radius,"
+                  "radius_max,gt,gt_err,gx,gx_err,n_src, then ours)")
+      ->check(CLI::IsMember({"anacal", "clmm"}))
+      ->capture_default_str();
+  cmd->add_option("--radius-unit", o->radius_unit,
+                  "Unit of the radius columns: arcsec or mpc (physical, needs --z-lens; anacal style names them "
+                  "r_lo,r_hi,r_mean)")
+      ->check(CLI::IsMember({"arcsec", "mpc"}))
+      ->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "Profile table (.csv or .ecsv, see --format)")->required()->each([](const std::string& v) {
     if (v.empty()) core::fail(core::ErrorCode::kInvalidArgument, "-o/--output: empty path (give a file name)");
   });
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");

@@ -25,7 +25,7 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
   std::vector<pipeline::ShearColumns> columns;
   for (const auto& path : o.catalogues) pipeline::check_fits_input(path, "catalogue");  // no FIFO, not truncated
   for (const auto& path : o.catalogues)
-    columns.push_back(pipeline::ShearColumns::from_table(io::read_fits_table(path), path));
+    columns.push_back(pipeline::ShearColumns::from_table(io::read_catalogue(path), path));
   const pipeline::ShearSummary s = pipeline::estimate_shear(columns, o.groups);
   // No row with w > 0 (or no response): there is no estimate, which is said, not printed as NaN.
   const bool usable = s.w_positive > 0 && std::isfinite(s.g1.g) && std::isfinite(s.g2.g);

@@ -1,5 +1,9 @@
 #include "fit_options.h"
 
+#include <filesystem>
+
+#include "anacal/core/error.h"
+#include "anacal/io/atomic_file.h"
 #include "settings_options.h"
 
 namespace anacal::cli {
@@ -61,6 +65,22 @@ void FitModelOptions::apply(fit::ProfileFitRequest& r) const {
   r.seed = seed;
   r.threads = threads;
   r.optimize_only = optimize_only;
+}
+
+void FitModelOptions::check_chain_out(const std::string& path, bool local, bool overwrite,
+                                      const std::vector<std::string>& inputs) const {
+  if (path.empty()) return;
+  if (optimize_only)
+    core::fail(core::ErrorCode::kInvalidArgument, "--chain-out needs the MCMC: drop --optimize-only (and keep --steps > --burn)");
+  if (!local)
+    core::fail(core::ErrorCode::kInvalidArgument,
+               "--chain-out needs --local: anacald's fit returns the summary, not the chain");
+  if (steps <= burn)
+    core::fail(core::ErrorCode::kInvalidArgument, "--chain-out needs steps after burn-in (--steps " + std::to_string(steps) +
+                                                      " <= --burn " + std::to_string(burn) + ")");
+  io::check_output_not_input(path, inputs);
+  if (!overwrite && std::filesystem::exists(path))
+    core::fail(core::ErrorCode::kAlreadyExists, path + " exists (use --overwrite to replace it)");
 }
 
 }  // namespace anacal::cli

@@ -39,6 +39,9 @@ struct FitModelOptions {
 
   // Every setting above into `request` (its data, labels and galaxy model are the caller's).
   void apply(fit::ProfileFitRequest& request) const;
+  // --chain-out FILE: refused (exit 3) with --optimize-only or without --local (anacald returns
+  // the summary, not the chain), and when FILE exists without overwrite or is one of `inputs`.
+  void check_chain_out(const std::string& path, bool local, bool overwrite, const std::vector<std::string>& inputs) const;
 };
 
 }  // namespace anacal::cli

@@ -48,12 +48,13 @@ void ProfileModel::add_bin(double lo, double hi, const std::vector<ModelNode>& n
   start_.push_back(theta_.size());
 }
 
-ProfileModel ProfileModel::from_sums(const ProfileSums& sums) {
+ProfileModel ProfileModel::from_sums(const ProfileSums& sums, bool leave_out_empty) {
   ProfileModel m;
   m.kind_ = "galaxies";
   const ModelGrid& grid = sums.grid();
   const auto& w = sums.model_weights();
   for (std::size_t b = 0; b < sums.size(); ++b) {
+    if (leave_out_empty && sums.bin(b).count == 0) continue;
     const double r = sums.bin(b).r_t.value();
     if (!(r > 0))
       core::fail(ErrorCode::kFailedPrecondition, "profile model: " + bin_text(b, grid.bins().lo(b), grid.bins().hi(b)) +

@@ -23,11 +23,18 @@ struct Ratios {
   std::vector<double> t, x;
 };
 
-// Per-bin g_T and g_X of summed doubles; `what` names the resample in errors.
+// Per-bin g_T and g_X of summed doubles; `what` names the resample in errors. Bins with no
+// sources in the stack (`empty`) are NaN in every resample.
 Ratios ratios(const RadialBins& bins, const std::vector<double>& et, const std::vector<double>& ex,
-              const std::vector<double>& rt, const std::vector<double>& rx, const std::string& what) {
+              const std::vector<double>& rt, const std::vector<double>& rx, const std::string& what,
+              const std::vector<bool>& empty) {
   Ratios r;
   for (std::size_t b = 0; b < et.size(); ++b) {
+    if (empty[b]) {
+      r.t.push_back(std::nan(""));
+      r.x.push_back(std::nan(""));
+      continue;
+    }
     if (!(rt[b] > 0))
       core::fail(ErrorCode::kFailedPrecondition, bin_name(bins, b) + ": sum of R_T is " + std::to_string(rt[b]) + " in " +
                                                      what + "; widen the bins or drop it");
@@ -95,24 +102,39 @@ Profile estimate_profile(const std::vector<ProfileSums>& parts, const ErrorOptio
   p.num_catalogues = static_cast<int>(K);
   std::int64_t n_all = 0;
   double r_all = 0;
+  std::vector<bool> empty(nb, false);
   for (std::size_t b = 0; b < nb; ++b) {
     const BinSums& s = all.bin(b);
-    if (s.count == 0) core::fail(ErrorCode::kFailedPrecondition, bin_name(bins, b) + " has no sources; widen the bins or drop it");
+    if (s.count == 0) {  // a row of NaN with n = 0; the caller warns
+      empty[b] = true;
+      p.empty_bins.push_back(b);
+      continue;
+    }
     n_all += s.count;
     r_all += s.r_t.value();
   }
+  if (p.empty_bins.size() == nb)
+    core::fail(ErrorCode::kFailedPrecondition, "no bin has sources (" + std::to_string(nb) +
+                                                   " bins from " + bin_name(bins, 0) + "); check the centre and the bins");
   p.global_r_t = r_all / static_cast<double>(n_all);
   std::vector<double> et(nb), ex(nb), rt(nb), rx(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const BinSums& s = all.bin(b);
     et[b] = s.e_t.value(), ex[b] = s.e_x.value(), rt[b] = s.r_t.value(), rx[b] = s.r_x.value();
   }
-  const Ratios g = ratios(bins, et, ex, rt, rx, "the stack");
+  const Ratios g = ratios(bins, et, ex, rt, rx, "the stack", empty);
   for (std::size_t b = 0; b < nb; ++b) {
     const BinSums& s = all.bin(b);
     ProfileBin out;
     out.theta_lo = bins.lo(b);
     out.theta_hi = bins.hi(b);
+    if (empty[b]) {
+      const double nan = std::nan("");
+      out.theta_mean = out.g_t = out.g_x = out.g_t_global = out.g_x_global = out.r_t = out.r_x = nan;
+      out.g_t_err = out.g_x_err = nan;
+      p.bins.push_back(out);  // sum_r_t = sum_w = 0, n_sources = 0
+      continue;
+    }
     out.theta_mean = s.r_t_theta.value() / rt[b];
     out.g_t = g.t[b];
     out.g_x = g.x[b];
@@ -148,7 +170,7 @@ Profile estimate_profile(const std::vector<ProfileSums>& parts, const ErrorOptio
           a[b] = rest.bin(b).e_t.value(), bx[b] = rest.bin(b).e_x.value();
           c[b] = rest.bin(b).r_t.value(), d[b] = rest.bin(b).r_x.value();
         }
-        samples.push_back(ratios(bins, a, bx, c, d, "the jackknife sample without catalogue " + std::to_string(k)));
+        samples.push_back(ratios(bins, a, bx, c, d, "the jackknife sample without catalogue " + std::to_string(k), empty));
       }
     } else {
       std::vector<std::vector<double>> pet(K, std::vector<double>(nb)), pex = pet, prt = pet, prx = pet;
@@ -164,7 +186,7 @@ Profile estimate_profile(const std::vector<ProfileSums>& parts, const ErrorOptio
           const auto k = std::min<std::size_t>(K - 1, static_cast<std::size_t>(rng.uniform() * static_cast<double>(K)));
           for (std::size_t b = 0; b < nb; ++b) a[b] += pet[k][b], bx[b] += pex[k][b], c[b] += prt[k][b], d[b] += prx[k][b];
         }
-        samples.push_back(ratios(bins, a, bx, c, d, "bootstrap sample " + std::to_string(r)));
+        samples.push_back(ratios(bins, a, bx, c, d, "bootstrap sample " + std::to_string(r), empty));
       }
       p.bootstrap_samples = errors.bootstrap_samples;
       p.seed = errors.seed;

@@ -11,6 +11,7 @@
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
 #include "anacal/io/atomic_file.h"
+#include "anacal/io/table.h"
 
 namespace anacal::analysis {
 namespace {
@@ -116,6 +117,134 @@ void write_profile_csv(const std::string& path, const Profile& p, const Metadata
         << num(b.g_t_err) << ',' << num(b.g_x) << ',' << num(b.g_x_err) << ',' << num(b.r_t) << ',' << b.n_sources
         << ',' << num(b.g_t_global) << ',' << num(b.g_x_global) << ',' << num(b.r_x) << ',' << num(b.sum_r_t) << ','
         << num(b.sum_w) << '\n';
+  });
+}
+
+ProfileFormat parse_profile_format(const std::string& text, const std::string& path) {
+  if (text == "csv") return ProfileFormat::kCsv;
+  if (text == "commented-csv") return ProfileFormat::kCommentedCsv;
+  if (text == "ecsv") return ProfileFormat::kEcsv;
+  if (text == "auto") {
+    const std::string ext = std::filesystem::path(path).extension().string();
+    return ext == ".ecsv" || ext == ".ECSV" ? ProfileFormat::kEcsv : ProfileFormat::kCsv;
+  }
+  core::fail(ErrorCode::kInvalidArgument, "--format '" + text + "': expected auto, csv, commented-csv or ecsv");
+}
+
+ProfileStyle parse_profile_style(const std::string& text) {
+  if (text == "anacal") return ProfileStyle::kAnacal;
+  if (text == "clmm") return ProfileStyle::kClmm;
+  core::fail(ErrorCode::kInvalidArgument, "--style '" + text + "': expected anacal or clmm");
+}
+
+namespace {
+
+// The profile's columns in the order of the style, with their units and descriptions.
+io::Table profile_columns(const Profile& p, const ProfileTableOptions& o) {
+  if (o.radius_mpc && !(std::isfinite(o.arcsec_per_mpc) && o.arcsec_per_mpc > 0))
+    core::fail(ErrorCode::kInvalidArgument, "profile radii in Mpc need arcsec per Mpc > 0");
+  const double to_r = o.radius_mpc ? 1.0 / o.arcsec_per_mpc : 1.0;
+  auto col = [&](double ProfileBin::*field, double scale = 1.0) {
+    std::vector<double> v;
+    for (const ProfileBin& b : p.bins) v.push_back(b.*field * scale);
+    return v;
+  };
+  std::vector<std::int64_t> n;
+  for (const ProfileBin& b : p.bins) n.push_back(b.n_sources);
+  const std::string r_unit = o.radius_mpc ? "Mpc" : "arcsec";
+  const std::string r_what = o.radius_mpc ? " (physical Mpc at z_lens)" : "";
+  const bool clmm = o.style == ProfileStyle::kClmm;
+  const bool mpc_names = o.radius_mpc && !clmm;
+  io::Table t;
+  t.add(clmm ? "radius_min" : mpc_names ? "r_lo" : "theta_lo", col(&ProfileBin::theta_lo, to_r), r_unit,
+        "inner bin edge" + r_what);
+  if (clmm)
+    t.add("radius", col(&ProfileBin::theta_mean, to_r), r_unit, "R_T-weighted mean radius of the bin" + r_what);
+  t.add(clmm ? "radius_max" : mpc_names ? "r_hi" : "theta_hi", col(&ProfileBin::theta_hi, to_r), r_unit,
+        "outer bin edge" + r_what);
+  if (!clmm)
+    t.add(mpc_names ? "r_mean" : "theta_mean", col(&ProfileBin::theta_mean, to_r), r_unit,
+          "R_T-weighted mean radius of the bin" + r_what);
+  t.add(clmm ? "gt" : "g_t", col(&ProfileBin::g_t), "", "reduced tangential shear sum(e_T) / sum(R_T) of the bin");
+  t.add(clmm ? "gt_err" : "g_t_err", col(&ProfileBin::g_t_err), "", "error of g_t (the profile's error method)");
+  t.add(clmm ? "gx" : "g_x", col(&ProfileBin::g_x), "", "cross shear sum(e_X) / sum(R_X) (null test)");
+  t.add(clmm ? "gx_err" : "g_x_err", col(&ProfileBin::g_x_err), "", "error of g_x");
+  if (clmm) t.add("n_src", n, "", "sources in the bin");
+  t.add("r_t", col(&ProfileBin::r_t), "", "mean tangential shear response per source");
+  if (!clmm) t.add("n_sources", n, "", "sources in the bin");
+  t.add("g_t_global", col(&ProfileBin::g_t_global), "", "g_t with the global mean response (comparison only)");
+  t.add("g_x_global", col(&ProfileBin::g_x_global), "", "g_x with the global mean response (comparison only)");
+  t.add("r_x", col(&ProfileBin::r_x), "", "mean cross shear response per source");
+  t.add("sum_r_t", col(&ProfileBin::sum_r_t), "", "sum of R_T over the bin's sources");
+  t.add("sum_w", col(&ProfileBin::sum_w), "", "sum of the FPFS weights w over the bin's sources");
+  return t;
+}
+
+// A metadata value typed for the ECSV meta: integer, finite float, else text.
+io::HeaderValue meta_value(const std::string& v) {
+  std::int64_t i = 0;
+  if (auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), i); !v.empty() && ec == std::errc() && p == v.data() + v.size())
+    return i;
+  double d = 0;
+  if (auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), d);
+      !v.empty() && ec == std::errc() && p == v.data() + v.size() && std::isfinite(d))
+    return d;
+  return v;
+}
+
+}  // namespace
+
+void write_profile_table(const std::string& path, const Profile& p, const Metadata& meta, const ProfileTableOptions& o,
+                         bool overwrite) {
+  if (o.format == ProfileFormat::kCommentedCsv && o.style == ProfileStyle::kAnacal && !o.radius_mpc)
+    return write_profile_csv(path, p, meta, overwrite);
+  io::Table t = profile_columns(p, o);
+  if (o.format == ProfileFormat::kEcsv) {
+    io::Header& h = t.header();
+    h.set("TITLE", "anacal tangential shear profile v1");
+    for (const auto& [k, v] : meta) h.set(k, meta_value(v));
+    h.set("error_method", to_string(p.error_method));
+    if (p.error_method == ErrorMethod::kBootstrap) {
+      h.set("bootstrap_samples", p.bootstrap_samples);
+      h.set("bootstrap_seed", static_cast<std::int64_t>(p.seed));
+    }
+    h.set("resampling_units", p.num_catalogues);
+    if (std::isfinite(p.global_r_t)) h.set("global_r_t", p.global_r_t);
+    h.set("radius_unit", o.radius_mpc ? "Mpc" : "arcsec");
+    if (o.radius_mpc) h.set("arcsec_per_mpc", o.arcsec_per_mpc);
+    h.set("style", o.style == ProfileStyle::kClmm ? "clmm" : "anacal");
+    if (!p.empty_bins.empty()) {
+      std::string list;
+      for (std::size_t b : p.empty_bins) list += (list.empty() ? "" : ",") + std::to_string(b);
+      h.set("empty_bins", list);
+    }
+    io::write_ecsv(path, t, overwrite);
+    return;
+  }
+  const bool commented = o.format == ProfileFormat::kCommentedCsv;
+  write_atomic(path, overwrite, [&](std::ostream& f) {
+    if (commented) {
+      f << "# anacal tangential shear profile v1\n";
+      write_meta(f, meta);
+      f << "# error_method: " << to_string(p.error_method) << '\n';
+      if (p.error_method == ErrorMethod::kBootstrap)
+        f << "# bootstrap_samples: " << p.bootstrap_samples << "\n# bootstrap_seed: " << p.seed << '\n';
+      f << "# resampling_units: " << p.num_catalogues << '\n';
+      f << "# global_r_t: " << num(p.global_r_t) << '\n';
+      f << "# radius_unit: " << (o.radius_mpc ? "Mpc" : "arcsec") << '\n';
+      if (o.radius_mpc) f << "# arcsec_per_mpc: " << num(o.arcsec_per_mpc) << '\n';
+    }
+    const auto& cols = t.columns();
+    for (std::size_t c = 0; c < cols.size(); ++c) f << (c ? "," : "") << cols[c].name;
+    f << '\n';
+    for (std::size_t r = 0; r < t.num_rows(); ++r) {
+      for (std::size_t c = 0; c < cols.size(); ++c) {
+        if (c) f << ',';
+        if (const auto* d = std::get_if<std::vector<double>>(&cols[c].data)) f << num((*d)[r]);
+        else f << std::get<std::vector<std::int64_t>>(cols[c].data)[r];
+      }
+      f << '\n';
+    }
   });
 }
 

@@ -23,6 +23,20 @@ using core::ErrorCode;
 
 std::string file_name(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
+// "4,5": the empty bins of the profile.
+std::string empty_list(const ProfileRun& run) {
+  std::string list;
+  for (std::size_t b : run.profile.empty_bins) list += (list.empty() ? "" : ",") + std::to_string(b);
+  return list;
+}
+
+std::vector<std::size_t> filled_bins(const ProfileRun& run) {
+  std::vector<std::size_t> keep;
+  for (std::size_t b = 0; b < run.profile.bins.size(); ++b)
+    if (run.profile.bins[b].n_sources > 0) keep.push_back(b);
+  return keep;
+}
+
 }  // namespace
 
 std::size_t ProfileRun::units() const {
@@ -102,7 +116,7 @@ void compute_profile(ProfileRun& run) {
   const auto group = static_cast<std::size_t>(o.group_size), nsec = static_cast<std::size_t>(o.sectors);
   for (std::size_t i = 0; i < o.catalogues.size(); ++i) {
     const std::string& path = o.catalogues[i];
-    const SourceColumns src = SourceColumns::from_table(io::read_fits_table(path), path, pixel_scale);
+    const SourceColumns src = SourceColumns::from_table(io::read_catalogue(path), path, pixel_scale);
     scales.insert(src.pixel_scale);
     run.rows += static_cast<std::int64_t>(src.size());
     const int quarter_turns = o.twins == "scene" && i % 2 == 1 ? 1 : 0;
@@ -178,7 +192,7 @@ ProfileRun run_profile(const ProfileRequest& request) {
 
 ProfileModel galaxy_model(const ProfileRun& run) {
   // Through from_nodes, as read_model_csv builds it from the (exactly round-tripping) model file.
-  const ProfileModel m = ProfileModel::from_sums(run.all);
+  const ProfileModel m = ProfileModel::from_sums(run.all, true);  // the bins with sources
   std::vector<double> lo, hi;
   std::vector<std::vector<ModelNode>> nodes;
   for (std::size_t b = 0; b < m.num_bins(); ++b) {
@@ -199,6 +213,37 @@ LensCenter parse_lens_center(std::string_view text) {
   if (comma == std::string_view::npos || !number(text.substr(0, comma), c.x) || !number(text.substr(comma + 1), c.y))
     core::fail(ErrorCode::kInvalidArgument, "--center '" + std::string(text) + "': expected X,Y in pixels (finite numbers)");
   return c;
+}
+
+ProfileTableOptions profile_table_options(const ProfileRequest& request, const std::string& path,
+                                          const std::string& format, const std::string& style,
+                                          const std::string& radius_unit) {
+  ProfileTableOptions t;
+  t.format = parse_profile_format(format, path);
+  t.style = parse_profile_style(style);
+  if (radius_unit == "mpc") {
+    if (request.z_lens == 0)
+      core::fail(ErrorCode::kInvalidArgument, "--radius-unit mpc needs --z-lens to convert the radii to Mpc");
+    const cosmology::Cosmology cosmo = cosmology::Cosmology::named(request.cosmology);
+    const cosmology::ConstantSet constants = cosmology::parse_constant_set(request.constants, "--constants");
+    t.radius_mpc = true;
+    t.arcsec_per_mpc = cosmo.mpc_to_arcsec(1.0, request.z_lens, constants);
+  } else if (radius_unit != "arcsec") {
+    core::fail(ErrorCode::kInvalidArgument, "--radius-unit '" + radius_unit + "': expected arcsec or mpc");
+  }
+  return t;
+}
+
+std::string empty_bins_warning(const ProfileRun& run) {
+  const auto& empty = run.profile.empty_bins;
+  if (empty.empty()) return "";
+  std::string list;
+  for (std::size_t b : empty)
+    list += (list.empty() ? "" : ", ") + std::to_string(b) + " [" + core::format_shortest(run.bins.lo(b)) + ", " +
+            core::format_shortest(run.bins.hi(b)) + ")";
+  return std::string(empty.size() == 1 ? "bin " : "bins ") + list + " arcsec " + (empty.size() == 1 ? "has" : "have") +
+         " no sources: " + (empty.size() == 1 ? "its row is" : "their rows are") +
+         " n = 0 and NaN (left out of the model, the covariance and the fits); widen the bins to fill them";
 }
 
 void check_profile_outputs(const ProfileRun& run, const ProfileOutputs& out) {
@@ -226,7 +271,8 @@ void write_profile_outputs(const ProfileRun& run, const ProfileOutputs& out) {
     Metadata mm = {{"profile", file_name(out.profile)},
                    {"nodes_per_subbin", std::to_string(run.grid.nodes_per_subbin)},
                    {"max_subbin_ratio", core::format_shortest(run.grid.max_subbin_ratio)}};
-    write_model_csv(out.model, ProfileModel::from_sums(run.all), mm, out.overwrite);
+    if (!empty_list(run).empty()) mm.emplace_back("empty_bins", empty_list(run) + " (no sources; left out)");
+    write_model_csv(out.model, ProfileModel::from_sums(run.all, true), mm, out.overwrite);
   }
   if (!out.covariance.empty()) {
     Metadata cm = {{"profile", file_name(out.profile)},
@@ -236,9 +282,15 @@ void write_profile_outputs(const ProfileRun& run, const ProfileOutputs& out) {
       cm.emplace_back("bootstrap_samples", std::to_string(run.errors.bootstrap_samples));
       cm.emplace_back("bootstrap_seed", std::to_string(run.errors.seed));
     }
-    write_covariance_csv(out.covariance, {run.bins.size(), run.profile.cov_t, {}}, cm, out.overwrite);
+    // Only the bins with sources: an empty bin's row and column are NaN.
+    const std::vector<std::size_t> keep = filled_bins(run);
+    std::vector<double> cov;
+    for (std::size_t i : keep)
+      for (std::size_t j : keep) cov.push_back(run.profile.cov_t[i * run.bins.size() + j]);
+    if (keep.size() != run.bins.size()) cm.emplace_back("empty_bins", empty_list(run) + " (no sources; left out)");
+    write_covariance_csv(out.covariance, {keep.size(), cov, {}}, cm, out.overwrite);
   }
-  write_profile_csv(out.profile, run.profile, meta, out.overwrite);
+  write_profile_table(out.profile, run.profile, meta, out.table, out.overwrite);
 }
 
 }  // namespace anacal::analysis

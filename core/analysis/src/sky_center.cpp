@@ -4,7 +4,7 @@
 
 #include "anacal/core/error.h"
 #include "anacal/core/number_text.h"
-#include "anacal/io/fits_image.h"
+#include "anacal/io/table.h"
 
 namespace anacal::analysis {
 
@@ -15,7 +15,7 @@ LensCenter lens_center_from_radec(const std::vector<std::string>& catalogues, wc
   LensCenter first{};
   for (std::size_t k = 0; k < catalogues.size(); ++k) {
     const std::string& path = catalogues[k];
-    const io::Header header = io::read_header(path, io::HduSelector::index(1));
+    const io::Header header = io::read_catalogue_header(path);  // FITS or ECSV
     const std::optional<wcs::Wcs> w = wcs::Wcs::from_header(header, path);
     if (!w)
       core::fail(ErrorCode::kInvalidArgument,

@@ -10,6 +10,7 @@
 
 #include "anacal/analysis/profile_io.h"
 #include "anacal/core/error.h"
+#include "anacal/io/table.h"
 
 namespace anacal::fit {
 namespace {
@@ -92,10 +93,43 @@ std::vector<double> take(Table& t, const std::string& name, const std::string& p
   return std::move(it->second);
 }
 
+
+bool is_ecsv(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  return in && std::getline(in, first) && first.rfind("# %ECSV", 0) == 0;
+}
+
+// An ECSV profile's columns by our or CLMM's names; radii must be in arcsec.
+Table read_ecsv_profile(const std::string& path) {
+  const io::Table e = io::read_ecsv(path);
+  Table t;
+  if (e.find("r_lo") && !e.find("theta_lo"))
+    invalid(path + ": the radii are in Mpc (r_lo, r_hi); the fit takes arcsec radii: write the profile with --radius-unit arcsec");
+  const std::vector<std::pair<const char*, const char*>> names = {
+      {"theta_lo", "radius_min"}, {"theta_hi", "radius_max"}, {"g_t", "gt"}, {"g_t_err", "gt_err"}, {"sigma", nullptr}};
+  for (const auto& [ours, clmm] : names) {
+    const io::Column* c = e.find(ours);
+    if (!c && clmm) c = e.find(clmm);
+    if (!c) continue;
+    if ((std::string(ours) == "theta_lo" || std::string(ours) == "theta_hi") && c->unit != "arcsec")
+      invalid(path + ": column '" + c->name + "' is in '" + c->unit +
+              "'; the fit takes arcsec radii: write the profile with --radius-unit arcsec");
+    t.columns[ours] = e.as_double(c->name);
+  }
+  return t;
+}
+
 }  // namespace
 
 ProfileData read_profile_csv(const std::string& path) {
-  Table t = read_table(path, {"theta_lo", "theta_hi", "g_t", "g_t_err", "sigma"});
+  Table t = is_ecsv(path) ? read_ecsv_profile(path) : read_table(path, {"theta_lo", "theta_hi", "g_t", "g_t_err", "sigma", "r_lo", "radius_min"});
+  if (!is_ecsv(path)) {
+    if (t.columns.count("r_lo") && !t.columns.count("theta_lo"))
+      invalid(path + ": the radii are in Mpc (r_lo, r_hi); the fit takes arcsec radii: write the profile with --radius-unit arcsec");
+    if (t.columns.count("radius_min") && !t.columns.count("theta_lo"))
+      invalid(path + ": a CLMM-style CSV does not say its radius unit; give the fit an ECSV profile (-o P.ecsv) or the default style");
+  }
   ProfileData d;
   d.source = path;
   d.theta_lo = take(t, "theta_lo", path);
@@ -105,6 +139,44 @@ ProfileData read_profile_csv(const std::string& path) {
   else if (t.columns.count("sigma")) d.sigma = take(t, "sigma", path);
   if (d.g_t.empty()) invalid(path + ": the profile has no rows");
   return d;
+}
+
+std::vector<std::size_t> drop_empty_bins(ProfileData& d) {
+  std::vector<std::size_t> dropped;
+  const std::size_t n = d.g_t.size();
+  std::vector<std::size_t> keep;
+  for (std::size_t b = 0; b < n; ++b) (std::isnan(d.g_t[b]) ? dropped : keep).push_back(b);
+  if (dropped.empty()) return dropped;
+  if (keep.empty()) invalid(d.source + ": every bin of the profile is empty (g_t = NaN)");
+  auto pick = [&](std::vector<double>& v) {
+    if (v.size() != n) return;
+    std::vector<double> out;
+    for (std::size_t b : keep) out.push_back(v[b]);
+    v = std::move(out);
+  };
+  pick(d.theta_lo);
+  pick(d.theta_hi);
+  pick(d.g_t);
+  pick(d.sigma);
+  if (d.covariance.size() == n * n) d.covariance = covariance_for_kept_bins(std::move(d.covariance), n, dropped, d.source);
+  return dropped;
+}
+
+std::vector<double> covariance_for_kept_bins(std::vector<double> c, std::size_t n, const std::vector<std::size_t>& dropped,
+                                             const std::string& source) {
+  const std::size_t m = n - dropped.size();
+  if (c.size() == m * m) return c;
+  if (c.size() != n * n)
+    invalid(source + ": the covariance has " + std::to_string(c.size()) + " entries; expected " + std::to_string(n) +
+            " x " + std::to_string(n) + " (all bins) or " + std::to_string(m) + " x " + std::to_string(m) +
+            " (the bins with sources)");
+  std::vector<bool> gone(n, false);
+  for (std::size_t b : dropped) gone[b] = true;
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      if (!gone[i] && !gone[j]) out.push_back(c[i * n + j]);
+  return out;
 }
 
 std::vector<double> read_covariance_csv(const std::string& path, std::size_t expected) {

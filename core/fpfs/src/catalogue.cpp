@@ -157,7 +157,7 @@ const ColumnSpec kRowColumns[] = {
     {"fpfs_m20", &FpfsRow::m20, "arcsec-2", "shapelet mode M20 of the deconvolved image"},
     {"fpfs_dm20_dg1", &FpfsRow::dm20_dg1, "arcsec-2", "shear response dM20/dg1"},
     {"fpfs_dm20_dg2", &FpfsRow::dm20_dg2, "arcsec-2", "shear response dM20/dg2"},
-    {"fpfs_flux", &FpfsRow::flux, "", "2 pi sigma_h^2 M00 in image flux units; exact only for point sources"},
+    {"fpfs_flux", &FpfsRow::flux, "adu", "2 pi sigma_h^2 M00 in the image flux units (ADU, as AnaCal); exact for point sources"},
     {"fpfs_snr", &FpfsRow::snr, "", "M00 / sigma0 (detection S/N of M00)"},
 };
 

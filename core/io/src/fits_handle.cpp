@@ -171,7 +171,7 @@ bool is_structural_key(const std::string& k) {
       "ZMASKCMP", "ZTHEAP"};
   for (const char* e : kExact)
     if (k == e) return true;
-  static const char* const kIndexed[] = {"NAXIS", "TTYPE", "TFORM", "TUNIT", "TDIM",  "TNULL",
+  static const char* const kIndexed[] = {"NAXIS", "TTYPE", "TFORM", "TUNIT", "TCOMM", "TDIM",  "TNULL",
                                          "TSCAL", "TZERO", "TDISP", "TBCOL", "ZNAXIS", "ZTILE",
                                          "ZNAME", "ZVAL"};
   for (const char* p : kIndexed)

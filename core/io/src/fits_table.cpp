@@ -46,6 +46,19 @@ std::string read_key_string(fitsfile* f, const std::string& key, std::string* co
   return value;
 }
 
+// A string keyword with CONTINUE cards; "" if absent.
+std::string read_long_string(fitsfile* f, const std::string& key) {
+  char* value = nullptr;
+  int status = 0;
+  if (fits_read_key_longstr(f, key.c_str(), &value, nullptr, &status) != 0) {
+    fits_clear_errmsg();
+    return {};
+  }
+  std::string out = value ? value : "";
+  if (value) fits_free_memory(value, &status);
+  return out;
+}
+
 // Which C++ column type a FITS column (after TSCAL/TZERO) is read into; -1 if unsupported.
 int column_kind(int typecode) {
   switch (typecode) {
@@ -97,10 +110,15 @@ void write_table_hdus(fitsfile* f, const std::string& path, const Table& table, 
     fits_create_tbl(f, BINARY_TBL, nrows, static_cast<int>(cols.size()), ttype.data(), tform.data(),
                     tunit.data(), options.extname.c_str(), &status);
     detail::check_fits(status, ErrorCode::kInvalidArgument, path, "cannot create the BINTABLE");
+    // The description as the TTYPE comment (fitsverify, CFITSIO tools) and as TCOMMn, the card
+    // astropy and fitsio show (long descriptions continue with CONTINUE cards).
     for (std::size_t i = 0; i < cols.size(); ++i) {
       if (cols[i].description.empty()) continue;
-      const std::string key = "TTYPE" + std::to_string(i + 1);
-      fits_modify_comment(f, key.c_str(), cols[i].description.c_str(), &status);
+      const std::string n = std::to_string(i + 1);
+      fits_modify_comment(f, ("TTYPE" + n).c_str(), cols[i].description.c_str(), &status);
+      std::string text = cols[i].description;
+      const std::string key = "TCOMM" + n, comment = "description of column " + n;
+      fits_write_key_longstr(f, key.c_str(), text.data(), comment.c_str(), &status);
     }
     detail::check_fits(status, ErrorCode::kInvalidArgument, path, "cannot write column descriptions");
     detail::write_header_cards(f, table_cards, path);
@@ -226,6 +244,7 @@ Table read_fits_table(const std::string& path, const HduSelector& hdu) {
     std::string comment;
     const std::string name = read_key_string(f, "TTYPE" + std::to_string(col), &comment);
     if (comment.rfind("label for field", 0) == 0) comment.clear();  // CFITSIO's default comment
+    if (const std::string tcomm = read_long_string(f, "TCOMM" + std::to_string(col)); !tcomm.empty()) comment = tcomm;
     const std::string colname = name.empty() ? "col" + std::to_string(col) : name;
     const std::string unit = read_key_string(f, "TUNIT" + std::to_string(col), nullptr);
     int typecode = 0;

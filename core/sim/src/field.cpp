@@ -210,7 +210,9 @@ io::Table truth_table(const std::vector<TruthSource>& truth) {
   t.add("kappa", col([](const TruthSource& s) { return s.lensing.kappa; }), "", "convergence at the image");
   t.add("gamma1", col([](const TruthSource& s) { return s.lensing.gamma1; }), "", "shear at the image");
   t.add("gamma2", col([](const TruthSource& s) { return s.lensing.gamma2; }), "", "shear at the image");
-  t.add("solved", col([](const TruthSource& s) { return s.lensing.solved ? 1.0 : 0.0; }), "", "lens equation moved the source");
+  std::vector<bool> solved(n);  // a FITS logical (TFORM L), like drawn
+  for (std::size_t i = 0; i < n; ++i) solved[i] = truth[i].lensing.solved;
+  t.add("solved", std::move(solved), "", "lens equation moved the source");
   t.add("drawn", std::move(drawn), "", "rendered into the image");
   t.add("flag", std::move(flag), "", "0 drawn, 1 no primary image, 2 strong lensing, 3 outside the padded field");
   return t;

@@ -220,6 +220,11 @@ TEST(ProfileModel, EmptyBinIsAnError) {
     EXPECT_EQ(e.code(), core::ErrorCode::kFailedPrecondition);
     EXPECT_NE(std::string(e.what()).find("bin 1 [50, 80)"), std::string::npos) << e.what();
   }
+  // Left out on request: the model of the bins with sources (as the profile's model file).
+  const ProfileModel kept = ProfileModel::from_sums(sums_of(mock, bins), true);
+  ASSERT_EQ(kept.num_bins(), 2u);
+  EXPECT_EQ(kept.theta_lo(0), 15);
+  EXPECT_EQ(kept.theta_lo(1), 80);
 }
 
 }  // namespace

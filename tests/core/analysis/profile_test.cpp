@@ -320,12 +320,31 @@ TEST(Profile, BadInputs) {
   ProfileSums s;
   s.add(noisy_sources(3000, 4, 0.2));
   EXPECT_EQ(code_of([&] { estimate_profile({s}, ErrorOptions::parse("jackknife")); }), ErrorCode::kInvalidArgument);
-  // An empty bin names itself.
+  // An empty bin is a row of NaN with n = 0, listed in empty_bins; the other bins are the
+  // numbers they are without it, and its covariance row and column are NaN.
   ProfileSums e(RadialBins({15, 47, 600, 700}));
   e.add(noisy_sources(3000, 4, 0.2));
+  ProfileSums filled(RadialBins({15, 47, 600}));
+  filled.add(noisy_sources(3000, 4, 0.2));
+  const Profile pe = estimate_profile({e});
+  const Profile pf = estimate_profile({filled});
+  ASSERT_EQ(pe.bins.size(), 3u);
+  EXPECT_EQ(pe.empty_bins, std::vector<std::size_t>{2});
+  EXPECT_EQ(pe.bins[2].n_sources, 0);
+  EXPECT_TRUE(std::isnan(pe.bins[2].g_t) && std::isnan(pe.bins[2].g_t_err) && std::isnan(pe.bins[2].theta_mean));
+  EXPECT_EQ(pe.bins[2].theta_lo, 600);
+  for (std::size_t b = 0; b < 2; ++b) {
+    EXPECT_EQ(pe.bins[b].g_t, pf.bins[b].g_t);
+    EXPECT_EQ(pe.bins[b].g_t_err, pf.bins[b].g_t_err);
+    EXPECT_EQ(pe.bins[b].g_t_global, pf.bins[b].g_t_global);
+  }
+  EXPECT_TRUE(std::isnan(pe.cov_t[2 * 3 + 2]));
+  // Every bin empty is still an error.
+  ProfileSums none(RadialBins({600, 700}));
+  none.add(noisy_sources(300, 4, 0.2));
   std::string what;
-  EXPECT_EQ(code_of([&] { estimate_profile({e}); }, &what), ErrorCode::kFailedPrecondition);
-  EXPECT_NE(what.find("bin 2 [600, 700)"), std::string::npos) << what;
+  EXPECT_EQ(code_of([&] { estimate_profile({none}); }, &what), ErrorCode::kFailedPrecondition);
+  EXPECT_NE(what.find("no bin has sources"), std::string::npos) << what;
   // A catalogue holding all sources of a bin empties that bin in its jackknife sample.
   ProfileSums only(RadialBins({15, 47, 79}));
   ProfileSums rest(RadialBins({15, 47, 79}));

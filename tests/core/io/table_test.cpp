@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "anacal/core/version.h"
@@ -338,6 +339,135 @@ TEST(InMemoryCatalogue, FitsAndEcsvBytesAreTheFileWritersBytes) {
   bad.add("has space", std::vector<double>{1.0});
   expect_error([&] { fits_table_bytes(bad, {}, "catalog.fits"); }, ErrorCode::kInvalidArgument, {"catalog.fits", "has space"});
   expect_error([&] { ecsv_bytes(bad, "catalog.ecsv"); }, ErrorCode::kInvalidArgument, {"catalog.ecsv", "has space"});
+}
+
+}  // namespace
+}  // namespace anacal::io
+
+namespace anacal::io {
+namespace {
+
+using core::ErrorCode;
+using testing::expect_error;
+using testing::TempDir;
+
+// The catalogue readers: what write_ecsv writes reads back bit for bit (every type, units,
+// descriptions, typed header cards), and read_catalogue picks the reader by the first bytes.
+TEST(EcsvRead, RoundTripOfEveryColumnTypeAndTheHeader) {
+  TempDir dir;
+  Table t;
+  t.add("x", std::vector<double>{1.0 / 3.0, -0.0, std::nan(""), INFINITY, 1e-300}, "pix", "column: position, 'quoted'");
+  t.add("m00", std::vector<float>{1e-7f, 0.25f, -3.5f, std::nanf(""), 3.4e38f}, "arcsec-2");
+  t.add("flag", std::vector<std::int32_t>{-3, 0, 7, 2147483647, -2147483647});
+  t.add("id", std::vector<std::int64_t>{std::int64_t{1} << 40, -1, 0, 5, 9});
+  t.add("peak", std::vector<bool>{true, false, false, true, true});
+  t.header().set("PIXSCALE", 0.2);
+  t.header().set("NPIX", 64);
+  t.header().set("RENOISE", true);
+  t.header().set("IMAGESHA", "0123");  // a quoted number stays a string
+  t.header().set("PSF", "moffat: fwhm=0.8");
+  t.header().add_history("measured");
+  const std::string path = dir.file("cat.ecsv");
+  write_ecsv(path, t);
+  const Table r = read_ecsv(path);
+  ASSERT_EQ(r.columns().size(), t.columns().size());
+  for (std::size_t i = 0; i < t.columns().size(); ++i) {
+    const Column& a = t.columns()[i];
+    const Column& b = r.columns()[i];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.unit, b.unit);
+    EXPECT_EQ(a.description, b.description);
+    ASSERT_EQ(a.data.index(), b.data.index()) << a.name;
+  }
+  // Bit-exact, NaN included (compared as bytes).
+  const auto& xd = std::get<std::vector<double>>(r.at("x").data);
+  const auto& xs = std::get<std::vector<double>>(t.at("x").data);
+  for (std::size_t i = 0; i < xs.size(); ++i)
+    EXPECT_TRUE(std::memcmp(&xd[i], &xs[i], sizeof(double)) == 0 || (std::isnan(xd[i]) && std::isnan(xs[i]))) << i;
+  const auto& fd = std::get<std::vector<float>>(r.at("m00").data);
+  const auto& fs = std::get<std::vector<float>>(t.at("m00").data);
+  for (std::size_t i = 0; i < fs.size(); ++i) EXPECT_TRUE(fd[i] == fs[i] || (std::isnan(fd[i]) && std::isnan(fs[i]))) << i;
+  EXPECT_TRUE(r.at("flag").data == t.at("flag").data);
+  EXPECT_TRUE(r.at("id").data == t.at("id").data);
+  EXPECT_TRUE(r.at("peak").data == t.at("peak").data);
+  EXPECT_EQ(r.header().get_double("PIXSCALE"), 0.2);
+  EXPECT_EQ(r.header().get_int("NPIX"), 64);
+  EXPECT_EQ(r.header().get_bool("RENOISE"), true);
+  EXPECT_EQ(r.header().get_string("IMAGESHA"), "0123");
+  EXPECT_EQ(r.header().get_string("PSF"), "moffat: fwhm=0.8");
+  EXPECT_EQ(r.header().get_string("ORIGIN"), "anacald");
+  ASSERT_EQ(r.header().history().size(), 1u);
+  EXPECT_EQ(r.header().history()[0], "measured");
+
+  // One reader for both formats; the same table from FITS and from ECSV.
+  const std::string fits = dir.file("cat.fits");
+  write_fits_table(fits, t);
+  EXPECT_EQ(catalogue_format(fits), CatalogueFormat::kFits);
+  EXPECT_EQ(catalogue_format(path), CatalogueFormat::kEcsv);
+  const Table from_fits = read_catalogue(fits), from_ecsv = read_catalogue(path);
+  EXPECT_TRUE(from_fits.at("id").data == from_ecsv.at("id").data);
+  EXPECT_TRUE(from_fits.at("flag").data == from_ecsv.at("flag").data);
+  EXPECT_EQ(read_catalogue_header(path).get_double("PIXSCALE"), 0.2);
+  EXPECT_EQ(read_catalogue_header(fits).get_double("PIXSCALE"), 0.2);
+}
+
+TEST(EcsvRead, BadFilesNameTheProblem) {
+  TempDir dir;
+  auto write = [&](const std::string& name, const std::string& text) {
+    testing::write_bytes(dir.file(name), text);
+    return dir.file(name);
+  };
+  expect_error([&] { read_catalogue(write("a.txt", "x,y\n1,2\n")); }, ErrorCode::kInvalidArgument,
+               {"a.txt", "neither a FITS nor an ECSV catalogue"});
+  expect_error([&] { read_catalogue(dir.file("missing.ecsv")); }, ErrorCode::kNotFound, {"missing.ecsv"});
+  const std::string head = "# %ECSV 1.0\n# ---\n# datatype:\n# - {name: a, datatype: float64}\n# - {name: b, datatype: int64}\n";
+  expect_error([&] { read_ecsv(write("r.ecsv", head + "a b\n1.5 2\n3\n")); }, ErrorCode::kInvalidArgument,
+               {"r.ecsv:7", "1 fields for 2 columns"});
+  expect_error([&] { read_ecsv(write("n.ecsv", head + "a b\n1.5 x\n")); }, ErrorCode::kInvalidArgument,
+               {"n.ecsv:6", "column 'b'", "'x'"});
+  expect_error([&] { read_ecsv(write("h.ecsv", head + "b a\n1 2\n")); }, ErrorCode::kInvalidArgument,
+               {"column-name line"});
+  expect_error([&] {
+    read_ecsv(write("s.ecsv", "# %ECSV 1.0\n# ---\n# datatype:\n# - {name: a, datatype: string}\na\nx\n"));
+  }, ErrorCode::kInvalidArgument, {"column 'a'", "string"});
+  // astropy's comma-delimited ECSV reads too.
+  const Table c = read_ecsv(write("c.ecsv", "# %ECSV 1.0\n# ---\n# delimiter: ','\n# datatype:\n# - {name: a, unit: pix, datatype: float32}\n"
+                                            "# - {name: b, datatype: bool}\na,b\n0.5,True\n-1,False\n"));
+  EXPECT_EQ(c.at("a").unit, "pix");
+  EXPECT_TRUE(c.at("b").data == ColumnData(std::vector<bool>{true, false}));
+}
+
+// Column descriptions also as TCOMMn (long ones with CONTINUE), read back in full; TCOMMn is
+// not a header card of the table read back.
+TEST(FitsTable, DescriptionsAsTcommCards) {
+  TempDir dir;
+  Table t;
+  const std::string long_text(150, 'd');
+  t.add("flux", std::vector<double>{1, 2}, "adu", "flux in the image units");
+  t.add("e", std::vector<double>{0, 0}, "", long_text);
+  t.add("ok", std::vector<bool>{true, false});
+  const std::string path = dir.file("t.fits");
+  write_fits_table(path, t);
+  fitsfile* f = nullptr;
+  int status = 0;
+  fits_open_file(&f, (path + "[CATALOG]").c_str(), READONLY, &status);
+  char value[FLEN_VALUE] = {0};
+  fits_read_key(f, TSTRING, "TCOMM1", value, nullptr, &status);
+  EXPECT_EQ(status, 0);
+  EXPECT_STREQ(value, "flux in the image units");
+  char tform[FLEN_VALUE] = {0};
+  fits_read_key(f, TSTRING, "TFORM3", tform, nullptr, &status);
+  EXPECT_STREQ(tform, "1L");
+  int exists = 0;
+  fits_read_key(f, TSTRING, "TCOMM3", value, nullptr, &exists);
+  EXPECT_NE(exists, 0);  // no description, no card
+  fits_close_file(f, &status);
+  const Table r = read_fits_table(path);
+  EXPECT_EQ(r.at("e").description, long_text);
+  EXPECT_EQ(r.at("flux").unit, "adu");
+  EXPECT_FALSE(r.header().contains("TCOMM1"));
+  EXPECT_FALSE(r.header().contains("LONGSTRN"));
+  EXPECT_EQ(r.at("ok").data.index(), 4u);
 }
 
 }  // namespace

@@ -27,8 +27,9 @@ struct ModelNode {
 class ProfileModel {
  public:
   // From stacked sums: kFailedPrecondition for a bin with Σ R_T <= 0 (naming it). Nodes of
-  // empty sub-bins are dropped.
-  static ProfileModel from_sums(const ProfileSums& sums);
+  // empty sub-bins are dropped; with leave_out_empty, so are bins with no sources (the model
+  // then has the profile's non-empty bins, as the fits take them).
+  static ProfileModel from_sums(const ProfileSums& sums, bool leave_out_empty = false);
   static ProfileModel area_average(const RadialBins& bins, const ModelGridOptions& grid = {});
   // The same for bins given by their edges, not necessarily contiguous (e.g. the theta_lo and
   // theta_hi columns of a profile file); kInvalidArgument for unequal lengths or lo >= hi.

@@ -45,13 +45,18 @@ struct Profile {
   int num_catalogues = 0;  // parts given (the resampling units)
   int bootstrap_samples = 0;
   std::uint64_t seed = 0;
-  // Row-major N×N covariances of g_T and g_X (jackknife or bootstrap; diagonal otherwise).
+  // Row-major N×N covariances of g_T and g_X (jackknife or bootstrap; diagonal otherwise);
+  // the rows and columns of empty bins are NaN.
   std::vector<double> cov_t, cov_x;
+  // Bins with no sources: their row is NaN with n_sources = 0 (not an error).
+  std::vector<std::size_t> empty_bins;
 };
 
 // parts: one ProfileSums per catalogue (or per resampling unit); their sum is the stack.
-// kFailedPrecondition for a bin with no sources or Σ R_T <= 0 (naming it), also in any jackknife
-// or bootstrap resample; kInvalidArgument for jackknife/bootstrap with fewer than 2 parts.
+// A bin with no sources in the stack is a NaN row with n_sources = 0 (listed in empty_bins);
+// kFailedPrecondition if every bin is empty, or for a bin with sources but Σ R_T <= 0 (naming
+// it), also in any jackknife or bootstrap resample; kInvalidArgument for jackknife/bootstrap
+// with fewer than 2 parts.
 Profile estimate_profile(const std::vector<ProfileSums>& parts, const ErrorOptions& errors = {});
 
 ProfileSums total(const std::vector<ProfileSums>& parts);  // kInvalidArgument for none

@@ -1,9 +1,14 @@
 #pragma once
-// Files of the profile analysis, all plain CSV with `# key: value` comment lines:
+// Files of the profile analysis:
 //  * the profile: one row per bin, columns
 //      theta_lo,theta_hi,theta_mean,g_t,g_t_err,g_x,g_x_err,r_t,n_sources,
 //      g_t_global,g_x_global,r_x,sum_r_t,sum_w
-//    (arcsec; theta_mean is R_T-weighted; g_*_global use the global mean response);
+//    (arcsec; theta_mean is R_T-weighted; g_*_global use the global mean response), or CLMM's
+//    names (radius_min,radius,radius_max,gt,gt_err,gx,gx_err,n_src, then ours); as ECSV (units
+//    and a description per column, the metadata as `meta`), plain CSV (one header line, no
+//    comments: what astropy's ascii.csv, pandas and numpy read) or commented CSV (the metadata
+//    as `# key: value` lines first). A bin with no sources is a row with n = 0 and NaN values;
+//  * the other files are CSV with `# key: value` comment lines:
 //  * the model (`PROFILE.csv.model`): columns bin,theta,weight, the forward-model nodes of each
 //    bin with weights summing to 1 per bin (ProfileModel); also usable as pseudo-galaxies
 //    (θ, response) for any Σ R g / Σ R model;
@@ -23,7 +28,26 @@ namespace anacal::analysis {
 // Ordered `# key: value` lines.
 using Metadata = std::vector<std::pair<std::string, std::string>>;
 
+// The commented-CSV profile in the default style (arcsec).
 void write_profile_csv(const std::string& path, const Profile& profile, const Metadata& meta, bool overwrite = false);
+
+enum class ProfileFormat { kCsv, kCommentedCsv, kEcsv };
+enum class ProfileStyle { kAnacal, kClmm };
+struct ProfileTableOptions {
+  ProfileFormat format = ProfileFormat::kCommentedCsv;
+  ProfileStyle style = ProfileStyle::kAnacal;
+  // Radii in physical Mpc (each arcsec radius divided by arcsec_per_mpc, > 0); the default
+  // style then names them r_lo, r_hi, r_mean (theta_* are always arcsec).
+  bool radius_mpc = false;
+  double arcsec_per_mpc = 0;
+};
+// "auto" (from the extension: .ecsv = ECSV, anything else = plain CSV), "csv", "commented-csv"
+// or "ecsv"; kInvalidArgument naming --format otherwise.
+ProfileFormat parse_profile_format(const std::string& text, const std::string& path);
+ProfileStyle parse_profile_style(const std::string& text);  // "anacal" | "clmm"
+// The profile as the table the options ask for: column names, units, descriptions, the bins.
+void write_profile_table(const std::string& path, const Profile& profile, const Metadata& meta,
+                         const ProfileTableOptions& options, bool overwrite = false);
 
 // A CSV read back: metadata, column names and rows of numbers (nan and inf allowed).
 struct CsvTable {

@@ -74,15 +74,27 @@ LensCenter parse_lens_center(std::string_view text);
 
 struct ProfileOutputs {
   std::string profile;     // required
+  ProfileTableOptions table;  // format, style, radius unit (profile_table_options)
   std::string model;       // "" = none
   std::string covariance;  // "" = none; needs jackknife or bootstrap errors
   std::string sums;        // "" = none
   bool overwrite = false;
 };
+// The profile table's options from the option texts (--format, --style, --radius-unit arcsec |
+// mpc, as `anacal-cli profile` spells them): Mpc radii need --z-lens and use the run's cosmology
+// and constants. kInvalidArgument naming the option.
+ProfileTableOptions profile_table_options(const ProfileRequest& request, const std::string& path,
+                                          const std::string& format, const std::string& style,
+                                          const std::string& radius_unit);
+// After compute_profile: "" if every bin has sources, else the warning naming the empty bins
+// (their rows are n = 0 and NaN; the model and covariance files leave them out).
+std::string empty_bins_warning(const ProfileRun& run);
+
 // kInvalidArgument if a covariance is asked for without jackknife/bootstrap errors; kAlreadyExists
 // if an output exists and !overwrite. Call before compute_profile to refuse before any work.
 void check_profile_outputs(const ProfileRun& run, const ProfileOutputs& outputs);
 // Sums, model and covariance first, the profile (whose header names them) last; each atomic.
+// Empty bins are left out of the model and the covariance (named by their `empty_bins` line).
 void write_profile_outputs(const ProfileRun& run, const ProfileOutputs& outputs);
 
 }  // namespace anacal::analysis

@@ -1,6 +1,6 @@
 #pragma once
 // Catalogues: typed columns with units, written as FITS BINTABLE (default, EXTNAME = CATALOG)
-// or ECSV, and read back from FITS.
+// or ECSV, and read back from either (read_catalogue tells them apart).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -66,5 +66,21 @@ Table read_fits_table(const std::string& path, const HduSelector& hdu = HduSelec
 void write_ecsv(const std::string& path, const Table& table, bool overwrite = false);
 // The text write_ecsv() writes, in memory; `name` names the catalogue in errors.
 std::string ecsv_bytes(const Table& table, const std::string& name = "catalogue");
+
+// Reads an ECSV table: numeric and bool columns (float64, float32, integers, bool) with their
+// units and descriptions, the `meta` entries as header cards (quoted = string; integers, floats,
+// booleans typed as FITS would) and HISTORY/COMMENT lists. Space or comma delimiter; string,
+// masked and multidimensional columns are refused (kInvalidArgument naming the file, line, column).
+Table read_ecsv(const std::string& path);
+
+enum class CatalogueFormat { kFits, kEcsv };
+// From the first bytes: FITS ('SIMPLE  =', or gzip, which CFITSIO opens) or ECSV ('# %ECSV').
+// kInvalidArgument naming both formats for anything else; kNotFound for a missing file.
+CatalogueFormat catalogue_format(const std::string& path);
+// The one reader for catalogues every command takes (shear, profile, fit catalog, the server's
+// calls): read_fits_table (HDU CATALOG, else the first table) or read_ecsv.
+Table read_catalogue(const std::string& path);
+// The catalogue's header cards (FITS: HDU 1, where measure writes its table; ECSV: the meta).
+Header read_catalogue_header(const std::string& path);
 
 }  // namespace anacal::io
