@@ -57,6 +57,7 @@ struct CatalogFitCliOptions {
   // Outputs.
   std::string output;
   std::string chain_out;
+  std::string profile_format = "auto";
   bool overwrite = false;
 };
 
@@ -92,7 +93,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
   if (!o.output.empty()) {
     out.profile = o.output;
     out.model = o.output + ".model";
-    out.table = analysis::profile_table_options(q, o.output, "auto", "anacal", "arcsec");  // .ecsv or CSV
+    out.table = analysis::profile_table_options(q, o.output, o.profile_format, "anacal", "arcsec");
     out.overwrite = o.overwrite;
     // Neither output may replace a catalogue it is computed from.
     for (const auto& path : {out.profile, out.model}) io::check_output_not_input(path, o.catalogues);
@@ -261,6 +262,10 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   o->fit.add_run(*cmd);
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   cmd->add_option("-o,--output", o->output, "Also write the profile (.ecsv = ECSV, else CSV; and PROFILE.model)");
+  cmd->add_option("--profile-format", o->profile_format,
+                  "Format of the -o profile: auto (.ecsv = ECSV, else CSV), csv, commented-csv or ecsv (as profile --format)")
+      ->check(CLI::IsMember({"auto", "csv", "commented-csv", "ecsv"}))
+      ->capture_default_str();
   cmd->add_option("--chain-out", o->chain_out,
                   "Write the MCMC chain as a FITS table (step, walker, log10_mass, concentration, log_prob; "
                   "needs --local and the MCMC)");

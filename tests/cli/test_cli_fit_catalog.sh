@@ -21,7 +21,8 @@ prof=(--center 299.5,299.5 --bins linear:25:60:3 --twins scene --sectors 8)
 quick=(--walkers 16 --steps 1500 --burn 500 --seed 3 --threads 2 --concentration fixed:4)
 base=(--z-lens 0.25 --z-source 1.0)
 
-check catalog-json 0 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" "${quick[@]}" --format json -o "$work/p.csv"
+check catalog-json 0 "$cli" fit catalog --local "${cats[@]}" "${prof[@]}" "${base[@]}" "${quick[@]}" --format json -o "$work/p.csv" \
+  --profile-format commented-csv
 cp "$work/out" "$work/catalog.json"
 expect_grep catalog-note 'covariance: the profile.s own jackknife covariance \(8 units, divided by the Hartlap factor 0.42857' "$work/err"
 # The jackknife covariance of 3 bins over 8 units is divided by the Hartlap factor (8 - 3 - 2)/(8 - 1).

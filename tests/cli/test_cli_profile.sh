@@ -34,7 +34,7 @@ t = table(allr); del t['fpfs_dw_dg2']; t.write(f'{d}/missing.fits', format='fits
 t = table(allr); del t.meta['PIXSCALE']; t.write(f'{d}/noscale.fits', format='fits')
 PY
 
-check whole 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/whole.csv" --errors none
+check whole 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/whole.csv" --errors none --format commented-csv
 expect_grep header '^theta_lo,theta_hi,theta_mean,g_t,g_t_err,g_x,g_x_err,r_t,n_sources' "$work/whole.csv"
 expect_grep meta-center '^# center_x: 2500$' "$work/whole.csv"
 expect_grep meta-edges '^# edges_arcsec: 15,47,79,' "$work/whole.csv"
@@ -58,15 +58,15 @@ for b in range(15):
 check halves 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/halves.csv" --errors none
 expect_ok halves-equal-whole bash -c "diff <(grep -v '^#' '$work/whole.csv') <(grep -v '^#' '$work/halves.csv') && diff <(grep -v '^#' '$work/whole.csv.model') <(grep -v '^#' '$work/halves.csv.model')"
 
-check jackknife-cov 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/jk.csv" --covariance-out "$work/cov.csv"
+check jackknife-cov 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/jk.csv" --covariance-out "$work/cov.csv" --format commented-csv
 expect_grep jk-method '^# error_method: jackknife$' "$work/jk.csv"
 expect_ok cov-shape bash -c "[[ \$(grep -vc '^#' '$work/cov.csv') == 15 ]] && [[ \$(grep -v '^#' '$work/cov.csv' | head -1 | tr ',' '\n' | wc -l) == 15 ]]"
-check grouped 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/grouped.csv" --group-size 2
+check grouped 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/grouped.csv" --group-size 2 --format commented-csv
 expect_grep grouped-units '^# resampling_units: 1$' "$work/grouped.csv"
 expect_grep grouped-shape '^# error_method: shape$' "$work/grouped.csv"
 check group-not-divisor 3 "$cli" profile "$work/half1.fits" "$work/half2.fits" "$work/whole.fits" --center 2500,2500 -o "$work/g3.csv" --group-size 2
 expect_grep group-msg 'group-size' "$work/err"
-check sectors 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/sectors.csv" --sectors 8 --errors jackknife --covariance-out "$work/sectors_cov.csv"
+check sectors 0 "$cli" profile "$work/whole.fits" --center 2500,2500 -o "$work/sectors.csv" --sectors 8 --errors jackknife --covariance-out "$work/sectors_cov.csv" --format commented-csv
 expect_grep sectors-units '^# resampling_units: 8$' "$work/sectors.csv"
 expect_ok sectors-zero-error "$py" -c "
 import numpy as np
@@ -84,11 +84,11 @@ check sums-other-bins 3 "$cli" profile "$work/half2.fits" --sums "$work/s1.sums"
 expect_grep sums-other-bins-msg 's1.sums' "$work/err"
 check nothing 3 "$cli" profile -o "$work/z.csv"
 check no-center 3 "$cli" profile "$work/half2.fits" -o "$work/z.csv"
-check bootstrap 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/bs.csv" --errors bootstrap:20 --seed 7 --no-model
+check bootstrap 0 "$cli" profile "$work/half1.fits" "$work/half2.fits" --center 2500,2500 -o "$work/bs.csv" --errors bootstrap:20 --seed 7 --no-model --format commented-csv
 expect_grep bs-seed '^# bootstrap_seed: 7$' "$work/bs.csv"
 expect_ok no-model bash -c "[[ ! -e '$work/bs.csv.model' ]]"
 
-check mpc 0 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins edges:0.2,0.5,1.0 --bins-unit mpc --z-lens 0.25 -o "$work/mpc.csv"
+check mpc 0 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins edges:0.2,0.5,1.0 --bins-unit mpc --z-lens 0.25 -o "$work/mpc.csv" --format commented-csv
 expect_grep mpc-edges '^# edges_arcsec: 49\.5' "$work/mpc.csv"
 check log 0 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins log:20:400:6 -o "$work/log.csv" --pixel-scale 0.2
 expect_grep log-rows '^400,|,400,' "$work/log.csv"
@@ -114,8 +114,10 @@ check outside-allowed 0 "$cli" profile "$work/whole.fits" --center 5100,2500 --a
 check mpc-no-z 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins-unit mpc --bins edges:0.2,1 -o "$work/y.csv"
 expect_grep mpc-no-z-msg "z-lens" "$work/err"
 check jk-one 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --errors jackknife -o "$work/y.csv"
-check empty-bin 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins edges:15,100,800,900 -o "$work/y.csv"
-expect_grep empty-bin-msg "bin 2 \[800, 900\)" "$work/err"
+# An empty bin is a row with n = 0 and NaN values plus a warning naming it, not an error.
+check empty-bin 0 "$cli" profile "$work/whole.fits" --center 2500,2500 --bins edges:15,100,800,900 -o "$work/e.csv"
+expect_grep empty-bin-msg "warning: bin 2 \[800, 900\) arcsec has no sources" "$work/err"
+expect_grep empty-bin-row '^800,900,nan,nan,nan,nan,nan,nan,0,' "$work/e.csv"
 check cov-shape-errors 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --covariance-out "$work/c.csv" -o "$work/y.csv"
 check bad-errors 3 "$cli" profile "$work/whole.fits" --center 2500,2500 --errors bootstrap:x -o "$work/y.csv"
 check no-file 2 "$cli" profile "$work/none.fits" --center 1,1 -o "$work/y.csv"

@@ -422,9 +422,9 @@ TEST(EcsvRead, BadFilesNameTheProblem) {
   expect_error([&] { read_catalogue(dir.file("missing.ecsv")); }, ErrorCode::kNotFound, {"missing.ecsv"});
   const std::string head = "# %ECSV 1.0\n# ---\n# datatype:\n# - {name: a, datatype: float64}\n# - {name: b, datatype: int64}\n";
   expect_error([&] { read_ecsv(write("r.ecsv", head + "a b\n1.5 2\n3\n")); }, ErrorCode::kInvalidArgument,
-               {"r.ecsv:7", "1 fields for 2 columns"});
+               {"r.ecsv:8", "1 fields for 2 columns"});
   expect_error([&] { read_ecsv(write("n.ecsv", head + "a b\n1.5 x\n")); }, ErrorCode::kInvalidArgument,
-               {"n.ecsv:6", "column 'b'", "'x'"});
+               {"n.ecsv:7", "column 'b'", "'x'"});
   expect_error([&] { read_ecsv(write("h.ecsv", head + "b a\n1 2\n")); }, ErrorCode::kInvalidArgument,
                {"column-name line"});
   expect_error([&] {
