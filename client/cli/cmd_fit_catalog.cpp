@@ -213,7 +213,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
 void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
   auto o = std::make_shared<CatalogFitCliOptions>();
   CLI::App* cmd = fit.add_subcommand("catalog", "Profile + covariance + NFW fit of FPFS catalogues in one step");
-  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS) from anacal-cli measure, stacked")
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS or ECSV) from anacal-cli measure, stacked")
       ->required()
       ->check(CLI::ExistingFile);
   // Exactly one of the two centres (a usage error otherwise, as the required --center was).

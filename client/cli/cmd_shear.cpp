@@ -76,7 +76,7 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
 void register_shear(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<ShearOptions>();
   CLI::App* cmd = app.add_subcommand("shear", "Shear estimate of FPFS catalogues with a jackknife error");
-  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS or ECSV)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--jackknife-groups", o->groups, "Spatial jackknife groups per catalogue")->check(number_rule("--jackknife-groups", 2, 100000));
   cmd->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cmd->callback([o, &global] { run_shear(*o, global); });

@@ -12,6 +12,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -123,8 +124,14 @@ class DaemonTests(unittest.TestCase):
         # docs/design/service.md: the conventions are stated in every catalogue header, streamed or written.
         t = self.client.measure(self.image, psf=PSF, server_path=True)
         volatile = {"EXTNAME", "DATE", "CHECKSUM", "DATASUM", "COMMENT", "HISTORY", "comments", "LONGSTRN"}
-        missing = [k for k in self.local.meta if k not in volatile and k not in t.meta]
+        # TCOMMn (column descriptions, which astropy leaves in meta) are the streamed columns' descriptions.
+        tcomm = re.compile(r"TCOMM\d+$")
+        missing = [k for k in self.local.meta if k not in volatile and not tcomm.match(k) and k not in t.meta]
         self.assertEqual(missing, [], "schema header cards missing from the stream")
+        names = self.local.colnames
+        for k in self.local.meta:
+            if tcomm.match(k):
+                self.assertEqual(t[names[int(k[5:]) - 1]].description, self.local.meta[k], k)
         for key in ("PIXCONV", "XAXIS", "YAXIS", "SHEARCON"):
             self.assertEqual(t.meta[key], self.local.meta[key], key)
 
