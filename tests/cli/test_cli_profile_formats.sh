@@ -85,9 +85,22 @@ expect_grep fit-empty-note 'bin\(s\) 4 have no sources' "$work/err"
 expect_grep fit-empty-json '"empty_bins_left_out": "4"' "$work/out"
 check fit-skips-empty-cov 0 "$cli" fit profile --profile "$work/empty.csv" --covariance "$work/none.csv" "${fit[@]}" --concentration fixed:4 --optimize-only
 check fit-galaxies-empty 0 "$cli" fit profile --profile "$work/empty.csv" --model galaxies "${fit[@]}" --concentration fixed:4 --optimize-only
+check fit-catalog-empty 0 "$cli" fit catalog "$work/cat.fits" --center 511.5,511.5 --bins edges:10,40,70,100,300,400 --errors shape \
+  "${fit[@]}" --concentration fixed:4 --optimize-only --format json -o "$work/fc.ecsv"
+expect_grep fit-catalog-empty-note 'bin 4 \[300, 400\) arcsec has no sources' "$work/err"
+expect_grep fit-catalog-empty-json '"empty_bins_left_out": "4"' "$work/out"
+pycheck empty-ecsv "
+import numpy as np
+from astropy.table import QTable
+t = QTable.read('$work/fc.ecsv')
+assert t['n_sources'][4] == 0 and np.isnan(t['g_t'][4]) and t.meta['EMPTY_BINS'] == '4', (t[4], t.meta.get('EMPTY_BINS'))
+"
 check fit-ecsv-profile 0 "$cli" fit profile --profile "$work/clmm.ecsv" "${fit[@]}" --concentration fixed:4 --optimize-only
 check fit-mpc-refused 3 "$cli" fit profile --profile "$work/mpc.ecsv" "${fit[@]}" --concentration fixed:4 --optimize-only
 expect_grep fit-mpc-msg 'radius-unit arcsec' "$work/err"
+check profile-clmm-csv 0 "$cli" profile "$work/cat.fits" "${bins[@]}" --style clmm -o "$work/clmm.csv"
+check fit-clmm-csv-refused 3 "$cli" fit profile --profile "$work/clmm.csv" "${fit[@]}" --concentration fixed:4 --optimize-only
+expect_grep fit-clmm-csv-msg 'does not say its radius unit' "$work/err"
 
 # 4. --chain-out: walkers x kept steps rows, header; refused without the MCMC or remotely.
 check chain 0 "$cli" fit profile --profile "$work/p_fits.csv" "${fit[@]}" --chain-out "$work/chain.fits"
@@ -104,13 +117,14 @@ check chain-exists 2 "$cli" fit profile --profile "$work/p_fits.csv" "${fit[@]}"
 check chain-optimize-only 3 "$cli" fit profile --profile "$work/p_fits.csv" "${fit[@]}" --concentration fixed:4 --optimize-only --chain-out "$work/c2.fits"
 check chain-remote 3 "$cli" fit profile --profile "$work/p_fits.csv" --z-lens 0.3 --z-source 1.0 --chain-out "$work/c3.fits"
 expect_grep chain-remote-msg 'needs --local' "$work/err"
+check chain-no-kept-steps 3 "$cli" fit profile --profile "$work/p_fits.csv" --z-lens 0.3 --z-source 1.0 --local --walkers 8 --steps 40 --burn 40 --chain-out "$work/c4.fits"
 check chain-catalog 0 "$cli" fit catalog "$work/cat.fits" "${bins[@]}" "${fit[@]}" --concentration fixed:4 --chain-out "$work/chain2.fits"
 pycheck chain-catalog-rows "
 from astropy.table import Table
 t = Table.read('$work/chain2.fits')
 assert len(t) == 8 * 20 and 'concentration' not in t.colnames, (len(t), t.colnames)
 "
-expect_ok no-chain-left bash -c "[[ ! -e '$work/c2.fits' && ! -e '$work/c3.fits' ]]"
+expect_ok no-chain-left bash -c "[[ ! -e '$work/c2.fits' && ! -e '$work/c3.fits' && ! -e '$work/c4.fits' ]]"
 
 # 5. FITS catalogues: TCOMMn beside the TTYPE comment, units, logicals.
 pycheck fits-cards "
