@@ -66,18 +66,25 @@ HeaderValue header_value(const YAML::Node& node) {
 }
 
 void add_meta_entry(Header& h, const std::string& key, const YAML::Node& value) {
-  if (value.IsSequence() && (key == "HISTORY" || key == "COMMENT")) {
-    for (const auto& v : value)
-      if (v.IsScalar()) key == "HISTORY" ? h.add_history(v.Scalar()) : h.add_comment(v.Scalar());
-  } else if (value.IsScalar()) {
+  const bool commentary = key == "HISTORY" || key == "COMMENT" || key == "history" || key == "comments";
+  auto add_text = [&](const std::string& text) {
+    key == "HISTORY" || key == "history" ? h.add_history(text) : h.add_comment(text);
+  };
+  if (commentary) {
+    if (value.IsScalar()) add_text(value.Scalar());
+    if (value.IsSequence())
+      for (const auto& v : value)
+        if (v.IsScalar()) add_text(v.Scalar());
+  } else if (value.IsScalar() && key.find_first_not_of(' ') != std::string::npos) {
     h.set(key, header_value(value));
-  }  // nested meta (astropy's own) has no FITS card: skipped
+  }  // nested meta (astropy's own, e.g. __serialized_columns__) has no FITS card: skipped
 }
 
 bool parse_field(std::string_view s, Kind kind, double& d, float& f, std::int64_t& i, bool& b) {
   const char* first = s.data();
   const char* last = s.data() + s.size();
   if (s.empty()) return false;
+  if (s == "\"\"" && kind != Kind::kDouble && kind != Kind::kFloat) return false;
   if (kind == Kind::kBool) {
     if (s == "True" || s == "true" || s == "1") return b = true, true;
     if (s == "False" || s == "false" || s == "0") return b = false, true;
@@ -88,7 +95,8 @@ bool parse_field(std::string_view s, Kind kind, double& d, float& f, std::int64_
     const auto [p, ec] = std::from_chars(first, last, i);
     return ec == std::errc() && p == last;
   }
-  if (s == "nan" || s == "NaN" || s == "-nan") {
+  // "" is astropy's masked (missing) value: NaN for floats; integers and booleans have none.
+  if (s == "nan" || s == "NaN" || s == "-nan" || s == "\"\"") {
     d = std::numeric_limits<double>::quiet_NaN();
     f = std::numeric_limits<float>::quiet_NaN();
     return true;
@@ -198,8 +206,6 @@ Table read_ecsv(const std::string& path) {
   while (next_line(line)) {
     if (line.find_first_not_of(" \t") == std::string_view::npos) continue;
     if (line.front() == '#') continue;
-    if (line.find('"') != std::string_view::npos)
-      bad(path + ":" + std::to_string(line_number), "quoted fields (string or masked values) are not supported");
     const auto fields = split(line);
     if (fields.size() != specs.size())
       bad(path + ":" + std::to_string(line_number),
@@ -211,7 +217,8 @@ Table read_ecsv(const std::string& path) {
       bool b = false;
       if (!parse_field(fields[k], specs[k].kind, d, f, i, b))
         bad(path + ":" + std::to_string(line_number),
-            "column '" + specs[k].name + "': '" + std::string(fields[k]) + "' is not a valid value");
+            "column '" + specs[k].name + "': '" + std::string(fields[k]) + "' is not a valid value" +
+                (fields[k].find('"') != std::string_view::npos ? " (quoted and masked values: only \"\" in float columns)" : ""));
       switch (specs[k].kind) {
         case Kind::kDouble: dv[k].push_back(d); break;
         case Kind::kFloat: fv[k].push_back(f); break;

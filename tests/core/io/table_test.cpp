@@ -430,6 +430,11 @@ TEST(EcsvRead, BadFilesNameTheProblem) {
   expect_error([&] {
     read_ecsv(write("s.ecsv", "# %ECSV 1.0\n# ---\n# datatype:\n# - {name: a, datatype: string}\na\nx\n"));
   }, ErrorCode::kInvalidArgument, {"column 'a'", "string"});
+  // astropy writes a masked float as "": NaN; a masked integer has no value to read.
+  const Table masked = read_ecsv(write("m.ecsv", head + "a b\n\"\" 2\n"));
+  EXPECT_TRUE(std::isnan(masked.as_double("a")[0]));
+  expect_error([&] { read_ecsv(write("mi.ecsv", head + "a b\n1 \"\"\n")); }, ErrorCode::kInvalidArgument,
+               {"mi.ecsv:7", "column 'b'", "only \"\" in float columns"});
   // astropy's comma-delimited ECSV reads too.
   const Table c = read_ecsv(write("c.ecsv", "# %ECSV 1.0\n# ---\n# delimiter: ','\n# datatype:\n# - {name: a, unit: pix, datatype: float32}\n"
                                             "# - {name: b, datatype: bool}\na,b\n0.5,True\n-1,False\n"));

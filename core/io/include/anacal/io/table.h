@@ -70,7 +70,8 @@ std::string ecsv_bytes(const Table& table, const std::string& name = "catalogue"
 // Reads an ECSV table: numeric and bool columns (float64, float32, integers, bool) with their
 // units and descriptions, the `meta` entries as header cards (quoted = string; integers, floats,
 // booleans typed as FITS would) and HISTORY/COMMENT lists. Space or comma delimiter; string,
-// masked and multidimensional columns are refused (kInvalidArgument naming the file, line, column).
+// multidimensional columns and masked integers are refused (kInvalidArgument naming the file, line,
+// column); a masked float ("", as astropy writes NaN of a masked column) reads as NaN.
 Table read_ecsv(const std::string& path);
 
 enum class CatalogueFormat { kFits, kEcsv };
