@@ -23,6 +23,13 @@ check profile-fits 0 "$cli" profile "$work/cat.fits" "${bins[@]}" -o "$work/p_fi
 check profile-ecsv-cat 0 "$cli" profile "$work/cat.ecsv" "${bins[@]}" -o "$work/p_ecsv.csv"
 expect_ok profile-same-bytes cmp "$work/p_fits.csv" "$work/p_ecsv.csv"
 expect_ok model-same-bytes bash -c "diff <(grep -v '^# profile:' '$work/p_fits.csv.model') <(grep -v '^# profile:' '$work/p_ecsv.csv.model')"
+# An ECSV written by astropy (NaN ra/dec as masked "", astropy's own meta) reads the same.
+pycheck astropy-ecsv "
+from astropy.table import Table
+Table.read('$work/cat.fits').write('$work/astropy.ecsv')
+"
+check shear-astropy-ecsv 0 "$cli" shear "$work/astropy.ecsv" --format json
+expect_ok shear-astropy-same diff "$work/shear_fits.json" "$work/out"
 printf 'x,y\n1,2\n' >"$work/plain.txt"
 check neither-format 3 "$cli" shear "$work/plain.txt"
 expect_grep neither-names-both 'neither a FITS nor an ECSV catalogue' "$work/err"
