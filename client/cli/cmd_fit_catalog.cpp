@@ -25,6 +25,7 @@
 #include "settings_options.h"
 #include "fit_options.h"
 #include "fit_remote.h"
+#include "remote/remote.h"
 #include "anacal/proto_repeated.h"
 
 namespace anacal::cli {
@@ -69,7 +70,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     core::fail(ErrorCode::kInvalidArgument, "--richness-bin needs two comma-separated values (LO,HI)");
   std::vector<std::string> inputs = o.catalogues;
   if (!o.covariance.empty()) inputs.push_back(o.covariance);
-  o.fit.check_chain_out(o.chain_out, o.local, o.overwrite, inputs);
+  o.fit.check_chain_out(o.chain_out, o.local || !remote::server_named(global.remote), o.overwrite, inputs);
   if (!o.chain_out.empty() && !o.output.empty()) io::check_outputs_distinct({o.chain_out, o.output, o.output + ".model"});
 
   analysis::ProfileRequest q;
@@ -138,7 +139,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     c.variant = o.variant;
     c.threads = o.fit.threads;
     double n_clusters = 0;
-    if (o.local) {
+    if (o.local || !remote::server_named(global.remote)) {
       const cov::CovarianceResult cr = cov::run_covariance(c);
       r.data.covariance = cr.total;
       n_clusters = cr.n_clusters;
@@ -192,7 +193,7 @@ void run_fit_catalog(const CatalogFitCliOptions& o, const GlobalOptions& global)
     for (std::size_t b : dropped) list += (list.empty() ? "" : ",") + std::to_string(b);
     notes.emplace_back("empty_bins_left_out", list);
   }
-  if (!o.local) {  // the profile is built here from the local catalogues; anacald fits it
+  if (!o.local && remote::server_named(global.remote)) {  // the profile is built here from the local catalogues; anacald fits it
     const v1::FitProfileResponse resp = fit_profile_remote(r, global, notes);
     std::cout << (o.format == "json" ? resp.json() : resp.text());
     if (!resp.usable()) note(global, "fit catalog: the fit is not usable: " + resp.message());
@@ -268,9 +269,9 @@ void add_fit_catalog(CLI::App& fit, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--chain-out", o->chain_out,
                   "Write the MCMC chain as a FITS table (step, walker, log10_mass, concentration, log_prob; "
-                  "needs --local and the MCMC)");
+                  "needs the fit in this process and the MCMC)");
   cmd->add_flag("--overwrite", o->overwrite, "Replace existing outputs");
-  cmd->add_flag("--local", o->local, "Fit in this process (default: on anacald, see --server)");
+  cmd->add_flag("--local", o->local, "Fit in this process (the default unless --server or ANACAL_SERVER names an anacald)");
   cmd->callback([o, &global] { run_fit_catalog(*o, global); });
 }
 

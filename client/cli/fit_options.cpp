@@ -74,7 +74,8 @@ void FitModelOptions::check_chain_out(const std::string& path, bool local, bool 
     core::fail(core::ErrorCode::kInvalidArgument, "--chain-out needs the MCMC: drop --optimize-only (and keep --steps > --burn)");
   if (!local)
     core::fail(core::ErrorCode::kInvalidArgument,
-               "--chain-out needs --local: anacald's fit returns the summary, not the chain");
+               "--chain-out needs the fit in this process (--local, or no --server/ANACAL_SERVER): anacald's fit "
+               "returns the summary, not the chain");
   if (steps <= burn)
     core::fail(core::ErrorCode::kInvalidArgument, "--chain-out needs steps after burn-in (--steps " + std::to_string(steps) +
                                                       " <= --burn " + std::to_string(burn) + ")");

@@ -3,7 +3,7 @@
 # shear and profile; profile tables as ECSV (astropy Quantity columns), plain CSV (astropy's
 # ascii.csv), CLMM's names, radii in Mpc; an empty bin is a NaN row with n = 0 and a warning,
 # and the fits leave it out; --chain-out writes the MCMC chain (walkers x steps rows) and is
-# refused without the MCMC or without --local; FITS catalogues carry TCOMMn and logicals.
+# refused without the MCMC or when the fit runs on anacald; FITS catalogues carry TCOMMn and logicals.
 set -u
 source "$(dirname "$0")/cli_test_lib.sh"
 ref=${ANACAL_REFERENCE_DIR:?}/fpfs
@@ -122,8 +122,8 @@ assert t['step'].min() == 20 and t['step'].max() == 39 and sorted(set(t['walker'
 "
 check chain-exists 2 "$cli" fit profile --profile "$work/p_fits.csv" "${fit[@]}" --chain-out "$work/chain.fits"
 check chain-optimize-only 3 "$cli" fit profile --profile "$work/p_fits.csv" "${fit[@]}" --concentration fixed:4 --optimize-only --chain-out "$work/c2.fits"
-check chain-remote 3 "$cli" fit profile --profile "$work/p_fits.csv" --z-lens 0.3 --z-source 1.0 --chain-out "$work/c3.fits"
-expect_grep chain-remote-msg 'needs --local' "$work/err"
+check chain-remote 3 "$cli" --server 127.0.0.1:1 fit profile --profile "$work/p_fits.csv" --z-lens 0.3 --z-source 1.0 --chain-out "$work/c3.fits"
+expect_grep chain-remote-msg 'needs the fit in this process' "$work/err"
 check chain-no-kept-steps 3 "$cli" fit profile --profile "$work/p_fits.csv" --z-lens 0.3 --z-source 1.0 --local --walkers 8 --steps 40 --burn 40 --chain-out "$work/c4.fits"
 check chain-catalog 0 "$cli" fit catalog "$work/cat.fits" "${bins[@]}" "${fit[@]}" --concentration fixed:4 --chain-out "$work/chain2.fits"
 pycheck chain-catalog-rows "

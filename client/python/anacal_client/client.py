@@ -559,7 +559,8 @@ class Client:
                          **options) -> SimulationResult:
         """An NFW cluster field (ClusterSpec: mass, concentration, z_lens, z_source, lens_mode,
         halo_x, halo_y; FieldSpec: size, seed, rotation, twin ("scene" or "shape"), shear_sign
-        (1 or -1), noise_image, truth, psf_image, ...).
+        (1 or -1), noise_image, truth, psf_image, render_fft ("galsim" or, faster, "compact"),
+        noise_generator ("polar" or, faster, "boxmuller"), ...).
         out: an image path (other outputs beside it as <stem>_<name>.fits) or {name: path}."""
         if mass is not None:
             options["mass"] = mass
@@ -622,13 +623,43 @@ class Client:
     @translated
     def fit_profile(self, theta_lo, theta_hi, g_t, *, sigma=None, covariance=None,
                     covariance_server_path=None, timeout: Optional[float] = None,
-                    **options) -> Dict[str, Any]:
-        """NFW fit of a binned profile (arcsec bins); options are FitProfileRequest fields
-        (z_lens, z_source, concentration="free"|"fixed"|"relation", rmin_mpc, walkers, steps,
-        seed, optimize_only, ...). Returns the FitProfileResponse as a dict."""
+                    **options) -> "FitResult":
+        """NFW fit of a binned profile (arcsec bins) on the server; options are FitProfileRequest
+        fields (z_lens, z_source, concentration="free"|"fixed"|"relation", rmin_mpc, walkers,
+        steps, seed, optimize_only, ...). Returns a FitResult in the schema of `anacal-cli fit
+        profile --format json` (the same as anacal_client.fit_profile, which runs in this process);
+        `result["key"]` reads that JSON."""
+        from .analysis import FitResult
         req = self.fit_request(theta_lo, theta_hi, g_t, sigma=sigma, covariance=covariance,
                                covariance_server_path=covariance_server_path, **options)
-        return self._retrying(lambda: message_to_dict(self._fit.FitProfile(req, **self._kw(timeout))))
+        resp = self._retrying(lambda: self._fit.FitProfile(req, **self._kw(timeout)))
+        return FitResult.from_json(json.loads(resp.json))
+
+    # The light steps run in this process (anacal_client.analysis) with the same results; they are
+    # here too so that a notebook needs one object.
+    @staticmethod
+    def shear(catalogues, **options) -> "ShearResult":
+        """anacal_client.shear (in this process)."""
+        from .analysis import shear
+        return shear(catalogues, **options)
+
+    @staticmethod
+    def profile(catalogues, center=None, **options):
+        """anacal_client.profile (in this process): an astropy Table with units."""
+        from .analysis import profile
+        return profile(catalogues, center, **options)
+
+    @staticmethod
+    def fit_catalog(catalogues, center=None, **options) -> "FitResult":
+        """anacal_client.fit_catalog (in this process)."""
+        from .analysis import fit_catalog
+        return fit_catalog(catalogues, center, **options)
+
+    @staticmethod
+    def covariance(richness_bin, **options) -> "CovarianceResult":
+        """anacal_client.covariance (in this process)."""
+        from .analysis import covariance
+        return covariance(richness_bin, **options)
 
     @staticmethod
     def fit_request(theta_lo, theta_hi, g_t, **options) -> fit_pb2.FitProfileRequest:
@@ -690,6 +721,39 @@ class Client:
             kw.pop("timeout", None)
         for ev in self._jobs.WatchJob(jobs_pb2.WatchJobRequest(job_id=job_id), **kw):
             yield message_to_dict(ev.job)
+
+    @translated
+    def fetch_job(self, job_id: str, directory: Optional[PathLike] = None, *, overwrite: bool = False,
+                  timeout: Optional[float] = None) -> Dict[str, Union[bytes, str]]:
+        """The output files of a succeeded job (FetchJobResult), each checked against its size
+        and SHA-256. Without `directory`: {file name: bytes}. With it: every file is written
+        there atomically under its server name (the directory is created; existing files need
+        overwrite=True, checked before anything is downloaded) and {file name: local path} is
+        returned."""
+        targets: Dict[str, str] = {}
+        if directory is not None:
+            job = self.get_job(job_id)
+            if job.get("state") != "JOB_STATE_SUCCEEDED":
+                raise ValueError(f"job {job_id} is {job.get('state')}: only a succeeded job has results to fetch")
+            os.makedirs(os.fspath(directory), exist_ok=True)
+            for p in job.get("result_location", []):
+                name = os.path.basename(p)
+                if name in ("", ".", "..") or name in targets:
+                    raise ValueError(f"job {job_id}: the server lists an unusable result name '{p}'")
+                targets[name] = os.path.join(os.fspath(directory), name)
+                if os.path.exists(targets[name]) and not overwrite:
+                    raise FileExistsError(f"{targets[name]} exists (pass overwrite=True)")
+        files = _FileCollector()
+        for chunk in self._jobs.FetchJobResult(jobs_pb2.FetchJobResultRequest(job_id=job_id), **self._kw(timeout)):
+            files.add(chunk)
+        done = files.finish()
+        if directory is None:
+            return dict(done)
+        for name, data in done.items():
+            if name not in targets or os.path.basename(name) != name:
+                raise ValueError(f"job {job_id}: the server sent '{name}', which the job does not list")
+            _write_atomic(targets[name], data, overwrite)
+        return {name: targets[name] for name in done}
 
     def wait_job(self, job_id: str, timeout: Optional[float] = None) -> Dict[str, Any]:
         """Watch until the job ends; returns its last state."""

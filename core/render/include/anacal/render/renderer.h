@@ -16,6 +16,7 @@
 //     k grid is extended and folded when it does not reach maxk (never for PSF maxk < pi/pixel).
 // The centroid lands exactly on (x, y).
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,10 +28,23 @@
 
 namespace anacal::render {
 
+// How the FFT size of an automatic stamp is chosen (docs/design/simulation.md §4.4).
+enum class FftRule {
+  kGalSim,   // GalSim's: good_fft_size(stamp), at least minimum_fft_size (128): bit-exact default
+  kCompact,  // opt-in: the smallest fast size >= the stamp whose estimated folding (aliasing)
+             // error is below compact_tolerance x the stamp's peak; GalSim's size when none is
+};
+
 struct RenderSettings {
   double pixel_scale = 0.2;                      // arcsec / pixel
   psf::DrawMethod method = psf::DrawMethod::kAuto;  // kAuto: with the pixel; kNoPixel: without
+  FftRule fft_rule = FftRule::kGalSim;
+  double compact_tolerance = 1e-5;               // kCompact: folding error / stamp peak
 };
+
+// "galsim" / "compact" (the CLI's and the FITS card's spelling).
+const char* fft_rule_name(FftRule rule);
+FftRule parse_fft_rule(const std::string& name);  // kInvalidArgument naming the accepted values
 
 // A drawn stamp: image pixel (i, j) is field pixel (x0 + i, y0 + j).
 struct Stamp {
@@ -74,8 +88,19 @@ class Renderer {
   StampLayout auto_layout(const KProfile& galaxy, double x, double y) const;
   StampLayout full_layout(const KProfile& galaxy, double x, double y, int nx, int ny) const;
 
-  // GalSim's automatic stamp of `galaxy` centred at (x, y). Thread-safe.
+  // GalSim's automatic stamp of `galaxy` centred at (x, y), on the FFT size settings().fft_rule
+  // gives (stamp.fft_size says which). Thread-safe.
   Stamp draw_stamp(const KProfile& galaxy, double x, double y) const;
+  // The automatic stamp of `layout` (from auto_layout) into out[0 .. nx*ny), every pixel
+  // overwritten (row-major, stride nx); returns the FFT size used. draw_stamp without the image.
+  int draw_auto_into(const KProfile& galaxy, const StampLayout& layout, double* out) const;
+
+  // For tests and diagnostics of kCompact: the automatic stamp forced onto an n x n FFT (n even,
+  // at least the stamp), and the estimated largest folding error (flux per pixel) of that grid
+  // (infinite when there is no analytic-x PSF or galaxy to estimate it from).
+  Stamp draw_stamp_on(const KProfile& galaxy, double x, double y, int n) const;
+  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n) const;
+
   // `galaxy` centred at (x, y) drawn over the whole of `image`, replacing or adding to its
   // pixels. Thread-safe for distinct images.
   void draw_full(const KProfile& galaxy, double x, double y, core::ImageD& image, bool add = false) const;
@@ -83,9 +108,23 @@ class Renderer {
  private:
   struct PsfSource;
   struct Cache;
+  struct KTable;
+  std::shared_ptr<const KTable> psf_table(int n, int nk) const;
   Renderer(std::shared_ptr<const PsfSource> psf, RenderSettings settings, const GSParams& gsparams);
   StampLayout layout(const KProfile& galaxy, int nx, int ny, int ix, int iy, double sx, double sy) const;
   void draw(const KProfile& galaxy, const StampLayout& layout, double* out, std::int64_t out_stride, bool add) const;
+  // kCompact: draws the stamp into `out` on the smallest accepted compact size and returns it; 0
+  // when none is smaller than GalSim's (the caller then draws the GalSim way).
+  int draw_compact(const KProfile& galaxy, const StampLayout& layout, double* out) const;
+  struct CoarseK {
+    double centre = 0;  // the stamp's centre pixel, roughly (flux per pixel)
+    double edge = 0;    // integral of |F| along the Nyquist edges
+  };
+ public:
+  CoarseK coarse_k(const KProfile& galaxy, const StampLayout& layout) const;
+  // Stops early (returning a value >= give_up) once the estimate reaches give_up.
+  double folding_estimate(const KProfile& galaxy, const StampLayout& layout, int n, double edge,
+                          double give_up = std::numeric_limits<double>::infinity()) const;
 
   std::shared_ptr<const PsfSource> psf_;
   RenderSettings settings_;
