@@ -261,10 +261,13 @@ def _profile_args(center, center_radec, bins, bins_unit, z_lens, pixel_scale, er
 
 
 def _read_profile_csv(path: str):
-    """The CLI's profile CSV (`# key: value` header lines, then a CSV table) as an astropy Table
-    with units (radii in arcsec) and the header lines in `meta`."""
+    """The CLI's profile table as an astropy Table: a (commented) CSV (`# key: value` header lines,
+    then a CSV table) with units (radii in arcsec) and the header lines in `meta`, or an ECSV."""
     from astropy.table import Table
     import astropy.units as u
+    with open(path) as f:
+        if f.readline().startswith("# %ECSV"):  # `profile -o P.ecsv`: units and meta in the file
+            return Table.read(path, format="ascii.ecsv")
     meta: Dict[str, str] = {}
     body: List[str] = []
     with open(path) as f:
@@ -300,7 +303,8 @@ def profile(catalogues: Union[CatalogueLike, Iterable[CatalogueLike]], center: O
         paths = [inputs.path(c, "catalogue") for c in _catalogue_list(catalogues)]
         out_path = inputs.scratch("profile.csv")
         _run(["profile", *paths, *_profile_args(center, center_radec, bins, bins_unit, z_lens, pixel_scale, errors,
-                                                  sectors, twins, group_size, seed, cosmology), "-o", out_path],
+                                                  sectors, twins, group_size, seed, cosmology),
+              "--format", "commented-csv", "-o", out_path],
              _PROFILE_FLAGS)
         return _read_profile_csv(out_path)
 
