@@ -25,7 +25,7 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
   std::vector<pipeline::ShearColumns> columns;
   for (const auto& path : o.catalogues) pipeline::check_fits_input(path, "catalogue");  // no FIFO, not truncated
   for (const auto& path : o.catalogues)
-    columns.push_back(pipeline::ShearColumns::from_table(io::read_fits_table(path), path));
+    columns.push_back(pipeline::ShearColumns::from_table(io::read_catalogue(path), path));
   const pipeline::ShearSummary s = pipeline::estimate_shear(columns, o.groups);
   // No row with w > 0 (or no response): there is no estimate, which is said, not printed as NaN.
   const bool usable = s.w_positive > 0 && std::isfinite(s.g1.g) && std::isfinite(s.g2.g);
@@ -76,7 +76,7 @@ void run_shear(const ShearOptions& o, const GlobalOptions& global) {
 void register_shear(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<ShearOptions>();
   CLI::App* cmd = app.add_subcommand("shear", "Shear estimate of FPFS catalogues with a jackknife error");
-  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("catalogues", o->catalogues, "FPFS catalogues (FITS or ECSV)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--jackknife-groups", o->groups, "Spatial jackknife groups per catalogue")->check(number_rule("--jackknife-groups", 2, 100000));
   cmd->add_option("--format", o->format, "text or json")->check(CLI::IsMember({"text", "json"}));
   cmd->callback([o, &global] { run_shear(*o, global); });
