@@ -84,6 +84,14 @@ class Analysis(unittest.TestCase):
             d.pop("profile", None)
         self.assertEqual(got, ref)
         self.assertEqual(fit["log10_mass"]["median"], fit.log10_mass.median)
+        self.assertIsNone(fit.chain)
+        # chains=True: the kept MCMC samples, walkers x (steps - burn) rows, c fixed -> no c column.
+        withc = ac.fit_profile(p, z_lens=0.25, z_source=1.0, concentration="fixed:4", steps=200, burn=100, threads=1,
+                               chains=True)
+        self.assertEqual(len(withc.chain), 32 * 100)
+        self.assertEqual(set(withc.chain.colnames), {"step", "walker", "log10_mass", "log_prob"})
+        self.assertEqual(withc.log10_mass.median, fit.log10_mass.median)  # the same chain
+        self.assertAlmostEqual(float(np.median(withc.chain["log10_mass"])), fit.log10_mass.median, places=9)
         self.assertAlmostEqual(fit.m200c_msun, 10 ** fit.log10_mass.median)
 
     def test_fit_catalog_and_covariance(self):

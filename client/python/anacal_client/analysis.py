@@ -183,6 +183,9 @@ class FitResult:
     burn: int = 0
     seed: int = 0
     raw: Dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+    # With chains=True: the MCMC chain (`--chain-out`): one row per kept step x walker, columns
+    # step, walker, log10_mass, [concentration], log_prob; the run's walkers/steps/burn in meta.
+    chain: Any = dataclasses.field(default=None, repr=False)
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> "FitResult":
@@ -354,12 +357,13 @@ def fit_profile(profile, *, z_lens: float, z_source: float, concentration: str =
                 covariance: Optional[Union[PathLike, np.ndarray]] = None, covariance_units: Optional[int] = None,
                 walkers: int = 32, steps: int = 10000, burn: int = 5000, thin: int = 1, seed: int = 1,
                 rmin_mpc: Optional[float] = None, rmin_arcsec: Optional[float] = None, model: str = "area-average",
-                threads: int = 0) -> FitResult:
+                threads: int = 0, chains: bool = False) -> FitResult:
     """NFW fit of a tangential shear profile (the paper's ensemble MCMC with an optimiser start; the
     numbers of `anacal-cli fit profile --local`). profile: a Table from profile() or a CSV path.
     concentration: "free", "fixed:C" or "relation" (c(M) of `relation`). covariance: an N x N
     array or CSV path replacing the g_t_err diagonal (covariance_units = K divides a K-unit
-    resampling estimate by the Hartlap factor)."""
+    resampling estimate by the Hartlap factor). chains=True also returns the MCMC chain as
+    `fit.chain` (an astropy Table)."""
     from astropy.table import Table
     with _Inputs() as inputs:
         if isinstance(profile, Table):
@@ -378,8 +382,11 @@ def fit_profile(profile, *, z_lens: float, z_source: float, concentration: str =
             args += ["--covariance", os.fspath(covariance)]
             if covariance_units is not None:
                 args += ["--covariance-units", str(covariance_units)]
-        out = _run(args, _FIT_FLAGS)
-    return FitResult.from_json(json.loads(out.stdout))
+        chain_path = inputs.scratch("chain.fits") if chains else None
+        if chain_path:
+            args += ["--chain-out", chain_path]
+        out = _run(args, {**_FIT_FLAGS, "--chain-out": "chains"})
+        return _with_chain(FitResult.from_json(json.loads(out.stdout)), chain_path)
 
 
 def fit_catalog(catalogues: Union[CatalogueLike, Iterable[CatalogueLike]], center: Optional[Tuple[float, float]] = None,
@@ -389,7 +396,8 @@ def fit_catalog(catalogues: Union[CatalogueLike, Iterable[CatalogueLike]], cente
                 group_size: int = 1, richness_bin: Optional[Tuple[float, float]] = None,
                 concentration: str = "free", relation: str = "table", walkers: int = 32, steps: int = 10000,
                 burn: int = 5000, thin: int = 1, seed: int = 1, rmin_mpc: Optional[float] = None,
-                rmin_arcsec: Optional[float] = None, model: str = "galaxies", threads: int = 0) -> FitResult:
+                rmin_arcsec: Optional[float] = None, model: str = "galaxies", threads: int = 0,
+                chains: bool = False) -> FitResult:
     """Profile, covariance and NFW fit of catalogues in one step (`anacal-cli fit catalog --local`):
     the profile's own resampling covariance (Hartlap-corrected), or the analytic one of
     `richness_bin`; model "galaxies" forward-models the response-weighted sources."""
@@ -410,8 +418,20 @@ def fit_catalog(catalogues: Union[CatalogueLike, Iterable[CatalogueLike]], cente
         if richness_bin is not None:
             lo, hi = richness_bin
             args += ["--richness-bin", f"{float(lo)!r},{float(hi)!r}"]
-        out = _run(args, {**_PROFILE_FLAGS, **_FIT_FLAGS})
-    return FitResult.from_json(json.loads(out.stdout))
+        chain_path = inputs.scratch("chain.fits") if chains else None
+        if chain_path:
+            args += ["--chain-out", chain_path]
+        out = _run(args, {**_PROFILE_FLAGS, **_FIT_FLAGS, "--chain-out": "chains"})
+        return _with_chain(FitResult.from_json(json.loads(out.stdout)), chain_path)
+
+
+def _with_chain(fit: FitResult, chain_path: Optional[str]) -> FitResult:
+    """Reads the chain file (before the temporary directory goes) into fit.chain."""
+    if chain_path:
+        from astropy.table import Table
+        fit.chain = Table.read(chain_path, hdu="CHAIN")
+        fit.chain = fit.chain.copy()  # detached from the file
+    return fit
 
 
 _COV_FLAGS = {"--richness-bin": "richness_bin", "--bins": "bins", "--z-lens-range": "z_lens_range",
