@@ -120,4 +120,16 @@ std::string sha256_hex(InputFile& file, std::stop_token stop) {
   return h.hex_digest();
 }
 
+std::string InputFile::read_rest() {
+  std::string text(static_cast<std::size_t>(std::max<std::int64_t>(0, size_ - offset_)), '\0');
+  std::size_t got = 0;
+  while (got < text.size()) {
+    const std::size_t n = read(text.data() + got, text.size() - got);
+    if (n == 0) break;
+    got += n;
+  }
+  text.resize(got);
+  return text;
+}
+
 }  // namespace anacal::core

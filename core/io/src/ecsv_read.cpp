@@ -26,15 +26,7 @@ using core::ErrorCode;
 
 std::string read_all(const std::string& path) {
   core::InputFile file(path, "catalogue");
-  std::string text(static_cast<std::size_t>(file.size()), '\0');
-  std::size_t got = 0;
-  while (got < text.size()) {
-    const std::size_t n = file.read(text.data() + got, text.size() - got);
-    if (n == 0) break;
-    got += n;
-  }
-  text.resize(got);
-  return text;
+  return file.read_rest();
 }
 
 enum class Kind { kDouble, kFloat, kInt32, kInt64, kBool };

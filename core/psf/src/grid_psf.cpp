@@ -42,15 +42,7 @@ std::string read_text(const std::string& path, const std::string& what) {
   if (file.size() > kMaxLayoutBytes)
     invalid(what + " " + path + " is " + std::to_string(file.size()) + " bytes, more than the " +
             std::to_string(kMaxLayoutBytes) + " a cell layout may have");
-  std::string text(static_cast<std::size_t>(file.size()), '\0');
-  std::size_t got = 0;
-  while (got < text.size()) {
-    const std::size_t n = file.read(text.data() + got, text.size() - got);
-    if (n == 0) break;
-    got += n;
-  }
-  text.resize(got);
-  return text;
+  return file.read_rest();
 }
 
 template <typename T>

@@ -33,6 +33,9 @@ class InputFile {
   // Reads up to `max` bytes at the current position, never past size(); returns 0 at the end.
   // kDataLoss if the file ends (was truncated) before size() bytes.
   std::size_t read(void* buffer, std::size_t max);
+  // The rest of the file, from the current position to size(), as bytes in a string (small text
+  // files: settings, layouts, ECSV catalogues).
+  std::string read_rest();
 
  private:
   std::string path_;
